@@ -9,6 +9,7 @@ if [ -f "$_lvs_root/install/setup.bash" ]; then
   # colcon's setup scripts reference unset variables; keep callers' `set -u` from tripping.
   set +u
   . "$_lvs_root/install/setup.bash"
+  case ":$PATH:" in *":$_lvs_root/install/bin:"*) ;; *) export PATH="$_lvs_root/install/bin:$PATH" ;; esac
 fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
