@@ -7,6 +7,22 @@ hoap1_bridge:
     robot: hoap1
     # zero velocity once no command came for this long [s] (as MoveIt Servo)
     command_timeout: 0.1
+    # pybullet: lockstep (the bridge owns simulated time and publishes /clock; the physics
+    # advances one camera period once the command answering an earlier frame came, so a run
+    # does not depend on how busy the machine is) | realtime (physics follows the wall clock)
+    clock: lockstep
+    # lockstep: camera frames per simulated second (the simulated camera renders one frame
+    # per joint_states; `lvs demo --rate` sets both)
+    frame_rate_hz: 30.0
+    # lockstep: the step after frame n uses the command answering frame n - d (1: a command
+    # acts one frame after its image, as in the in-process model and docs/control.md)
+    lockstep_delay_frames: 1
+    # lockstep: wall time [s] a frame waits for its command; then it is stepped as missed
+    lockstep_timeout: 1.0
+    # lockstep: at most this many simulated seconds per wall second (1: real time, for
+    # watching; 0: as fast as the graph answers, as lvs demo and lvs sweep --graph run)
+    real_time_factor: 1.0
+    # realtime and ros2_control: joint_states rate [Hz]
     publish_rate_hz: 100.0
     physics_rate_hz: 240.0
     # pybullet gravity along z [m/s^2]; 0: the joint servos compensate it

@@ -14,9 +14,21 @@ lvs_controller:
     max_velocity: [1.0, 1.0, 1.0]
     # CONVERGED once |V - V_d| [rad] stays below this for converge_hold [s]
     converge_threshold: 0.003
+    # [s] of input (image stamp) time; a late frame holds the leg without restarting it
     converge_hold: 0.3
-    # a binocular state or joint state older than this [s] halts the servo (zero command)
-    stale_timeout: 0.15
+    # a binocular state or joint state older than this many camera periods (the period as the
+    # image stamps show it) halts the servo (zero command) until a fresh one comes: 8 frames
+    # = 0.27 s at 30 Hz, past the image-to-command latency of a busy 2-core machine
+    stale_frames: 8.0
+    # true: lambda(x) = (l0 - linf) exp(-slope x / (l0 - linf)) + linf with x = |V - V_d|
+    # [rad] (ViSP's vpAdaptiveGain) instead of the constant gain; docs/control.md measures it
+    adaptive_gain: false
+    # adaptive: l0, lambda at zero error [1/s]
+    gain_at_zero: 6.0
+    # adaptive: linf, lambda for a large error [1/s]
+    gain_at_infinity: 2.0
+    # adaptive: slope, |dlambda/dx| at x = 0 [1/(s rad)]
+    slope_at_zero: 100.0
     # a measured j3 up to this far [rad] outside the table's range uses the table's end value;
     # further out the servo halts (HALTED_LIMIT): the table says nothing there
     j3_margin: 0.035

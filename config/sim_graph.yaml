@@ -5,16 +5,32 @@
 #   --lvs/joint_velocity_command--> hoap1_bridge
 # The simulated cameras render the robot where it truly is (lvs/sim/joint_states), not where
 # its encoders say it is (joint_states, which carry hoap1_bridge's joint_offsets).
+#
+# Simulated time: hoap1_bridge owns the clock (/clock) and advances the physics in lockstep
+# with the frames (its `clock: lockstep`); every other node runs with use_sim_time, and the
+# camera renders one frame per joint_states of the bridge.
 nodes:
   - executable: hoap1_bridge
     params: hoap1_bridge.yaml
   - executable: stereo_camera
     params: stereo_camera.yaml
+    parameters: {use_sim_time: true, trigger: joint_states}
     remappings:
       joint_states: lvs/sim/joint_states
   - executable: blob_tracker
     params: blob_tracker.yaml
+    parameters: {use_sim_time: true}
   - executable: binocular_space
     params: binocular_space.yaml
+    parameters: {use_sim_time: true}
   - executable: lvs_controller
     params: lvs_controller.yaml
+    parameters: {use_sim_time: true}
+# `lvs launch sim --realtime` (ros2 launch lvs_ros sim.launch.py realtime:=true): the physics
+# follows the wall clock, every node its system clock, and the camera renders at its rate_hz.
+realtime:
+  hoap1_bridge: {clock: realtime}
+  stereo_camera: {use_sim_time: false, trigger: timer}
+  blob_tracker: {use_sim_time: false}
+  binocular_space: {use_sim_time: false}
+  lvs_controller: {use_sim_time: false}

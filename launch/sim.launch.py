@@ -1,32 +1,49 @@
-"""The simulated LVS graph on a full ROS 2 install: ros2 launch lvs_ros sim.launch.py
+"""The simulated LVS graph on a full ROS 2 install: ros2 launch lvs_ros sim.launch.py [realtime:=true]
 
 Reads the same graph description as `lvs launch sim` (config/sim_graph.yaml), so the two
-cannot drift apart. Any node that dies shuts the whole launch down."""
+cannot drift apart: by default simulated time in lockstep (hoap1_bridge publishes /clock),
+with realtime:=true the graph's `realtime` overrides (wall clock). Any node that dies shuts
+the whole launch down."""
 import os
 
 import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import EmitEvent, RegisterEventHandler, SetEnvironmentVariable
+from launch.actions import (DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler,
+                            SetEnvironmentVariable)
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 
-def generate_launch_description():
+def nodes(context):
     config = os.path.join(get_package_share_directory("lvs_ros"), "config")
     with open(os.path.join(config, "sim_graph.yaml")) as f:
         graph = yaml.safe_load(f)
-    actions = [SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
-                                      os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"))]
+    realtime = LaunchConfiguration("realtime").perform(context).lower() in ("true", "1", "yes")
+    actions = []
     for entry in graph["nodes"]:
+        exe = entry["executable"]
         params = [os.path.join(config, entry["params"])] if entry.get("params") else []
-        if entry.get("parameters"):
-            params.append(entry["parameters"])
-        node = Node(package="lvs_ros", executable=entry["executable"], name=entry["executable"],
-                    parameters=params, remappings=list(entry.get("remappings", {}).items()),
-                    output="screen")
+        overrides = dict(entry.get("parameters", {}))
+        if realtime:
+            overrides.update(graph.get("realtime", {}).get(exe, {}))
+        if overrides:
+            params.append(overrides)
+        node = Node(package="lvs_ros", executable=exe, name=exe, parameters=params,
+                    remappings=list(entry.get("remappings", {}).items()), output="screen")
         actions.append(node)
         actions.append(RegisterEventHandler(OnProcessExit(
-            target_action=node, on_exit=[EmitEvent(event=Shutdown(reason=f"{entry['executable']} exited"))])))
-    return LaunchDescription(actions)
+            target_action=node, on_exit=[EmitEvent(event=Shutdown(reason=f"{exe} exited"))])))
+    return actions
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
+                               os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
+        DeclareLaunchArgument("realtime", default_value="false",
+                              description="wall clock instead of the lockstep simulated clock"),
+        OpaqueFunction(function=nodes),
+    ])

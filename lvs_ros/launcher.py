@@ -38,15 +38,22 @@ def executable(name: str) -> pathlib.Path:
     return pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / name
 
 
-def load_graph(name: str) -> list[dict]:
+def load_graph(name: str) -> dict:
+    """config/<name>_graph.yaml: {"nodes": [{"executable", "params", "parameters",
+    "remappings"}, ...], "realtime": {executable: {param: value}}}."""
     path = share_dir() / "config" / f"{name}_graph.yaml"
     try:
         doc = yaml.safe_load(path.read_text())
-        nodes = doc["nodes"]
-        assert all("executable" in n for n in nodes)
-    except (OSError, KeyError, TypeError, AssertionError, yaml.YAMLError) as exc:
-        raise LaunchError(f"{path}: not a graph description ({exc})") from None
-    return nodes
+    except (OSError, yaml.YAMLError) as exc:
+        raise LaunchError(f"{path}: cannot be read ({exc})") from None
+    nodes = doc.get("nodes") if isinstance(doc, dict) else None
+    if not isinstance(nodes, list) or not all(isinstance(n, dict) and "executable" in n for n in nodes):
+        raise LaunchError(f"{path}: not a graph description (needs a list `nodes` of entries "
+                          f"with an `executable`)")
+    realtime = doc.get("realtime", {})
+    if not isinstance(realtime, dict) or not all(isinstance(v, dict) for v in realtime.values()):
+        raise LaunchError(f"{path}: `realtime` must map executables to parameter overrides")
+    return {"nodes": nodes, "realtime": realtime}
 
 
 @dataclasses.dataclass
@@ -57,11 +64,17 @@ class NodeProcess:
 
 
 class Graph:
+    """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides."""
+
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
-                 echo: bool = False):
-        self.nodes = load_graph(name)
+                 echo: bool = False, realtime: bool = False):
+        graph = load_graph(name)
+        self.nodes = graph["nodes"]
         self.log_dir = pathlib.Path(log_dir)
-        self.overrides = overrides or {}
+        self.overrides: dict[str, dict] = {}
+        for layer in ((graph["realtime"] if realtime else {}), overrides or {}):
+            for exe, params in layer.items():
+                self.overrides.setdefault(exe, {}).update(params)
         self.echo = echo
         self.procs: list[NodeProcess] = []
 
@@ -119,9 +132,9 @@ class Graph:
         self.stop()
 
 
-def run_graph(name: str, log_dir, overrides=None) -> int:
+def run_graph(name: str, log_dir, overrides=None, realtime: bool = False) -> int:
     """Run until Ctrl-C (exit 0) or until one node dies (all stopped, exit 1)."""
-    graph = Graph(name, log_dir, overrides)
+    graph = Graph(name, log_dir, overrides, realtime=realtime)
     stop = {"signal": False}
 
     def on_signal(signum, frame):

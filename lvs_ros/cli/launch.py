@@ -1,6 +1,9 @@
 """`lvs launch GRAPH`: every node of config/GRAPH_graph.yaml as its own process.
 
-  lvs launch sim [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+  lvs launch sim [--realtime] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+
+By default the simulated graph runs on simulated time in lockstep at real-time speed
+(hoap1_bridge.real_time_factor); --realtime runs it on the wall clock instead.
 """
 from __future__ import annotations
 
@@ -31,10 +34,12 @@ def main(argv=None) -> int:
     ap.add_argument("graph", help="graph name: sim")
     ap.add_argument("--log-dir", help="per-node logs (default log/launch/<graph>-<time>)")
     ap.add_argument("-p", "--param", action="append", help="NODE.PARAM:=VALUE override")
+    ap.add_argument("--realtime", action="store_true",
+                    help="wall clock instead of the lockstep simulated clock")
     args = ap.parse_args(argv)
     log_dir = pathlib.Path(args.log_dir or f"log/launch/{args.graph}-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
-        return run_graph(args.graph, log_dir, parse_overrides(args.param))
+        return run_graph(args.graph, log_dir, parse_overrides(args.param), realtime=args.realtime)
     except LaunchError as exc:
         print(f"lvs launch: {exc}")
         return 2

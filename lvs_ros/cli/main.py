@@ -12,7 +12,23 @@
 from __future__ import annotations
 
 import importlib
+import re
 import sys
+
+# "-6,30,70": a comma-separated list that starts with a minus. argparse takes it for an option
+# ("expected one argument") when it follows its option after a space; joined as --opt=-6,30,70.
+NEGATIVE_LIST = re.compile(r"^-\d*\.?\d+([eE][-+]?\d+)?(,[-+]?\d*\.?\d+([eE][-+]?\d+)?)+$")
+
+
+def join_negative_lists(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1].startswith("--") \
+                and "=" not in out[-1] and NEGATIVE_LIST.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
 
 COMMANDS = {
     "fit": "lvs_ros.cli.fit",
@@ -33,7 +49,7 @@ def main(argv=None) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__)
         return 0 if argv else 2
-    command, rest = argv[0], argv[1:]
+    command, rest = argv[0], join_negative_lists(argv[1:])
     if command == "bag":
         if not rest or rest[0] not in BAG_COMMANDS:
             print("usage: lvs bag {info,record,play,reindex} ...", file=sys.stderr)

@@ -38,6 +38,35 @@ def lvs_control_law_image(R: np.ndarray, T: np.ndarray, I, I_d, gain: float) -> 
     return -gain * (np.asarray(R) @ (np.asarray(T) @ (np.asarray(I, float) - np.asarray(I_d, float))))
 
 
+def adaptive_gain(x: float, gain_at_zero: float, gain_at_infinity: float, slope_at_zero: float) -> float:
+    """ViSP's vpAdaptiveGain: lambda(x) = (l0 - linf) exp(-l0' x / (l0 - linf)) + linf, with
+    x = |V - V_d| [rad], l0 = lambda(0) and linf = lambda(inf) [1/s], l0' = dlambda/dx at 0
+    [1/(s rad)] in magnitude: a gain that grows as the error shrinks (l0 > linf)."""
+    span = gain_at_zero - gain_at_infinity
+    if span == 0.0:
+        return float(gain_at_zero)
+    return float(span * math.exp(-slope_at_zero * x / span) + gain_at_infinity)
+
+
+class FramePeriod:
+    """The camera period [s] as the inputs show it: the median interval between the newest
+    distinct stamps (a missed or late frame does not move a median)."""
+
+    def __init__(self, window: int = 15):
+        self._stamps: list[float] = []
+        self._window = window
+
+    def add(self, stamp: float) -> None:
+        if not self._stamps or stamp > self._stamps[-1]:
+            self._stamps = (self._stamps + [stamp])[-(self._window + 1):]
+
+    @property
+    def seconds(self) -> float | None:
+        if len(self._stamps) < 2:
+            return None
+        return float(np.median(np.diff(self._stamps)))
+
+
 def saturate(u, max_velocity) -> np.ndarray:
     """Scale u down uniformly so that no joint exceeds its limit; the direction is kept."""
     u = np.asarray(u, dtype=float)
@@ -72,16 +101,40 @@ class ServoParams:
     gain: float = 4.0                                   # lambda [1/s], docs/control.md
     max_velocity: tuple = (1.0, 1.0, 1.0)               # [rad/s] per joint j0..j2
     converge_threshold: float = 0.003                   # |V - V_d| [rad]
-    converge_hold: float = 0.3                          # [s]
-    stale_timeout: float = 0.15                         # [s]
+    converge_hold: float = 0.3                          # [s] of input time
+    stale_frames: float = 8.0                           # camera periods
     j3_margin: float = 0.035                            # [rad] beyond the table's j3 range
+    adaptive: bool = False                              # lambda(|V - V_d|) instead of gain
+    gain_at_zero: float = 6.0                           # lambda(0) [1/s]
+    gain_at_infinity: float = 2.0                       # lambda(inf) [1/s]
+    slope_at_zero: float = 100.0                        # |dlambda/dx| at 0 [1/(s rad)]
+
+    def gain_for(self, error_norm: float) -> float:
+        """lambda [1/s] for an error |V - V_d| [rad]: constant, or ViSP's adaptive form."""
+        if not self.adaptive:
+            return self.gain
+        return adaptive_gain(error_norm, self.gain_at_zero, self.gain_at_infinity, self.slope_at_zero)
 
 
 class LinearVisualServo:
+    """Stale-input and convergence rules are in the inputs' own time: an input is stale once
+    it is older than stale_frames camera periods (the period as the stamps show it), so that a
+    slower camera or a busy machine does not need other settings; a late frame holds the leg
+    (zero command) without restarting the convergence hold, which counts input time."""
+
     def __init__(self, table: LvsTable, params: ServoParams):
         self.table = table
         self.params = params
+        self.period = FramePeriod()
         self._below_since: float | None = None
+
+    def reset(self) -> None:
+        """Forget the convergence hold (a new run)."""
+        self._below_since = None
+
+    def stale_limit(self) -> float:
+        """Age [s] past which an input is stale: stale_frames periods (1/30 s until known)."""
+        return self.params.stale_frames * (self.period.seconds or 1.0 / 30.0)
 
     def step(self, now: float, inp: ServoInputs) -> ServoOutput:
         p = self.params
@@ -89,22 +142,26 @@ class LinearVisualServo:
         nan3 = np.full(3, np.nan)
         j3 = float("nan") if inp.j3 is None else float(inp.j3)
 
-        def halt(state, detail, error=nan3):
-            self._below_since = None
+        def halt(state, detail, error=nan3, keep_hold=False):
+            if not keep_hold:
+                self._below_since = None
             norm = float(np.linalg.norm(error)) if np.all(np.isfinite(error)) else float("nan")
             return ServoOutput(zero, state, error, norm, j3, detail)
 
         if inp.V is None or inp.V_d is None or inp.j3 is None:
             missing = [n for n, v in (("binocular state", inp.V), ("joint states", inp.j3)) if v is None]
             return halt(ServoState.WAITING, "waiting for " + " and ".join(missing))
+        self.period.add(inp.visual_stamp)
         if not inp.tip_valid or not inp.target_valid:
             lost = [n for n, ok in (("tip", inp.tip_valid), ("target", inp.target_valid)) if not ok]
             return halt(ServoState.HALTED_FEATURE_LOST, " and ".join(lost) + " not seen in both images")
+        limit = self.stale_limit()
         for name, stamp in (("binocular state", inp.visual_stamp), ("joint states", inp.j3_stamp)):
             age = now - stamp
-            if not math.isfinite(age) or age > p.stale_timeout:
+            if not math.isfinite(age) or age > limit:
                 return halt(ServoState.HALTED_STALE_INPUT,
-                            f"{name} is {age:.3f} s old (limit {p.stale_timeout:.3f} s)")
+                            f"{name} is {age:.3f} s old (limit {p.stale_frames:g} frames = {limit:.3f} s)",
+                            keep_hold=True)
         values = np.concatenate([inp.V, inp.V_d, [inp.j3]])
         if not np.all(np.isfinite(values)):
             return halt(ServoState.HALTED_NOT_FINITE, "NaN or Inf in V, V_d or j3")
@@ -113,12 +170,13 @@ class LinearVisualServo:
             R, _ = self.table.interpolate(j3, margin=p.j3_margin)
         except TableError as exc:
             return halt(ServoState.HALTED_LIMIT, str(exc), error)
-        command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain), p.max_velocity)
         norm = float(np.linalg.norm(error))
+        command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)
         if norm < p.converge_threshold:
             if self._below_since is None:
-                self._below_since = now
-            state = ServoState.CONVERGED if now - self._below_since >= p.converge_hold else ServoState.RUNNING
+                self._below_since = inp.visual_stamp
+            held = inp.visual_stamp - self._below_since >= p.converge_hold - 1e-9
+            state = ServoState.CONVERGED if held else ServoState.RUNNING
         else:
             self._below_since = None
             state = ServoState.RUNNING

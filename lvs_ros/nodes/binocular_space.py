@@ -31,6 +31,13 @@ class BinocularSpace(Node):
         self.create_subscription(CameraInfo, common.RIGHT_INFO, lambda m: self.on_info("right", m), common.IMAGE_QOS)
         self.create_subscription(JointState, common.JOINT_STATES, self.on_joints, common.STREAM_QOS)
         self.create_subscription(StereoFeatures, common.FEATURES, self.on_features, common.STREAM_QOS)
+        self.add_post_set_parameters_callback(self.apply_parameters)
+
+    def apply_parameters(self, params) -> None:
+        """camera_angle_bias may change at run time (a new run of an experiment)."""
+        for param in params:
+            if param.name == "camera_angle_bias":
+                self.bias = np.array(param.value, dtype=float)
 
     def on_info(self, side: str, msg: CameraInfo) -> None:
         try:

@@ -40,6 +40,16 @@ def stamp_to_sec(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time as integer nanoseconds (exact, for matching stamps)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def stamp_from_ns(ns: int):
+    from builtin_interfaces.msg import Time
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
 def spin(node) -> None:
     """rclpy.spin, or with LVS_EXECUTOR=events rclpy's experimental EventsExecutor (C++
     dispatch: about half the CPU per callback of the Python executor, docs/bench.md). It is

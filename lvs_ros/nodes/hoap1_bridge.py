@@ -1,18 +1,32 @@
 """hoap1_bridge: joint velocity commands -> the robot, with joint limits and a command timeout.
 
 Backends: `pybullet` (the URDF robot in physics, integrated at physics_rate_hz) and
-`ros2_control` (Float64MultiArray to a forward command controller of a real robot)."""
+`ros2_control` (Float64MultiArray to a forward command controller of a real robot).
+
+The pybullet backend owns the simulated clock (as Gazebo does). With clock: lockstep it
+publishes rosgraph_msgs/Clock on /clock, and the physics advances one camera period at a time,
+once the command that answers an earlier frame has come back (sim/lockstep.py; a wait longer
+than lockstep_timeout counts as a missed frame): a run's outcome does not depend on how busy
+the machine is. Every other node of the simulated graph runs with use_sim_time. With clock:
+realtime the physics follows the wall clock. The service ~/reset (std_srvs/Trigger) puts the
+robot back at start_positions, with the cameras on fixate_point and joint_offsets, as those
+parameters are at the call: a new run without restarting the graph."""
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from ..core.joint_guard import CommandGuard, limit_velocity
-from ..core.kinematics import LEG_JOINTS, NECK_JOINTS, REDUNDANT_JOINT, LegEyeModel
+from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot, urdf_path
+from ..sim.lockstep import Lockstep
 from . import common
 
 TIP_TRUTH = "lvs/sim/tip_position"       # geometry_msgs/PointStamped, simulation ground truth
@@ -28,15 +42,15 @@ class Hoap1Bridge(Node):
                                       "zero velocity when no command came for this long [s]")
         rate = common.declare(self, "publish_rate_hz", 100.0, "joint_states rate [Hz]")
         self.physics_rate = common.declare(self, "physics_rate_hz", 240.0, "pybullet integration rate [Hz]")
-        start = common.declare(self, "start_positions", [0.0, 0.6, 1.4, 0.0],
-                               "pybullet start angles of j0, j1, j2, j3 [rad]")
+        common.declare(self, "start_positions", [0.0, 0.6, 1.4, 0.0],
+                       "pybullet start angles of j0, j1, j2, j3 [rad] (read again by ~/reset)")
         gravity = common.declare(self, "gravity", 0.0,
                                  "pybullet gravity along z [m/s^2]; 0: the servos compensate it, "
                                  "as HOAP-1's position servos do at this scale")
-        fixate = common.declare(self, "fixate_point", [0.0, 0.0, 0.0],
-                                "base_link point [m] the cameras fixate at start; all zero: the "
-                                "tip at start_positions")
-        self.neck = common.declare(self, "neck_positions", [0.0, 0.0], "neck pan, tilt [rad]")
+        common.declare(self, "fixate_point", [0.0, 0.0, 0.0],
+                       "base_link point [m] the cameras fixate at start; all zero: the tip at "
+                       "start_positions")
+        common.declare(self, "neck_positions", [0.0, 0.0], "neck pan, tilt [rad]")
         self.offsets = np.array(common.declare(
             self, "joint_offsets", [0.0, 0.0, 0.0, 0.0],
             "calibration error added to the reported j0, j1, j2, j3 [rad]"), dtype=float)
@@ -48,12 +62,31 @@ class Hoap1Bridge(Node):
         robot_states = common.declare(self, "robot_joint_states", "robot/joint_states",
                                       "ros2_control: the robot's joint_states topic")
 
+        self.clock_mode = common.declare(
+            self, "clock", "lockstep",
+            "pybullet: lockstep (simulated time on /clock; the physics advances one camera "
+            "period once the command answering an earlier frame came) | realtime (wall clock)")
+        frame_rate = common.declare(self, "frame_rate_hz", 30.0,
+                                    "pybullet lockstep: camera frames per simulated second")
+        delay = common.declare(self, "lockstep_delay_frames", 1,
+                               "pybullet lockstep: the step after frame n uses the command "
+                               "answering frame n - d")
+        self.lockstep_timeout = common.declare(
+            self, "lockstep_timeout", 1.0,
+            "pybullet lockstep: wall time [s] a frame waits for its command before it is "
+            "stepped as a missed frame (holding the last command)")
+        self.real_time_factor = common.declare(
+            self, "real_time_factor", 1.0,
+            "pybullet lockstep: at most this many simulated seconds per wall second; 0: as "
+            "fast as the graph answers")
+
         self.model = LegEyeModel(load_robot(robot))
         self.leg_names = list(LEG_JOINTS)
         self.all_leg = self.leg_names + [REDUNDANT_JOINT]
         self.lower, self.upper = self.model.leg_limits[:, 0], self.model.leg_limits[:, 1]
         self.guard = CommandGuard(3, self.timeout)
         self.positions: dict[str, float] = {}
+        self.lockstep: Lockstep | None = None
         self.state_pub = self.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
         self.create_subscription(JointState, common.COMMAND, self.on_command, common.STREAM_QOS)
         self.period = 1.0 / rate
@@ -61,17 +94,35 @@ class Hoap1Bridge(Node):
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
                                         gravity=gravity)
-            q0 = dict(zip(self.all_leg, start))
-            point = np.array(fixate) if any(fixate) else self.model.tip_position(start[:3], start[3])
-            aL, aR, aD = self.model.fixation_angles(point, neck=self.neck)
-            q0.update(self.model.camera_angles(aL, aR, aD, neck=self.neck))
-            self.physics.reset(q0)
             self.truth_pub = self.create_publisher(PointStamped, TIP_TRUTH, common.STREAM_QOS)
             self.true_state_pub = self.create_publisher(JointState, JOINTS_TRUTH, common.STREAM_QOS)
-            self.sim_time = self.now()
-            self.create_timer(self.period, self.on_sim_timer)
-            self.get_logger().info(f"pybullet {robot}: start {np.round(np.degrees(start), 1).tolist()} deg, "
+            self.create_service(Trigger, "~/reset", self.on_reset)
+            if self.clock_mode == "lockstep":
+                if not (frame_rate > 0 and delay >= 0 and self.lockstep_timeout > 0
+                        and self.real_time_factor >= 0):
+                    raise ValueError(f"lockstep needs frame_rate_hz > 0, lockstep_delay_frames >= 0, "
+                                     f"lockstep_timeout > 0 and real_time_factor >= 0; got {frame_rate}, "
+                                     f"{delay}, {self.lockstep_timeout}, {self.real_time_factor}")
+                self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)), delay_frames=int(delay))
+                self.substeps = max(1, int(round(self.physics_rate / frame_rate)))
+                self.clock_pub = self.create_publisher(Clock, "/clock", common.STREAM_QOS)
+                self.answered_once = False
+                self.wall_of_step = time.monotonic()
+                tick = self.lockstep_timeout / 4.0
+                if self.real_time_factor > 0:
+                    tick = min(tick, 0.5 / (frame_rate * self.real_time_factor))
+                self.create_timer(tick, self.on_lockstep_timer)
+            elif self.clock_mode == "realtime":
+                self.sim_time = self.now()
+                self.create_timer(self.period, self.on_sim_timer)
+            else:
+                raise ValueError(f"unknown clock {self.clock_mode!r} (lockstep | realtime)")
+            point = self.reset_robot()
+            self.get_logger().info(f"pybullet {robot}, {self.clock_mode}: start "
+                                   f"{np.round(np.degrees(self.start), 1).tolist()} deg, "
                                    f"cameras fixate {np.round(point, 3).tolist()} m")
+            if self.lockstep is not None:
+                self.publish_frame()
         elif self.backend == "ros2_control":
             self.cmd_pub = self.create_publisher(Float64MultiArray, f"{controller}/commands", common.STREAM_QOS)
             self.create_subscription(JointState, robot_states, self.on_robot_states, common.STREAM_QOS)
@@ -80,7 +131,15 @@ class Hoap1Bridge(Node):
             raise ValueError(f"unknown backend {self.backend!r} (pybullet | ros2_control)")
 
     def now(self) -> float:
+        """The bridge's time [s]: simulated in lockstep, the node's clock otherwise."""
+        if self.lockstep is not None:
+            return self.lockstep.stamp_ns() * 1e-9
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def stamp(self):
+        if self.lockstep is None:
+            return self.get_clock().now().to_msg()
+        return common.stamp_from_ns(self.lockstep.stamp_ns())
 
     def on_command(self, msg: JointState) -> None:
         order = dict(zip(msg.name, msg.velocity))
@@ -90,12 +149,94 @@ class Hoap1Bridge(Node):
             return
         if not self.guard.set(self.now(), [order[n] for n in self.leg_names]):
             self.get_logger().error("non-finite velocity command: holding still", throttle_duration_sec=2.0)
+        if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
+            self.answered_once = True
+            if self.lockstep.ready() and self.paced():
+                self.step_frame(missed=False)
 
     def safe_velocity(self, now: float, dt: float) -> np.ndarray:
         q = np.array([self.positions.get(n, 0.0) for n in self.leg_names])
         return limit_velocity(q, self.guard.velocity(now), self.lower, self.upper, dt)
 
     # ---------- pybullet ----------
+    def reset_robot(self) -> np.ndarray:
+        """Put the robot at start_positions and the cameras on fixate_point (the parameters as
+        they are now); returns the fixation point [m]."""
+        value = lambda name: self.get_parameter(name).value
+        self.start = [float(v) for v in value("start_positions")]
+        fixate = [float(v) for v in value("fixate_point")]
+        self.neck = [float(v) for v in value("neck_positions")]
+        offsets = [float(v) for v in value("joint_offsets")]
+        if len(self.start) != 4 or len(fixate) != 3 or len(self.neck) != 2 or len(offsets) != 4 or \
+                not np.all(np.isfinite(self.start + fixate + self.neck + offsets)):
+            raise ValueError("start_positions (4), fixate_point (3), neck_positions (2) and "
+                             "joint_offsets (4) must be finite numbers")
+        self.offsets = np.array(offsets)
+        q0 = dict(zip(self.all_leg, self.start))
+        point = np.array(fixate) if any(fixate) else self.model.tip_position(self.start[:3], self.start[3])
+        aL, aR, aD = self.model.fixation_angles(point, neck=self.neck)
+        q0.update(self.model.camera_angles(aL, aR, aD, neck=self.neck))
+        self.physics.reset(q0)
+        self.guard = CommandGuard(3, self.timeout)   # no command of the previous run
+        self.positions = self.physics.positions()
+        return point
+
+    def on_reset(self, request, response):
+        try:
+            point = self.reset_robot()
+        except (ValueError, WorkspaceError) as exc:
+            response.success, response.message = False, f"reset refused: {exc}"
+            self.get_logger().error(response.message)
+            return response
+        if self.lockstep is not None:
+            self.lockstep.restart()
+            self.wall_of_step = time.monotonic()
+            self.publish_frame()
+        response.success = True
+        response.message = (f"reset to {np.round(np.degrees(self.start), 2).tolist()} deg, cameras "
+                            f"fixate {np.round(point, 4).tolist()} m, at t = {self.now():.3f} s")
+        self.get_logger().info(response.message)
+        return response
+
+    def paced(self) -> bool:
+        """real_time_factor allows the next step now."""
+        if self.real_time_factor <= 0:
+            return True
+        T = self.lockstep.period_ns * 1e-9
+        return time.monotonic() - self.wall_of_step >= T / self.real_time_factor
+
+    def on_lockstep_timer(self) -> None:
+        waited = time.monotonic() - self.wall_of_step
+        if self.lockstep.ready():
+            if self.paced():
+                self.step_frame(missed=False)
+        elif waited >= self.lockstep_timeout:
+            # No answer in time: the frame is missed (before the graph first answers, the
+            # leg is still and time just runs on, one period per timeout / 4).
+            self.step_frame(missed=self.answered_once)
+        elif not self.answered_once and waited >= self.lockstep_timeout / 4.0:
+            self.step_frame(missed=False)
+
+    def step_frame(self, missed: bool) -> None:
+        """Advance the physics by one camera period and publish the new frame's state."""
+        dt = self.lockstep.period_ns * 1e-9 / self.substeps
+        t0 = self.now()
+        for i in range(self.substeps):
+            self.positions = self.physics.positions()
+            self.physics.step(self.safe_velocity(t0 + i * dt, dt))
+        self.lockstep.advance(missed)
+        if missed and self.lockstep.missed in (1, 10, 100) or missed and self.lockstep.missed % 1000 == 0:
+            self.get_logger().warning(f"{self.lockstep.missed} frame(s) stepped without their command "
+                                      f"(none within {self.lockstep_timeout:g} s)")
+        self.wall_of_step = time.monotonic()
+        self.publish_frame()
+
+    def publish_frame(self) -> None:
+        """/clock, then joint_states (as the encoders report them), the true joint states
+        the cameras render and the true tip, all with the frame's stamp."""
+        self.clock_pub.publish(Clock(clock=self.stamp()))
+        self.publish_pybullet_states()
+
     def on_sim_timer(self) -> None:
         now = self.now()
         steps = min(int(round((now - self.sim_time) * self.physics_rate)), int(self.physics_rate))
@@ -106,14 +247,19 @@ class Hoap1Bridge(Node):
         self.sim_time += steps * dt if steps > 0 else 0.0
         if now - self.sim_time > 1.0:   # fell far behind (machine paused): do not catch up
             self.sim_time = now
+        self.publish_pybullet_states()
+
+    def publish_pybullet_states(self) -> None:
         self.positions = self.physics.positions()
         velocities = self.physics.velocities()
-        self.publish_states(self.positions, velocities)
-        self.publish_states(self.positions, velocities, self.true_state_pub, with_offsets=False)
+        stamp = self.stamp()
+        self.publish_states(self.positions, velocities, stamp=stamp)
+        self.publish_states(self.positions, velocities, self.true_state_pub, with_offsets=False,
+                            stamp=stamp)
         tip = self.model.tip_position([self.positions[n] for n in self.leg_names],
                                       self.positions[REDUNDANT_JOINT])
         truth = PointStamped()
-        truth.header.stamp = self.get_clock().now().to_msg()
+        truth.header.stamp = stamp
         truth.header.frame_id = "base_link"
         truth.point.x, truth.point.y, truth.point.z = map(float, tip)
         self.truth_pub.publish(truth)
@@ -132,7 +278,7 @@ class Hoap1Bridge(Node):
         self.cmd_pub.publish(Float64MultiArray(data=[float(v) for v in u]))
 
     def publish_states(self, positions: dict, velocities: dict, publisher=None,
-                       with_offsets: bool = True) -> None:
+                       with_offsets: bool = True, stamp=None) -> None:
         """joint_states as the encoders report them: the true angles plus joint_offsets."""
         names = list(positions)
         pos = [positions[n] for n in names]
@@ -141,7 +287,7 @@ class Hoap1Bridge(Node):
                 if n in positions:
                     pos[names.index(n)] += float(self.offsets[k])
         msg = JointState(name=names, position=pos, velocity=[velocities.get(n, 0.0) for n in names])
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         (publisher or self.state_pub).publish(msg)
 
     def destroy_node(self):

@@ -30,12 +30,20 @@ class LvsController(Node):
             converge_threshold=common.declare(self, "converge_threshold", p.converge_threshold,
                                               "CONVERGED when |V - V_d| [rad] stays under this"),
             converge_hold=common.declare(self, "converge_hold", p.converge_hold,
-                                         "for this long [s]"),
-            stale_timeout=common.declare(self, "stale_timeout", p.stale_timeout,
-                                         "inputs older than this [s] halt the servo"),
+                                         "for this long [s] of input time"),
+            stale_frames=common.declare(self, "stale_frames", p.stale_frames,
+                                        "inputs older than this many camera periods halt the servo"),
             j3_margin=common.declare(self, "j3_margin", p.j3_margin,
                                      "a measured j3 this far [rad] outside the table uses its end; "
-                                     "further out halts (HALTED_LIMIT)"))
+                                     "further out halts (HALTED_LIMIT)"),
+            adaptive=common.declare(self, "adaptive_gain", p.adaptive,
+                                    "true: lambda(|V - V_d|) of ViSP's vpAdaptiveGain instead of gain"),
+            gain_at_zero=common.declare(self, "gain_at_zero", p.gain_at_zero,
+                                        "adaptive: lambda at zero error [1/s]"),
+            gain_at_infinity=common.declare(self, "gain_at_infinity", p.gain_at_infinity,
+                                            "adaptive: lambda for a large error [1/s]"),
+            slope_at_zero=common.declare(self, "slope_at_zero", p.slope_at_zero,
+                                         "adaptive: |dlambda/d|V - V_d|| at zero [1/(s rad)]"))
         self.paused = common.declare(self, "start_paused", False,
                                      "start with zero commands until ~/pause is called with false")
         rate = common.declare(self, "watchdog_rate_hz", 30.0,
@@ -48,6 +56,7 @@ class LvsController(Node):
         self.servo = LinearVisualServo(table, params)
         self.inputs = ServoInputs()
         self.last_step = -math.inf
+        self.source_stamp = None     # stamp of the newest binocular state: what a command answers
         self.last_state: ServoState | None = None
         self.cmd_pub = self.create_publisher(JointState, common.COMMAND, common.STREAM_QOS)
         self.status_pub = self.create_publisher(ServoStatus, common.STATUS, common.STREAM_QOS)
@@ -73,19 +82,29 @@ class LvsController(Node):
         i.V, i.V_d = np.array(msg.tip), np.array(msg.target)
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
-        self.step(msg.header.stamp)
+        self.source_stamp = msg.header.stamp
+        self.step()
 
     def on_pause(self, request, response):
         self.paused = bool(request.data)
+        if self.paused:
+            self.servo.reset()    # a new run starts its convergence hold afresh
         response.success, response.message = True, "paused" if self.paused else "running"
         self.get_logger().info(f"servo {response.message} by request")
         return response
 
+    def gain(self, error_norm: float) -> float:
+        p = self.servo.params
+        return p.gain_for(error_norm) if math.isfinite(error_norm) else p.gain
+
     def on_watchdog(self) -> None:
         if self.now() - self.last_step > 1.5 * self.period:
-            self.step(self.get_clock().now().to_msg())
+            self.step()
 
-    def step(self, source_stamp) -> None:
+    def step(self) -> None:
+        """One control step on the newest inputs. The command carries the stamp of the
+        binocular state it answers (latency tracing, and the lockstep simulation's pairing of
+        commands with frames); a watchdog step answers no new frame and keeps that stamp."""
         now = self.now()
         self.last_step = now
         out = self.servo.step(now, self.inputs)
@@ -93,10 +112,11 @@ class LvsController(Node):
             out = ServoOutput(np.zeros(3), ServoState.WAITING, out.error, out.error_norm, out.j3,
                               "paused (call ~/pause with data: false)")
         cmd = JointState(name=self.joint_names, velocity=out.command.tolist())
-        cmd.header.stamp = source_stamp  # the image time the command answers (latency tracing)
+        if self.source_stamp is not None:
+            cmd.header.stamp = self.source_stamp
         self.cmd_pub.publish(cmd)
         status = ServoStatus(state=int(out.state), state_name=out.state.name, error=out.error.tolist(),
-                             error_norm=out.error_norm, gain=self.servo.params.gain, j3=out.j3,
+                             error_norm=out.error_norm, j3=out.j3, gain=self.gain(out.error_norm),
                              command=out.command.tolist(), detail=out.detail)
         status.header.stamp = self.get_clock().now().to_msg()
         self.status_pub.publish(status)

@@ -34,7 +34,12 @@ class StereoCamera(Node):
         super().__init__("stereo_camera")
         self.backend = common.declare(self, "backend", "pybullet", "pybullet | opencv")
         robot = common.declare(self, "robot", "hoap1", "pybullet: URDF preset name or .urdf path")
-        rate = common.declare(self, "rate_hz", 30.0, "frame rate [Hz]")
+        rate = common.declare(self, "rate_hz", 30.0, "frame rate [Hz] (trigger: timer)")
+        self.trigger = common.declare(
+            self, "trigger", "timer",
+            "pybullet: timer (render at rate_hz on the node's clock) | joint_states (render "
+            "each joint_states message with a newer stamp, stamped with it: the lockstep "
+            "simulation, where the bridge publishes one per camera period)")
         width = common.declare(self, "width", 320, "image width [px]")
         height = common.declare(self, "height", 240, "image height [px]")
         vfov = common.declare(self, "vertical_fov", 1.0,
@@ -67,6 +72,7 @@ class StereoCamera(Node):
                                          "opencv: restart video files at their end (false: stop)")
 
         self.frames_published = 0
+        self.rendered_ns = -1           # trigger joint_states: newest stamp rendered
         self.q: dict[str, float] | None = None
         self.scene = None
         self.captures: dict[str, cv2.VideoCapture] = {}
@@ -95,10 +101,14 @@ class StereoCamera(Node):
             self.create_subscription(JointState, common.JOINT_STATES, self.on_joints, common.STREAM_QOS)
             self.create_subscription(PointStamped, common.TARGET_POSITION, self.on_target,
                                      common.STREAM_QOS)
-            self.create_timer(1.0 / rate, self.on_render_timer)
+            if self.trigger == "timer":
+                self.create_timer(1.0 / rate, self.on_render_timer)
+            elif self.trigger != "joint_states":
+                self.fail(f"unknown trigger {self.trigger!r} (timer | joint_states)")
+            timing = f"{rate:g} Hz" if self.trigger == "timer" else "a frame per joint_states"
             self.get_logger().info(
                 f"pybullet {robot}: {width}x{height} px, vertical fov {math.degrees(vfov):.1f} deg, "
-                f"{rate:g} Hz, target {np.round(self.scene.target_position, 4).tolist()} m "
+                f"{timing}, target {np.round(self.scene.target_position, 4).tolist()} m "
                 f"({target_shape} of radius {self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
         elif self.backend == "opencv":
             for side, device in devices.items():
@@ -157,6 +167,11 @@ class StereoCamera(Node):
             self.q = {}
             self.get_logger().info("first joint_states: rendering")
         self.q.update(zip(msg.name, map(float, msg.position)))
+        if self.trigger == "joint_states":
+            stamp = common.stamp_to_ns(msg.header.stamp)
+            if stamp > self.rendered_ns:
+                self.rendered_ns = stamp
+                self.publish(msg.header.stamp, dict(zip(("left", "right"), self.scene.render(self.q))))
 
     def on_target(self, msg: PointStamped) -> None:
         if msg.header.frame_id not in ("", BASE_LINK):

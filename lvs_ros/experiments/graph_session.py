@@ -1,0 +1,277 @@
+"""Runs through the real node graph on simulated time: the graph is started once, each run is
+set up through the nodes' parameters and the bridge's ~/reset service, and judged by what the
+graph published. Used by `lvs demo`, `lvs sweep --graph` and the graph tests.
+
+A run, in the lockstep graph (hoap1_bridge clock: lockstep, real_time_factor 0):
+  1. pause the controller (zero commands; its convergence hold restarts),
+  2. set the target (stereo_camera target_xyz), the camera-angle bias (binocular_space) and
+     the start pose, fixation point and joint offsets (hoap1_bridge), then ~/reset,
+  3. wait for the first tracked frame of the new pose, unpause, and follow the run until the
+     tracked image error stayed below converge_px in both images for converge_hold + hold
+     seconds of simulated time, or `seconds` passed.
+Times are simulated seconds from the frame at which the servo was unpaused.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from ..launcher import Graph
+from .scenarios import RunSpec
+
+CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
+CONVERGE_HOLD = 0.3      # [s]
+
+
+@dataclasses.dataclass
+class RunResult:
+    label: str
+    j3_deg: float
+    converged: bool                 # the image error reached converge_px and held it
+    final_error_px: float           # tracked, max over both images [px]
+    final_error_mm: float           # true 3-D tip-target distance [mm]
+    time_to_converge_s: float | None  # simulated [s] from unpause to the start of the hold
+    duration_s: float               # simulated [s]
+    frames: int                     # tracked stereo frames of the run
+    final_state: str                # the controller's last ServoStatus state
+    halts: dict                     # HALTED_* state: how many times the servo entered it
+    initial_error_px: float
+    initial_error_mm: float
+    start_deg: list
+    target_xyz_m: list
+    camera_bias_deg: list
+    joint_offsets_deg: list
+    wall_s: float                   # wall time of the run [s]
+    trajectory: list = dataclasses.field(default_factory=list)   # [t, x, y, z] true tip
+    bag: str | None = None
+
+    def summary(self) -> dict:
+        d = dataclasses.asdict(self)
+        d.pop("trajectory")
+        return d
+
+
+def image_error_px(features) -> float:
+    """Largest of the left and right image distances between tip and target points [px]."""
+    if features is None or not (all(features.tip_found) and all(features.target_found)):
+        return float("nan")
+    d = np.array(features.tip) - np.array(features.target)
+    return float(max(math.hypot(d[0], d[2]), math.hypot(d[1], d[3])))
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class GraphSession:
+    """The simulated graph as separate processes, and a monitor node of this process's own."""
+
+    def __init__(self, log_dir, robot: str = "hoap1", rate_hz: float = 30.0,
+                 overrides: dict | None = None, startup_timeout: float = 60.0):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from geometry_msgs.msg import PointStamped
+        from lvs_interfaces.msg import ServoStatus, StereoFeatures
+        from rcl_interfaces.srv import SetParameters
+        from std_srvs.srv import SetBool, Trigger
+        from ..nodes import common
+        from ..nodes.hoap1_bridge import TIP_TRUTH
+        base = {
+            "hoap1_bridge": {"robot": robot, "frame_rate_hz": rate_hz, "real_time_factor": 0.0},
+            "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
+            "lvs_controller": {"robot": robot, "start_paused": True},
+        }
+        for exe, params in (overrides or {}).items():
+            base.setdefault(exe, {}).update(params)
+        self.rclpy = rclpy
+        self.log_dir = pathlib.Path(log_dir)
+        self.graph = Graph("sim", self.log_dir, base).start()
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("lvs_run_monitor", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        n = self.node
+        self.status = None
+        self.features = None
+        self.tip = None
+        self.tip_stamp_ns = -1
+        self.on_frame = None              # called with each StereoFeatures during a run
+        self.on_state = None
+        self.on_tip = None
+        n.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
+        n.create_subscription(PointStamped, TIP_TRUTH, self._tip, common.STREAM_QOS)
+        n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.STREAM_QOS)
+        self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
+        self.reset_client = n.create_client(Trigger, "/hoap1_bridge/reset")
+        self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
+                              for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")}
+        try:
+            self._wait(lambda: self.features is not None and self.status is not None
+                       and self.tip is not None, startup_timeout, "the graph to come up")
+        except BaseException:
+            self.close()
+            raise
+
+    # ---------- plumbing ----------
+    def _status(self, msg):
+        self.status = msg
+        if self.on_state is not None:
+            self.on_state(msg)
+
+    def _tip(self, msg):
+        self.tip = np.array([msg.point.x, msg.point.y, msg.point.z])
+        self.tip_stamp_ns = _ns(msg.header.stamp)
+        if self.on_tip is not None:
+            self.on_tip(msg)
+
+    def _features(self, msg):
+        self.features = msg
+        if self.on_frame is not None:
+            self.on_frame(msg)
+
+    def check_alive(self) -> None:
+        dead = self.graph.dead()
+        if dead:
+            names = ", ".join(f"{p.name} (status {p.proc.returncode})" for p in dead)
+            raise RuntimeError(f"node died: {names}\n" + "\n".join(self.graph.tail(p) for p in dead))
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+
+    def _wait(self, predicate, timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                raise RuntimeError(f"timed out after {timeout:g} s waiting for {what}")
+            self.check_alive()
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def _call(self, client, request, what: str, timeout: float = 30.0):
+        self._wait(client.service_is_ready, timeout, f"the service of {what}")
+        future = client.call_async(request)
+        self._wait(future.done, timeout, what)
+        return future.result()
+
+    def set_parameters(self, exe: str, values: dict) -> None:
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        result = self._call(self.param_clients[exe], request, f"{exe} set_parameters")
+        refused = [f"{k}: {r.reason}" for k, r in zip(values, result.results) if not r.successful]
+        if refused:
+            raise RuntimeError(f"{exe} refused " + "; ".join(refused))
+
+    def pause(self, paused: bool) -> None:
+        from std_srvs.srv import SetBool
+        self._call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
+
+    # ---------- one run ----------
+    def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,
+            converge_px: float = CONVERGE_PX, converge_hold: float = CONVERGE_HOLD,
+            stall_timeout: float = 60.0, before_start=None, progress=None) -> RunResult:
+        """One run; before_start() is called once the new pose is tracked, before unpausing
+        (e.g. to check that a recorder is ready)."""
+        from std_srvs.srv import Trigger
+        wall0 = time.monotonic()
+        target = np.asarray(spec.target_xyz, float)
+        self.pause(True)
+        self.set_parameters("stereo_camera", {"target_xyz": [float(v) for v in target]})
+        self.set_parameters("binocular_space", {"camera_angle_bias": [float(v) for v in spec.camera_bias]})
+        self.set_parameters("hoap1_bridge", {
+            "start_positions": [*map(float, spec.start), float(spec.j3)],
+            "fixate_point": [float(v) for v in spec.fixation_point(model)],
+            "joint_offsets": [float(v) for v in spec.joint_offsets]})
+        reset_after = max(self.tip_stamp_ns, _ns(self.features.header.stamp))
+        result = self._call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
+        if not result.success:
+            raise RuntimeError(result.message)
+        self._wait(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
+                   stall_timeout, "the first frame after the reset")
+        if before_start is not None:
+            before_start()
+        self.pause(False)
+        t0 = _ns(self.features.header.stamp)
+        e_px0 = image_error_px(self.features)
+        e_mm0 = float(np.linalg.norm(self.tip - target) * 1000.0)
+
+        record = {"frames": 0, "below_since": None, "converged_at": None, "t": 0.0,
+                  "halts": {}, "last_state": None, "trajectory": [], "last_new": time.monotonic()}
+
+        def frame(msg):
+            if _ns(msg.header.stamp) <= t0:
+                return
+            t = (_ns(msg.header.stamp) - t0) * 1e-9
+            record["frames"] += 1
+            record["t"] = t
+            record["last_new"] = time.monotonic()
+            e = image_error_px(msg)
+            if e < converge_px:       # NaN (a blob lost) is not below
+                if record["below_since"] is None:
+                    record["below_since"] = t
+                if record["converged_at"] is None and t - record["below_since"] >= converge_hold - 1e-9:
+                    record["converged_at"] = record["below_since"]
+            else:
+                record["below_since"] = None
+
+        def state(msg):
+            if msg.state_name != record["last_state"] and msg.state_name.startswith("HALTED"):
+                record["halts"][msg.state_name] = record["halts"].get(msg.state_name, 0) + 1
+            record["last_state"] = msg.state_name
+
+        def tip(msg):
+            if _ns(msg.header.stamp) > t0:
+                record["trajectory"].append([(_ns(msg.header.stamp) - t0) * 1e-9,
+                                             msg.point.x, msg.point.y, msg.point.z])
+
+        self.on_frame, self.on_state, self.on_tip = frame, state, tip
+        try:
+            while True:
+                self.executor.spin_once(timeout_sec=0.05)
+                b = record["below_since"]
+                if b is not None and record["converged_at"] is not None and \
+                        record["t"] - b >= converge_hold + hold - 1e-9:
+                    break
+                if record["t"] >= seconds:
+                    break
+                if time.monotonic() - record["last_new"] > stall_timeout:
+                    raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record['t']:.2f} s)")
+                self.check_alive()
+                if progress is not None:
+                    progress(record["t"], self.status)
+        finally:
+            self.on_frame = self.on_state = self.on_tip = None
+        self.pause(True)
+        converged = record["converged_at"] is not None
+        return RunResult(
+            label=spec.label, j3_deg=math.degrees(spec.j3), converged=converged,
+            final_error_px=image_error_px(self.features),
+            final_error_mm=float(np.linalg.norm(self.tip - target) * 1000.0),
+            time_to_converge_s=record["converged_at"], duration_s=record["t"], frames=record["frames"],
+            final_state=record["last_state"] or "none", halts=record["halts"],
+            initial_error_px=e_px0, initial_error_mm=e_mm0,
+            start_deg=np.degrees(spec.start).round(3).tolist(), target_xyz_m=target.round(5).tolist(),
+            camera_bias_deg=np.degrees(spec.camera_bias).round(3).tolist(),
+            joint_offsets_deg=np.degrees(spec.joint_offsets).round(3).tolist(),
+            wall_s=time.monotonic() - wall0, trajectory=record["trajectory"])
+
+    def close(self) -> None:
+        try:
+            self.executor.shutdown()
+            self.node.destroy_node()
+            self.rclpy.shutdown(context=self.context)
+        finally:
+            self.graph.stop()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,67 @@
+"""Lockstep simulated time: the physics advances one camera period at a time, and only once the
+command computed from an earlier frame has come back (or a wait counts as a missed frame).
+
+No ROS import. Times are integer nanoseconds of simulated time, so that the stamps the bridge
+puts on a frame come back unchanged in the command that answers it (the whole graph copies
+header stamps: image -> features -> binocular state -> command).
+
+With `delay_frames` d, the step from frame n to frame n+1 uses the command that answers frame
+n - d: d = 1 (the default) is a command computed from the image of frame k acting during
+frame k+1, as the in-process model (core.simulate) and the gain analysis (docs/control.md)
+assume, and it lets the pipeline work on frame n while the physics computes frame n+1;
+d = 0 runs everything one after the other. Frames before the first (n - d < 0) need no answer.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+
+@dataclasses.dataclass
+class Lockstep:
+    period_ns: int                  # camera period T [ns]
+    delay_frames: int = 1           # d
+    frame: int = 0                  # n: the frame the physics is at (published)
+    start_ns: int = 0               # simulated time of frame 0
+    newest_answer_ns: int = -1      # newest frame stamp a command has answered
+    missed: int = 0                 # frames stepped without their answer
+
+    def __post_init__(self):
+        if self.period_ns <= 0:
+            raise ValueError(f"lockstep period must be > 0 ns, got {self.period_ns}")
+        if self.delay_frames < 0:
+            raise ValueError(f"lockstep delay_frames must be >= 0, got {self.delay_frames}")
+
+    def stamp_ns(self, frame: int | None = None) -> int:
+        """Simulated time of a frame (default: the current one) [ns]."""
+        return self.start_ns + (self.frame if frame is None else frame) * self.period_ns
+
+    def awaited_ns(self) -> int | None:
+        """The frame stamp whose answer the next step needs; None: no answer is needed."""
+        k = self.frame - self.delay_frames
+        return None if k < 0 else self.stamp_ns(k)
+
+    def answer(self, stamp_ns: int) -> bool:
+        """A command answering the frame stamped stamp_ns came; True if it is the newest."""
+        if stamp_ns > self.newest_answer_ns:
+            self.newest_answer_ns = stamp_ns
+            return True
+        return False
+
+    def ready(self) -> bool:
+        """The next step's command is here."""
+        awaited = self.awaited_ns()
+        return awaited is None or self.newest_answer_ns >= awaited
+
+    def advance(self, missed: bool = False) -> int:
+        """Step to the next frame; returns its stamp [ns]. missed: its answer never came."""
+        self.missed += int(missed)
+        self.frame += 1
+        return self.stamp_ns()
+
+    def restart(self) -> int:
+        """A new run one period after the current frame (a reset of the robot); returns the
+        stamp of its frame 0 [ns]. Time never runs backwards, and answers to frames from
+        before the reset (still in flight) cannot stand for a frame of the new run."""
+        self.start_ns = self.stamp_ns() + self.period_ns
+        self.frame = 0
+        return self.start_ns
