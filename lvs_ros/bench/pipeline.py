@@ -144,11 +144,12 @@ def still_pose(robot: str = "hoap1") -> dict:
 
 
 class BenchGraph(Graph):
-    """The sim graph; with camera='synthetic' its stereo_camera process is bench.synthetic_camera
-    (same node name, parameter file and overrides)."""
+    """The sim graph on the wall clock (its `realtime` overrides: latency and loss are
+    wall-clock quantities); with camera='synthetic' its stereo_camera process is
+    bench.synthetic_camera (same node name, parameter file and overrides)."""
 
     def __init__(self, log_dir, overrides, camera: str = "render", only=None):
-        super().__init__("sim", log_dir, overrides)
+        super().__init__("sim", log_dir, overrides, realtime=True)
         if camera not in ("render", "synthetic"):
             raise ValueError(f"camera must be 'render' or 'synthetic', got {camera!r}")
         self.camera = camera

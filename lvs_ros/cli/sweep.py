@@ -13,7 +13,11 @@ cameras fixate their midpoint). Every pair runs under every error condition with
   joint_alt e       (+e, -e, +e, -e)
 
 with e in +-(--magnitudes-deg, default 2 5 10). Writes sweep.json (every run's summary, the
-aggregates, the set-up), report.md and PNG plots into --out."""
+aggregates, the set-up), report.md and PNG plots into --out.
+
+--graph runs LVS through the real node graph instead (lvs_ros/experiments/graph_session.py:
+the nodes started once, simulated time in lockstep, each run reset through the bridge): the
+same pairs, conditions, JSON and report, so the two can be compared pair by pair."""
 from __future__ import annotations
 
 import argparse
@@ -120,6 +124,33 @@ def _run_task(task: tuple) -> list[dict]:
             if not r.converged:
                 row["detail"] = r.detail
             out.append(row)
+    return out
+
+
+def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit: float) -> list[dict]:
+    """The rows of one (j3, pair) task, run through the node graph (LVS only)."""
+    from ..experiments.scenarios import RunSpec
+    j3_index, j3_deg, pair_index, start_joints, target = task
+    out = []
+    for cond in conds:
+        spec = RunSpec(math.radians(j3_deg), tuple(start_joints), tuple(target), f"pair {pair_index}",
+                       tuple(math.radians(v) for v in cond.camera_bias_deg),
+                       tuple(math.radians(v) for v in cond.joint_offsets_deg))
+        r = session.run(spec, model, seconds=time_limit, hold=0.0)
+        reason = "converged" if r.converged else (
+            "feature_lost" if r.final_state == "HALTED_FEATURE_LOST" else "timeout")
+        row = {"j3_deg": j3_deg, "pair": pair_index, "condition": cond.name, "method": "lvs",
+               "converged": r.converged, "reason": reason,
+               "final_error_px": _clean(round(r.final_error_px, 4)),
+               "final_error_mm": _clean(round(r.final_error_mm, 4)),
+               "time_to_converge_s": None if r.time_to_converge_s is None else round(r.time_to_converge_s, 4),
+               "duration_s": round(r.duration_s, 4),
+               "initial_error_px": _clean(round(r.initial_error_px, 3)),
+               "initial_error_mm": _clean(round(r.initial_error_mm, 3)),
+               "halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2)}
+        if not r.converged:
+            row["detail"] = f"final state {r.final_state}, image error {r.final_error_px:.2f} px"
+        out.append(row)
     return out
 
 
@@ -326,9 +357,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out/sweep", help="output directory")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even without a tty")
+    ap.add_argument("--graph", action="store_true",
+                    help="LVS through the real node graph (lockstep simulated time) instead of the "
+                         "in-process model")
+    ap.add_argument("--conditions", nargs="+", metavar="NAME",
+                    help="only these conditions (e.g. none cam_diff+10 joint_all-10)")
+    ap.add_argument("--log-dir", default=None, help="--graph: node logs (default OUT/logs)")
     args = ap.parse_args(argv)
     if args.pairs < 1 or args.jobs < 1:
         ap.error("--pairs and --jobs must be at least 1")
+    if args.graph:
+        args.methods, args.jobs = ["lvs"], 1
 
     t_start = time.monotonic()
     out = pathlib.Path(args.out)
@@ -337,6 +376,11 @@ def main(argv=None) -> int:
     table_path = pathlib.Path(args.table) if args.table else share_dir() / "config" / f"{args.robot}_lvs_table.yaml"
     load_table(table_path, model.robot.sha256)   # fail early on a mismatched table
     conds = conditions(QUICK_MAGNITUDES_DEG if args.quick else args.magnitudes_deg)
+    if args.conditions:
+        unknown = set(args.conditions) - {c.name for c in conds}
+        if unknown:
+            ap.error(f"unknown condition(s) {sorted(unknown)}; known: {[c.name for c in conds]}")
+        conds = [c for c in conds if c.name in args.conditions]
     gains = {"lvs": args.lvs_gain, "ibvs": args.ibvs_gain, "pbvs": args.pbvs_gain}
     sim = dataclasses.asdict(simulate.SimConfig(time_limit=args.time_limit))
     K = simulate.default_intrinsics()
@@ -369,7 +413,14 @@ def main(argv=None) -> int:
     except ImportError:  # pragma: no cover
         bar = None
     runs: list[dict] = []
-    if args.jobs == 1:
+    session = None
+    if args.graph:
+        from ..experiments.graph_session import GraphSession
+        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
+            "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path)}})
+        results = (_graph_rows(session, model, t, conds, args.time_limit) for t in tasks)
+        pool = None
+    elif args.jobs == 1:
         _init_worker(settings)
         results = map(_run_task, tasks)
         pool = None
@@ -385,6 +436,8 @@ def main(argv=None) -> int:
         if pool is not None:
             pool.close()
             pool.join()
+        if session is not None:
+            session.close()
         if bar:
             bar.close()
     order = {n: i for i, n in enumerate(c.name for c in conds)}
@@ -401,6 +454,7 @@ def main(argv=None) -> int:
         "min_distance_mm": args.min_distance_mm, "region": fit.PAPER_SPHERICAL_REGION, "seed": args.seed,
         "methods": list(args.methods), "gains": gains, "max_velocity": list(baselines.MAX_VELOCITY),
         "noise_px": args.noise_px, "round": args.round, "sim": sim,
+        "loop": "node graph, lockstep simulated time" if args.graph else "in-process model",
         "conditions": [dataclasses.asdict(c) for c in conds]},
         "pairs": pairs_doc, "summary": aggregate(runs), "runs": runs}
     if not args.no_plots:

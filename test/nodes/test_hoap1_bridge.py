@@ -1,4 +1,5 @@
-"""hoap1_bridge alone (pybullet backend): joint limits and the command timeout."""
+"""hoap1_bridge alone (pybullet backend): joint limits and the command timeout on the wall
+clock (clock: realtime), and the lockstep simulated clock driven by a stand-in pipeline."""
 import time
 
 import numpy as np
@@ -14,7 +15,7 @@ def test_stops_at_the_urdf_joint_limit_and_after_the_command_timeout(ros_node, l
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"start_positions": [1.0, 0.6, 1.4, 0.0]})
+    proc = launch_node("hoap1_bridge", params={"start_positions": [1.0, 0.6, 1.4, 0.0], "clock": "realtime"})
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     names = list(states[-1].name)
     for n in ("j0_hip_yaw", "j3_hip_rotation", "left_camera_pan", "camera_tilt", "neck_pan"):
@@ -44,7 +45,7 @@ def test_non_finite_commands_are_refused(ros_node, launch_node):
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge")
+    proc = launch_node("hoap1_bridge", params={"clock": "realtime"})
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     before = np.array(states[-1].position)
 
@@ -90,3 +91,50 @@ def test_ros2_control_backend_maps_names_limits_and_times_out(ros_node, launch_n
         return False
     spin_until(ros_node, robot_only, 0.6)
     assert list(commands[-1].data) == [0.0, 0.0, 0.0]
+
+
+def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, launch_node):
+    """The test answers every frame the bridge publishes with a stamped command, as the graph
+    does: simulated time (/clock and the stamps) advances exactly one period per frame, the
+    joint integrates the command of frame n-1 over frame n, and ~/reset starts a new run
+    with time still running forward. No wall-clock assumption: the bridge waits for us."""
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import Trigger
+    rate, v = 30.0, 0.3
+    T_ns = int(round(1e9 / rate))
+    states, clocks = [], []
+    cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
+    answering = {"on": True}
+
+    def on_state(msg):
+        states.append(msg)
+        if answering["on"]:
+            cmd = JointState(name=["j0_hip_yaw", "j1_hip_pitch", "j2_knee_pitch"], velocity=[v, 0.0, 0.0])
+            cmd.header.stamp = msg.header.stamp
+            cmd_pub.publish(cmd)
+    ros_node.create_subscription(JointState, "joint_states", on_state, 50)
+    ros_node.create_subscription(Clock, "/clock", clocks.append, 50)
+    reset = ros_node.create_client(Trigger, "hoap1_bridge/reset")
+    proc = launch_node("hoap1_bridge", params={"clock": "lockstep", "frame_rate_hz": rate,
+                                               "real_time_factor": 0.0, "lockstep_timeout": 30.0,
+                                               "start_positions": [0.0, 0.6, 1.4, 0.0]})
+    assert spin_until(ros_node, lambda: len(states) >= 40, 120.0), proc.log()
+    stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
+    first = stamps[0]
+    assert all(b - a == T_ns for a, b in zip(stamps, stamps[1:40])), stamps[:40]
+    assert clocks and clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec >= stamps[39]
+    j0 = [s.position[list(s.name).index("j0_hip_yaw")] for s in states]
+    # after the first answered frames the joint moves v * T per frame
+    steps = np.diff(j0[5:39])
+    assert np.allclose(steps, v * T_ns * 1e-9, rtol=0.05), steps
+    # a reset puts the leg back and time runs on
+    answering["on"] = False
+    future = reset.call_async(Trigger.Request())
+    assert spin_until(ros_node, future.done, 30.0) and future.result().success, proc.log()
+    n = len(states)
+    assert spin_until(ros_node, lambda: len(states) > n, 30.0)
+    after = states[n]
+    assert after.header.stamp.sec * 10**9 + after.header.stamp.nanosec > stamps[-1]
+    assert after.position[list(after.name).index("j0_hip_yaw")] == pytest.approx(0.0, abs=1e-6)
+    assert first >= 0
