@@ -1,0 +1,168 @@
+"""The parameter schemas of the five nodes: every parameter each node declares, with its type,
+default, unit, description and allowed values (lvs_ros.nodes.parameters).
+
+Defaults are written once: here, or in the core where the core already holds them (the servo's
+in core.control.ServoParams, the HSV thresholds in core.tracking, joint and frame names in
+core.kinematics), read from there. config/<node>.yaml holds the values a graph runs with;
+test/nodes/test_config_files.py checks each against its schema.
+"""
+from __future__ import annotations
+
+import math
+
+from ..core import tracking
+from ..core.control import ServoParams
+from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, NECK_JOINTS, OPTICAL_FRAMES, REDUNDANT_JOINT
+from .parameters import Check, ParamSpec, Range, Schema, specs_from_dataclass
+
+DEFAULT_ROBOT = "hoap1"   # URDF preset: urdf/<name>.urdf
+POSITIVE = Range.gt(0)
+NON_NEGATIVE = Range.ge(0)
+# OpenCV 8-bit HSV: h 0..179 (degrees / 2), s and v 0..255
+HSV = (Range.closed(0, 179), Range.closed(0, 255), Range.closed(0, 255))
+HSV_TEXT = "OpenCV HSV (h 0..179, s 0..255, v 0..255)"
+LEG_AND_J3 = len(LEG_JOINTS) + 1
+
+
+def _hsv_pair(low, high):
+    tracking.HsvRange.from_lists(low, high)   # raises ValueError: s and v need low <= high
+
+
+STEREO_CAMERA = Schema("stereo_camera", [
+    ParamSpec("backend", "string", "pybullet",
+              "pybullet: render the URDF robot posed by joint_states and the red target; "
+              "opencv: two cv2.VideoCapture devices or video files", choices=("pybullet", "opencv")),
+    ParamSpec("robot", "string", DEFAULT_ROBOT, "pybullet: URDF preset name or .urdf path",
+              not_empty=True),
+    ParamSpec("rate_hz", "double", 30.0, "frame rate", unit="Hz", range=POSITIVE),
+    ParamSpec("width", "int", 320, "image width", unit="px", range=Range.ge(1)),
+    ParamSpec("height", "int", 240, "image height", unit="px", range=Range.ge(1)),
+    ParamSpec("vertical_fov", "double", 1.0,
+              "vertical field of view of the pinhole in CameraInfo (and of the rendering); 1.0 "
+              "keeps Table 2's region in view when the cameras fixate its centre", unit="rad",
+              range=Range.open(0.0, math.pi)),
+    ParamSpec("target_xyz", "double_array", (0.0, 0.0, 0.0),
+              "pybullet: red target centre in base_link (settable at runtime; also set by the "
+              "target topic); all zero: the centre of Table 2's region of this robot", unit="m",
+              length=3, dynamic=True),
+    ParamSpec("target_shape", "string", "ring",
+              "pybullet: 'ring' (red beads facing the cameras, the tip marker fits in its hole) "
+              "or 'sphere'", choices=("ring", "sphere")),
+    ParamSpec("target_radius", "double", 0.0,
+              "pybullet: ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip "
+              "marker's radius", unit="m", range=NON_NEGATIVE),
+    ParamSpec("left_frame_id", "string", OPTICAL_FRAMES["left"],
+              "header.frame_id of the left image and CameraInfo", not_empty=True),
+    ParamSpec("right_frame_id", "string", OPTICAL_FRAMES["right"],
+              "header.frame_id of the right image and CameraInfo", not_empty=True),
+    ParamSpec("left_device", "string", "0",
+              "opencv: left camera, a device index ('0') or a video file path", not_empty=True,
+              int_as_string=True),
+    ParamSpec("right_device", "string", "1",
+              "opencv: right camera, a device index ('1') or a video file path", not_empty=True,
+              int_as_string=True),
+    ParamSpec("loop_video", "bool", True, "opencv: restart video files at their end (false: stop)"),
+])
+
+BLOB_TRACKER = Schema("blob_tracker", [
+    ParamSpec("tip_hsv_low", "int_array", tracking.TIP_HSV[0].low,
+              f"tip marker (yellow): lower {HSV_TEXT}", element_ranges=HSV, dynamic=True),
+    ParamSpec("tip_hsv_high", "int_array", tracking.TIP_HSV[0].high,
+              f"tip marker (yellow): upper {HSV_TEXT}", element_ranges=HSV, dynamic=True),
+    ParamSpec("target_hsv_low", "int_array", tracking.TARGET_HSV[0].low,
+              f"target (red): lower {HSV_TEXT}; a lower h above the upper h wraps through 0",
+              element_ranges=HSV, dynamic=True),
+    ParamSpec("target_hsv_high", "int_array", tracking.TARGET_HSV[0].high,
+              f"target (red): upper {HSV_TEXT}", element_ranges=HSV, dynamic=True),
+    ParamSpec("min_area", "double", tracking.MIN_AREA, "smallest blob taken as found",
+              unit="px^2", range=NON_NEGATIVE, dynamic=True),
+    ParamSpec("target_model", "string", "ring",
+              "ring: centre of the ellipse fitted to the red pixels (robust to the leg hiding part "
+              "of a ring target); blob: centroid of the largest red blob (a ball or a patch)",
+              choices=("ring", "blob")),
+    ParamSpec("max_unmatched", "int", 4, "frames per side kept waiting for their stereo partner",
+              range=Range.ge(1)),
+], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
+           Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
+
+BINOCULAR_SPACE = Schema("binocular_space", [
+    ParamSpec("exact_arctan", "bool", False,
+              "true: eq. 2 with arctan(X/f); false: the paper's small-angle X/f"),
+    ParamSpec("camera_angle_bias", "double_array", (0.0, 0.0, 0.0),
+              "calibration error injected on (alpha_L, alpha_R, alpha_D) as read", unit="rad",
+              length=len(CAMERA_JOINTS)),
+    ParamSpec("camera_joints", "string_array", CAMERA_JOINTS,
+              "joint_states names of the left pan, right pan and common tilt joints",
+              length=len(CAMERA_JOINTS), not_empty=True),
+])
+
+# The servo's parameters are ServoParams' fields: their defaults stay in the core (which runs
+# without ROS: lvs simulate, the bench, the core tests), the schema adds what ROS needs.
+SERVO = specs_from_dataclass(
+    ServoParams,
+    gain=dict(description="lambda: u = -lambda R (V - V_d); see docs/control.md for its choice",
+              unit="1/s", range=POSITIVE),
+    max_velocity=dict(description="saturation of the j0, j1, j2 velocity commands (the vector is "
+                                  "scaled as a whole)", unit="rad/s", range=POSITIVE),
+    converge_threshold=dict(description="CONVERGED when |V - V_d| stays under this for "
+                                        "converge_hold", unit="rad", range=POSITIVE),
+    converge_hold=dict(description="how long |V - V_d| stays under converge_threshold before "
+                                   "CONVERGED", unit="s", range=NON_NEGATIVE),
+    stale_timeout=dict(description="a binocular state or joint state older than this halts the "
+                                   "servo (zero command)", unit="s", range=POSITIVE),
+    j3_margin=dict(description="a measured j3 this far outside the table's range uses its end; "
+                               "further out halts (HALTED_LIMIT)", unit="rad", range=NON_NEGATIVE),
+)
+
+LVS_CONTROLLER = Schema("lvs_controller", [
+    ParamSpec("robot", "string", DEFAULT_ROBOT,
+              "URDF preset the table was fitted on (its sha256 must match the table's)",
+              not_empty=True),
+    ParamSpec("table", "string", "", "R(j3) table YAML; empty: <share>/config/<robot>_lvs_table.yaml"),
+    *SERVO,
+    ParamSpec("start_paused", "bool", False,
+              "start with zero commands (WAITING) until ~/pause is called with data: false"),
+    ParamSpec("watchdog_rate_hz", "double", 30.0,
+              "rate at which a halt is published when inputs stop coming", unit="Hz", range=POSITIVE),
+    ParamSpec("joints", "string_array", LEG_JOINTS,
+              "names of j0, j1, j2 in commands and joint_states", length=len(LEG_JOINTS),
+              not_empty=True),
+    ParamSpec("redundant_joint", "string", REDUNDANT_JOINT, "name of j3 in joint_states",
+              not_empty=True),
+])
+
+HOAP1_BRIDGE = Schema("hoap1_bridge", [
+    ParamSpec("backend", "string", "pybullet",
+              "pybullet: the URDF robot in physics; ros2_control: a real robot's forward command "
+              "controller", choices=("pybullet", "ros2_control")),
+    ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path", not_empty=True),
+    ParamSpec("command_timeout", "double", 0.1,
+              "zero velocity when no command came for this long", unit="s", range=POSITIVE),
+    ParamSpec("publish_rate_hz", "double", 100.0, "joint_states rate", unit="Hz", range=POSITIVE),
+    # the simulation advances whole physics steps, at most physics_rate_hz of them per timer
+    # call: below 1 Hz it would never step
+    ParamSpec("physics_rate_hz", "double", 240.0, "pybullet integration rate", unit="Hz",
+              range=Range.ge(1.0)),
+    ParamSpec("start_positions", "double_array", (0.0, 0.6, 1.4, 0.0),
+              "pybullet start angles of j0, j1, j2, j3", unit="rad", length=LEG_AND_J3),
+    ParamSpec("gravity", "double", 0.0,
+              "pybullet gravity along z; 0: the servos compensate it, as HOAP-1's position servos "
+              "do at this scale", unit="m/s^2"),
+    ParamSpec("fixate_point", "double_array", (0.0, 0.0, 0.0),
+              "base_link point the cameras fixate at start; all zero: the tip at start_positions",
+              unit="m", length=3),
+    ParamSpec("neck_positions", "double_array", (0.0, 0.0), "neck pan, tilt", unit="rad",
+              length=len(NECK_JOINTS)),
+    ParamSpec("joint_offsets", "double_array", (0.0, 0.0, 0.0, 0.0),
+              "calibration error added to the reported j0, j1, j2, j3", unit="rad",
+              length=LEG_AND_J3),
+    ParamSpec("controller", "string", "leg_velocity_controller",
+              "ros2_control: forward command controller name", not_empty=True),
+    ParamSpec("joint_name_map", "string_array", (*LEG_JOINTS, REDUNDANT_JOINT),
+              "ros2_control: the robot's names of j0, j1, j2, j3", length=LEG_AND_J3,
+              not_empty=True),
+    ParamSpec("robot_joint_states", "string", "robot/joint_states",
+              "ros2_control: the robot's joint_states topic", not_empty=True),
+])
+
+SCHEMAS = {s.node: s for s in (STEREO_CAMERA, BLOB_TRACKER, BINOCULAR_SPACE, LVS_CONTROLLER, HOAP1_BRIDGE)}

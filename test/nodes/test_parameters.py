@@ -1,0 +1,353 @@
+"""lvs_ros.nodes.parameters: schemas -> descriptors, start-up and run-time validation, unknown
+names, the YAML checker and the values object, on in-process rclpy nodes (no node process)."""
+import dataclasses
+import math
+import textwrap
+
+import pytest
+
+from lvs_ros.core.control import ServoParams
+from lvs_ros.nodes import parameters as P
+from lvs_ros.nodes.schemas import BLOB_TRACKER, HOAP1_BRIDGE, LVS_CONTROLLER, SCHEMAS, STEREO_CAMERA
+
+
+@pytest.fixture(scope="module")
+def context():
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)
+
+
+@pytest.fixture
+def make_node(context, tmp_path):
+    """make_node(schema, '-p', 'gain:=1.0', params={...}) -> (node, bound): a node named as
+    the schema's, with these overrides (params: written to a --params-file), schema declared."""
+    from rclpy.node import Node
+    import yaml
+    nodes = []
+
+    def make(schema, *args, params=None, on_change=None):
+        cli = ["--ros-args"]
+        if params is not None:   # before the -p arguments, as conftest's NodeProcess does
+            path = tmp_path / f"{schema.node}_{len(nodes)}.yaml"
+            path.write_text(yaml.safe_dump({schema.node: {"ros__parameters": params}}))
+            cli += ["--params-file", str(path)]
+        cli += list(args)
+        node = Node(schema.node, context=context, cli_args=cli, start_parameter_services=False)
+        nodes.append(node)
+        return node, P.declare(node, schema, on_change=on_change)
+
+    yield make
+    for node in nodes:
+        node.destroy_node()
+
+
+def startup_error(make_node, schema, *args, params=None) -> str:
+    with pytest.raises(P.ParameterError) as info:
+        make_node(schema, *args, params=params)
+    message = str(info.value)
+    assert "\n" not in message
+    return message
+
+
+def set_param(node, name, value):
+    from rclpy.parameter import Parameter
+    return node.set_parameters([Parameter(name, value=value)])[0]
+
+
+# ---------- specs and descriptors ----------
+def test_descriptors_carry_type_range_unit_and_read_only(context):
+    from rcl_interfaces.msg import ParameterType
+    gain = P.descriptor(LVS_CONTROLLER["gain"])
+    assert gain.type == ParameterType.PARAMETER_DOUBLE and gain.read_only
+    assert gain.description.endswith("[1/s]") and "> 0" in gain.additional_constraints
+    (r,) = gain.floating_point_range
+    assert (r.from_value, r.to_value, r.step) == (0.0, math.inf, 0.0)
+    width = P.descriptor(STEREO_CAMERA["width"])
+    assert width.type == ParameterType.PARAMETER_INTEGER and not width.floating_point_range
+    (r,) = width.integer_range
+    assert (r.from_value, r.to_value, r.step) == (1, 2 ** 63 - 1, 1)
+    fov = P.descriptor(STEREO_CAMERA["vertical_fov"]).floating_point_range[0]
+    assert (fov.from_value, fov.to_value) == (0.0, math.pi)
+    target = P.descriptor(STEREO_CAMERA["target_xyz"])
+    assert target.type == ParameterType.PARAMETER_DOUBLE_ARRAY and not target.read_only
+    assert "3 elements" in target.additional_constraints and target.description.endswith("[m]")
+    hsv = P.descriptor(BLOB_TRACKER["tip_hsv_low"])
+    assert hsv.type == ParameterType.PARAMETER_INTEGER_ARRAY
+    assert "[0, 179], [0, 255], [0, 255]" in hsv.additional_constraints
+    backend = P.descriptor(HOAP1_BRIDGE["backend"])
+    assert "'pybullet', 'ros2_control'" in backend.additional_constraints
+
+
+@pytest.mark.parametrize("schema", SCHEMAS.values(), ids=list(SCHEMAS))
+def test_every_schema_declares_on_a_node_with_its_defaults(make_node, schema):
+    node, bound = make_node(schema)
+    for spec in schema:
+        value = node.get_parameter(spec.name).value
+        assert (tuple(value) if spec.is_array else value) == spec.default
+        assert node.describe_parameter(spec.name).read_only == (not spec.dynamic)
+    assert P.as_dict(bound.values) == schema.defaults()
+
+
+def test_a_spec_whose_default_breaks_its_own_range_fails_at_definition():
+    with pytest.raises(P.ParameterError, match="gain = 0.0 is out of range"):
+        P.ParamSpec("gain", "double", 0.0, "lambda", unit="1/s", range=P.Range.gt(0))
+    with pytest.raises(ValueError, match="type"):
+        P.ParamSpec("gain", "float", 1.0, "lambda")
+    with pytest.raises(ValueError, match="twice"):
+        P.Schema("n", [P.ParamSpec("a", "int", 1, "a"), P.ParamSpec("a", "int", 2, "a")])
+
+
+def test_range_bounds_and_steps():
+    assert not P.Range.gt(0).contains(0) and P.Range.ge(0).contains(0)
+    assert P.Range.open(0, math.pi).contains(1.0) and not P.Range.open(0, math.pi).contains(math.pi)
+    assert P.Range.closed(0, 10, step=2).contains(4) and not P.Range.closed(0, 10, step=2).contains(3)
+    assert str(P.Range.open(0, math.pi)) == "(0, 3.14159)" and str(P.Range.ge(1)) == ">= 1"
+
+
+# ---------- start-up ----------
+@pytest.mark.parametrize("schema, name, value, allowed", [
+    (LVS_CONTROLLER, "gain", -4.0, "> 0 [1/s]"),
+    (LVS_CONTROLLER, "gain", 0.0, "> 0 [1/s]"),
+    (LVS_CONTROLLER, "stale_timeout", -1.0, "> 0 [s]"),
+    (LVS_CONTROLLER, "converge_threshold", -1.0, "> 0 [rad]"),
+    (LVS_CONTROLLER, "max_velocity", [1.0, 0.0, 1.0], "element 1 (0.0) is out of range: must be > 0 [rad/s]"),
+    (LVS_CONTROLLER, "max_velocity", [-1.0, -1.0, -1.0], "element 0 (-1.0) is out of range"),
+    (BLOB_TRACKER, "max_unmatched", -1, ">= 1"),
+    (BLOB_TRACKER, "max_unmatched", 0, ">= 1"),
+    (HOAP1_BRIDGE, "publish_rate_hz", -5.0, "> 0 [Hz]"),
+    (STEREO_CAMERA, "vertical_fov", math.pi, "in (0, 3.14159) [rad]"),
+    (STEREO_CAMERA, "width", 0, ">= 1 [px]"),
+])
+def test_out_of_range_is_refused_at_startup_naming_parameter_value_and_range(make_node, schema, name, value, allowed):
+    message = startup_error(make_node, schema, params={name: value})   # through --params-file
+    assert f"parameter {name} = {value!r}" in message and allowed in message
+
+
+def test_p_after_the_params_file_wins_and_is_validated(make_node):
+    message = startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=-4.0", params={"gain": 2.0})
+    assert "gain = -4.0 is out of range: must be > 0" in message
+    _, bound = make_node(LVS_CONTROLLER, "-p", "gain:=1.5", params={"gain": 2.0})
+    assert bound.values.gain == 1.5
+
+
+def test_wrong_types_lengths_choices_and_non_finite_are_refused_at_startup(make_node):
+    assert "is not one of 'pybullet', 'opencv' (nearest: 'pybullet')" in \
+        startup_error(make_node, STEREO_CAMERA, "-p", "backend:=pybulet")
+    assert "has 2 elements, needs 3" in startup_error(make_node, STEREO_CAMERA, params={"target_xyz": [1.0, 2.0]})
+    assert "width = 320.5 is not an integer" in startup_error(make_node, STEREO_CAMERA, "-p", "width:=320.5")
+    assert "gain = nan is not finite" in startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=.nan")
+    assert "is not one of 'ring', 'blob'" in startup_error(make_node, BLOB_TRACKER, params={"target_model": "disc"})
+    # a rule over two parameters: s and v need low <= high
+    message = startup_error(make_node, BLOB_TRACKER, params={"tip_hsv_low": [20, 200, 100],
+                                                             "tip_hsv_high": [35, 100, 255]})
+    assert "tip_hsv_low = [20, 200, 100], tip_hsv_high = [35, 100, 255]" in message and "low <= high" in message
+    # every problem in the one line
+    message = startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=-4.0", "-p", "stale_timeout:=-1.0")
+    assert "gain = -4.0" in message and "stale_timeout = -1.0" in message
+
+
+def test_integers_for_doubles_and_for_device_strings_are_taken(make_node):
+    _, bound = make_node(LVS_CONTROLLER, "-p", "gain:=3", "-p", "max_velocity:=[2,2,2]")
+    assert bound.values.gain == 3.0 and isinstance(bound.values.gain, float)
+    assert bound.values.max_velocity == (2.0, 2.0, 2.0)
+    node, bound = make_node(STEREO_CAMERA, "-p", "left_device:=0", params={"right_device": 2})
+    assert (bound.values.left_device, bound.values.right_device) == ("0", "2")
+    assert node.get_parameter("right_device").value == "2"
+    # a bool is not an integer, an integer is not a string elsewhere
+    assert "is not a number" in startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=true")
+    assert "robot = 3 is not a string" in startup_error(make_node, LVS_CONTROLLER, "-p", "robot:=3")
+
+
+# ---------- unknown names ----------
+def test_unknown_name_is_a_startup_error_naming_the_nearest(make_node):
+    message = startup_error(make_node, LVS_CONTROLLER, params={"gian": 3.0})
+    assert "unknown parameter 'gian'" in message and "nearest declared name: 'gain'" in message
+    message = startup_error(make_node, BLOB_TRACKER, "-p", "max_unmached:=3")
+    assert "'max_unmached'" in message and "'max_unmatched'" in message
+    message = startup_error(make_node, HOAP1_BRIDGE, "-p", "pybullet.gravity:=1.0")
+    assert "unknown parameter 'pybullet.gravity'" in message and "'gravity'" in message
+
+
+def test_rclpy_own_parameters_are_not_unknown(make_node):
+    node, _ = make_node(LVS_CONTROLLER, "-p", "use_sim_time:=true")
+    assert node.get_parameter("use_sim_time").value is True
+
+
+def test_nearest_counts_a_transposition_as_one_edit():
+    assert P.nearest("gian", LVS_CONTROLLER.names) == "gain"
+    assert P.nearest("stale_timout", LVS_CONTROLLER.names) == "stale_timeout"
+    assert P.nearest("x", []) is None
+
+
+# ---------- run time ----------
+def test_out_of_range_set_parameters_is_refused_by_rclpy_itself(make_node):
+    node, bound = make_node(BLOB_TRACKER)
+    result = set_param(node, "min_area", -1.0)
+XX
+    assert node.get_parameter("min_area").value == BLOB_TRACKER["min_area"].default
+    assert bound.values.min_area == BLOB_TRACKER["min_area"].default
+
+
+def test_run_time_changes_are_validated_and_applied(make_node):
+    seen = []
+    node, bound = make_node(BLOB_TRACKER, on_change=lambda values, changed: seen.append((values, changed)))
+    for name, value, why in [
+            ("tip_hsv_low", [200, 150, 100], "element 0 (200) is out of range: must be in [0, 179]"),
+            ("tip_hsv_low", [20, 150], "has 2 elements, needs 3"),
+            ("tip_hsv_high", [35, 100, 255], "low <= high"),            # s low 150 > s high 100
+            ("max_unmatched", 3, "read-only")]:                          # not dynamic
+        result = set_param(node, name, value)
+        assert not result.successful and why in result.reason, result.reason
+    assert seen == [] and bound.values == BLOB_TRACKER.validate({})
+    assert set_param(node, "min_area", 50).successful                    # an integer: 50.0
+    values, changed = seen[-1]
+    assert changed == {"min_area"} and values.min_area == 50.0 and bound.values is values
+    assert node.get_parameter("min_area").value == 50.0
+    assert set_param(node, "tip_hsv_low", [22, 160, 110]).successful
+    assert bound.values.tip_hsv_low == (22, 160, 110) and bound.values.min_area == 50.0
+
+
+def test_run_time_refuses_non_finite_and_wrong_length_arrays(make_node):
+    node, bound = make_node(STEREO_CAMERA)
+    assert not set_param(node, "target_xyz", [math.nan, 0.0, 0.0]).successful
+    assert not set_param(node, "target_xyz", [math.inf, 0.0, 0.0]).successful
+    assert not set_param(node, "target_xyz", [0.1, 0.2]).successful
+    assert not set_param(node, "width", 64).successful
+    assert set_param(node, "target_xyz", [0.1, 0.2, 0.3]).successful
+    assert bound.values.target_xyz == (0.1, 0.2, 0.3)
+
+
+def test_non_dynamic_is_refused_at_run_time_even_without_read_only(make_node):
+    """The on-set callback refuses it too, should a descriptor be changed to writable."""
+    from rclpy.parameter import Parameter
+    _, bound = make_node(LVS_CONTROLLER)
+    with pytest.raises(P.ParameterError, match="gain is read at start only"):
+        bound.candidate([Parameter("gain", value=2.0)])
+
+
+# ---------- values object and core dataclasses ----------
+def test_values_are_frozen_and_typed():
+    values = LVS_CONTROLLER.validate({"gain": 2.0})
+    assert values.gain == 2.0 and values.max_velocity == (1.0, 1.0, 1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        values.gain = 3.0
+    hints = {f.name: f.type for f in dataclasses.fields(values)}
+    assert (hints["gain"], hints["max_velocity"], hints["robot"], hints["start_paused"]) == (float, tuple, str, bool)
+
+
+def test_dotted_names_are_nested_namespaces():
+    schema = P.Schema("n", [P.ParamSpec("pybullet.gravity", "double", 0.0, "g", unit="m/s^2"),
+                            P.ParamSpec("pybullet.rate_hz", "double", 240.0, "r", range=P.Range.gt(0)),
+                            P.ParamSpec("backend", "string", "pybullet", "b")])
+    values = schema.validate({"pybullet.gravity": -9.81})
+    assert values.pybullet.gravity == -9.81 and values.pybullet.rate_hz == 240.0
+    assert P.as_dict(values) == {"pybullet.gravity": -9.81, "pybullet.rate_hz": 240.0, "backend": "pybullet"}
+
+
+def test_servo_params_defaults_come_from_the_core_dataclass_once():
+    core = ServoParams()
+    for f in dataclasses.fields(ServoParams):
+        assert LVS_CONTROLLER[f.name].default == getattr(core, f.name)
+    assert LVS_CONTROLLER["max_velocity"].length == len(core.max_velocity)
+    assert P.to_dataclass(LVS_CONTROLLER.validate({}), ServoParams) == core
+    assert P.to_dataclass(LVS_CONTROLLER.validate({"gain": 2.5}), ServoParams) == dataclasses.replace(core, gain=2.5)
+
+
+def test_specs_from_dataclass_needs_every_field_and_reads_metadata():
+    @dataclasses.dataclass
+    class Toy:
+        rate: float = dataclasses.field(default=10.0, metadata={"unit": "Hz"})
+        names: tuple = ("a", "b")
+    specs = P.specs_from_dataclass(Toy, rate=dict(description="r", range=P.Range.gt(0)),
+                                   names=dict(description="n"))
+    assert [(s.name, s.type, s.unit, s.length) for s in specs] == [
+        ("rate", "double", "Hz", None), ("names", "string_array", "", 2)]
+    with pytest.raises(ValueError, match="Toy.names has no parameter spec"):
+        P.specs_from_dataclass(Toy, rate=dict(description="r"))
+    with pytest.raises(ValueError, match="no fields"):
+        P.specs_from_dataclass(Toy, rate=dict(description="r"), names=dict(description="n"), gian={})
+
+
+# ---------- YAML checker ----------
+def yaml_problems(tmp_path, schema, body: str) -> list[str]:
+    path = tmp_path / "x.yaml"
+    path.write_text(textwrap.dedent(body))
+    return P.check_yaml(path, schema)
+
+
+def test_yaml_checker_passes_a_documented_valid_file(tmp_path):
+    assert yaml_problems(tmp_path, LVS_CONTROLLER, """\
+        lvs_controller:
+          ros__parameters:
+            # lambda [1/s]
+            gain: 4.0
+            # CONVERGED once |V - V_d| stays below this for converge_hold [s]
+            converge_threshold: 0.003
+            converge_hold: 0.3
+            # velocity limits [rad/s]
+            max_velocity: [1.0,
+                           1.0, 1.0]
+        """) == []
+
+
+def test_yaml_checker_finds_unknown_key_bad_value_and_missing_comment(tmp_path):
+    problems = yaml_problems(tmp_path, LVS_CONTROLLER, """\
+        lvs_controller:
+          ros__parameters:
+            # lambda [1/s]
+            gian: 4.0
+            # limit [s]
+            stale_timeout: -1.0
+
+            j3_margin: 0.035
+            # limits
+            max_velocity: [1, 1.0, 1.0]
+        """)
+    assert problems == [
+        "x.yaml:4: unknown parameter 'gian': lvs_controller declares no such name (nearest declared name: 'gain')",
+        "x.yaml:6: parameter stale_timeout = -1.0 is out of range: must be > 0 [s]",
+        "x.yaml:8: j3_margin has no comment above it",
+        "x.yaml:10: max_velocity = [1, 1.0, 1.0] mixes integers and floats (rcl refuses the file: write 1.0, not 1)",
+    ]
+
+
+def test_yaml_checker_comment_rules_for_runs_of_keys(tmp_path):
+    problems = yaml_problems(tmp_path, BLOB_TRACKER, """\
+        blob_tracker:
+          ros__parameters:
+            # tip marker thresholds: a pair (low / high) under one comment
+            tip_hsv_low: [20, 150, 100]
+            tip_hsv_high: [35, 255, 255]
+            # smallest blob [px^2]
+            min_area: 6.0
+            max_unmatched: 4
+        """)
+    assert problems == ["x.yaml:8: max_unmatched has no comment above it"]
+    problems = yaml_problems(tmp_path, BLOB_TRACKER, """\
+        blob_tracker:
+          ros__parameters:
+            # smallest blob [px^2]; max_unmatched: frames kept per side
+            min_area: 6.0
+            max_unmatched: 4
+        """)
+    assert problems == []
+
+
+def test_yaml_checker_finds_rules_and_structure(tmp_path):
+    problems = yaml_problems(tmp_path, BLOB_TRACKER, """\
+        blob_tracker:
+          ros__parameters:
+            # tip low
+            tip_hsv_low: [20, 200, 100]
+            # tip high
+            tip_hsv_high: [35, 100, 255]
+        """)
+    assert len(problems) == 1 and "low <= high" in problems[0]
+    assert "no blob_tracker: ros__parameters: section" in yaml_problems(tmp_path, BLOB_TRACKER, """\
+        blob_trackr:
+          ros__parameters: {}
+        """)[-1]
