@@ -187,7 +187,8 @@ def test_nearest_counts_a_transposition_as_one_edit():
 def test_out_of_range_set_parameters_is_refused_by_rclpy_itself(make_node):
     node, bound = make_node(BLOB_TRACKER)
     result = set_param(node, "min_area", -1.0)
-XX
+    # rclpy's own FloatingPointRange check (its wording), before any callback of ours
+    assert not result.successful and result.reason.startswith("Parameter min_area out of range")
     assert node.get_parameter("min_area").value == BLOB_TRACKER["min_area"].default
     assert bound.values.min_area == BLOB_TRACKER["min_area"].default
 
