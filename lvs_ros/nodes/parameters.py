@@ -14,7 +14,8 @@ range or choices, array length, dynamic). From it:
 - `check_yaml(path, schema)` checks a config file (`<node>: ros__parameters: {...}`): declared
   names only, valid values, every key documented by a comment above it.
 - `specs_from_dataclass(ServoParams, gain=dict(...), ...)`: the specs of a core dataclass's
-  fields, their defaults read from the dataclass (the core keeps its defaults, without rclpy).
+  fields, their defaults read from the dataclass (the core keeps its defaults, without rclpy);
+  `schema.build(ServoParams, values)` makes the dataclass from the values.
 
 The pure part (ParamSpec, Range, Schema.validate, check_yaml) needs no rclpy context.
 """
@@ -134,7 +135,8 @@ class ParamSpec:
     cannot declare an empty typed array: it takes [] for a byte array). dynamic: may change
     while the node runs (applied by the node's on_change hook); otherwise read_only.
     int_as_string: a string parameter that also takes an integer (`-p left_device:=0`) as
-    its decimal text. Doubles are always finite."""
+    its decimal text. Doubles are always finite. field: the core dataclass field this
+    parameter fills (set by specs_from_dataclass; it may differ from the name)."""
     name: str
     type: str
     default: Any
@@ -147,6 +149,7 @@ class ParamSpec:
     not_empty: bool = False
     dynamic: bool = False
     int_as_string: bool = False
+    field: str = ""             # the core dataclass field it fills (specs_from_dataclass)
 
     def __post_init__(self):
         if self.type not in TYPES:
@@ -385,6 +388,15 @@ class Schema:
                     out.append(exc)
         return out
 
+    def build(self, cls, values, **changes):
+        """An instance of a core dataclass from the values of the parameters that fill its
+        fields (spec.field, else the same name); arrays stay tuples; `changes` override."""
+        d = as_dict(values)
+        by_field = {(s.field or s.name): s.name for s in self}
+        kwargs = {f.name: d[by_field[f.name]] for f in dataclasses.fields(cls) if f.name in by_field}
+        kwargs.update(changes)
+        return cls(**kwargs)
+
     def values(self, merged: Mapping[str, Any]):
         """The frozen values object of already validated values: values.gain,
         values.pybullet.gravity for a dotted name."""
@@ -439,8 +451,9 @@ def as_dict(values, prefix: str = "") -> dict[str, Any]:
 def specs_from_dataclass(cls, **fields: dict) -> list[ParamSpec]:
     """ParamSpecs of a core dataclass's fields, in field order, each default taken from the
     dataclass (so the value is written once, in the core, which has no rclpy). `fields` gives
-    per field the rest of the spec (description, unit, range, ...); a field's metadata may
-    carry `unit` and `description` too. Every field needs an entry: a new field of the core
+    per field the rest of the spec (description, unit, range, ...; `name` when the parameter
+    is named otherwise than the field); a field's metadata may carry `unit` and
+    `description` too; Schema.build(cls, values) makes the dataclass back. Every field needs an entry: a new field of the core
     dataclass then fails loudly here instead of silently not being a parameter."""
     out = []
     names = [f.name for f in dataclasses.fields(cls)]
@@ -462,7 +475,7 @@ def specs_from_dataclass(cls, **fields: dict) -> list[ParamSpec]:
             kw["type"] = _type_of(default, f"{cls.__name__}.{f.name}")
         if kw["type"].endswith("_array") and "length" not in kw and "element_ranges" not in kw:
             kw["length"] = len(default)
-        out.append(ParamSpec(name=kw.pop("name", f.name), default=default, **kw))
+        out.append(ParamSpec(name=kw.pop("name", f.name), default=default, field=f.name, **kw))
     return out
 
 
@@ -473,14 +486,6 @@ def _type_of(default, where: str) -> str:
     if isinstance(default, (list, tuple)) and default:
         return _type_of(default[0], where) + "_array"
     raise ValueError(f"{where}: cannot infer a parameter type from {default!r}")
-
-
-def to_dataclass(values, cls, **changes):
-    """An instance of a core dataclass from the values of its fields (arrays stay tuples)."""
-    d = as_dict(values)
-    kwargs = {f.name: d[f.name] for f in dataclasses.fields(cls) if f.name in d}
-    kwargs.update(changes)
-    return cls(**kwargs)
 
 
 # ---------- rclpy ----------
@@ -595,19 +600,22 @@ def declare(node, schema: Schema, on_change: Callable[[Any, set[str]], None] | N
     super().__init__) and return the BoundParameters; `.values` holds the start-up values.
     Raises ParameterError (a ValueError: common.run prints it as one line and exits 1) for an
     unknown name, a bad value or a broken rule. on_change(values, changed_names) runs after a
-    run-time change of dynamic parameters was validated and set."""
+    run-time change of dynamic parameters was validated and set. Call it before adding other
+    on-set callbacks (rclpy runs those on each declaration too), and add no other pre-set
+    callback (rclpy concatenates the lists the pre-set callbacks return)."""
     return BoundParameters(node, schema, on_change)
 
 
 # ---------- config files ----------
-def check_yaml(path, schema: Schema, text: str | None = None) -> list[str]:
+def check_yaml(path, schema: Schema, text: str | None = None, comments: bool = True) -> list[str]:
     """Problems of a parameter file `<node>: ros__parameters: {...}` for this schema, each
     "<file>:<line>: <what>": a name the node does not declare (with the nearest), a value
     the node would refuse at start-up (including mixed int/float lists, which rcl refuses),
     a key without a comment documenting it. A key is documented by the comment lines right
     above it, or, in a run of keys with no blank line under one comment, by that comment
     when it names the key (a name with `_`) or when the key differs from the run's first key
-    in one `_` word (tip_hsv_low / tip_hsv_high, left_device / right_device)."""
+    in one `_` word of a pair (low/high, lower/upper, left/right, min/max: tip_hsv_low /
+    tip_hsv_high, left_device / right_device). comments=False: names and values only."""
     import yaml
     path = pathlib.Path(path)
     text = path.read_text() if text is None else text
@@ -642,7 +650,7 @@ def check_yaml(path, schema: Schema, text: str | None = None) -> list[str]:
             if isinstance(v, yaml.MappingNode):
                 walk(v, name + ".")
                 continue
-            if not _documented(lines, mapping.value, i):
+            if comments and not _documented(lines, mapping.value, i):
                 problems.append(f"{where}:{line}: {name} has no comment above it")
             value = yaml.safe_load(yaml.serialize(v))
             if isinstance(value, list) and {type(x) for x in value} == {int, float}:
@@ -664,6 +672,10 @@ def check_yaml(path, schema: Schema, text: str | None = None) -> list[str]:
     merged = {**schema.defaults(), **found}
     problems += [f"{where}: {p}" for p in schema.broken_rules(merged, set(found))]
     return problems
+
+
+# words that make two parameters one documented pair (tip_hsv_low / tip_hsv_high)
+PAIR_WORDS = [{"low", "high"}, {"lower", "upper"}, {"left", "right"}, {"min", "max"}]
 
 
 def _is_comment(line: str) -> bool:
@@ -696,6 +708,7 @@ def _documented(lines: Sequence[str], pairs, i: int) -> bool:
             words = " ".join(comment).replace("`", " ")
             named = "_" in key and re.search(rf"(?<![\w.]){re.escape(key)}(?![\w])", words)
             a, b = key.split("_"), first.split("_")
-            pair = len(a) == len(b) > 1 and sum(x != y for x, y in zip(a, b)) == 1
+            differ = [{x, y} for x, y in zip(a, b) if x != y]
+            pair = len(a) == len(b) > 1 and len(differ) == 1 and differ[0] in PAIR_WORDS
             return bool(named or pair)
     return False

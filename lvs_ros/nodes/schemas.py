@@ -34,7 +34,11 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "opencv: two cv2.VideoCapture devices or video files", choices=("pybullet", "opencv")),
     ParamSpec("robot", "string", DEFAULT_ROBOT, "pybullet: URDF preset name or .urdf path",
               not_empty=True),
-    ParamSpec("rate_hz", "double", 30.0, "frame rate", unit="Hz", range=POSITIVE),
+    ParamSpec("rate_hz", "double", 30.0, "frame rate (trigger: timer)", unit="Hz", range=POSITIVE),
+    ParamSpec("trigger", "string", "timer",
+              "pybullet: timer (render at rate_hz on the node's clock) | joint_states (render each "
+              "joint_states message with a newer stamp, stamped with it: the lockstep simulation, "
+              "where the bridge publishes one per camera period)", choices=("timer", "joint_states")),
     ParamSpec("width", "int", 320, "image width", unit="px", range=Range.ge(1)),
     ParamSpec("height", "int", 240, "image height", unit="px", range=Range.ge(1)),
     ParamSpec("vertical_fov", "double", 1.0,
@@ -89,8 +93,9 @@ BINOCULAR_SPACE = Schema("binocular_space", [
     ParamSpec("exact_arctan", "bool", False,
               "true: eq. 2 with arctan(X/f); false: the paper's small-angle X/f"),
     ParamSpec("camera_angle_bias", "double_array", (0.0, 0.0, 0.0),
-              "calibration error injected on (alpha_L, alpha_R, alpha_D) as read", unit="rad",
-              length=len(CAMERA_JOINTS)),
+              "calibration error injected on (alpha_L, alpha_R, alpha_D) as read (settable at "
+              "runtime: a new run of an experiment)", unit="rad", length=len(CAMERA_JOINTS),
+              dynamic=True),
     ParamSpec("camera_joints", "string_array", CAMERA_JOINTS,
               "joint_states names of the left pan, right pan and common tilt joints",
               length=len(CAMERA_JOINTS), not_empty=True),
@@ -106,13 +111,32 @@ SERVO = specs_from_dataclass(
                                   "scaled as a whole)", unit="rad/s", range=POSITIVE),
     converge_threshold=dict(description="CONVERGED when |V - V_d| stays under this for "
                                         "converge_hold", unit="rad", range=POSITIVE),
-    converge_hold=dict(description="how long |V - V_d| stays under converge_threshold before "
-                                   "CONVERGED", unit="s", range=NON_NEGATIVE),
-    stale_timeout=dict(description="a binocular state or joint state older than this halts the "
-                                   "servo (zero command)", unit="s", range=POSITIVE),
+    converge_hold=dict(description="how long, in input (image stamp) time, |V - V_d| stays under "
+                                   "converge_threshold before CONVERGED; a late frame holds the "
+                                   "leg without restarting it", unit="s", range=NON_NEGATIVE),
+    # the newest frame is up to one period old by construction: below 1 every frame is stale
+    stale_frames=dict(description="a binocular state or joint state older than this many camera "
+                                  "periods (the period as the image stamps show it) halts the servo",
+                      unit="camera periods", range=Range.ge(1.0)),
     j3_margin=dict(description="a measured j3 this far outside the table's range uses its end; "
                                "further out halts (HALTED_LIMIT)", unit="rad", range=NON_NEGATIVE),
+    adaptive=dict(name="adaptive_gain",
+                  description="true: lambda(|V - V_d|) of ViSP's vpAdaptiveGain instead of gain"),
+    gain_at_zero=dict(description="adaptive: l0, lambda at zero error", unit="1/s", range=POSITIVE),
+    gain_at_infinity=dict(description="adaptive: linf, lambda for a large error", unit="1/s",
+                          range=POSITIVE),
+    slope_at_zero=dict(description="adaptive: |dlambda/dx| at x = |V - V_d| = 0", unit="1/(s rad)",
+                       range=NON_NEGATIVE),
 )
+
+
+def _adaptive_gain_decreases(gain_at_zero, gain_at_infinity):
+    # core.control.adaptive_gain with l0 < linf grows without bound and turns negative for
+    # large errors (span * exp(+...) with span < 0)
+    if gain_at_zero < gain_at_infinity:
+        raise ValueError("need gain_at_zero >= gain_at_infinity (the adaptive gain grows as the "
+                         "error shrinks; the other way round it turns negative for large errors)")
+
 
 LVS_CONTROLLER = Schema("lvs_controller", [
     ParamSpec("robot", "string", DEFAULT_ROBOT,
@@ -129,7 +153,7 @@ LVS_CONTROLLER = Schema("lvs_controller", [
               not_empty=True),
     ParamSpec("redundant_joint", "string", REDUNDANT_JOINT, "name of j3 in joint_states",
               not_empty=True),
-])
+], checks=[Check(("gain_at_zero", "gain_at_infinity"), _adaptive_gain_decreases)])
 
 HOAP1_BRIDGE = Schema("hoap1_bridge", [
     ParamSpec("backend", "string", "pybullet",
@@ -138,24 +162,41 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
     ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path", not_empty=True),
     ParamSpec("command_timeout", "double", 0.1,
               "zero velocity when no command came for this long", unit="s", range=POSITIVE),
-    ParamSpec("publish_rate_hz", "double", 100.0, "joint_states rate", unit="Hz", range=POSITIVE),
+    ParamSpec("clock", "string", "lockstep",
+              "pybullet: lockstep (simulated time on /clock; the physics advances one camera period "
+              "once the command answering an earlier frame came) | realtime (wall clock)",
+              choices=("lockstep", "realtime")),
+    ParamSpec("frame_rate_hz", "double", 30.0, "pybullet lockstep: camera frames per simulated second",
+              unit="Hz", range=POSITIVE),
+    ParamSpec("lockstep_delay_frames", "int", 1,
+              "pybullet lockstep: the step after frame n uses the command answering frame n - d",
+              unit="frames", range=Range.ge(0)),
+    ParamSpec("lockstep_timeout", "double", 1.0,
+              "pybullet lockstep: wall time a frame waits for its command before it is stepped as a "
+              "missed frame (holding the last command)", unit="s", range=POSITIVE),
+    ParamSpec("real_time_factor", "double", 1.0,
+              "pybullet lockstep: at most this many simulated seconds per wall second; 0: as fast "
+              "as the graph answers", range=NON_NEGATIVE),
+    ParamSpec("publish_rate_hz", "double", 100.0, "joint_states rate (realtime and ros2_control)",
+              unit="Hz", range=POSITIVE),
     # the simulation advances whole physics steps, at most physics_rate_hz of them per timer
     # call: below 1 Hz it would never step
     ParamSpec("physics_rate_hz", "double", 240.0, "pybullet integration rate", unit="Hz",
               range=Range.ge(1.0)),
     ParamSpec("start_positions", "double_array", (0.0, 0.6, 1.4, 0.0),
-              "pybullet start angles of j0, j1, j2, j3", unit="rad", length=LEG_AND_J3),
+              "pybullet start angles of j0, j1, j2, j3 (read again by ~/reset)", unit="rad",
+              length=LEG_AND_J3, dynamic=True),
     ParamSpec("gravity", "double", 0.0,
               "pybullet gravity along z; 0: the servos compensate it, as HOAP-1's position servos "
               "do at this scale", unit="m/s^2"),
     ParamSpec("fixate_point", "double_array", (0.0, 0.0, 0.0),
-              "base_link point the cameras fixate at start; all zero: the tip at start_positions",
-              unit="m", length=3),
-    ParamSpec("neck_positions", "double_array", (0.0, 0.0), "neck pan, tilt", unit="rad",
-              length=len(NECK_JOINTS)),
+              "base_link point the cameras fixate at start (read again by ~/reset); all zero: the "
+              "tip at start_positions", unit="m", length=3, dynamic=True),
+    ParamSpec("neck_positions", "double_array", (0.0, 0.0), "neck pan, tilt (read again by ~/reset)",
+              unit="rad", length=len(NECK_JOINTS), dynamic=True),
     ParamSpec("joint_offsets", "double_array", (0.0, 0.0, 0.0, 0.0),
-              "calibration error added to the reported j0, j1, j2, j3", unit="rad",
-              length=LEG_AND_J3),
+              "calibration error added to the reported j0, j1, j2, j3 (read again by ~/reset)",
+              unit="rad", length=LEG_AND_J3, dynamic=True),
     ParamSpec("controller", "string", "leg_velocity_controller",
               "ros2_control: forward command controller name", not_empty=True),
     ParamSpec("joint_name_map", "string_array", (*LEG_JOINTS, REDUNDANT_JOINT),

@@ -112,7 +112,8 @@ def test_range_bounds_and_steps():
 @pytest.mark.parametrize("schema, name, value, allowed", [
     (LVS_CONTROLLER, "gain", -4.0, "> 0 [1/s]"),
     (LVS_CONTROLLER, "gain", 0.0, "> 0 [1/s]"),
-    (LVS_CONTROLLER, "stale_timeout", -1.0, "> 0 [s]"),
+    (LVS_CONTROLLER, "stale_frames", -1.0, ">= 1 [camera periods]"),
+    (LVS_CONTROLLER, "stale_frames", 0.5, ">= 1 [camera periods]"),
     (LVS_CONTROLLER, "converge_threshold", -1.0, "> 0 [rad]"),
     (LVS_CONTROLLER, "max_velocity", [1.0, 0.0, 1.0], "element 1 (0.0) is out of range: must be > 0 [rad/s]"),
     (LVS_CONTROLLER, "max_velocity", [-1.0, -1.0, -1.0], "element 0 (-1.0) is out of range"),
@@ -146,8 +147,11 @@ def test_wrong_types_lengths_choices_and_non_finite_are_refused_at_startup(make_
                                                              "tip_hsv_high": [35, 100, 255]})
     assert "tip_hsv_low = [20, 200, 100], tip_hsv_high = [35, 100, 255]" in message and "low <= high" in message
     # every problem in the one line
-    message = startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=-4.0", "-p", "stale_timeout:=-1.0")
-    assert "gain = -4.0" in message and "stale_timeout = -1.0" in message
+    message = startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=-4.0", "-p", "stale_frames:=-1.0")
+    assert "gain = -4.0" in message and "stale_frames = -1.0" in message
+    # the adaptive gain must not grow with the error (it would turn negative)
+    message = startup_error(make_node, LVS_CONTROLLER, params={"gain_at_zero": 1.0, "gain_at_infinity": 2.0})
+    assert "gain_at_zero = 1.0, gain_at_infinity = 2.0" in message and "gain_at_zero >= gain_at_infinity" in message
 
 
 def test_integers_for_doubles_and_for_device_strings_are_taken(make_node):
@@ -179,7 +183,8 @@ def test_rclpy_own_parameters_are_not_unknown(make_node):
 
 def test_nearest_counts_a_transposition_as_one_edit():
     assert P.nearest("gian", LVS_CONTROLLER.names) == "gain"
-    assert P.nearest("stale_timout", LVS_CONTROLLER.names) == "stale_timeout"
+    assert P.nearest("stale_frams", LVS_CONTROLLER.names) == "stale_frames"
+    assert P.nearest("stale_timeout", LVS_CONTROLLER.names) == "stale_frames"   # the old name
     assert P.nearest("x", []) is None
 
 
@@ -251,11 +256,15 @@ def test_dotted_names_are_nested_namespaces():
 
 def test_servo_params_defaults_come_from_the_core_dataclass_once():
     core = ServoParams()
+    specs = {s.field: s for s in LVS_CONTROLLER if s.field}
+    assert sorted(specs) == sorted(f.name for f in dataclasses.fields(ServoParams))
     for f in dataclasses.fields(ServoParams):
-        assert LVS_CONTROLLER[f.name].default == getattr(core, f.name)
+        assert specs[f.name].default == getattr(core, f.name)
+    assert specs["adaptive"].name == "adaptive_gain"          # a parameter named otherwise
     assert LVS_CONTROLLER["max_velocity"].length == len(core.max_velocity)
-    assert P.to_dataclass(LVS_CONTROLLER.validate({}), ServoParams) == core
-    assert P.to_dataclass(LVS_CONTROLLER.validate({"gain": 2.5}), ServoParams) == dataclasses.replace(core, gain=2.5)
+    assert LVS_CONTROLLER.build(ServoParams, LVS_CONTROLLER.validate({})) == core
+    values = LVS_CONTROLLER.validate({"gain": 2.5, "adaptive_gain": True})
+    assert LVS_CONTROLLER.build(ServoParams, values) == dataclasses.replace(core, gain=2.5, adaptive=True)
 
 
 def test_specs_from_dataclass_needs_every_field_and_reads_metadata():
@@ -301,8 +310,8 @@ def test_yaml_checker_finds_unknown_key_bad_value_and_missing_comment(tmp_path):
           ros__parameters:
             # lambda [1/s]
             gian: 4.0
-            # limit [s]
-            stale_timeout: -1.0
+            # limit [camera periods]
+            stale_frames: -1.0
 
             j3_margin: 0.035
             # limits
@@ -310,7 +319,7 @@ def test_yaml_checker_finds_unknown_key_bad_value_and_missing_comment(tmp_path):
         """)
     assert problems == [
         "x.yaml:4: unknown parameter 'gian': lvs_controller declares no such name (nearest declared name: 'gain')",
-        "x.yaml:6: parameter stale_timeout = -1.0 is out of range: must be > 0 [s]",
+        "x.yaml:6: parameter stale_frames = -1.0 is out of range: must be >= 1 [camera periods]",
         "x.yaml:8: j3_margin has no comment above it",
         "x.yaml:10: max_velocity = [1, 1.0, 1.0] mixes integers and floats (rcl refuses the file: write 1.0, not 1)",
     ]
@@ -326,8 +335,13 @@ def test_yaml_checker_comment_rules_for_runs_of_keys(tmp_path):
             # smallest blob [px^2]
             min_area: 6.0
             max_unmatched: 4
+            # ring | blob
+            target_model: ring
+            target_hsv_low: [170, 150, 80]
         """)
-    assert problems == ["x.yaml:8: max_unmatched has no comment above it"]
+    # max_unmatched: not named; target_hsv_low: differs from target_model, but not as a pair
+    assert problems == ["x.yaml:8: max_unmatched has no comment above it",
+                        "x.yaml:11: target_hsv_low has no comment above it"]
     problems = yaml_problems(tmp_path, BLOB_TRACKER, """\
         blob_tracker:
           ros__parameters:
