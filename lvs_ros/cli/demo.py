@@ -16,6 +16,7 @@ from ..core.kinematics import LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot
 from ..experiments import scenarios
 from ..experiments.demo import DemoConfig, bag_paths, plot_trajectories, run_demo, write_summary
+from .launch import parse_overrides
 
 
 def triple(text: str) -> tuple:
@@ -42,6 +43,11 @@ def main(argv=None) -> int:
     ap.add_argument("--joint-error", type=float, default=0.0, help="offset on j0..j3 [deg]")
     ap.add_argument("--hold", type=float, default=1.0, help="keep running this long after convergence [s]")
     ap.add_argument("--adaptive-gain", action="store_true", help="the controller's adaptive gain")
+    ap.add_argument("--realtime", action="store_true",
+                    help="the wall-clock graph (lvs launch sim --realtime) instead of lockstep: "
+                         "the outcome then depends on the machine's load")
+    ap.add_argument("-p", "--param", action="append", metavar="NODE.PARAM:=VALUE",
+                    help="a node parameter for every run, e.g. hoap1_bridge.lockstep_delay_frames:=3")
     ap.add_argument("--startup-timeout", type=float, default=90.0, help="[s, wall]")
     ap.add_argument("--summary", default="out/demo/summary.json")
     ap.add_argument("--plot", default="out/demo/trajectories.png")
@@ -68,10 +74,13 @@ def main(argv=None) -> int:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):
             print(f"lvs demo: {b} already exists; choose a new --bag path", file=sys.stderr)
             return 2
+    overrides = parse_overrides(args.param)
+    if args.adaptive_gain:
+        overrides.setdefault("lvs_controller", {})["adaptive_gain"] = True
     cfg = DemoConfig(robot=args.robot, rate_hz=args.rate, seconds=args.seconds, hold=args.hold,
                      startup_timeout=args.startup_timeout, log_dir=args.log_dir,
                      progress=args.progress and sys.stdout.isatty(),
-                     overrides={"lvs_controller": {"adaptive_gain": True}} if args.adaptive_gain else {})
+                     realtime=args.realtime, overrides=overrides)
     try:
         results = run_demo(runs, model, cfg, bags)
     except RuntimeError as exc:
@@ -80,7 +89,8 @@ def main(argv=None) -> int:
     write_summary(pathlib.Path(args.summary), results,
                   {"robot": args.robot, "camera_error_deg": args.camera_error,
                    "joint_error_deg": args.joint_error, "rate_hz": args.rate,
-                   "adaptive_gain": args.adaptive_gain, "clock": "lockstep"})
+                   "adaptive_gain": args.adaptive_gain, "parameters": overrides,
+                   "clock": "realtime" if args.realtime else "lockstep"})
     plot_trajectories(results, pathlib.Path(args.plot))
     print(f"wrote {args.summary} and {args.plot}")
     return 0 if all(r.converged for r in results) else 1

@@ -118,6 +118,7 @@ class DemoConfig:
     startup_timeout: float = 90.0  # wall [s]
     log_dir: str = "out/demo/logs"
     progress: bool = False
+    realtime: bool = False         # the wall-clock graph instead of lockstep
     overrides: dict = dataclasses.field(default_factory=dict)
 
 
@@ -127,7 +128,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
     bags = bags or [None] * len(runs)
     results = []
     with GraphSession(cfg.log_dir, cfg.robot, cfg.rate_hz, cfg.overrides,
-                      startup_timeout=cfg.startup_timeout) as session:
+                      startup_timeout=cfg.startup_timeout, realtime=cfg.realtime) as session:
         for i, (spec, bag) in enumerate(zip(runs, bags)):
             print(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
                   f"target {np.round(spec.target_xyz, 4).tolist()} m", file=out, flush=True)
@@ -163,7 +164,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
             ttc = f"{r.time_to_converge_s:.2f} s" if r.converged else "not converged"
             halts = ", ".join(f"{k} x{v}" for k, v in r.halts.items()) or "none"
             print(f"  {r.label}: final image error {r.final_error_px:.2f} px, final 3D error "
-                  f"{r.final_error_mm:.2f} mm, time to converge {ttc} (simulated), {r.frames} frames, "
+                  f"{r.final_error_mm:.2f} mm, time to converge {ttc}, {r.frames} frames, "
                   f"final state {r.final_state}, halts {halts}, wall {r.wall_s:.1f} s", file=out, flush=True)
     return results
 

@@ -1,5 +1,6 @@
 """The whole simulated graph over real topics: it servos the tip onto the target for
-j3 = 0, 30, 60 deg, and a target that leaves the field of view halts the leg until it returns."""
+j3 = 0, 30, 60 deg (lvs demo, lockstep simulated time, so the outcome does not depend on the
+machine's load), and a target that leaves the field of view halts the leg until it returns."""
 import json
 import math
 import subprocess
@@ -11,24 +12,27 @@ from lvs_ros.launcher import Graph
 from ros_helpers import executable, spin_until
 
 # Bounds stated for the default runs (docs/demo.md gives the measured values): converged in
-# image space, and within 10 mm in 3-D (the marker's occlusion bias is 4-6 mm).
+# image space, and within 1.5 mm in 3-D (issue 8), in at most 3 s of simulated time.
 MAX_ERROR_PX = 0.5
-MAX_ERROR_MM = 10.0
+MAX_ERROR_MM = 1.5
+MAX_TIME_S = 3.0
 
 
 def test_demo_converges_for_j3_0_30_60(tmp_path):
     summary = tmp_path / "summary.json"
     out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--summary", str(summary),
                           "--plot", str(tmp_path / "trajectories.png"), "--log-dir", str(tmp_path / "logs"),
-                          "--seconds", "15"], capture_output=True, text=True, timeout=300)
+                          "--seconds", "10"], capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stdout + out.stderr
-    runs = json.loads(summary.read_text())["runs"]
+    doc = json.loads(summary.read_text())
+    runs = doc["runs"]
+    assert doc["clock"] == "lockstep"
     assert [round(r["j3_deg"]) for r in runs] == [0, 30, 60]
     for r in runs:
         assert r["converged"] and r["final_state"] == "CONVERGED", r
         assert r["final_error_px"] < MAX_ERROR_PX and r["final_error_mm"] < MAX_ERROR_MM, r
-        assert r["frames_processed"] > 0 and r["frames_published"] > 0
-        assert len(r["trajectory"]) > 10
+        assert r["time_to_converge_s"] <= MAX_TIME_S and not r["halts"], r
+        assert r["frames"] > 0 and len(r["trajectory"]) > 10
     assert (tmp_path / "trajectories.png").stat().st_size > 10_000
 
 

@@ -1,0 +1,48 @@
+"""sim/lockstep.py: which frame's command the next step needs, missed frames, restarts."""
+import pytest
+
+from lvs_ros.sim.lockstep import Lockstep
+
+T = 33_333_333
+
+
+def test_delay_one_needs_the_answer_to_the_frame_before():
+    ls = Lockstep(T, delay_frames=1)
+    assert ls.awaited_ns() is None and ls.ready()          # frame 0: nothing to wait for
+    assert ls.advance() == T
+    assert ls.awaited_ns() == 0 and not ls.ready()          # frame 1 needs frame 0's answer
+    assert not ls.answer(-5) and not ls.ready()             # an older stamp answers nothing
+    assert ls.answer(0) and ls.ready()
+    assert not ls.answer(0)                                 # the same answer twice is not new
+    ls.advance()
+    assert ls.awaited_ns() == T and not ls.ready()
+
+
+def test_delay_zero_runs_one_after_the_other_and_missed_frames_are_counted():
+    ls = Lockstep(T, delay_frames=0)
+    assert ls.awaited_ns() == 0 and not ls.ready()
+    ls.advance(missed=True)
+    assert ls.missed == 1 and ls.stamp_ns() == T
+    ls.answer(T)
+    assert ls.ready()
+
+
+def test_restart_moves_time_forward_and_old_answers_do_not_count():
+    ls = Lockstep(T, delay_frames=1)
+    for _ in range(5):
+        ls.answer(ls.stamp_ns())
+        ls.advance()
+    before = ls.stamp_ns()
+    start = ls.restart()
+    assert start == before + T and ls.stamp_ns() == start and ls.frame == 0
+    ls.answer(before)                                        # in flight from the old run
+    ls.advance()
+    assert not ls.ready()                                    # needs the new frame 0's answer
+    ls.answer(start)
+    assert ls.ready()
+
+
+@pytest.mark.parametrize("period, delay", [(0, 1), (-1, 1), (T, -1)])
+def test_bad_settings_are_refused(period, delay):
+    with pytest.raises(ValueError):
+        Lockstep(period, delay_frames=delay)
