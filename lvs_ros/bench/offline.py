@@ -183,14 +183,12 @@ def fit_cost(repeat_3dof: int = 3, repeat_4dof: int = 1, quick: bool = False) ->
 
 # ---------- tracking and rendering per frame ----------
 def still_scene_pose(model: LegEyeModel):
-    """The pipeline benchmark's still pose as scene joint angles, and the target point."""
-    from .pipeline import STILL_POSE
-    sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
-    j3 = math.radians(STILL_POSE["j3_deg"])
-    start = model.inverse_kinematics(sp(STILL_POSE["start"]), j3)
-    target = sp(STILL_POSE["target"])
-    angles = model.fixation_angles((model.tip_position(start, j3) + target) / 2.0)
-    return {**model.leg_angles(start, j3), **model.camera_angles(*angles)}, target
+    """The pipeline benchmark's still pose (the start of lvs demo's first run) as scene joint
+    angles, and the target point."""
+    from ..experiments.scenarios import default_runs
+    run = default_runs(model)[0]
+    angles = model.fixation_angles(run.fixation_point(model))
+    return {**model.leg_angles(run.start, run.j3), **model.camera_angles(*angles)}, np.array(run.target_xyz)
 
 
 def track_image(image: np.ndarray):

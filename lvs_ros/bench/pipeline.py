@@ -123,24 +123,18 @@ class PipelineSpec:
         return re.sub(r"[^A-Za-z0-9_.-]+", "_", self.label)
 
 
-# lvs demo's first run (j3 = 0): start and target as (r [m], phi [deg], psi [deg]) about the
-# hip centre; both in view, the leg hiding little of the tip marker.
-STILL_POSE = {"j3_deg": 0.0, "start": (0.15, 80.0, 65.0), "target": (0.19, 100.0, 85.0)}
-
-
 def still_pose(robot: str = "hoap1") -> dict:
-    """Overrides that hold the leg at STILL_POSE, the cameras fixating between tip and target."""
+    """Overrides that hold the leg at the start of lvs demo's first run (j3 = 0; both points
+    in view, the leg hiding little of the tip marker), the cameras fixating between tip and
+    target as in the demo."""
     from ..core.kinematics import LegEyeModel
     from ..core.urdf_model import load_robot
+    from ..experiments.scenarios import default_runs
     model = LegEyeModel(load_robot(robot))
-    run = STILL_POSE
-    j3 = math.radians(run["j3_deg"])
-    sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
-    start = model.inverse_kinematics(sp(run["start"]), j3)
-    target = sp(run["target"])
-    fixate = (model.tip_position(start, j3) + target) / 2.0
-    return {"start_positions": [*map(float, start), j3], "fixate_point": [float(v) for v in fixate],
-            "target_xyz": [float(v) for v in target]}
+    run = default_runs(model)[0]
+    return {"start_positions": [*run.start, run.j3],
+            "fixate_point": [float(v) for v in run.fixation_point(model)],
+            "target_xyz": list(run.target_xyz)}
 
 
 class BenchGraph(Graph):

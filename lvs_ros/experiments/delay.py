@@ -45,15 +45,15 @@ def main(argv=None) -> int:
         r = simulate.simulate(model, law, np.asarray(spec.start), spec.j3, target, record=True,
                               config=simulate.SimConfig(delay_frames=d, time_limit=args.seconds,
                                                         converge_hold=args.seconds))
-        t, tip = r.trajectory["t"], r.trajectory["tip"]
-        curves[("model", d)] = (t, 1000.0 * np.linalg.norm(tip - target, axis=1))
+        t = r.trajectory["t"]
+        curves[("model", d)] = (t, r.trajectory["error_px"])
         rows.append(("model", d, _settle(t, r.trajectory["error_px"])))
     for d in args.graph_delays:
         with GraphSession(pathlib.Path(args.log_dir) / f"d{d}",
                           overrides={"hoap1_bridge": {"lockstep_delay_frames": d}}) as session:
             g = session.run(spec, model, seconds=args.seconds, hold=args.seconds)
-        tr = np.array(g.trajectory)
-        curves[("graph", d)] = (tr[:, 0], 1000.0 * np.linalg.norm(tr[:, 1:] - target, axis=1))
+        tr = np.array(g.image_errors)
+        curves[("graph", d)] = (tr[:, 0], tr[:, 1])
         rows.append(("graph", d, g.time_to_converge_s))
     print("loop | delay [frames] | time to 0.5 px held 0.3 s [s]")
     for loop, d, ttc in rows:
@@ -88,8 +88,10 @@ def _plot(curves: dict, path: pathlib.Path, spec) -> None:
         ax.plot(t, e, "-" if loop == "model" else "o", color=colours[d], ms=2.5,
                 label=f"{loop}, {d} frame{'s' if d != 1 else ''} of delay")
     ax.set_yscale("log")
+    ax.set_ylim(0.01, 200.0)
+    ax.axhline(0.5, color="grey", lw=0.8, ls="--")
     ax.set_xlabel("t [s] (simulated)")
-    ax.set_ylabel("true 3-D tip-target distance [mm]")
+    ax.set_ylabel("image error, max of both images [px]\n(model: exact projection; graph: tracked)")
     ax.set_title(f"LVS, gain 4 1/s at 30 Hz, j3 = {math.degrees(spec.j3):.0f} deg: the loop delay "
                  f"(lines: in-process model, dots: node graph in lockstep)", fontsize=9)
     ax.legend(fontsize=7, ncol=2)

@@ -47,11 +47,13 @@ class RunResult:
     joint_offsets_deg: list
     wall_s: float                   # wall time of the run [s]
     trajectory: list = dataclasses.field(default_factory=list)   # [t, x, y, z] true tip
+    image_errors: list = dataclasses.field(default_factory=list)  # [t, tracked error px]
     bag: str | None = None
 
     def summary(self) -> dict:
         d = dataclasses.asdict(self)
         d.pop("trajectory")
+        d.pop("image_errors")
         return d
 
 
@@ -205,7 +207,8 @@ class GraphSession:
         e_mm0 = float(np.linalg.norm(self.tip - target) * 1000.0)
 
         record = {"frames": 0, "below_since": None, "converged_at": None, "t": 0.0,
-                  "halts": {}, "last_state": None, "trajectory": [], "last_new": time.monotonic()}
+                  "halts": {}, "last_state": None, "trajectory": [], "image_errors": [],
+                  "last_new": time.monotonic()}
 
         def frame(msg):
             if _ns(msg.header.stamp) <= t0:
@@ -215,6 +218,7 @@ class GraphSession:
             record["t"] = t
             record["last_new"] = time.monotonic()
             e = image_error_px(msg)
+            record["image_errors"].append([t, e])
             if e < converge_px:       # NaN (a blob lost) is not below
                 if record["below_since"] is None:
                     record["below_since"] = t
@@ -262,7 +266,8 @@ class GraphSession:
             start_deg=np.degrees(spec.start).round(3).tolist(), target_xyz_m=target.round(5).tolist(),
             camera_bias_deg=np.degrees(spec.camera_bias).round(3).tolist(),
             joint_offsets_deg=np.degrees(spec.joint_offsets).round(3).tolist(),
-            wall_s=time.monotonic() - wall0, trajectory=record["trajectory"])
+            wall_s=time.monotonic() - wall0, trajectory=record["trajectory"],
+            image_errors=record["image_errors"])
 
     def close(self) -> None:
         try:
