@@ -38,11 +38,46 @@ def lvs_control_law_image(R: np.ndarray, T: np.ndarray, I, I_d, gain: float) -> 
     return -gain * (np.asarray(R) @ (np.asarray(T) @ (np.asarray(I, float) - np.asarray(I_d, float))))
 
 
+def check_velocity_limits(max_velocity, name: str = "max_velocity") -> np.ndarray:
+    """The limits [rad/s] as an array; ValueError naming `name` unless every one is finite
+    and > 0 (a limit <= 0 or NaN/Inf is a configuration error, not "no saturation")."""
+    try:
+        limits = np.asarray(max_velocity, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {max_velocity!r} is not a list of numbers [rad/s]") from None
+    if limits.ndim > 1 or limits.size == 0 or not np.all(np.isfinite(limits)) or not np.all(limits > 0):
+        raise ValueError(f"{name} = {np.atleast_1d(limits).tolist()} rad/s: every limit must be "
+                         "finite and > 0")
+    return limits
+
+
 def saturate(u, max_velocity) -> np.ndarray:
-    """Scale u down uniformly so that no joint exceeds its limit; the direction is kept."""
+    """Scale u [rad/s] down uniformly so that no joint exceeds its limit [rad/s] (a scalar or
+    one per joint); the direction is kept. A u with a NaN or Inf gives zeros (hold still);
+    a bad limit raises ValueError (check_velocity_limits)."""
+    limits = check_velocity_limits(max_velocity)
     u = np.asarray(u, dtype=float)
-    ratio = np.max(np.abs(u) / np.asarray(max_velocity, dtype=float))
-    return u / ratio if ratio > 1.0 else u
+    if not np.all(np.isfinite(u)):
+        return np.zeros_like(u)
+    ratio = float(np.max(np.abs(u) / limits, initial=0.0))
+    return u / ratio if ratio > 1.0 else u.copy()
+
+
+def check_servo_params(params) -> None:
+    """ValueError naming the first parameter of a ServoParams that is out of its range."""
+    check_velocity_limits(params.max_velocity)
+    if len(params.max_velocity) != 3:
+        raise ValueError(f"max_velocity = {list(params.max_velocity)}: one limit per joint j0..j2")
+    rules = (("gain", "> 0", lambda v: v > 0), ("converge_threshold", "> 0", lambda v: v > 0),
+             ("stale_timeout", "> 0", lambda v: v > 0), ("converge_hold", ">= 0", lambda v: v >= 0),
+             ("j3_margin", ">= 0", lambda v: v >= 0))
+    for name, text, ok in rules:
+        value = getattr(params, name, None)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or not ok(value):
+            raise ValueError(f"{name} = {value!r} must be finite and {text}")
 
 
 @dataclasses.dataclass
@@ -75,6 +110,9 @@ class ServoParams:
     converge_hold: float = 0.3                          # [s]
     stale_timeout: float = 0.15                         # [s]
     j3_margin: float = 0.035                            # [rad] beyond the table's j3 range
+
+    def __post_init__(self):
+        check_servo_params(self)
 
 
 class LinearVisualServo:

@@ -89,3 +89,86 @@ def test_states_mirror_the_message_constants():
     from lvs_interfaces.msg import ServoStatus
     for state in ServoState:
         assert getattr(ServoStatus, state.name) == int(state)
+
+
+# ---------- saturate() and the parameters' ranges (issue 11) ----------
+
+@pytest.mark.parametrize("limit", [0.0, -1.0, -0.5, math.nan, math.inf, -math.inf])
+def test_saturate_refuses_a_bad_limit_naming_it(limit):
+    with pytest.raises(ValueError, match="max_velocity"):
+        saturate([0.5, 0.5, 0.5], [1.0, limit, 1.0])
+    with pytest.raises(ValueError, match="max_velocity"):
+        saturate([0.0, 0.0, 0.0], limit)
+
+
+@pytest.mark.parametrize("limit", [[], [[1.0, 1.0]], "fast", None, [1.0, "x", 1.0]])
+def test_saturate_refuses_limits_that_are_not_numbers(limit):
+    with pytest.raises(ValueError, match="max_velocity"):
+        saturate([0.5, 0.5], limit)
+
+
+@pytest.mark.parametrize("limits", [[1.0, 1.0, 1.0], [1e-9, 1e-9, 1e-9], [3.0, 0.5, 2.0], 0.7])
+def test_a_zero_command_stays_zero_and_finite(limits):
+    u = saturate([0.0, 0.0, 0.0], limits)
+    assert np.all(u == 0.0) and np.all(np.isfinite(u))
+
+
+def test_saturate_per_joint_limits_and_scalar_limit():
+    u = saturate([3.0, 0.5, 1.0], [3.0, 0.25, 2.0])       # j1 is 2x over: everything halves
+    assert np.allclose(u, [1.5, 0.25, 0.5])
+    assert np.allclose(saturate([-4.0, 2.0, 0.0], 2.0), [-2.0, 1.0, 0.0])
+    u = saturate([1.0, -1.0, 0.5], [1.0, 1.0, 1.0])        # exactly at the limit: untouched
+    assert np.array_equal(u, [1.0, -1.0, 0.5])
+
+
+def test_saturate_never_exceeds_the_limits_and_keeps_the_direction():
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        limits = rng.uniform(1e-3, 5.0, 3)
+        u = rng.normal(0.0, 1.0, 3) * rng.choice([1e-6, 1.0, 1e3, 1e12])
+        out = saturate(u, limits)
+        assert np.all(np.abs(out) <= limits * (1 + 1e-12))
+        assert np.allclose(np.cross(out, u), 0.0, atol=1e-9 * max(1.0, np.linalg.norm(u)))
+        assert np.all(np.sign(out) == np.sign(u))
+
+
+@pytest.mark.parametrize("u", [[math.nan, 0.0, 0.0], [math.inf, 0.1, 0.1], [0.1, -math.inf, 0.1]])
+def test_saturate_of_a_non_finite_command_holds_still(u):
+    out = saturate(u, [1.0, 1.0, 1.0])
+    assert np.array_equal(out, np.zeros(3))
+
+
+def test_saturate_does_not_alias_its_input():
+    u = np.array([0.1, 0.2, 0.3])
+    out = saturate(u, [1.0, 1.0, 1.0])
+    out[0] = 9.0
+    assert u[0] == 0.1
+
+
+@pytest.mark.parametrize("kw, word", [
+    (dict(max_velocity=(1.0, 0.0, 1.0)), "max_velocity"),
+    (dict(max_velocity=(1.0, -1.0, 1.0)), "max_velocity"),
+    (dict(max_velocity=(1.0, math.nan, 1.0)), "max_velocity"),
+    (dict(max_velocity=(1.0, 1.0)), "max_velocity"),
+    (dict(max_velocity=(1.0, 1.0, 1.0, 1.0)), "max_velocity"),
+    (dict(gain=-4.0), "gain"),
+    (dict(gain=0.0), "gain"),
+    (dict(gain=math.nan), "gain"),
+    (dict(gain=math.inf), "gain"),
+    (dict(gain="4"), "gain"),
+    (dict(stale_timeout=-1.0), "stale_timeout"),
+    (dict(stale_timeout=0.0), "stale_timeout"),
+    (dict(converge_threshold=-1.0), "converge_threshold"),
+    (dict(converge_hold=-0.1), "converge_hold"),
+    (dict(j3_margin=-0.01), "j3_margin"),
+    (dict(j3_margin=math.nan), "j3_margin"),
+])
+def test_out_of_range_servo_params_are_refused_at_construction(kw, word):
+    with pytest.raises(ValueError, match=word):
+        ServoParams(**kw)
+
+
+def test_default_and_integer_servo_params_are_accepted():
+    ServoParams()
+    p = ServoParams(gain=4, max_velocity=[2, 2, 2], converge_hold=0, j3_margin=0)
+    assert p.gain == 4
