@@ -1,5 +1,14 @@
-"""binocular_space: image points + CameraInfo + camera joint angles -> V of tip and target (eq. 1-2)."""
+"""binocular_space: image points + CameraInfo + camera joint angles -> V of tip and target (eq. 1-2).
+
+Every message is validated completely before use (nodes/validation.py); a bad one is counted
+and warned about (rate-limited), never an exception that ends the node. Once the node has had
+camera angles and both CameraInfo, a feature message it cannot turn into V (bad features,
+bad or stale camera angles, a rejected CameraInfo) is answered with a BinocularState whose
+points are flagged invalid (NaN), so that the controller halts at once rather than acting on
+garbage; a feature message with a bad stamp is dropped (its stamp cannot head a state)."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from lvs_interfaces.msg import BinocularState, StereoFeatures
@@ -9,7 +18,9 @@ from sensor_msgs.msg import CameraInfo, JointState
 from ..core.binocular import binocular_from_image, image_vector
 from ..core.camera import Intrinsics
 from ..core.kinematics import CAMERA_JOINTS
-from . import common
+from . import common, validation
+
+NAN3 = [float("nan")] * 3
 
 
 class BinocularSpace(Node):
@@ -23,45 +34,127 @@ class BinocularSpace(Node):
         self.camera_joints = list(common.declare(
             self, "camera_joints", list(CAMERA_JOINTS),
             "joint_states names of the left pan, right pan and common tilt joints"))
+        max_age = common.declare(self, "max_input_age", 1.0,
+                                 "features and joint_states stamped longer ago than this [s] (on this "
+                                 "node's clock) are refused; the servo's own stale limit is tighter")
+        future = common.declare(self, "future_tolerance", 0.1,
+                                "stamps up to this far [s] ahead of this node's clock are taken")
+        if self.bias.shape != (3,) or not np.all(np.isfinite(self.bias)):
+            raise ValueError(f"camera_angle_bias = {self.bias.tolist()}: 3 finite angles [rad]")
+        if len(self.camera_joints) != 3 or len(set(self.camera_joints)) != 3:
+            raise ValueError(f"camera_joints = {self.camera_joints}: 3 distinct joint names")
+        if not (isinstance(max_age, float) and max_age > 0 and math.isfinite(max_age)):
+            raise ValueError(f"max_input_age = {max_age!r} s must be finite and > 0")
+        self.max_age = max_age
+        self.gates = {  # ValueError here (a bad future_tolerance) is a one-line configuration error
+            # a calibration does not go stale, and a republished one may repeat its stamp
+            "left": validation.StampGate(math.inf, future, allow_repeat=True),
+            "right": validation.StampGate(math.inf, future, allow_repeat=True),
+            "joints": validation.StampGate(max_age, future),
+            "features": validation.StampGate(max_age, future),
+        }
+        self.rejects = validation.RejectionLog(self.get_logger())
         self.intrinsics: dict[str, Intrinsics] = {}
+        self.info_fault: dict[str, str] = {}
         self.angles: np.ndarray | None = None
+        self.angles_stamp = -math.inf          # [s] of the joint state the angles came from
+        self.angles_fault = ""
+        self.ready_once = False                # had camera angles and both CameraInfo
+        self.published = self.invalid_published = 0
         self.pub = self.create_publisher(BinocularState, common.BINOCULAR, common.STREAM_QOS)
         # the camera's own QoS for CameraInfo, so that a change there cannot silently cut it off
-        self.create_subscription(CameraInfo, common.LEFT_INFO, lambda m: self.on_info("left", m), common.IMAGE_QOS)
-        self.create_subscription(CameraInfo, common.RIGHT_INFO, lambda m: self.on_info("right", m), common.IMAGE_QOS)
-        self.create_subscription(JointState, common.JOINT_STATES, self.on_joints, common.STREAM_QOS)
-        self.create_subscription(StereoFeatures, common.FEATURES, self.on_features, common.STREAM_QOS)
+        for side, topic in (("left", common.LEFT_INFO), ("right", common.RIGHT_INFO)):
+            self.create_subscription(CameraInfo, topic, validation.guarded(
+                lambda m, s=side: self.on_info(s, m), self.rejects, topic), common.IMAGE_QOS)
+        self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
+            self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
+        self.create_subscription(StereoFeatures, common.FEATURES, validation.guarded(
+            self.on_features, self.rejects, common.FEATURES), common.STREAM_QOS)
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def on_info(self, side: str, msg: CameraInfo) -> None:
-        try:
-            self.intrinsics[side] = Intrinsics.from_k(msg.width, msg.height, msg.k)
-        except ValueError as exc:
+        topic = common.LEFT_INFO if side == "left" else common.RIGHT_INFO
+        check = validation.camera_info(msg)
+        if not check:   # the camera says its calibration is garbage: V of this side is unknown
             self.intrinsics.pop(side, None)
-            self.get_logger().error(f"{side} CameraInfo rejected: {exc}", throttle_duration_sec=5.0)
+            self.info_fault[side] = f"{side} CameraInfo rejected: {check.reason}"
+            self.rejects.accept(topic, check)
+            return
+        if not self.rejects.accept(topic, self.gates[side].admit(msg.header.stamp, self.now())):
+            return      # out of order or from the future: keep the last good one
+        self.intrinsics[side] = Intrinsics.from_k(msg.width, msg.height, msg.k)
+        self.info_fault.pop(side, None)
 
     def on_joints(self, msg: JointState) -> None:
-        pos = dict(zip(msg.name, msg.position))
-        if all(n in pos for n in self.camera_joints):
-            self.angles = np.array([pos[n] for n in self.camera_joints]) + self.bias
+        check = validation.joint_state(msg, self.camera_joints, position=True)
+        if not check:   # the angles are unknown until a good joint state comes
+            self.angles_fault = f"joint_states rejected: {check.reason}"
+            self.rejects.accept(common.JOINT_STATES, check)
+            return
+        if not self.rejects.accept(common.JOINT_STATES, self.gates["joints"].admit(msg.header.stamp, self.now())):
+            return      # old, out of order or from the future: keep the newer angles we have
+        self.angles = validation.joint_values(msg, self.camera_joints) + self.bias
+        self.angles_stamp = common.stamp_to_sec(msg.header.stamp)
+        self.angles_fault = ""
+
+    def not_ready(self, now: float) -> str:
+        """Why V cannot be computed now ('' when it can)."""
+        for side in ("left", "right"):
+            if side not in self.intrinsics:
+                return self.info_fault.get(side, f"no {side} CameraInfo yet")
+        if self.angles_fault:
+            return self.angles_fault
+        if self.angles is None:
+            return "no camera joint angles yet"
+        age = now - self.angles_stamp
+        if age > self.max_age:
+            return f"camera joint angles are {age:.3f} s old (limit {self.max_age:.3f} s)"
+        return ""
 
     def on_features(self, msg: StereoFeatures) -> None:
-        if self.angles is None or len(self.intrinsics) < 2:
-            self.get_logger().warn("waiting for camera joint angles and both CameraInfo",
-                                   throttle_duration_sec=5.0)
+        now = self.now()
+        if not self.rejects.accept(common.FEATURES, self.gates["features"].admit(msg.header.stamp, now)):
             return
+        check = validation.stereo_features(msg, self.image_sizes())
+        if not check:
+            self.rejects.accept(common.FEATURES, check)
+            fault = f"features rejected: {check.reason}"
+        else:
+            fault = self.not_ready(now)
+        if fault and not self.ready_once:
+            self.get_logger().warn(f"waiting for good inputs: {fault}", throttle_duration_sec=5.0)
+            return
+        if fault and check:     # the features are good, another input is not
+            self.rejects.reject(common.BINOCULAR, f"points published invalid: {fault}")
+        self.ready_once = True
         out = BinocularState(header=msg.header)
-        out.camera_angles = self.angles.tolist()
-        out.tip, out.tip_valid = self.point(msg.tip, msg.tip_found)
-        out.target, out.target_valid = self.point(msg.target, msg.target_found)
+        if fault:
+            out.tip, out.target, out.tip_valid, out.target_valid = NAN3, NAN3, False, False
+            out.camera_angles = self.angles.tolist() if self.angles is not None else NAN3
+            self.invalid_published += 1
+        else:
+            out.camera_angles = self.angles.tolist()
+            out.tip, out.tip_valid = self.point(msg.tip, msg.tip_found)
+            out.target, out.target_valid = self.point(msg.target, msg.target_found)
         self.pub.publish(out)
+        self.published += 1
+
+    def image_sizes(self):
+        if len(self.intrinsics) < 2:
+            return None
+        return tuple((self.intrinsics[s].width, self.intrinsics[s].height) for s in ("left", "right"))
 
     def point(self, uv, found) -> tuple[list[float], bool]:
         L, R = self.intrinsics["left"], self.intrinsics["right"]
+        if not all(found):
+            return NAN3, False
         I = image_vector(*uv, L.cx, R.cx, L.cy, R.cy)
         V = binocular_from_image(self.angles, *I, f=(L.fx + R.fx) / 2, f_y=(L.fy + R.fy) / 2,
                                  exact=self.exact)
-        valid = bool(all(found)) and bool(np.all(np.isfinite(V)))
-        return (V.tolist() if valid else [float("nan")] * 3), valid
+        valid = bool(np.all(np.isfinite(V)))
+        return (V.tolist() if valid else NAN3), valid
 
 
 def main(args=None):

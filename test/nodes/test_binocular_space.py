@@ -1,4 +1,5 @@
-"""binocular_space alone: synthetic features, CameraInfo and joint states in, V out."""
+"""binocular_space alone: synthetic features, CameraInfo and joint states in, V out; malformed
+inputs of every kind over the topics: the node survives, says so, and flags the points invalid."""
 import math
 
 import numpy as np
@@ -21,10 +22,11 @@ def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -
                     position=[*angles, 0.0])
 
     def tick():
+        for m in (info, js, features):
+            m.header.stamp = node.get_clock().now().to_msg()
         pubs["info_l"].publish(info)
         pubs["info_r"].publish(info)
         pubs["js"].publish(js)
-        features.header.stamp = node.get_clock().now().to_msg()
         pubs["f"].publish(features)
     return tick
 
@@ -61,3 +63,192 @@ def test_camera_bias_and_lost_target(ros_node, launch_node):
     assert list(msg.tip) == pytest.approx([0.09, 0.015, 0.88], abs=1e-12)
     assert list(msg.camera_angles) == pytest.approx([0.06, -0.03, 0.88])
     assert not msg.target_valid and all(math.isnan(v) for v in msg.target)
+
+
+# ---------- malformed inputs over the topics (issue 11) ----------
+
+GOOD_TIP = [169.5, 149.5, 129.5, 139.5]
+
+
+class Rig:
+    """The test's publishers of binocular_space's inputs and its received states by stamp."""
+
+    def __init__(self, node):
+        from sensor_msgs.msg import CameraInfo, JointState
+        from lvs_interfaces.msg import BinocularState, StereoFeatures
+        self.node = node
+        self.pub = {
+            "left": node.create_publisher(CameraInfo, "stereo/left/camera_info", 10),
+            "right": node.create_publisher(CameraInfo, "stereo/right/camera_info", 10),
+            "js": node.create_publisher(JointState, "joint_states", 10),
+            "f": node.create_publisher(StereoFeatures, "lvs/features", 10),
+        }
+        self.states = {}
+        node.create_subscription(BinocularState, "lvs/binocular",
+                                 lambda m: self.states.__setitem__(self.key(m.header.stamp), m), 10)
+
+    @staticmethod
+    def key(stamp):
+        return (stamp.sec, stamp.nanosec)
+
+    def stamp(self, ahead=0.0):
+        from rclpy.duration import Duration
+        return (self.node.get_clock().now() + Duration(nanoseconds=int(ahead * 1e9))).to_msg()
+
+    def info(self, side="left", **kw):
+        from sensor_msgs.msg import CameraInfo
+        base = dict(width=320, height=240, k=[250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0])
+        base.update(kw)
+        m = CameraInfo(**base)
+        m.header.stamp = self.stamp()
+        self.pub[side].publish(m)
+
+    def joints(self, **kw):
+        from sensor_msgs.msg import JointState
+        base = dict(name=["left_camera_pan", "right_camera_pan", "camera_tilt", "j3_hip_rotation"],
+                    position=[0.05, -0.03, 0.9, 0.0])
+        base.update(kw)
+        m = JointState(**base)
+        m.header.stamp = self.stamp()
+        self.pub["js"].publish(m)
+
+    def features(self, ahead=0.0, stamp=None, **kw):
+        from lvs_interfaces.msg import StereoFeatures
+        base = dict(tip=GOOD_TIP, tip_found=[True, True], tip_area=[30.0, 30.0],
+                    target=[159.5, 159.5, 119.5, 119.5], target_found=[True, True], target_area=[9.0, 9.0])
+        base.update(kw)
+        m = StereoFeatures(**base)
+        m.header.stamp = stamp if stamp is not None else self.stamp(ahead)
+        self.pub["f"].publish(m)
+        return self.key(m.header.stamp)
+
+    def answer(self, send, timeout=10.0):
+        """Call send() (which publishes and returns a features key) until a state answers one
+        of the keys it returned; that state."""
+        keys = []
+
+        def done():
+            keys.append(send())
+            return any(k in self.states for k in keys)
+        assert spin_until(self.node, done, timeout, step=0.05), "no BinocularState came"
+        return next(self.states[k] for k in keys if k in self.states)
+
+    def good(self):
+        def send():
+            self.info("left")
+            self.info("right")
+            self.joints()
+            return self.features()
+        return self.answer(send)
+
+
+def invalid(msg):
+    return (not msg.tip_valid and not msg.target_valid
+            and all(math.isnan(x) for x in list(msg.tip) + list(msg.target)))
+
+
+def valid(msg):
+    return msg.tip_valid and msg.target_valid and list(msg.tip) == pytest.approx([0.16, 0.01, 0.96], abs=1e-12)
+
+
+@pytest.fixture
+def rig(ros_node, launch_node):
+    proc = launch_node("binocular_space", params={"max_input_age": 0.5})
+    r = Rig(ros_node)
+    r.proc = proc
+    assert valid(r.good()), proc.log()
+    yield r
+    assert r.proc.proc.poll() is None, "binocular_space died:\n" + r.proc.log()
+
+
+@pytest.mark.parametrize("bad_joints", [
+    dict(position=[]),                                   # issue 11 item 1: names but no positions
+    dict(position=[0.05, -0.03]),                        # shorter than the names
+    dict(position=[0.05, -0.03, 0.9, 0.0, 1.0]),         # longer than the names
+    dict(position=[float("nan"), -0.03, 0.9, 0.0]),
+    dict(position=[0.05, float("inf"), 0.9, 0.0]),
+    dict(name=["left_camera_pan", "right_camera_pan", "j3_hip_rotation"], position=[0.0, 0.0, 0.0]),
+    dict(name=["left_camera_pan", "left_camera_pan", "camera_tilt", "right_camera_pan"]),
+    dict(velocity=[0.0]),                                # a velocity array of the wrong length
+])
+def test_bad_joint_states_make_the_points_invalid_until_good_ones_come(rig, bad_joints):
+    def send():
+        rig.joints(**bad_joints)
+        return rig.features()
+    msg = rig.answer(lambda: (spin_until(rig.node, lambda: False, 0.05) or True) and send())
+    assert invalid(msg) and len(msg.camera_angles) == 3
+    assert valid(rig.good())
+    assert "joint_states: message rejected" in rig.proc.log()
+
+
+@pytest.mark.parametrize("bad_features", [
+    dict(tip=[float("nan"), 149.5, 129.5, 139.5]),
+    dict(target=[159.5, float("inf"), 119.5, 119.5]),
+    dict(tip=[400.0, 149.5, 129.5, 139.5]),              # outside the 320 x 240 image
+    dict(tip=[169.5, 149.5, -50.0, 139.5]),
+    dict(tip_area=[-1.0, 30.0]),
+    dict(target_area=[0.0, 9.0]),                        # found with no area
+    dict(target_area=[float("nan"), 9.0]),
+])
+def test_bad_features_are_answered_with_invalid_points(rig, bad_features):
+    msg = rig.answer(lambda: (rig.joints() or True) and rig.features(**bad_features))
+    assert invalid(msg)
+    assert valid(rig.good())
+    assert "lvs/features: message rejected" in rig.proc.log()
+
+
+@pytest.mark.parametrize("bad_info", [
+    dict(k=[0.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0]),          # fx = 0
+    dict(k=[250.0, 0.0, 159.5, 0.0, float("nan"), 119.5, 0.0, 0.0, 1.0]),
+    dict(k=[0.0] * 9),                                                    # never filled in
+    dict(width=0, height=0),
+    dict(k=[250.0, 0.0, 900.0, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0]),        # principal point outside
+    dict(d=[0.1, float("nan"), 0.0, 0.0, 0.0]),
+])
+def test_a_bad_camera_info_makes_the_points_invalid_until_a_good_one(rig, bad_info):
+    msg = rig.answer(lambda: (rig.info("right", **bad_info) or rig.joints() or True) and rig.features())
+    assert invalid(msg)
+    assert valid(rig.good())
+    assert "stereo/right/camera_info: message rejected" in rig.proc.log()
+
+
+def test_features_with_bad_stamps_are_dropped(rig):
+    from builtin_interfaces.msg import Time
+    future = rig.features(ahead=30.0)                    # issue 11 item 4: 30 s ahead
+    old = rig.features(ahead=-5.0)                       # older than max_input_age
+    first = rig.features()
+    out_of_order = rig.features(ahead=-0.2)              # older than the one before it
+    # the same stamp again, with the tip lost: were it taken, the state of `first` would change
+    rig.features(stamp=Time(sec=first[0], nanosec=first[1]), tip_found=[False, False])
+    assert valid(rig.good())                             # every message before was processed
+    for key in (future, old, out_of_order):
+        assert key not in rig.states
+    assert valid(rig.states[first])
+    # one warning per topic per 5 s: the first rejection is the one said, the rest counted
+    assert "lvs/features: message rejected (1 so far): stamp is 29.9" in rig.proc.log()
+
+
+def test_stale_camera_angles_make_the_points_invalid(rig):
+    import time
+    time.sleep(0.7)                                      # no joint_states for longer than 0.5 s
+    msg = rig.answer(rig.features)
+    assert invalid(msg)
+    assert "camera joint angles are" in rig.proc.log()
+    assert valid(rig.good())
+
+
+def test_before_any_good_input_nothing_is_published(ros_node, launch_node):
+    proc = launch_node("binocular_space")
+    r = Rig(ros_node)
+    keys = []
+
+    def send():
+        r.info("left", k=[0.0] * 9)                      # bad, so never ready
+        r.info("right")
+        r.joints(position=[])
+        keys.append(r.features(tip=[float("nan")] * 4))
+        log = proc.log()
+        return "waiting for good inputs" in log and all(
+            f"{t}: message rejected" in log for t in ("stereo/left/camera_info", "joint_states", "lvs/features"))
+    assert spin_until(ros_node, send, 30.0, step=0.1), proc.log()
+    assert not r.states and proc.proc.poll() is None
