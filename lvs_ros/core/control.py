@@ -67,11 +67,50 @@ class FramePeriod:
         return float(np.median(np.diff(self._stamps)))
 
 
+def check_velocity_limits(max_velocity, name: str = "max_velocity") -> np.ndarray:
+    """The limits [rad/s] as an array; ValueError naming `name` unless every one is finite
+    and > 0 (a limit <= 0 or NaN/Inf is a configuration error, not "no saturation")."""
+    try:
+        limits = np.asarray(max_velocity, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {max_velocity!r} is not a list of numbers [rad/s]") from None
+    if limits.ndim > 1 or limits.size == 0 or not np.all(np.isfinite(limits)) or not np.all(limits > 0):
+        raise ValueError(f"{name} = {np.atleast_1d(limits).tolist()} rad/s: every limit must be "
+                         "finite and > 0")
+    return limits
+
+
 def saturate(u, max_velocity) -> np.ndarray:
-    """Scale u down uniformly so that no joint exceeds its limit; the direction is kept."""
+    """Scale u [rad/s] down uniformly so that no joint exceeds its limit [rad/s] (a scalar or
+    one per joint); the direction is kept. A u with a NaN or Inf gives zeros (hold still);
+    a bad limit raises ValueError (check_velocity_limits)."""
+    limits = check_velocity_limits(max_velocity)
     u = np.asarray(u, dtype=float)
-    ratio = np.max(np.abs(u) / np.asarray(max_velocity, dtype=float))
-    return u / ratio if ratio > 1.0 else u
+    if not np.all(np.isfinite(u)):
+        return np.zeros_like(u)
+    ratio = float(np.max(np.abs(u) / limits, initial=0.0))
+    return u / ratio if ratio > 1.0 else u.copy()
+
+
+def check_servo_params(params) -> None:
+    """ValueError naming the first parameter of a ServoParams that is out of its range."""
+    check_velocity_limits(params.max_velocity)
+    if len(params.max_velocity) != 3:
+        raise ValueError(f"max_velocity = {list(params.max_velocity)}: one limit per joint j0..j2")
+    rules = (("gain", "> 0", lambda v: v > 0), ("converge_threshold", "> 0", lambda v: v > 0),
+             ("stale_frames", ">= 1", lambda v: v >= 1), ("converge_hold", ">= 0", lambda v: v >= 0),
+             ("j3_margin", ">= 0", lambda v: v >= 0), ("gain_at_infinity", "> 0", lambda v: v > 0),
+             ("gain_at_zero", "> 0", lambda v: v > 0), ("slope_at_zero", ">= 0", lambda v: v >= 0))
+    for name, text, ok in rules:
+        value = getattr(params, name, None)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or not ok(value):
+            raise ValueError(f"{name} = {value!r} must be finite and {text}")
+    if params.gain_at_zero < params.gain_at_infinity:
+        raise ValueError(f"gain_at_zero = {params.gain_at_zero!r} must be >= gain_at_infinity = "
+                         f"{params.gain_at_infinity!r} (the adaptive gain grows as the error shrinks)")
 
 
 @dataclasses.dataclass
@@ -114,6 +153,9 @@ class ServoParams:
         if not self.adaptive:
             return self.gain
         return adaptive_gain(error_norm, self.gain_at_zero, self.gain_at_infinity, self.slope_at_zero)
+
+    def __post_init__(self):
+        check_servo_params(self)
 
 
 class LinearVisualServo:
