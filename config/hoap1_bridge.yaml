@@ -7,6 +7,13 @@ hoap1_bridge:
     robot: hoap1
     # zero velocity once no command came for this long [s] (as MoveIt Servo)
     command_timeout: 0.1
+    # every command is cut so that no joint comes closer than this [rad] to a URDF position
+    # limit (MoveIt Servo's joint_limit_margin); commands are also scaled to the URDF's
+    # velocity limits, whatever the controller sends
+    joint_limit_margin: 0.02
+    # the braking [rad/s^2] the guard counts on near a limit (PyBullet's force-limited
+    # motors cannot stop a fast joint in one physics step)
+    limit_deceleration: 20.0
     # pybullet: lockstep (the bridge owns simulated time and publishes /clock; the physics
     # advances one camera period once the command answering an earlier frame came, so a run
     # does not depend on how busy the machine is) | realtime (physics follows the wall clock)

@@ -123,6 +123,7 @@ class ServoInputs:
     visual_stamp: float = -math.inf
     j3: float | None = None             # [rad]
     j3_stamp: float = -math.inf
+    rejected: str = ""                  # why the newest binocular state was refused ("" if it was not)
 
 
 @dataclasses.dataclass
@@ -169,6 +170,7 @@ class LinearVisualServo:
         self.params = params
         self.period = FramePeriod()
         self._below_since: float | None = None
+        self.paused = False     # zero commands (WAITING) until unpaused, inputs still checked
 
     def reset(self) -> None:
         """Forget the convergence hold (a new run)."""
@@ -190,6 +192,8 @@ class LinearVisualServo:
             norm = float(np.linalg.norm(error)) if np.all(np.isfinite(error)) else float("nan")
             return ServoOutput(zero, state, error, norm, j3, detail)
 
+        if inp.rejected:
+            return halt(ServoState.HALTED_NOT_FINITE, f"binocular state refused: {inp.rejected}")
         if inp.V is None or inp.V_d is None or inp.j3 is None:
             missing = [n for n, v in (("binocular state", inp.V), ("joint states", inp.j3)) if v is None]
             return halt(ServoState.WAITING, "waiting for " + " and ".join(missing))
@@ -213,6 +217,8 @@ class LinearVisualServo:
         except TableError as exc:
             return halt(ServoState.HALTED_LIMIT, str(exc), error)
         norm = float(np.linalg.norm(error))
+        if self.paused:
+            return halt(ServoState.WAITING, "paused (call ~/pause with data: false)", error)
         command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)
         if norm < p.converge_threshold:
             if self._below_since is None:

@@ -23,11 +23,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from ..core.joint_guard import CommandGuard, limit_velocity
+from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
 from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot, urdf_path
 from ..sim.lockstep import Lockstep
-from . import common
+from . import common, parameters, schemas, validation
 
 TIP_TRUTH = "lvs/sim/tip_position"       # geometry_msgs/PointStamped, simulation ground truth
 JOINTS_TRUTH = "lvs/sim/joint_states"     # sensor_msgs/JointState, true angles (no offsets)
@@ -36,74 +36,39 @@ JOINTS_TRUTH = "lvs/sim/joint_states"     # sensor_msgs/JointState, true angles 
 class Hoap1Bridge(Node):
     def __init__(self):
         super().__init__("hoap1_bridge")
-        self.backend = common.declare(self, "backend", "pybullet", "pybullet | ros2_control")
-        robot = common.declare(self, "robot", "hoap1", "URDF preset or .urdf path")
-        self.timeout = common.declare(self, "command_timeout", 0.1,
-                                      "zero velocity when no command came for this long [s]")
-        rate = common.declare(self, "publish_rate_hz", 100.0, "joint_states rate [Hz]")
-        self.physics_rate = common.declare(self, "physics_rate_hz", 240.0, "pybullet integration rate [Hz]")
-        common.declare(self, "start_positions", [0.0, 0.6, 1.4, 0.0],
-                       "pybullet start angles of j0, j1, j2, j3 [rad] (read again by ~/reset)")
-        gravity = common.declare(self, "gravity", 0.0,
-                                 "pybullet gravity along z [m/s^2]; 0: the servos compensate it, "
-                                 "as HOAP-1's position servos do at this scale")
-        common.declare(self, "fixate_point", [0.0, 0.0, 0.0],
-                       "base_link point [m] the cameras fixate at start; all zero: the tip at "
-                       "start_positions")
-        common.declare(self, "neck_positions", [0.0, 0.0], "neck pan, tilt [rad]")
-        self.offsets = np.array(common.declare(
-            self, "joint_offsets", [0.0, 0.0, 0.0, 0.0],
-            "calibration error added to the reported j0, j1, j2, j3 [rad]"), dtype=float)
-        controller = common.declare(self, "controller", "leg_velocity_controller",
-                                    "ros2_control: forward command controller name")
-        self.robot_names = list(common.declare(
-            self, "joint_name_map", list(LEG_JOINTS) + [REDUNDANT_JOINT],
-            "ros2_control: the robot's names of j0, j1, j2, j3"))
-        robot_states = common.declare(self, "robot_joint_states", "robot/joint_states",
-                                      "ros2_control: the robot's joint_states topic")
-
-        self.clock_mode = common.declare(
-            self, "clock", "lockstep",
-            "pybullet: lockstep (simulated time on /clock; the physics advances one camera "
-            "period once the command answering an earlier frame came) | realtime (wall clock)")
-        frame_rate = common.declare(self, "frame_rate_hz", 30.0,
-                                    "pybullet lockstep: camera frames per simulated second")
-        delay = common.declare(self, "lockstep_delay_frames", 1,
-                               "pybullet lockstep: the step after frame n uses the command "
-                               "answering frame n - d")
-        self.lockstep_timeout = common.declare(
-            self, "lockstep_timeout", 1.0,
-            "pybullet lockstep: wall time [s] a frame waits for its command before it is "
-            "stepped as a missed frame (holding the last command)")
-        self.real_time_factor = common.declare(
-            self, "real_time_factor", 1.0,
-            "pybullet lockstep: at most this many simulated seconds per wall second; 0: as "
-            "fast as the graph answers")
+        self.parameters = parameters.declare(self, schemas.HOAP1_BRIDGE)   # ParameterError: exit 1
+        v = self.parameters.values
+        self.backend, robot, self.timeout = v.backend, v.robot, v.command_timeout
+        self.physics_rate, self.clock_mode = v.physics_rate_hz, v.clock
+        self.lockstep_timeout, self.real_time_factor = v.lockstep_timeout, v.real_time_factor
+        self.offsets = np.array(v.joint_offsets, dtype=float)
+        self.robot_names = list(v.joint_name_map)
+        self.margin, self.deceleration = v.joint_limit_margin, v.limit_deceleration
 
         self.model = LegEyeModel(load_robot(robot))
         self.leg_names = list(LEG_JOINTS)
         self.all_leg = self.leg_names + [REDUNDANT_JOINT]
-        self.lower, self.upper = self.model.leg_limits[:, 0], self.model.leg_limits[:, 1]
+        self.limits = JointLimits.from_robot(self.model.robot, self.leg_names)   # ValueError: exit 1
+        check_guard_params(self.limits, 1.0 / self.physics_rate, self.margin, self.deceleration)
         self.guard = CommandGuard(3, self.timeout)
+        self.rejects = validation.RejectionLog(self.get_logger())
         self.positions: dict[str, float] = {}
         self.lockstep: Lockstep | None = None
         self.state_pub = self.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
-        self.create_subscription(JointState, common.COMMAND, self.on_command, common.STREAM_QOS)
-        self.period = 1.0 / rate
+        self.create_subscription(JointState, common.COMMAND, validation.guarded(
+            self.on_command, self.rejects, common.COMMAND), common.STREAM_QOS)
+        self.period = 1.0 / v.publish_rate_hz
         if self.backend == "pybullet":
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
-                                        gravity=gravity)
+                                        gravity=v.gravity)
             self.truth_pub = self.create_publisher(PointStamped, TIP_TRUTH, common.STREAM_QOS)
             self.true_state_pub = self.create_publisher(JointState, JOINTS_TRUTH, common.STREAM_QOS)
             self.create_service(Trigger, "~/reset", self.on_reset)
             if self.clock_mode == "lockstep":
-                if not (frame_rate > 0 and delay >= 0 and self.lockstep_timeout > 0
-                        and self.real_time_factor >= 0):
-                    raise ValueError(f"lockstep needs frame_rate_hz > 0, lockstep_delay_frames >= 0, "
-                                     f"lockstep_timeout > 0 and real_time_factor >= 0; got {frame_rate}, "
-                                     f"{delay}, {self.lockstep_timeout}, {self.real_time_factor}")
-                self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)), delay_frames=int(delay))
+                frame_rate = v.frame_rate_hz
+                self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)),
+                                         delay_frames=v.lockstep_delay_frames)
                 self.substeps = max(1, int(round(self.physics_rate / frame_rate)))
                 self.clock_pub = self.create_publisher(Clock, "/clock", common.STREAM_QOS)
                 self.answered_once = False
@@ -112,23 +77,20 @@ class Hoap1Bridge(Node):
                 if self.real_time_factor > 0:
                     tick = min(tick, 0.5 / (frame_rate * self.real_time_factor))
                 self.create_timer(tick, self.on_lockstep_timer)
-            elif self.clock_mode == "realtime":
+            else:   # realtime
                 self.sim_time = self.now()
                 self.create_timer(self.period, self.on_sim_timer)
-            else:
-                raise ValueError(f"unknown clock {self.clock_mode!r} (lockstep | realtime)")
             point = self.reset_robot()
             self.get_logger().info(f"pybullet {robot}, {self.clock_mode}: start "
                                    f"{np.round(np.degrees(self.start), 1).tolist()} deg, "
                                    f"cameras fixate {np.round(point, 3).tolist()} m")
             if self.lockstep is not None:
                 self.publish_frame()
-        elif self.backend == "ros2_control":
-            self.cmd_pub = self.create_publisher(Float64MultiArray, f"{controller}/commands", common.STREAM_QOS)
-            self.create_subscription(JointState, robot_states, self.on_robot_states, common.STREAM_QOS)
+        else:   # ros2_control
+            self.cmd_pub = self.create_publisher(Float64MultiArray, f"{v.controller}/commands", common.STREAM_QOS)
+            self.create_subscription(JointState, v.robot_joint_states, validation.guarded(
+                self.on_robot_states, self.rejects, v.robot_joint_states), common.STREAM_QOS)
             self.create_timer(self.period, self.on_ros2_control_timer)
-        else:
-            raise ValueError(f"unknown backend {self.backend!r} (pybullet | ros2_control)")
 
     def now(self) -> float:
         """The bridge's time [s]: simulated in lockstep, the node's clock otherwise."""
@@ -142,36 +104,33 @@ class Hoap1Bridge(Node):
         return common.stamp_from_ns(self.lockstep.stamp_ns())
 
     def on_command(self, msg: JointState) -> None:
-        order = dict(zip(msg.name, msg.velocity))
-        if not all(n in order for n in self.leg_names):
-            self.get_logger().error(f"command without velocities for {self.leg_names}: ignored",
-                                    throttle_duration_sec=2.0)
-            return
-        if not self.guard.set(self.now(), [order[n] for n in self.leg_names]):
-            self.get_logger().error("non-finite velocity command: holding still", throttle_duration_sec=2.0)
+        check = validation.joint_command(msg, self.leg_names)
+        if self.rejects.accept(common.COMMAND, check):
+            self.guard.set(self.now(), validation.joint_values(msg, self.leg_names, "velocity"))
+        else:
+            self.guard.set(self.now(), np.zeros(3))   # a malformed command stops the leg
+        # Even a refused command answers its frame (the leg was stopped for it).
         if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
             self.answered_once = True
             if self.lockstep.ready() and self.paced():
                 self.step_frame(missed=False)
 
     def safe_velocity(self, now: float, dt: float) -> np.ndarray:
-        q = np.array([self.positions.get(n, 0.0) for n in self.leg_names])
-        return limit_velocity(q, self.guard.velocity(now), self.lower, self.upper, dt)
+        """The command for the next dt [s]: the newest one until command_timeout, within the
+        URDF's velocity limits and braking before joint_limit_margin (zero where a joint
+        position is unknown)."""
+        q = np.array([self.positions.get(n, np.nan) for n in self.leg_names])
+        return safe_velocity(q, self.guard.velocity(now), self.limits, dt, self.margin, self.deceleration)
 
     # ---------- pybullet ----------
     def reset_robot(self) -> np.ndarray:
         """Put the robot at start_positions and the cameras on fixate_point (the parameters as
         they are now); returns the fixation point [m]."""
-        value = lambda name: self.get_parameter(name).value
-        self.start = [float(v) for v in value("start_positions")]
-        fixate = [float(v) for v in value("fixate_point")]
-        self.neck = [float(v) for v in value("neck_positions")]
-        offsets = [float(v) for v in value("joint_offsets")]
-        if len(self.start) != 4 or len(fixate) != 3 or len(self.neck) != 2 or len(offsets) != 4 or \
-                not np.all(np.isfinite(self.start + fixate + self.neck + offsets)):
-            raise ValueError("start_positions (4), fixate_point (3), neck_positions (2) and "
-                             "joint_offsets (4) must be finite numbers")
-        self.offsets = np.array(offsets)
+        v = self.parameters.values      # validated by the schema at start-up and on change
+        self.start = [float(x) for x in v.start_positions]
+        fixate = [float(x) for x in v.fixate_point]
+        self.neck = [float(x) for x in v.neck_positions]
+        self.offsets = np.array(v.joint_offsets, dtype=float)
         q0 = dict(zip(self.all_leg, self.start))
         point = np.array(fixate) if any(fixate) else self.model.tip_position(self.start[:3], self.start[3])
         aL, aR, aD = self.model.fixation_angles(point, neck=self.neck)
@@ -266,6 +225,10 @@ class Hoap1Bridge(Node):
 
     # ---------- ros2_control ----------
     def on_robot_states(self, msg: JointState) -> None:
+        check = validation.joint_state(msg, self.robot_names, position=True)
+        if not self.rejects.accept("robot joint_states", check):
+            self.positions = {}      # unknown positions: the guard holds the leg still
+            return
         ours = dict(zip(self.robot_names, self.all_leg))
         self.positions = {ours.get(n, n): q for n, q in zip(msg.name, msg.position)}
         self.publish_states(self.positions, {})

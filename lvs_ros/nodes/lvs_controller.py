@@ -9,87 +9,80 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from ..core.control import LinearVisualServo, ServoInputs, ServoOutput, ServoParams, ServoState
-from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
+from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
 from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
-from . import common
+from . import common, parameters, schemas, validation
+
+# [s] a stamp may be ahead of this node's clock: /clock and the data travel on separate topics,
+# so in the lockstep simulation an input can arrive a frame before the clock that covers it.
+FUTURE_TOLERANCE = 0.1
 
 
 class LvsController(Node):
     def __init__(self):
         super().__init__("lvs_controller")
-        robot = common.declare(self, "robot", "hoap1", "URDF preset the table was fitted on")
-        table_path = common.declare(self, "table", "",
-                                    "R(j3) table YAML; empty: <share>/config/<robot>_lvs_table.yaml")
-        p = ServoParams()
-        params = ServoParams(
-            gain=common.declare(self, "gain", p.gain, "lambda [1/s]; see docs/control.md for its choice"),
-            max_velocity=tuple(common.declare(self, "max_velocity", list(p.max_velocity),
-                                              "saturation of j0..j2 velocity [rad/s]")),
-            converge_threshold=common.declare(self, "converge_threshold", p.converge_threshold,
-                                              "CONVERGED when |V - V_d| [rad] stays under this"),
-            converge_hold=common.declare(self, "converge_hold", p.converge_hold,
-                                         "for this long [s] of input time"),
-            stale_frames=common.declare(self, "stale_frames", p.stale_frames,
-                                        "inputs older than this many camera periods halt the servo"),
-            j3_margin=common.declare(self, "j3_margin", p.j3_margin,
-                                     "a measured j3 this far [rad] outside the table uses its end; "
-                                     "further out halts (HALTED_LIMIT)"),
-            adaptive=common.declare(self, "adaptive_gain", p.adaptive,
-                                    "true: lambda(|V - V_d|) of ViSP's vpAdaptiveGain instead of gain"),
-            gain_at_zero=common.declare(self, "gain_at_zero", p.gain_at_zero,
-                                        "adaptive: lambda at zero error [1/s]"),
-            gain_at_infinity=common.declare(self, "gain_at_infinity", p.gain_at_infinity,
-                                            "adaptive: lambda for a large error [1/s]"),
-            slope_at_zero=common.declare(self, "slope_at_zero", p.slope_at_zero,
-                                         "adaptive: |dlambda/d|V - V_d|| at zero [1/(s rad)]"))
-        self.paused = common.declare(self, "start_paused", False,
-                                     "start with zero commands until ~/pause is called with false")
-        rate = common.declare(self, "watchdog_rate_hz", 30.0,
-                              "rate [Hz] at which a halt is published when inputs stop coming")
-        self.joint_names = list(common.declare(self, "joints", list(LEG_JOINTS),
-                                               "names of j0, j1, j2 in commands and joint_states"))
-        self.j3_name = common.declare(self, "redundant_joint", REDUNDANT_JOINT, "name of j3 in joint_states")
-        path = table_path or str(share_dir() / "config" / f"{robot}_lvs_table.yaml")
-        table = load_table(path, urdf_sha256=load_robot(robot).sha256)  # a bad table stops the node here
+        self.parameters = parameters.declare(self, schemas.LVS_CONTROLLER)   # ParameterError: exit 1
+        v = self.parameters.values
+        params = schemas.LVS_CONTROLLER.build(ServoParams, v)
+        self.joint_names, self.j3_name = list(v.joints), v.redundant_joint
+        path = v.table or str(share_dir() / "config" / f"{v.robot}_lvs_table.yaml")
+        table = load_table(path, urdf_sha256=load_robot(v.robot).sha256)  # a bad table stops the node here
         self.servo = LinearVisualServo(table, params)
+        self.servo.paused = v.start_paused
         self.inputs = ServoInputs()
         self.last_step = -math.inf
         self.source_stamp = None     # stamp of the newest binocular state: what a command answers
         self.last_state: ServoState | None = None
+        # Garbage and stamps from the future or out of order are dropped here; whether an
+        # input is too old to servo on is the servo's own rule (stale_frames).
+        self.rejects = validation.RejectionLog(self.get_logger())
+        self.gates = {"joints": validation.StampGate(math.inf, FUTURE_TOLERANCE),
+                      "binocular": validation.StampGate(math.inf, FUTURE_TOLERANCE)}
         self.cmd_pub = self.create_publisher(JointState, common.COMMAND, common.STREAM_QOS)
         self.status_pub = self.create_publisher(ServoStatus, common.STATUS, common.STREAM_QOS)
-        self.create_subscription(BinocularState, common.BINOCULAR, self.on_binocular, common.STREAM_QOS)
-        self.create_subscription(JointState, common.JOINT_STATES, self.on_joints, common.STREAM_QOS)
+        self.create_subscription(BinocularState, common.BINOCULAR, validation.guarded(
+            self.on_binocular, self.rejects, common.BINOCULAR), common.STREAM_QOS)
+        self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
+            self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
         self.create_service(SetBool, "~/pause", self.on_pause)
-        self.period = 1.0 / rate
+        self.period = 1.0 / v.watchdog_rate_hz
         self.create_timer(self.period, self.on_watchdog)
         lo, hi = table.j3_range
         self.get_logger().info(f"table {path}: j3 in [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg, "
-                               f"gain {params.gain} 1/s")
+                               f"gain {params.gain} 1/s" + (" (adaptive)" if params.adaptive else ""))
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def on_joints(self, msg: JointState) -> None:
-        if self.j3_name in msg.name:
-            self.inputs.j3 = msg.position[msg.name.index(self.j3_name)]
-            self.inputs.j3_stamp = common.stamp_to_sec(msg.header.stamp)
+        check = validation.joint_state(msg, [self.j3_name], position=True)
+        check = check and self.gates["joints"].admit(msg.header.stamp, self.now())
+        if not self.rejects.accept(common.JOINT_STATES, check):
+            return
+        self.inputs.j3 = float(validation.joint_values(msg, [self.j3_name])[0])
+        self.inputs.j3_stamp = common.stamp_to_sec(msg.header.stamp)
 
     def on_binocular(self, msg: BinocularState) -> None:
+        if not self.rejects.accept(common.BINOCULAR, self.gates["binocular"].admit(msg.header.stamp, self.now())):
+            return    # old, repeated or from the future: the servo's stale rule halts if nothing good follows
         i = self.inputs
+        self.source_stamp = msg.header.stamp
+        check = validation.binocular_state(msg)
+        i.rejected = "" if self.rejects.accept(common.BINOCULAR, check) else check.reason
+        if i.rejected:       # a safe halt answers this frame
+            self.step()
+            return
         i.V, i.V_d = np.array(msg.tip), np.array(msg.target)
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
-        self.source_stamp = msg.header.stamp
         self.step()
 
     def on_pause(self, request, response):
-        self.paused = bool(request.data)
-        if self.paused:
+        self.servo.paused = bool(request.data)
+        if self.servo.paused:
             self.servo.reset()    # a new run starts its convergence hold afresh
-        response.success, response.message = True, "paused" if self.paused else "running"
+        response.success, response.message = True, "paused" if self.servo.paused else "running"
         self.get_logger().info(f"servo {response.message} by request")
         return response
 
@@ -108,9 +101,6 @@ class LvsController(Node):
         now = self.now()
         self.last_step = now
         out = self.servo.step(now, self.inputs)
-        if self.paused:
-            out = ServoOutput(np.zeros(3), ServoState.WAITING, out.error, out.error_norm, out.j3,
-                              "paused (call ~/pause with data: false)")
         cmd = JointState(name=self.joint_names, velocity=out.command.tolist())
         if self.source_stamp is not None:
             cmd.header.stamp = self.source_stamp

@@ -12,6 +12,7 @@ import math
 
 from ..core import tracking
 from ..core.control import ServoParams
+from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, NECK_JOINTS, OPTICAL_FRAMES, REDUNDANT_JOINT
 from .parameters import Check, ParamSpec, Range, Schema, specs_from_dataclass
 
@@ -183,6 +184,12 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
     # call: below 1 Hz it would never step
     ParamSpec("physics_rate_hz", "double", 240.0, "pybullet integration rate", unit="Hz",
               range=Range.ge(1.0)),
+    ParamSpec("joint_limit_margin", "double", DEFAULT_MARGIN,
+              "every command is cut so that no joint comes closer than this to a URDF position "
+              "limit (as MoveIt Servo's joint_limit_margin)", unit="rad", range=NON_NEGATIVE),
+    ParamSpec("limit_deceleration", "double", DEFAULT_DECELERATION,
+              "the braking the guard counts on near a limit (PyBullet's force-limited motors "
+              "cannot stop in one step)", unit="rad/s^2", range=POSITIVE),
     ParamSpec("start_positions", "double_array", (0.0, 0.6, 1.4, 0.0),
               "pybullet start angles of j0, j1, j2, j3 (read again by ~/reset)", unit="rad",
               length=LEG_AND_J3, dynamic=True),
