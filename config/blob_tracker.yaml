@@ -16,8 +16,14 @@ blob_tracker:
     min_area: 6.0
     # frames per side kept waiting for their stereo partner (same stamp)
     max_unmatched: 4
-    # how the target's image point is found. ring: the centre of the ellipse fitted to all
-    # target-coloured pixels (the simulated target is a ring, and the leg passing in front of
-    # it hides some beads without moving the fitted centre); blob: the centroid of the
-    # largest target-coloured blob (a ball or a patch on a real target)
+    # how the target's image point is found. ring: the image of a ring's centre: from the
+    # centres of its whole beads (a homography of the bead circle, exact under perspective;
+    # beads the leg hides drop out), else the centre of the ellipse fitted to all
+    # target-coloured pixels (a continuous ring); blob: the centroid of the largest
+    # target-coloured blob (a ball or a patch on a real target). docs/tracking.md
     target_model: ring
+    # how the tip marker's image point is found. sphere: where the leg hides part of the
+    # marker, the centre of the circle through the free part of its contour (the centroid of
+    # the visible part moves away from the hidden part: 4-6 mm at the end of a demo run);
+    # the sub-pixel centroid when it is whole; blob: always the centroid. docs/tracking.md
+    tip_model: sphere

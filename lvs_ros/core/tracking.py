@@ -174,6 +174,11 @@ def find_blob_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float =
     found = largest_component(threshold(hsv, ranges))
     if found is None:
         return Blob.not_found()
+    return _component_blob(found, min_area, image)
+
+
+def _component_blob(found, min_area: float, image: np.ndarray | None) -> Blob:
+    """find_blob_hsv's Blob of a largest_component result."""
     component, (x, y, w, h) = found
     if component[y:y + h, x:x + w].sum() < min_area:
         return Blob.not_found()
@@ -186,16 +191,270 @@ def find_blob_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float =
     return _moments_blob(weight, (x0, y0))
 
 
-def find_ring_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA) -> Blob:
-    """The centre of a ring-shaped target: the centre of the ellipse fitted (least squares,
-    cv2.fitEllipse) to every pixel in the ranges. A ring seen from any side projects to an
-    ellipse; when part of it is hidden (by the leg passing in front), the pixels left still lie
-    on that ellipse, so its centre stays put where a centroid would shift toward the visible
-    part. area is the pixel count."""
-    points = cv2.findNonZero(threshold(hsv, ranges))
+def boundary_points(component: np.ndarray) -> np.ndarray:
+    """The binary boundary of a bool mask as its cracks: the midpoints (N x 2, u, v [px], mask
+    coordinates) of the pixel edges between a pixel inside and a 4-neighbour outside (the
+    mask's border counts as outside). On a digitised disc these lie on the true circle to
+    +-0.5 px without the inward bias of the boundary pixels' centres."""
+    m = np.pad(np.asarray(component, dtype=np.int8), 1)
+    v, u = np.nonzero(np.diff(m, axis=1))   # between padded columns u and u + 1
+    horizontal = np.column_stack([u - 0.5, v - 1.0])
+    v, u = np.nonzero(np.diff(m, axis=0))   # between padded rows v and v + 1
+    return np.concatenate([horizontal, np.column_stack([u - 1.0, v - 0.5])])
+
+
+def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares circle (u, v, radius) [px] through points (N x 2, N >= 3), the algebraic
+    (Kasa) fit: minimises sum (|p - c|^2 - R^2)^2, linear in (c, R^2 - |c|^2)."""
+    p = np.asarray(points, dtype=np.float64)
+    mean = p.mean(axis=0)
+    q = p - mean   # centred for conditioning: the normal equations' (u, v) block decouples
+    x, y = q[:, 0], q[:, 1]
+    r = x * x + y * y
+    suu, svv, suv = x @ x, y @ y, x @ y
+    det = suu * svv - suv * suv
+    if not det > 0:
+        return math.nan, math.nan, math.nan
+    bu, bv = 0.5 * (x @ r), 0.5 * (y @ r)
+    cu, cv = (svv * bu - suv * bv) / det, (suu * bv - suv * bu) / det
+    r2 = cu * cu + cv * cv + r.mean()
+    return float(mean[0] + cu), float(mean[1] + cv), float(math.sqrt(max(r2, 0.0)))
+
+
+# A sphere's boundary hidden by something in front of it lies inside the sphere's image disc:
+# crack points more than SPHERE_INNER_TOL [px] inside the fitted circle are taken as occluded.
+SPHERE_INNER_TOL = 1.0
+SPHERE_MIN_FREE_ARC = math.radians(150.0)   # free contour needed to fit the circle
+SPHERE_MIN_OCCLUDED = 3                      # occluded crack points before the fit is used
+
+
+@dataclasses.dataclass(frozen=True)
+class CircleFit:
+    """The circle of a partly hidden disc: centre (u, v) and radius [px], the boundary points'
+    count, how many of them are free (on the circle) and the angle [rad] the free ones span."""
+    u: float
+    v: float
+    radius: float
+    points: int
+    free: int
+    free_arc: float
+
+
+def free_circle(points: np.ndarray, inner_tol: float = SPHERE_INNER_TOL,
+                iterations: int = 8) -> CircleFit | None:
+    """The circle of a disc from its boundary points when an occluder in front of it has cut
+    a part away: the occluded boundary lies inside the disc, the free one on its circle. Fit
+    (fit_circle) to all points, drop those more than inner_tol inside, refit to the rest, until
+    the kept set stops changing. None with fewer than 5 points or no circle."""
+    if len(points) < 5:
+        return None
+    keep = np.ones(len(points), dtype=bool)
+    u, v, R = fit_circle(points)
+    for _ in range(iterations):
+        if not math.isfinite(R):
+            return None
+        new = np.hypot(points[:, 0] - u, points[:, 1] - v) - R >= -inner_tol
+        if new.sum() < 5 or np.array_equal(new, keep):
+            break
+        keep = new
+        u, v, R = fit_circle(points[keep])
+    angles = np.sort(np.arctan2(points[keep, 1] - v, points[keep, 0] - u))
+    gaps = np.diff(angles, append=angles[0] + 2.0 * math.pi)
+    return CircleFit(u, v, R, len(points), int(keep.sum()), float(2.0 * math.pi - gaps.max()))
+
+
+def find_sphere_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA,
+                    image: np.ndarray | None = None, inner_tol: float = SPHERE_INNER_TOL,
+                    min_free_arc: float = SPHERE_MIN_FREE_ARC) -> Blob:
+    """The image centre of a spherical marker that something in front of it may partly hide
+    (the leg's shank hides the tip marker): the circle through the free part of the blob's
+    contour (free_circle), not the centroid of the visible pixels, which moves away from the
+    hidden part.
+
+    The blob is find_blob_hsv's. When fewer than SPHERE_MIN_OCCLUDED boundary points lie more
+    than inner_tol [px] inside the circle the marker is taken as whole and the (sub-pixel)
+    centroid of find_blob_hsv is returned unchanged; so it is when the free contour spans less
+    than min_free_arc [rad] (too little of the circle left to fit) or the circle does not hold
+    the visible blob. area is the visible blob's: find_blob_hsv's, or its pixel count when the
+    circle is used."""
+    found = largest_component(threshold(hsv, ranges))
+    if found is None:
+        return Blob.not_found()
+    component, (x, y, w, h) = found
+    area = float(np.count_nonzero(component[y:y + h, x:x + w]))
+    if area < min_area:
+        return Blob.not_found()
+    fit = _component_circle(found, inner_tol)
+    # Occluded: enough boundary inside the circle, enough of the circle free, and the visible
+    # part within the circle (an occluder only takes pixels away).
+    if fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
+            and fit.free_arc >= min_free_arc and math.pi * (fit.radius + inner_tol) ** 2 >= area:
+        return Blob(True, fit.u, fit.v, area)
+    return _component_blob(found, min_area, image)
+
+
+def sphere_fit(hsv: np.ndarray, ranges: Sequence[HsvRange],
+               inner_tol: float = SPHERE_INNER_TOL) -> CircleFit | None:
+    """free_circle of the largest blob's boundary in image coordinates, None without a blob."""
+    found = largest_component(threshold(hsv, ranges))
+    return None if found is None else _component_circle(found, inner_tol)
+
+
+def _component_circle(found, inner_tol: float) -> CircleFit | None:
+    component, (x, y, w, h) = found
+    points = boundary_points(component[y:y + h, x:x + w])
+    fit = free_circle(points, inner_tol)
+    if fit is None:
+        return None
+    return dataclasses.replace(fit, u=fit.u + x, v=fit.v + y)
+
+
+RING_MIN_BEADS = 6        # bead centres needed for the bead fit of find_ring_hsv
+RING_BEAD_CORE = 0.6      # a bead's core: the pixels at least this fraction of the deepest
+RING_BEAD_WHOLE = (0.7, 1.5)  # cores outside these fractions of the median core are dropped
+
+
+def bead_centres(mask: np.ndarray) -> np.ndarray:
+    """Centres (N x 2, u, v [px]) of the whole beads of a ring of touching beads: the mask's
+    cores (distance to the background at least RING_BEAD_CORE of its maximum) split the beads
+    at their narrow joints; a core much smaller than the median (RING_BEAD_WHOLE) belongs to a
+    bead that something in front of it cuts, one much larger to beads that did not split, and
+    is dropped. Empty when there are no cores."""
+    dist = cv2.distanceTransform((mask > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    top = float(dist.max())
+    if top <= 0:
+        return np.zeros((0, 2))
+    cores = (dist >= RING_BEAD_CORE * top).astype(np.uint8)
+    n, _, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
+    if n <= 1:
+        return np.zeros((0, 2))
+    area = stats[1:, cv2.CC_STAT_AREA].astype(float)
+    low, high = RING_BEAD_WHOLE
+    whole = (area >= low * np.median(area)) & (area <= high * np.median(area))
+    return centroids[1:][whole]
+
+
+def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """3x3 H (DLT, least squares) with dst ~ H src for N >= 4 point pairs (N x 2 each)."""
+    n = len(src)
+    A = np.zeros((2 * n, 9))
+    A[:n, 0:2] = -src
+    A[:n, 2] = -1.0
+    A[n:, 3:5] = -src
+    A[n:, 5] = -1.0
+    A[:n, 6:8] = dst[:, :1] * src
+    A[:n, 8] = dst[:, 0]
+    A[n:, 6:8] = dst[:, 1:] * src
+    A[n:, 8] = dst[:, 1]
+    # the right singular vector of the smallest singular value: eigenvector of A^T A
+    return np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3)
+
+
+def _affine(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """3x3 affine H (least squares) with dst = H src for N >= 3 point pairs (N x 2 each)."""
+    A = np.column_stack([src, np.ones(len(src))])
+    M = np.linalg.lstsq(A, dst, rcond=None)[0]   # 3 x 2
+    return np.vstack([M.T, [0.0, 0.0, 1.0]])
+
+
+def _apply(H: np.ndarray, p: np.ndarray) -> np.ndarray:
+    q = p @ H[:2, :2].T + H[:2, 2]
+    return q / (p @ H[2, :2] + H[2, 2])[:, None]
+
+
+def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_outliers: int = 3):
+    """The image of a bead ring's centre, from the centres of the beads seen.
+
+    Under perspective the centre of the ellipse the ring projects to is not the image of the
+    ring's centre (off by ~f (R/d)^2 tan(tilt): up to ~0.8 px for the simulation's ring at
+    0.3 m), and an ellipse fitted to part of the ring is poorly determined. The beads are N
+    equally spaced points of a circle: taken in their order round the ellipse (ellipse:
+    cv2.fitEllipse's ((u, v), axes, angle [deg]) of them), each bead's index follows from the
+    angle to the one before (a hidden bead leaves a double step), the points cos, sin
+    (2 pi k / N) of the unit circle map to them by a homography H, and the image of the centre
+    is H (0, 0). The labels' start and direction do not matter (a rotation or reflection about
+    the centre keeps it). N is the value near 2 pi / (median step) whose homography fits best.
+    While the rms residual is above max_rms [px] the bead farthest from its fit is dropped (a
+    cut bead that passed bead_centres' test), at most max_outliers times.
+
+    Returns ((u, v), rms [px], beads used) or None when fewer than 6 beads, no consistent
+    labels, or the rms stays above max_rms."""
+    c = np.asarray(centres, dtype=np.float64)
+    (eu, ev), (da, db), angle = ellipse
+    if len(c) < 6 or not (da > 0 and db > 0):
+        return None
+    t = math.radians(angle)
+    rot = np.array([[math.cos(t), math.sin(t)], [-math.sin(t), math.cos(t)]])
+    local = (c - (eu, ev)) @ rot.T / (0.5 * np.array([da, db]))
+    theta = np.sort(np.arctan2(local[:, 1], local[:, 0]))
+    if np.diff(np.concatenate([theta, theta[:1] + 2.0 * math.pi])).max() > math.pi / 2.0:
+        # An ellipse fitted to less than 3/4 of the ring is poorly determined and so are the
+        # angles round it; a ring that faces the cameras, as the simulation's, is near a circle.
+        cu, cv, _ = fit_circle(c)
+        local = c - (cu, cv)
+    order = np.argsort(np.arctan2(local[:, 1], local[:, 0]))
+    theta = np.arctan2(local[order, 1], local[order, 0])
+    scale = 0.25 * (da + db)
+    dst = (c[order] - (eu, ev)) / scale   # conditioned image points
+    for _ in range(max_outliers + 1):
+        if len(dst) < 6:
+            return None
+        gaps = np.diff(np.concatenate([theta, theta[:1] + 2.0 * math.pi]))
+        n0 = int(round(2.0 * math.pi / float(np.median(gaps))))
+        best = None
+        # Beads over less than 5/8 of the ring (a gap over 135 deg) leave the homography's
+        # perspective terms free to trade against its centre: an affine map (no perspective
+        # term) instead. With the ring all round, the homography's fit tells N; over a part
+        # of it an affine map fits a wrong N almost as well, so N is then the median step's.
+        partial = gaps.max() > 0.75 * math.pi
+        for n in ([n0] if partial else range(max(len(dst), n0 - 2), n0 + 3)):
+            steps = np.maximum(1, np.rint(gaps * n / (2.0 * math.pi))).astype(int)
+            if steps.sum() != n:
+                continue
+            k = np.concatenate([[0], np.cumsum(steps[:-1])])
+            src = np.column_stack([np.cos(2.0 * math.pi * k / n), np.sin(2.0 * math.pi * k / n)])
+            H = _affine(src, dst) if partial else _homography(src, dst)
+            residual = np.linalg.norm(_apply(H, src) - dst, axis=1) * scale
+            rms = float(np.sqrt(np.mean(residual ** 2)))
+            if best is None or rms < best[1]:
+                best = (H, rms, residual)
+        if best is None:
+            return None
+        if best[1] <= max_rms:
+            centre = _apply(best[0], np.zeros((1, 2)))[0] * scale + (eu, ev)
+            return (float(centre[0]), float(centre[1])), best[1], len(dst)
+        worst = int(np.argmax(best[2]))
+        dst, theta = np.delete(dst, worst, axis=0), np.delete(theta, worst)
+    return None
+
+
+def find_ring_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA,
+                  beads: bool = True) -> Blob:
+    """The centre of a ring-shaped target, the centre of a least-squares ellipse
+    (cv2.fitEllipse). A ring seen from any side projects to an ellipse.
+
+    A ring of beads (the simulation's target): the ellipse through the centres of the beads
+    that are whole (bead_centres, at least RING_MIN_BEADS): a bead hidden by the leg passing
+    in front drops out and the others still lie on the ellipse. Otherwise (a continuous ring,
+    or too few beads, or beads False) the ellipse fitted to every pixel in the ranges. area is
+    the pixel count."""
+    mask = threshold(hsv, ranges)
+    points = cv2.findNonZero(mask)
     if points is None or len(points) < max(min_area, 5):
         return Blob.not_found()
-    (u, v), (a, b), _ = cv2.fitEllipse(points)
+    centres = np.zeros((0, 2))
+    if beads:
+        x, y, w, h = cv2.boundingRect(points)
+        centres = bead_centres(mask[y:y + h, x:x + w])
+    if len(centres) >= RING_MIN_BEADS and len(centres) * 4 < len(points):
+        centres = centres + (x, y)
+        ellipse = cv2.fitEllipse(centres.astype(np.float32))
+        (u, v), (a, b), _ = ellipse
+        found = bead_ring_centre(centres, ellipse) if math.isfinite(u + v + a + b) else None
+        if found is not None:
+            u, v = found[0]
+    else:
+        (u, v), (a, b), _ = cv2.fitEllipse(points)
     if not (math.isfinite(u) and math.isfinite(v) and a > 0 and b > 0):
         return Blob.not_found()
     return Blob(True, float(u), float(v), float(len(points)))

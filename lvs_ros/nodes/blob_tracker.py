@@ -1,8 +1,10 @@
 """blob_tracker: left/right images -> image points of the yellow tip marker and the red target.
 
 The images of one stereo frame are paired by their exact header.stamp (stereo_camera gives
-both the same stamp); each is binarised by colour and the centroid of the largest blob taken
-(core.tracking, paper section 4.1). A few unmatched frames per side are kept for a partner.
+both the same stamp); each is binarised by colour and the image points taken from the largest
+blob (core.tracking, paper section 4.1): the tip marker's centre from the free part of its
+contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
+of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 """
 from __future__ import annotations
 
@@ -49,10 +51,18 @@ class BlobTracker(Node):
                        "smallest blob [px^2] taken as found")
         self.target_model = common.declare(
             self, "target_model", "ring",
-            "ring: centre of the ellipse fitted to the red pixels (robust to the leg hiding part "
-            "of a ring target); blob: centroid of the largest red blob (a ball or a patch)")
+            "ring: centre of a ring target (the beads' homography, else the ellipse fitted to "
+            "the red pixels; robust to the leg hiding part of the ring); blob: centroid of the "
+            "largest red blob (a ball or a patch)")
         if self.target_model not in ("ring", "blob"):
             self.get_logger().fatal(f"target_model must be 'ring' or 'blob', got {self.target_model!r}")
+            raise SystemExit(1)
+        self.tip_model = common.declare(
+            self, "tip_model", "sphere",
+            "sphere: centre of the circle through the free part of the marker's contour when the "
+            "leg hides part of it (else the centroid); blob: centroid of the largest yellow blob")
+        if self.tip_model not in ("sphere", "blob"):
+            self.get_logger().fatal(f"tip_model must be 'sphere' or 'blob', got {self.tip_model!r}")
             raise SystemExit(1)
         self.max_unmatched = common.declare(self, "max_unmatched", 4,
                                             "frames per side kept waiting for their stereo partner")
@@ -143,12 +153,11 @@ class BlobTracker(Node):
     def track(self, msg: Image) -> dict[str, tracking.Blob]:
         t = self.thresholds
         image = image_array(msg)
-        if self.target_model == "blob":
-            return tracking.find_blobs(image, {"tip": t["tip"], "target": t["target"]},
-                                       t["min_area"], encoding=msg.encoding)
         hsv = tracking.to_hsv(image, msg.encoding)
-        return {"tip": tracking.find_blob_hsv(hsv, t["tip"], t["min_area"], image),
-                "target": tracking.find_ring_hsv(hsv, t["target"], t["min_area"])}
+        tip = tracking.find_sphere_hsv if self.tip_model == "sphere" else tracking.find_blob_hsv
+        target = tracking.find_blob_hsv(hsv, t["target"], t["min_area"], image) \
+            if self.target_model == "blob" else tracking.find_ring_hsv(hsv, t["target"], t["min_area"])
+        return {"tip": tip(hsv, t["tip"], t["min_area"], image), "target": target}
 
     def destroy_node(self):
         # After Ctrl-C the context is down and the node logger's rosout publisher with it.

@@ -163,3 +163,143 @@ def test_ring_centre_survives_a_hidden_arc():
     assert ring.found and math.hypot(ring.u - centre[0], ring.v - centre[1]) < 0.3
     assert math.hypot(blob.u - centre[0], blob.v - centre[1]) > 3.0
     assert not tracking.find_ring(np.full((50, 50, 3), 255, np.uint8), tracking.TARGET_HSV).found
+
+
+def disc_and_bar(u, v, radius, bar, size=(80, 70), bar_rgb=(51, 77, 204), supersample=8):
+    """An anti-aliased yellow disc and, in front of it, a bar of another colour (the URDF's
+    blue shank): bar = (u0, v0, u1, v1, half width) [px], the segment it covers."""
+    width, height = size
+    image = disc_image(width, height, [(u, v, radius, YELLOW)], supersample=supersample)
+    s = supersample
+    ys, xs = (np.mgrid[0:height * s, 0:width * s] + 0.5) / s - 0.5
+    u0, v0, u1, v1, half = bar
+    d = np.array([u1 - u0, v1 - v0], float)
+    length = np.linalg.norm(d)
+    d /= length
+    along = (xs - u0) * d[0] + (ys - v0) * d[1]
+    across = -(xs - u0) * d[1] + (ys - v0) * d[0]
+    cover = ((np.abs(across) <= half) & (along >= 0) & (along <= length))
+    cover = cover.reshape(height, s, width, s).mean(axis=(1, 3))[..., None]
+    out = image + cover * (np.asarray(bar_rgb, float) - image)
+    return np.clip(np.round(out), 0, 255).astype(np.uint8)
+
+
+# (disc radius [px], bar): the shank's end over the marker from the side, across a chord, and
+# coming head-on from the camera's side to cover its middle.
+OCCLUSIONS = [
+    (12.0, (70.0, 20.0, 40.0, 32.0, 5.0)),     # end of a bar over the disc's upper right
+    (12.0, (0.0, 45.0, 80.0, 45.0, 5.0)),      # a bar across the lower part
+    (9.0, (75.0, 34.0, 36.0, 34.0, 3.5)),      # a bar from the right to the disc's middle
+    (14.0, (40.0, 0.0, 30.0, 30.0, 6.0)),      # a wide bar from above
+]
+
+
+@pytest.mark.parametrize("radius, bar", OCCLUSIONS)
+def test_sphere_centre_of_a_disc_partly_behind_a_bar(radius, bar):
+    """The disc's centre within 0.2 px where the plain centroid of the visible part is off by
+    more than 1 px (the shank hiding the tip marker)."""
+    rng = np.random.default_rng(int(radius * 10 + bar[4]))
+    for _ in range(4):
+        u, v = 36.0 + rng.uniform(-1, 1), 36.0 + rng.uniform(-1, 1)
+        image = disc_and_bar(u, v, radius, bar)
+        hsv = tracking.to_hsv(image)
+        centroid = tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+        sphere = tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+        assert centroid.found and sphere.found
+        assert math.hypot(centroid.u - u, centroid.v - v) > 1.0, (centroid, u, v)
+        assert math.hypot(sphere.u - u, sphere.v - v) < 0.2, (sphere, u, v)
+        assert sphere.area == pytest.approx(np.count_nonzero(tracking.threshold(hsv, tracking.TIP_HSV)))
+
+
+@pytest.mark.parametrize("radius", [3.0, 5.5, 9.0, 14.0])
+def test_sphere_of_a_whole_disc_is_the_subpixel_centroid(radius):
+    """Nothing in front: find_sphere_hsv is find_blob_hsv, to the last bit."""
+    rng = np.random.default_rng(int(radius * 10))
+    for _ in range(4):
+        u, v = rng.uniform(25.0, 35.0, 2)
+        image = disc_image(64, 60, [(u, v, radius, YELLOW)])
+        hsv = tracking.to_hsv(image)
+        a = tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+        b = tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+        assert a == b and abs(a.u - u) < 0.05 and abs(a.v - v) < 0.05
+
+
+def test_sphere_falls_back_to_the_centroid_when_too_little_contour_is_free():
+    """A disc mostly hidden (free contour under 150 deg): the centroid, not a wild circle."""
+    image = disc_and_bar(36.0, 36.0, 12.0, (36.0, 0.0, 36.0, 80.0, 9.0))   # a wide bar down the middle
+    hsv = tracking.to_hsv(image)
+    fit = tracking.sphere_fit(hsv, tracking.TIP_HSV)
+    assert fit is not None and fit.free_arc < tracking.SPHERE_MIN_FREE_ARC
+    a = tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+    b = tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+    assert a == b
+    assert not tracking.find_sphere_hsv(tracking.to_hsv(np.full((30, 30, 3), 255, np.uint8)),
+                                        tracking.TIP_HSV).found
+
+
+def test_fit_circle_and_boundary_points():
+    theta = np.linspace(0.0, 1.2 * np.pi, 40)
+    u, v, r = tracking.fit_circle(np.column_stack([12.5 + 7.0 * np.cos(theta), -3.0 + 7.0 * np.sin(theta)]))
+    assert (u, v, r) == pytest.approx((12.5, -3.0, 7.0), abs=1e-9)
+    m = np.zeros((5, 5), bool)
+    m[1:3, 2] = True   # pixels (u, v) = (2, 1) and (2, 2)
+    points = {tuple(p) for p in tracking.boundary_points(m)}
+    assert points == {(1.5, 1.0), (2.5, 1.0), (1.5, 2.0), (2.5, 2.0), (2.0, 0.5), (2.0, 2.5)}
+
+
+def bead_ring_image(centre, radius, beads, bead_radius, size=(160, 120), tilt=0.0, f=300.0,
+                    distance=0.0, hidden=(), bar=None):
+    """A ring of red beads of `radius` [px at unit depth scale] seen in perspective: the
+    circle lies in a plane turned by `tilt` [rad] about the image's vertical axis, at
+    `distance` (in ring radii; 0: orthographic) from a pinhole of focal length f [px] looking
+    at its centre, whose image is `centre`. Returns the image and the exact image of the
+    ring's centre. Beads in `hidden` are not drawn; bar as in disc_and_bar covers the image."""
+    width, height = size
+    angles = 2.0 * np.pi * np.arange(beads) / beads
+    pts = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(beads)])
+    c, s = math.cos(tilt), math.sin(tilt)
+    pts = pts @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).T
+    if distance > 0:
+        z = distance + pts[:, 2]
+        uv = centre + radius * distance * pts[:, :2] / z[:, None]
+    else:
+        uv = centre + radius * pts[:, :2]
+    discs = [(u, v, bead_radius, RED) for k, (u, v) in enumerate(uv) if k not in hidden]
+    image = disc_image(width, height, discs)
+    if bar is not None:
+        bar_image = disc_and_bar(0.0, 0.0, 0.0, bar, size=size)
+        covered = np.any(bar_image != 255, axis=2) & ~np.all(bar_image == bar_image[0, 0], axis=2)
+        image[covered] = bar_image[covered]
+    return image, np.asarray(centre, float)
+
+
+@pytest.mark.parametrize("distance", [8.0, 3.0])
+@pytest.mark.parametrize("hidden", [(), (3,), (2, 3, 4), tuple(range(9, 14))])
+def test_ring_of_beads_centre_under_perspective(hidden, distance):
+    """A ring of 16 beads at 8 ring radii (the simulation's ring at 0.3 m) and at 3, tilted
+    20 deg: the image of its centre within 0.15 px where the centre of the ellipse fitted to
+    every pixel is off by over 1 px, also with up to 5 beads hidden on one side (the leg in
+    front). With more hidden the fit falls back to an affine map (see bead_ring_centre)."""
+    image, (u, v) = bead_ring_image((80.3, 59.6), 30.0, 16, 5.5, tilt=math.radians(20.0),
+                                    distance=distance, hidden=hidden)
+    hsv = tracking.to_hsv(image)
+    ring = tracking.find_ring_hsv(hsv, tracking.TARGET_HSV)
+    pixels = tracking.find_ring_hsv(hsv, tracking.TARGET_HSV, beads=False)
+    assert ring.found and math.hypot(ring.u - u, ring.v - v) < 0.15, (ring, u, v)
+    assert math.hypot(pixels.u - u, pixels.v - v) > 1.0, (pixels, u, v)
+
+
+def test_ring_beads_cut_by_a_bar_drop_out():
+    """A bar over the ring cuts two beads: they are dropped, the centre stays within 0.2 px;
+    a ring without beads (a continuous band) takes the ellipse of all its pixels."""
+    image, (u, v) = bead_ring_image((80.0, 60.0), 30.0, 16, 5.5, bar=(160.0, 75.0, 95.0, 75.0, 4.0))
+    hsv = tracking.to_hsv(image)
+    mask = tracking.threshold(hsv, tracking.TARGET_HSV)
+    assert 12 <= len(tracking.bead_centres(mask)) <= 14
+    ring = tracking.find_ring_hsv(hsv, tracking.TARGET_HSV)
+    assert ring.found and math.hypot(ring.u - u, ring.v - v) < 0.2, (ring, u, v)
+    band = np.full((120, 160, 3), 255, np.uint8)
+    cv2.circle(band, (80, 60), 30, RED, thickness=6)
+    assert len(tracking.bead_centres(tracking.threshold(tracking.to_hsv(band), tracking.TARGET_HSV))) < 6
+    assert tracking.find_ring(band, tracking.TARGET_HSV) == tracking.find_ring_hsv(
+        tracking.to_hsv(band), tracking.TARGET_HSV, beads=False)

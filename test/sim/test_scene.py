@@ -1,6 +1,7 @@
 """The PyBullet scene renders the robot and the target where our URDF kinematics and
 core.camera.project say they are."""
 import itertools
+import math
 
 import numpy as np
 import pybullet as p
@@ -234,3 +235,62 @@ def test_marker_centroid_in_full_scene(scene):
     for side, (blob, _) in zip(("left", "right"), full_and_marker_only(scene, q)):
         u, v, _ = project(m.camera_pose(side, q), K, m.tip_position(j, j3))
         assert abs(blob.u - u) < 2.0 and abs(blob.v - v) < 2.0, (side, blob, u, v)
+
+
+def converged_poses(model, j3_deg=(0.0, 30.0, 60.0), random_per_j3=6, seed=8):
+    """(label, q, tip) with the tip on its target and the cameras fixating the midpoint of
+    start and target as `lvs demo` does: the three default demo runs, and random start/target
+    pairs over Table 2's region (the sweep's draws) at each j3."""
+    from lvs_ros.cli.demo import DEFAULT_RUNS
+    from lvs_ros.core.fit import PAPER_SPHERICAL_REGION
+    from lvs_ros.core.simulate import sample_pairs
+    sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
+    cases = [(f"demo j3={d['j3_deg']:g}", math.radians(d["j3_deg"]), sp(d["start"]), sp(d["target"]))
+             for d in DEFAULT_RUNS]
+    rng = np.random.default_rng(seed)
+    for j3d in j3_deg:
+        pairs, _ = sample_pairs(model, math.radians(j3d), random_per_j3, rng, PAPER_SPHERICAL_REGION,
+                                intrinsics=K)
+        cases += [(f"random j3={j3d:g}", math.radians(j3d), pr.start_xyz, pr.target_xyz) for pr in pairs]
+    out = []
+    for label, j3, start, target in cases:
+        j = model.inverse_kinematics(target, j3)
+        q = {**model.leg_angles(j, j3), **model.camera_angles(*model.fixation_angles((start + target) / 2))}
+        out.append((label, q, model.tip_position(j, j3)))
+    return out
+
+
+def test_tracked_tip_and_ring_centre_at_convergence():
+    """The end of a servo run: tip marker in the ring's hole, the leg in front of parts of both.
+    The tracked tip (find_sphere_hsv) within 1.0 px of the projected URDF tip point in every
+    image, the ring centre (find_ring_hsv) within 0.6 px; at the demo poses within 0.5 and
+    0.2 px, and the stereo pair's 3-D error (the tip triangulated minus the target
+    triangulated: where a converged servo stops) under 1.5 mm. The plain centroid of the
+    marker is off by more than 3 px in some of these images (the shank hides a part)."""
+    from lvs_ros.bench.tip_bias import triangulate
+    worst_centroid = 0.0
+    with StereoScene(urdf_path("hoap1"), K) as s:
+        m = s.model
+        for label, q, tip in converged_poses(m):
+            s.set_target(tip)
+            points = {"tip": [], "ring": []}
+            poses = [m.camera_pose(side, q) for side in ("left", "right")]
+            for T, image in zip(poses, s.render(q)):
+                u, v, visible = project(T, K, tip)
+                assert visible, label
+                hsv = tracking.to_hsv(image)
+                marker = tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+                ring = tracking.find_ring_hsv(hsv, tracking.TARGET_HSV)
+                centroid = tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+                assert marker.found and ring.found, label
+                tip_px, ring_px = math.hypot(marker.u - u, marker.v - v), math.hypot(ring.u - u, ring.v - v)
+                demo = label.startswith("demo")
+                assert tip_px < (0.5 if demo else 1.0), (label, marker, u, v)
+                assert ring_px < (0.2 if demo else 0.6), (label, ring, u, v)
+                worst_centroid = max(worst_centroid, math.hypot(centroid.u - u, centroid.v - v))
+                points["tip"].append((marker.u, marker.v))
+                points["ring"].append((ring.u, ring.v))
+            if label.startswith("demo"):
+                error = triangulate(poses, K, points["tip"]) - triangulate(poses, K, points["ring"])
+                assert np.linalg.norm(error) < 1.5e-3, (label, error)
+    assert worst_centroid > 3.0
