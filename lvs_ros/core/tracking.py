@@ -84,8 +84,8 @@ class Blob:
 def to_hsv(image: np.ndarray, encoding: str = "rgb8") -> np.ndarray:
     """OpenCV 8-bit HSV of an HxWx3 uint8 image in 'rgb8' or 'bgr8'."""
     image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        raise ValueError(f"expected an HxWx3 uint8 image, got {image.dtype} {image.shape}")
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3 or image.size == 0:
+        raise ValueError(f"expected a non-empty HxWx3 uint8 image, got {image.dtype} {image.shape}")
     codes = {"rgb8": cv2.COLOR_RGB2HSV, "bgr8": cv2.COLOR_BGR2HSV}
     if encoding not in codes:
         raise ValueError(f"unsupported encoding {encoding!r} (rgb8 or bgr8)")

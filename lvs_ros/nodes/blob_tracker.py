@@ -11,6 +11,7 @@ from __future__ import annotations
 import collections
 import math
 
+import cv2
 import numpy as np
 import rclpy.logging
 from lvs_interfaces.msg import StereoFeatures
@@ -25,13 +26,31 @@ ENCODINGS = ("rgb8", "bgr8")
 THRESHOLD_PARAMETERS = ("tip_hsv_low", "tip_hsv_high", "target_hsv_low", "target_hsv_high", "min_area")
 
 
-def image_array(msg: Image) -> np.ndarray:
-    """HxWx3 uint8 view of an rgb8/bgr8 sensor_msgs/Image (rows may be padded: step)."""
+def image_error(msg: Image) -> str | None:
+    """Why an Image cannot be tracked, or None: an encoding other than rgb8/bgr8, an empty
+    image (0 rows or columns), a row step shorter than its pixels, or data whose length is
+    not height x step (sensor_msgs/Image: the data holds exactly `height` rows of `step`
+    bytes; a longer buffer is as malformed as a shorter one)."""
     if msg.encoding not in ENCODINGS:
-        raise ValueError(f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})")
+        return f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
     h, w, step = msg.height, msg.width, msg.step
-    if step < 3 * w or len(msg.data) < h * step:
-        raise ValueError(f"{w}x{h} image with step {step} has {len(msg.data)} bytes of data")
+    if h == 0 or w == 0:
+        return f"empty {w}x{h} image"
+    if step < 3 * w:
+        return f"{w}x{h} {msg.encoding} image with step {step} < 3 x width"
+    if len(msg.data) != h * step:
+        return (f"{w}x{h} image with step {step} has {len(msg.data)} bytes of data, "
+                f"not height x step = {h * step}")
+    return None
+
+
+def image_array(msg: Image) -> np.ndarray:
+    """HxWx3 uint8 view of an rgb8/bgr8 sensor_msgs/Image (rows may be padded: step).
+    Raises ValueError for an image image_error() rejects."""
+    error = image_error(msg)
+    if error is not None:
+        raise ValueError(error)
+    h, w, step = msg.height, msg.width, msg.step
     rows = np.frombuffer(msg.data, dtype=np.uint8, count=h * step).reshape(h, step)
     return rows[:, :3 * w].reshape(h, w, 3)
 
@@ -73,6 +92,7 @@ class BlobTracker(Node):
             raise SystemExit(1)
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
+        self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
         self.create_subscription(Image, common.LEFT_IMAGE, lambda m: self.on_image("left", m),
                                  common.IMAGE_QOS)
@@ -109,9 +129,13 @@ class BlobTracker(Node):
 
     # ---------- images ----------
     def on_image(self, side: str, msg: Image) -> None:
-        if msg.encoding not in ENCODINGS:
-            self.get_logger().error(f"{side} image with encoding {msg.encoding!r} rejected "
-                                    f"(supported: {', '.join(ENCODINGS)})", throttle_duration_sec=5.0)
+        error = image_error(msg)
+        if error is not None:
+            # counted, and logged at most every 5 s: a bad stream must neither end the node
+            # nor flood the log
+            self.rejected += 1
+            self.get_logger().error(f"{side} image rejected: {error} ({self.rejected} images "
+                                    f"rejected so far)", throttle_duration_sec=5.0)
             return
         other = "right" if side == "left" else "left"
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
@@ -132,7 +156,7 @@ class BlobTracker(Node):
     def process(self, left: Image, right: Image) -> None:
         try:
             blobs = [self.track(left), self.track(right)]
-        except ValueError as exc:
+        except (ValueError, cv2.error) as exc:
             self.get_logger().error(f"stereo frame rejected: {exc}", throttle_duration_sec=5.0)
             return
         out = StereoFeatures(header=left.header)
@@ -163,7 +187,7 @@ class BlobTracker(Node):
         # After Ctrl-C the context is down and the node logger's rosout publisher with it.
         logger = self.get_logger() if self.context.ok() else \
             rclpy.logging.get_logger(self.get_logger().name + ".shutdown")
-        logger.info(f"{self.frames} stereo frames tracked")
+        logger.info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected")
         return super().destroy_node()
 
 

@@ -1,5 +1,6 @@
 """blob_tracker alone: synthetic stereo images in, StereoFeatures out."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -185,3 +186,64 @@ def test_bad_thresholds_exit_nonzero(ros_node, launch_node):
     proc = launch_node("blob_tracker", params={"tip_hsv_low": [20, 150]})
     assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
     assert proc.proc.returncode != 0 and "bad threshold parameters" in proc.log()
+
+
+def test_image_geometry_is_checked():
+    """image_error names every malformed geometry (issue 11): empty, short step, data shorter
+    or longer than height x step; image_array raises ValueError, never cv2.error."""
+    from lvs_ros.nodes.blob_tracker import image_array, image_error
+    good = image_msg(disc_image([(60.0, 50.0, 5.0, YELLOW)]), _time(), "l", pad=2)
+    assert image_error(good) is None and image_array(good).shape == (H, W, 3)
+    cases = {
+        "empty 0x0": dict(height=0, width=0, step=0, data=b""),
+        "empty 160x0": dict(height=0, step=W * 3, data=b""),
+        "empty 0x120": dict(width=0, step=0, data=b""),
+        "step 479 < 3 x width": dict(step=W * 3 - 1),
+        "not height x step": dict(data=bytes(good.data) + b"\0"),
+        "not height x step ": dict(data=bytes(good.data)[:-1]),
+    }
+    for expected, change in cases.items():
+        msg = image_msg(disc_image([]), _time(), "l", pad=2)
+        for k, v in change.items():
+            setattr(msg, k, v)
+        error = image_error(msg)
+        assert error is not None and expected.split(" ")[0] in error, (expected, error)
+        with pytest.raises(ValueError):
+            image_array(msg)
+
+
+def _time():
+    from builtin_interfaces.msg import Time
+    return Time(sec=1, nanosec=0)
+
+
+def test_malformed_images_are_rejected_without_a_crash(rig):
+    """0 x 0 rgb8 images (blob_tracker died of a cv2.error, issue 11), data longer or shorter
+    than height x step, a short step: each rejected with one clear error line, counted, at
+    most one line per 5 s, and the tracker goes on with the next good pair."""
+    good = disc_image([(60.0, 50.0, 5.0, YELLOW)])
+    rig.result_for(good, good)
+    before = rig.sec
+    bad = []
+    for change in (dict(height=0, width=0, step=0, data=b""),
+                   dict(data=bytes(image_msg(good, _time(), "x").data) + b"\0\0\0"),
+                   dict(data=bytes(image_msg(good, _time(), "x").data)[:-3]),
+                   dict(step=W * 3 - 3)):
+        for _ in range(5):   # a burst: still one line per 5 s
+            stamp = rig.stamp()
+            for pub in (rig.left, rig.right):
+                msg = image_msg(good, stamp, "x")
+                for k, v in change.items():
+                    setattr(msg, k, v)
+                pub.publish(msg)
+            bad.append(stamp)
+            spin_until(rig.node, lambda: False, 0.05, step=0.01)   # best-effort images: pace them
+    f = rig.result_for(good, disc_image([(70.0, 55.0, 5.0, YELLOW)]))
+    assert f.tip[0] == pytest.approx(60.0, abs=0.1) and f.tip[1] == pytest.approx(70.0, abs=0.1)
+    assert not any(x.header.stamp.sec in {s.sec for s in bad} for x in rig.features)
+    assert all(x.header.stamp.sec <= before or x.header.stamp.sec > bad[-1].sec for x in rig.features)
+    assert spin_until(rig.node, lambda: "empty 0x0 image" in rig.proc.log(), 10.0), rig.proc.log()
+    log = rig.proc.log()
+    assert log.count("image rejected") <= 2, log   # throttled: the first, maybe one more
+    assert re.search(r"image rejected: .* \(1 images rejected so far\)", log), log
+    assert rig.proc.proc.poll() is None
