@@ -27,3 +27,7 @@ blob_tracker:
     # the visible part moves away from the hidden part: 4-6 mm at the end of a demo run);
     # the sub-pixel centroid when it is whole; blob: always the centroid. docs/tracking.md
     tip_model: sphere
+    # search each blob in a window about its last box (only the window is converted to HSV);
+    # the full image when it was lost, touches the window's edge or changed area by over 2x.
+    # Same image points as the full search (core.tracking.WindowTracker); false: full image
+    window: true

@@ -482,3 +482,92 @@ def find_blobs(image: np.ndarray, ranges: dict[str, Sequence[HsvRange]],
     hsv = to_hsv(image, encoding)
     return {name: find_blob_hsv(hsv, r, min_area, image if subpixel else None)
             for name, r in ranges.items()}
+
+
+class WindowTracker:
+    """Tracking in a window (issue 10), as ViSP's dot trackers follow a blob: each named
+    feature is searched in a region of interest about its last box (its pixels' bounding box
+    grown by `margin` x its size plus `pad` px on every side); only that window is converted
+    to HSV. The full image is searched when the feature was lost (or never found), or when
+    the window test fails: the blob found touches the window's edge (it may extend past it,
+    or a larger blob may lie outside), or its area changed by more than `max_area_change`
+    (x or /). A window result equals the full image's whenever the feature's pixels and the
+    5 px the sub-pixel refinement reads about them lie inside the window and no larger blob
+    of that colour lies outside it.
+
+    finders: name -> (ranges, kind) with kind 'sphere', 'blob' or 'ring' (find_sphere_hsv,
+    find_blob_hsv with the image, find_ring_hsv). State is the last box per name; one
+    WindowTracker per camera."""
+
+    def __init__(self, finders: dict, min_area: float = MIN_AREA, margin: float = 0.5,
+                 pad: int = 12, max_area_change: float = 2.0):
+        for name, (_, kind) in finders.items():
+            if kind not in ("sphere", "blob", "ring"):
+                raise ValueError(f"{name}: kind must be 'sphere', 'blob' or 'ring', got {kind!r}")
+        self.finders = dict(finders)
+        self.min_area = float(min_area)
+        self.margin, self.pad = float(margin), int(pad)
+        self.max_area_change = float(max_area_change)
+        self.boxes: dict[str, tuple[int, int, int, int] | None] = {n: None for n in finders}
+        self.areas: dict[str, float] = {n: 0.0 for n in finders}
+        self.full_searches = 0   # how often the full image was searched (lost or window test)
+
+    def reset(self) -> None:
+        for name in self.boxes:
+            self.boxes[name] = None
+
+    def _find(self, kind, hsv, ranges, image):
+        if kind == "sphere":
+            return find_sphere_hsv(hsv, ranges, self.min_area, image)
+        if kind == "blob":
+            return find_blob_hsv(hsv, ranges, self.min_area, image)
+        return find_ring_hsv(hsv, ranges, self.min_area)
+
+    @staticmethod
+    def _box(kind, hsv, ranges):
+        """Bounding box (x, y, w, h) of what the finder of `kind` uses: every pixel in the
+        ranges for a ring, the largest component otherwise; None when there is none."""
+        mask = threshold(hsv, ranges)
+        if kind == "ring":
+            points = cv2.findNonZero(mask)
+            return None if points is None else cv2.boundingRect(points)
+        found = largest_component(mask)
+        return None if found is None else found[1]
+
+    def track(self, image: np.ndarray, encoding: str = "rgb8") -> dict[str, Blob]:
+        """name -> Blob in full-image pixel coordinates."""
+        image = np.asarray(image)
+        H, W = image.shape[:2]
+        full_hsv = None
+        out = {}
+        for name, (ranges, kind) in self.finders.items():
+            blob = None
+            box = self.boxes[name]
+            if box is not None:
+                x, y, w, h = box
+                mx, my = int(self.margin * w) + self.pad, int(self.margin * h) + self.pad
+                x0, y0 = max(x - mx, 0), max(y - my, 0)
+                x1, y1 = min(x + w + mx, W), min(y + h + my, H)
+                window = image[y0:y1, x0:x1]
+                hsv = to_hsv(window, encoding)
+                found = self._find(kind, hsv, ranges, window)
+                inner = self._box(kind, hsv, ranges) if found.found else None
+                if inner is not None:
+                    bx, by, bw, bh = inner
+                    # the window test: the colour's pixels clear of the window's edges (by
+                    # the 5 px the refinement reads) where the window is not the image's edge
+                    clear = (bx >= 6 or x0 == 0) and (by >= 6 or y0 == 0) and \
+                        (bx + bw <= x1 - x0 - 6 or x1 == W) and (by + bh <= y1 - y0 - 6 or y1 == H)
+                    ratio = found.area / self.areas[name] if self.areas[name] > 0 else 1.0
+                    if clear and 1.0 / self.max_area_change <= ratio <= self.max_area_change:
+                        blob = Blob(True, found.u + x0, found.v + y0, found.area)
+                        self.boxes[name] = (bx + x0, by + y0, bw, bh)
+            if blob is None:
+                self.full_searches += 1
+                if full_hsv is None:
+                    full_hsv = to_hsv(image, encoding)
+                blob = self._find(kind, full_hsv, ranges, image)
+                self.boxes[name] = self._box(kind, full_hsv, ranges) if blob.found else None
+            self.areas[name] = blob.area
+            out[name] = blob
+        return out

@@ -83,6 +83,10 @@ class BlobTracker(Node):
         if self.tip_model not in ("sphere", "blob"):
             self.get_logger().fatal(f"tip_model must be 'sphere' or 'blob', got {self.tip_model!r}")
             raise SystemExit(1)
+        self.use_window = common.declare(
+            self, "window", True,
+            "search each blob in a window about its last box, converting only that to HSV; the "
+            "full image when it is lost or the window test fails (core.tracking.WindowTracker)")
         self.max_unmatched = common.declare(self, "max_unmatched", 4,
                                             "frames per side kept waiting for their stereo partner")
         try:
@@ -90,6 +94,7 @@ class BlobTracker(Node):
         except (TypeError, ValueError) as exc:
             self.get_logger().fatal(f"bad threshold parameters: {exc}")
             raise SystemExit(1)
+        self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
         self.rejected = 0   # images refused by image_error
@@ -125,7 +130,14 @@ class BlobTracker(Node):
     def apply_parameters(self, params) -> None:
         if any(p.name in THRESHOLD_PARAMETERS for p in params):
             self.thresholds = self.read_thresholds({})
+            self.windows = self.make_windows()
             self.get_logger().info(f"thresholds: {self.thresholds}")
+
+    def make_windows(self) -> dict[str, tracking.WindowTracker]:
+        """One window tracker per camera for the current thresholds and models."""
+        t = self.thresholds
+        finders = {"tip": (t["tip"], self.tip_model), "target": (t["target"], self.target_model)}
+        return {side: tracking.WindowTracker(finders, t["min_area"]) for side in ("left", "right")}
 
     # ---------- images ----------
     def on_image(self, side: str, msg: Image) -> None:
@@ -155,7 +167,7 @@ class BlobTracker(Node):
 
     def process(self, left: Image, right: Image) -> None:
         try:
-            blobs = [self.track(left), self.track(right)]
+            blobs = [self.track(left, "left"), self.track(right, "right")]
         except (ValueError, cv2.error) as exc:
             self.get_logger().error(f"stereo frame rejected: {exc}", throttle_duration_sec=5.0)
             return
@@ -174,9 +186,11 @@ class BlobTracker(Node):
             return
         self.frames += 1
 
-    def track(self, msg: Image) -> dict[str, tracking.Blob]:
+    def track(self, msg: Image, side: str = "left") -> dict[str, tracking.Blob]:
         t = self.thresholds
         image = image_array(msg)
+        if self.use_window:
+            return self.windows[side].track(image, msg.encoding)
         hsv = tracking.to_hsv(image, msg.encoding)
         tip = tracking.find_sphere_hsv if self.tip_model == "sphere" else tracking.find_blob_hsv
         target = tracking.find_blob_hsv(hsv, t["target"], t["min_area"], image) \

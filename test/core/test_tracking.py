@@ -303,3 +303,38 @@ def test_ring_beads_cut_by_a_bar_drop_out():
     assert len(tracking.bead_centres(tracking.threshold(tracking.to_hsv(band), tracking.TARGET_HSV))) < 6
     assert tracking.find_ring(band, tracking.TARGET_HSV) == tracking.find_ring_hsv(
         tracking.to_hsv(band), tracking.TARGET_HSV, beads=False)
+
+
+def test_window_tracker_follows_blobs_with_the_full_image_result():
+    """A marker and a bead ring moving over a sequence: every frame's points from the window
+    equal the full-image search within 0.05 px (in fact to rounding); the full image is
+    searched only at the start, when a blob was lost, and when it jumped out of its window."""
+    finders = {"tip": (tracking.TIP_HSV, "sphere"), "target": (tracking.TARGET_HSV, "ring")}
+    wt = tracking.WindowTracker(finders)
+    frames = []
+    for k in range(6):   # slow motion, the ring's beads and the marker partly behind a bar
+        ring, _ = bead_ring_image((60.0 + 2.3 * k, 50.0 + 1.1 * k), 20.0, 16, 4.0, size=(160, 120))
+        marker = disc_and_bar(110.0 - 1.7 * k, 70.0 + 0.9 * k, 8.0, (140.0, 60.0, 112.0 - 1.7 * k, 66.0, 3.0),
+                              size=(160, 120))
+        frames.append(np.where(np.all(marker == 255, axis=2)[..., None], ring, marker).astype(np.uint8))
+    empty = np.full_like(frames[0], 255)
+    jumped = np.ascontiguousarray(frames[0][:, ::-1])   # mirrored: both blobs far from their windows
+    sequence = frames + [empty, frames[0], jumped]
+    full_searches = []
+    for image in sequence:
+        before = wt.full_searches
+        got = wt.track(image)
+        full_searches.append(wt.full_searches - before)
+        hsv = tracking.to_hsv(image)
+        want = {"tip": tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image),
+                "target": tracking.find_ring_hsv(hsv, tracking.TARGET_HSV)}
+        for name in finders:
+            assert got[name].found == want[name].found, name
+            if want[name].found:
+                assert abs(got[name].u - want[name].u) < 0.05 and abs(got[name].v - want[name].v) < 0.05
+                assert got[name].area == pytest.approx(want[name].area)
+    # start: both in full; moving: windows only; lost: full, nothing; found again: full;
+    # jumped: the window test fails, full
+    assert full_searches == [2, 0, 0, 0, 0, 0, 2, 2, 2], full_searches
+    with pytest.raises(ValueError):
+        tracking.WindowTracker({"tip": (tracking.TIP_HSV, "square")})
