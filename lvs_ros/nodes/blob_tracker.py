@@ -1,14 +1,17 @@
 """blob_tracker: left/right images -> image points of the yellow tip marker and the red target.
 
 The images of one stereo frame are paired by their exact header.stamp (stereo_camera gives
-both the same stamp); each is binarised by colour and the centroid of the largest blob taken
-(core.tracking, paper section 4.1). A few unmatched frames per side are kept for a partner.
+both the same stamp); each is binarised by colour and the image points taken from the largest
+blob (core.tracking, paper section 4.1): the tip marker's centre from the free part of its
+contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
+of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 """
 from __future__ import annotations
 
 import collections
 import math
 
+import cv2
 import numpy as np
 import rclpy.logging
 from lvs_interfaces.msg import StereoFeatures
@@ -23,13 +26,31 @@ ENCODINGS = ("rgb8", "bgr8")
 THRESHOLD_PARAMETERS = ("tip_hsv_low", "tip_hsv_high", "target_hsv_low", "target_hsv_high", "min_area")
 
 
-def image_array(msg: Image) -> np.ndarray:
-    """HxWx3 uint8 view of an rgb8/bgr8 sensor_msgs/Image (rows may be padded: step)."""
+def image_error(msg: Image) -> str | None:
+    """Why an Image cannot be tracked, or None: an encoding other than rgb8/bgr8, an empty
+    image (0 rows or columns), a row step shorter than its pixels, or data whose length is
+    not height x step (sensor_msgs/Image: the data holds exactly `height` rows of `step`
+    bytes; a longer buffer is as malformed as a shorter one)."""
     if msg.encoding not in ENCODINGS:
-        raise ValueError(f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})")
+        return f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
     h, w, step = msg.height, msg.width, msg.step
-    if step < 3 * w or len(msg.data) < h * step:
-        raise ValueError(f"{w}x{h} image with step {step} has {len(msg.data)} bytes of data")
+    if h == 0 or w == 0:
+        return f"empty {w}x{h} image"
+    if step < 3 * w:
+        return f"{w}x{h} {msg.encoding} image with step {step} < 3 x width"
+    if len(msg.data) != h * step:
+        return (f"{w}x{h} image with step {step} has {len(msg.data)} bytes of data, "
+                f"not height x step = {h * step}")
+    return None
+
+
+def image_array(msg: Image) -> np.ndarray:
+    """HxWx3 uint8 view of an rgb8/bgr8 sensor_msgs/Image (rows may be padded: step).
+    Raises ValueError for an image image_error() rejects."""
+    error = image_error(msg)
+    if error is not None:
+        raise ValueError(error)
+    h, w, step = msg.height, msg.width, msg.step
     rows = np.frombuffer(msg.data, dtype=np.uint8, count=h * step).reshape(h, step)
     return rows[:, :3 * w].reshape(h, w, 3)
 
@@ -49,11 +70,23 @@ class BlobTracker(Node):
                        "smallest blob [px^2] taken as found")
         self.target_model = common.declare(
             self, "target_model", "ring",
-            "ring: centre of the ellipse fitted to the red pixels (robust to the leg hiding part "
-            "of a ring target); blob: centroid of the largest red blob (a ball or a patch)")
+            "ring: centre of a ring target (the beads' homography, else the ellipse fitted to "
+            "the red pixels; robust to the leg hiding part of the ring); blob: centroid of the "
+            "largest red blob (a ball or a patch)")
         if self.target_model not in ("ring", "blob"):
             self.get_logger().fatal(f"target_model must be 'ring' or 'blob', got {self.target_model!r}")
             raise SystemExit(1)
+        self.tip_model = common.declare(
+            self, "tip_model", "sphere",
+            "sphere: centre of the circle through the free part of the marker's contour when the "
+            "leg hides part of it (else the centroid); blob: centroid of the largest yellow blob")
+        if self.tip_model not in ("sphere", "blob"):
+            self.get_logger().fatal(f"tip_model must be 'sphere' or 'blob', got {self.tip_model!r}")
+            raise SystemExit(1)
+        self.use_window = common.declare(
+            self, "window", True,
+            "search each blob in a window about its last box, converting only that to HSV; the "
+            "full image when it is lost or the window test fails (core.tracking.WindowTracker)")
         self.max_unmatched = common.declare(self, "max_unmatched", 4,
                                             "frames per side kept waiting for their stereo partner")
         try:
@@ -61,8 +94,10 @@ class BlobTracker(Node):
         except (TypeError, ValueError) as exc:
             self.get_logger().fatal(f"bad threshold parameters: {exc}")
             raise SystemExit(1)
+        self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
+        self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
         self.create_subscription(Image, common.LEFT_IMAGE, lambda m: self.on_image("left", m),
                                  common.IMAGE_QOS)
@@ -95,13 +130,24 @@ class BlobTracker(Node):
     def apply_parameters(self, params) -> None:
         if any(p.name in THRESHOLD_PARAMETERS for p in params):
             self.thresholds = self.read_thresholds({})
+            self.windows = self.make_windows()
             self.get_logger().info(f"thresholds: {self.thresholds}")
+
+    def make_windows(self) -> dict[str, tracking.WindowTracker]:
+        """One window tracker per camera for the current thresholds and models."""
+        t = self.thresholds
+        finders = {"tip": (t["tip"], self.tip_model), "target": (t["target"], self.target_model)}
+        return {side: tracking.WindowTracker(finders, t["min_area"]) for side in ("left", "right")}
 
     # ---------- images ----------
     def on_image(self, side: str, msg: Image) -> None:
-        if msg.encoding not in ENCODINGS:
-            self.get_logger().error(f"{side} image with encoding {msg.encoding!r} rejected "
-                                    f"(supported: {', '.join(ENCODINGS)})", throttle_duration_sec=5.0)
+        error = image_error(msg)
+        if error is not None:
+            # counted, and logged at most every 5 s: a bad stream must neither end the node
+            # nor flood the log
+            self.rejected += 1
+            self.get_logger().error(f"{side} image rejected: {error} ({self.rejected} images "
+                                    f"rejected so far)", throttle_duration_sec=5.0)
             return
         other = "right" if side == "left" else "left"
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
@@ -121,8 +167,8 @@ class BlobTracker(Node):
 
     def process(self, left: Image, right: Image) -> None:
         try:
-            blobs = [self.track(left), self.track(right)]
-        except ValueError as exc:
+            blobs = [self.track(left, "left"), self.track(right, "right")]
+        except (ValueError, cv2.error) as exc:
             self.get_logger().error(f"stereo frame rejected: {exc}", throttle_duration_sec=5.0)
             return
         out = StereoFeatures(header=left.header)
@@ -140,21 +186,22 @@ class BlobTracker(Node):
             return
         self.frames += 1
 
-    def track(self, msg: Image) -> dict[str, tracking.Blob]:
+    def track(self, msg: Image, side: str = "left") -> dict[str, tracking.Blob]:
         t = self.thresholds
         image = image_array(msg)
-        if self.target_model == "blob":
-            return tracking.find_blobs(image, {"tip": t["tip"], "target": t["target"]},
-                                       t["min_area"], encoding=msg.encoding)
+        if self.use_window:
+            return self.windows[side].track(image, msg.encoding)
         hsv = tracking.to_hsv(image, msg.encoding)
-        return {"tip": tracking.find_blob_hsv(hsv, t["tip"], t["min_area"], image),
-                "target": tracking.find_ring_hsv(hsv, t["target"], t["min_area"])}
+        tip = tracking.find_sphere_hsv if self.tip_model == "sphere" else tracking.find_blob_hsv
+        target = tracking.find_blob_hsv(hsv, t["target"], t["min_area"], image) \
+            if self.target_model == "blob" else tracking.find_ring_hsv(hsv, t["target"], t["min_area"])
+        return {"tip": tip(hsv, t["tip"], t["min_area"], image), "target": target}
 
     def destroy_node(self):
         # After Ctrl-C the context is down and the node logger's rosout publisher with it.
         logger = self.get_logger() if self.context.ok() else \
             rclpy.logging.get_logger(self.get_logger().name + ".shutdown")
-        logger.info(f"{self.frames} stereo frames tracked")
+        logger.info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected")
         return super().destroy_node()
 
 
