@@ -1,18 +1,35 @@
 <?xml version="1.0"?>
 <!--
-  Leg-eye system of Yamamura & Maru, "Positioning control of the leg of the humanoid robot by
-  linear visual servoing", Fig. 1, at the dimensions of its Table 1 (given there in mm; here in m):
-    L1 = 0.450 thigh (hip centre to knee axis)      L2 = 0.710 shank (knee axis to tip marker)
-    k  = 0.780 body length (hip height to neck)      W  = 0.310 camera position (lateral offset
-    E  = 0.050 half baseline                                between head mid-plane and hip)
-    N  = 0.165 neck length (up)   G = 0.060 neck length (forward)
-  The robot sits (pelvis on a stand): at zero angles the thigh points forward (+x), the shank
-  continues it. Axis directions, zero references and the meaning of W are assumptions the paper
-  leaves open; docs/model.md states each and why. This file is the one source of geometry for the
-  kinematics, the offline fit and the simulation.
-  Frames follow REP 103 (x forward, y left, z up); camera optical frames REP 103 optical (z fwd).
-  Sign conventions: pan joints turn the view to the right for positive angles (axis -z), tilt
-  joints turn it down for positive angles (axis +y), as the paper's binocular angles assume.
+  The set-up that Yamamura & Maru's eq. 4-5 imply ("Positioning control of the leg of the
+  humanoid robot by linear visual servoing", section 2.3; docs/model.md derives it and compares
+  it with Table 1). Lengths in m. In the paper's head frame H (x to the right along the
+  baseline, y forward, z up, origin midway between the cameras):
+    cameras at x = +-E, E = 0.085 (half baseline), Helmholtz: a common tilt alpha_D about the
+      baseline, then each camera pans (alpha_L, alpha_R) about its own tilted vertical axis;
+    the chain's first joint at S = (0.365, 0.125, -0.180): right of, in front of and below the
+      camera midpoint;
+    tip = S + Rx(-j0) Rz(j1) Rx(-j3) [L1 ex + Rz(j2) L2 ex], L1 = 0.450, L2 = 0.710:
+      j0 about an axis parallel to the baseline through S (j0 > 0 tilts the chain's plane down),
+      j1 about the head's vertical through S (j1 = 0: the first link points straight to the
+      right, j1 > 0 swings it forward), j3 about the first link's own axis (right-handed about the
+      direction from the first link's end back to S: j3 > 0 turns the second link down out of
+      the chain's plane, toward Table 2's region below S; eq. 4-5 hold at j3 = 0 and do not fix
+      this axis), j2 parallel to j1 at the end of the first link
+      (j2 = 0: straight, j2 > 0 bends further forward), the tip marker L2 beyond j2.
+  REP 103 here: base_link = H at zero neck angles with x forward (H's y), y left (H's -x), z up;
+  the first joint's frame is H's orientation again (yaw -90 deg), so its axes are H's.
+  Camera optical frames REP 103 optical (z forward, x right, y down).
+  Angle signs as the paper's eq. 1-2 take them: pan joints turn the view to the right for
+  positive angles (axis -z), tilt joints (camera_tilt = alpha_D, neck_tilt) turn it UP for
+  positive angles (axis -y), so a point below the eyes has delta < 0.
+  Joint names are the project's interface (lvs_ros/core/kinematics.py), kept from the leg
+  presets although here j0 tilts and j1 swings: j0_hip_yaw = j0, j1_hip_pitch = j1,
+  j3_hip_rotation = j3, j2_knee_pitch = j2. The limits contain the region of eq. 3 and Table 2's
+  region scaled to this chain (docs/model.md). Every angle of the fit is unchanged when all
+  lengths are scaled together (E = 0.050 with every length x 50/85 gives the same R and C).
+  The neck pans and tilts about the camera midpoint (held at 0 for the fits).
+  This file is the one source of this preset's geometry for the kinematics, the offline fit
+  and the simulation.
 -->
 <robot name="lvs_leg_eye_paper">
   <material name="grey"><color rgba="0.55 0.55 0.6 1"/></material>
@@ -21,40 +38,28 @@
   <material name="blue"><color rgba="0.2 0.3 0.8 1"/></material>
   <material name="yellow"><color rgba="1.0 0.9 0.0 1"/></material>
 
-  <!-- base_link: pelvis centre at the height of the hip joint centres -->
+  <!-- base_link: the camera midpoint at zero neck angles; the body below and behind it -->
   <link name="base_link">
     <visual>
-      <origin xyz="-0.05 0 0.39" rpy="0 0 0"/>
-      <geometry><box size="0.2 0.4 0.78"/></geometry>
+      <origin xyz="-0.12 0 -0.50" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.5 0.6"/></geometry>
       <material name="grey"/>
     </visual>
     <inertial>
-      <origin xyz="0 0 0.39" rpy="0 0 0"/>
+      <origin xyz="-0.12 0 -0.50" rpy="0 0 0"/>
       <mass value="30.0"/>
-      <inertia ixx="1.9" ixy="0" ixz="0" iyy="1.7" iyz="0" izz="0.5"/>
+      <inertia ixx="1.5" ixy="0" ixz="0" iyy="1.0" iyz="0" izz="0.7"/>
     </inertial>
   </link>
 
-  <!-- the stand the robot sits on (visual only) -->
-  <joint name="seat_joint" type="fixed">
-    <parent link="base_link"/>
-    <child link="seat"/>
-    <origin xyz="-0.15 0 -0.07" rpy="0 0 0"/>
-  </joint>
-  <link name="seat">
-    <visual>
-      <geometry><box size="0.3 0.7 0.06"/></geometry>
-      <material name="dark"/>
-    </visual>
-  </link>
-
-  <!-- ===== right leg: 3-DOF hip (j0 yaw, j1 pitch, j3 rotation about the thigh) and knee j2 ===== -->
+  <!-- ===== the chain: j0 (tilt about the baseline's direction), j1 (about the vertical),
+       j3 (about the first link), j2 (parallel to j1 at the end of the first link) ===== -->
   <joint name="j0_hip_yaw" type="revolute">
     <parent link="base_link"/>
     <child link="hip_yaw_link"/>
-    <origin xyz="0 -0.310 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-1.2" upper="1.2" effort="100" velocity="3.0"/>
+    <origin xyz="0.125 -0.365 -0.180" rpy="0 0 -1.5707963267948966"/>
+    <axis xyz="-1 0 0"/>
+    <limit lower="-1.0" upper="1.6" effort="100" velocity="3.0"/>
   </joint>
   <link name="hip_yaw_link">
     <inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
@@ -64,8 +69,8 @@
     <parent link="hip_yaw_link"/>
     <child link="hip_pitch_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 -1 0"/>
-    <limit lower="-0.6" upper="1.6" effort="100" velocity="3.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.6" upper="2.2" effort="100" velocity="3.0"/>
   </joint>
   <link name="hip_pitch_link">
     <visual>
@@ -79,7 +84,7 @@
     <parent link="hip_pitch_link"/>
     <child link="thigh_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="-1 0 0"/>
     <limit lower="-0.3" upper="1.6" effort="100" velocity="3.0"/>
   </joint>
   <link name="thigh_link">
@@ -99,8 +104,8 @@
     <parent link="thigh_link"/>
     <child link="shank_link"/>
     <origin xyz="0.450 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.4" effort="100" velocity="3.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="0.0" upper="2.6" effort="100" velocity="3.0"/>
   </joint>
   <link name="shank_link">
     <visual>
@@ -119,9 +124,9 @@
     </inertial>
   </link>
 
-  <!-- the yellow marker at the end tip of the leg: its origin is the servoed point. The shank
-       visual stops three marker radii short of it and the marker is wider than the shank, so
-       the shank does not hide the marker from the head cameras. -->
+  <!-- the yellow marker at the end tip: its origin is the servoed point. The second link's
+       visual stops three marker radii short of it and the marker is wider than the link, so
+       the link does not hide the marker from the head cameras. -->
   <joint name="tip_marker_joint" type="fixed">
     <parent link="shank_link"/>
     <child link="tip_marker"/>
@@ -134,12 +139,14 @@
     </visual>
   </link>
 
-  <!-- ===== head: neck pan and tilt, then a camera bar that tilts both cameras (alpha_D) and two
-       independently panning cameras (alpha_L, alpha_R) with their optical centres on the pan axes ===== -->
+  <!-- ===== head: neck pan and tilt about the camera midpoint, then a camera bar that tilts both
+       cameras about the baseline (alpha_D, positive up) and two cameras at +-E on it, each
+       panning about the bar's (tilted) vertical (alpha_L, alpha_R, positive right) with its
+       optical centre on its pan axis: a Helmholtz head ===== -->
   <joint name="neck_pan" type="revolute">
     <parent link="base_link"/>
     <child link="neck_link"/>
-    <origin xyz="0 0 0.780" rpy="0 0 0"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="-1.2" upper="1.2" effort="10" velocity="2.0"/>
   </joint>
@@ -151,13 +158,13 @@
     <parent link="neck_link"/>
     <child link="head_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="1.2" effort="10" velocity="2.0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="-1.2" upper="0.6" effort="10" velocity="2.0"/>
   </joint>
   <link name="head_link">
     <visual>
-      <origin xyz="0 0 0.0825" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.165"/></geometry>
+      <origin xyz="-0.08 0 0.02" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.24 0.10"/></geometry>
       <material name="dark"/>
     </visual>
     <inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
@@ -166,14 +173,14 @@
   <joint name="camera_tilt" type="revolute">
     <parent link="head_link"/>
     <child link="camera_bar_link"/>
-    <origin xyz="0.060 0 0.165" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-0.6" upper="1.5" effort="5" velocity="2.0"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="-1.5" upper="0.8" effort="5" velocity="2.0"/>
   </joint>
   <link name="camera_bar_link">
     <visual>
       <origin xyz="-0.03 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.14 0.02"/></geometry>
+      <geometry><box size="0.02 0.20 0.02"/></geometry>
       <material name="dark"/>
     </visual>
     <inertial><mass value="0.2"/><inertia ixx="0.0005" ixy="0" ixz="0" iyy="0.0005" iyz="0" izz="0.0005"/></inertial>
@@ -182,9 +189,9 @@
   <joint name="left_camera_pan" type="revolute">
     <parent link="camera_bar_link"/>
     <child link="left_camera_link"/>
-    <origin xyz="0 0.050 0" rpy="0 0 0"/>
+    <origin xyz="0 0.085 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-0.8" upper="0.8" effort="5" velocity="2.0"/>
+    <limit lower="-1.2" upper="1.2" effort="5" velocity="2.0"/>
   </joint>
   <link name="left_camera_link">
     <inertial><mass value="0.05"/><inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.0001" iyz="0" izz="0.0001"/></inertial>
@@ -199,9 +206,9 @@
   <joint name="right_camera_pan" type="revolute">
     <parent link="camera_bar_link"/>
     <child link="right_camera_link"/>
-    <origin xyz="0 -0.050 0" rpy="0 0 0"/>
+    <origin xyz="0 -0.085 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-0.8" upper="0.8" effort="5" velocity="2.0"/>
+    <limit lower="-1.2" upper="1.2" effort="5" velocity="2.0"/>
   </joint>
   <link name="right_camera_link">
     <inertial><mass value="0.05"/><inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.0001" iyz="0" izz="0.0001"/></inertial>

@@ -5,6 +5,13 @@ Joint names (the interface between the paper's symbols and the URDF):
   j3          : REDUNDANT_JOINT, the hip rotation about the thigh, held constant while servoing
   alpha_L, alpha_R, alpha_D : CAMERA_JOINTS (left pan, right pan, common tilt)
   n1, n2      : NECK_JOINTS (pan, tilt)
+
+Camera angles as eq. 1 takes them (docs/model.md): alpha_L, alpha_R positive when the camera
+turns to the right, alpha_D positive when both turn UP, so that a point below the eyes has
+delta < 0. The pan joints' positions are alpha_L, alpha_R. The tilt joint's position is alpha_D
+when its positive rotation turns the cameras up (paper.urdf: axis -y), -alpha_D when it turns
+them down (hoap1.urdf: axis +y); LegEyeModel reads which from the URDF (tilt_sign) and maps
+between the two in camera_angles / angles_from_joints.
 """
 from __future__ import annotations
 
@@ -80,6 +87,16 @@ class LegEyeModel:
         self.j3_limits = (j3.lower, j3.upper)
         # Hip centre: the origin of the first leg joint, where the three hip axes intersect.
         self.hip_center = self.leg.frames({})[0][:3, 3].copy()
+        self.tilt_sign = self._tilt_sign()
+
+    def _tilt_sign(self) -> float:
+        """+1 if a positive angle of the tilt joint turns the optical axes up (base_link +z),
+        -1 if down: read from the URDF at zero angles."""
+        tilt, h = CAMERA_JOINTS[2], 1e-3
+        up = [self.cameras["left"].forward({tilt: a})[2, 2] for a in (-h, h)]
+        if abs(up[1] - up[0]) < 1e-6:
+            raise UrdfError(f"{self.robot.path}: joint {tilt!r} does not tilt the cameras up or down")
+        return 1.0 if up[1] > up[0] else -1.0
 
     # ---------- leg ----------
     def leg_angles(self, j, j3: float) -> dict[str, float]:
@@ -147,18 +164,28 @@ class LegEyeModel:
     # ---------- cameras ----------
     def camera_angles(self, alpha_L: float, alpha_R: float, alpha_D: float,
                       neck=(0.0, 0.0)) -> dict[str, float]:
-        q = dict(zip(CAMERA_JOINTS, (alpha_L, alpha_R, alpha_D)))
+        """Joint positions (names -> rad) of the camera angles of eq. 1 [rad] (alpha_D positive
+        up) and the neck angles (n1, n2) [rad]."""
+        q = dict(zip(CAMERA_JOINTS, (alpha_L, alpha_R, self.tilt_sign * alpha_D)))
         q.update(zip(NECK_JOINTS, neck))
         return q
+
+    def angles_from_joints(self, q: dict[str, float]) -> np.ndarray:
+        """(alpha_L, alpha_R, alpha_D) [rad] of eq. 1 from the camera joints' positions (names
+        -> rad): the inverse of camera_angles."""
+        aL, aR, t = (float(q[n]) for n in CAMERA_JOINTS)
+        return np.array([aL, aR, self.tilt_sign * t])
 
     def camera_pose(self, side: str, q: dict[str, float]) -> np.ndarray:
         """base_link -> <side>_camera_optical_frame for the joint angles q (names -> rad)."""
         return self.cameras[side].forward(q)
 
-    def fixation_angles(self, p, neck=(0.0, 0.0), tol: float = 1e-12) -> np.ndarray:
+    def fixation_angles(self, p, neck=(0.0, 0.0), tol: float = 1e-24) -> np.ndarray:
         """Camera angles (alpha_L, alpha_R, alpha_D) [rad] whose optical axes both pass
-        through p (base_link): the fixation point of eq. 1. Gauss-Newton on the normalised
-        image coordinates of p in both cameras, all geometry from the URDF."""
+        through p (base_link): the fixation point of eq. 1 (alpha_D < 0 for a point below the
+        cameras). Gauss-Newton on the normalised
+        image coordinates of p in both cameras, all geometry from the URDF, until their sum of
+        squares is below tol (1e-24: 1e-12 of the image plane, 1e-10 px)."""
         p = np.append(np.asarray(p, dtype=float), 1.0)
         a = np.zeros(3)
 

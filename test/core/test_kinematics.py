@@ -72,7 +72,64 @@ def test_fixation_angles_put_the_point_on_both_optical_axes(model):
         assert visible
         assert u == pytest.approx(K.cx, abs=1e-6) and v == pytest.approx(K.cy, abs=1e-6)
     # left camera looks right (positive), right camera looks left, and both look down
-    assert a[0] > a[1] and a[2] > 0
+    # (alpha_D positive upward: the tip is below the eyes)
+    assert a[0] > a[1] and a[2] < 0
+
+
+def test_camera_angles_map_alpha_D_to_the_tilt_joint(model):
+    """alpha_D > 0 turns both optical axes up whichever way the URDF's tilt axis points; the
+    joint positions map back to the same angles."""
+    for a in ([0.1, -0.05, 0.3], [0.0, 0.0, -0.4]):
+        q = model.camera_angles(*a)
+        assert np.allclose(model.angles_from_joints(q), a)
+        for side, pan in zip(("left", "right"), a[:2]):
+            z = model.camera_pose(side, q)[:3, 2]   # optical axis in base_link
+            # Helmholtz: the pan turns about the tilted vertical, so the elevation stays alpha_D
+            assert z[2] == pytest.approx(math.sin(a[2]) * math.cos(pan), abs=1e-9)
+    preset = model.robot.name.split("_")[-1]
+    assert model.tilt_sign == {"paper": 1.0, "hoap1": -1.0}[preset]   # axis -y / +y in the URDF
+
+
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def test_paper_preset_is_the_set_up_of_eq_4_5():
+    """Issue 9's set-up, in the paper's head frame H (x right along the baseline, y forward,
+    z up, origin midway between the cameras): cameras at x = +-85 mm, the chain's base at
+    S = (365, 125, -180) mm, tip = S + Rx(-j0) Rz(j1) [L1 ex + Rz(j2) L2 ex] with L1 = 450,
+    L2 = 710 mm at j3 = 0; j3 about the first link's own axis."""
+    m = LegEyeModel(load_robot("paper"))
+    q0 = m.camera_angles(0.0, 0.0, 0.0)
+    cams = {s: m.camera_pose(s, q0)[:3, 3] for s in ("left", "right")}
+    mid = (cams["left"] + cams["right"]) / 2
+    H = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])      # base_link (REP 103) -> H axes
+    to_h = lambda p: H @ (np.asarray(p) - mid)
+    assert np.allclose(to_h(cams["right"]), [0.085, 0, 0]) and np.allclose(to_h(cams["left"]), [-0.085, 0, 0])
+    S, L1, L2, ex = np.array([0.365, 0.125, -0.180]), 0.450, 0.710, np.array([1.0, 0, 0])
+    assert np.allclose(to_h(m.hip_center), S)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        j = rng.uniform(-1.0, 1.5, 3)
+        tip = S + _rx(-j[0]) @ _rz(j[1]) @ (L1 * ex + _rz(j[2]) @ (L2 * ex))
+        assert np.allclose(to_h(m.tip_position(j, 0.0)), tip, atol=1e-12)
+        j3 = rng.uniform(0.0, 1.2)     # about the first link: the knee stays, the tip turns about it
+        knee = S + _rx(-j[0]) @ _rz(j[1]) @ (L1 * ex)
+        p3 = to_h(m.tip_position(j, j3))
+        assert np.linalg.norm(p3 - knee) == pytest.approx(L2)
+        assert np.linalg.norm(p3 - S) == pytest.approx(np.linalg.norm(tip - S))
+    # Helmholtz: the tilt turns about the baseline, then each pan about the tilted vertical
+    q = m.camera_angles(0.3, -0.2, -0.4)
+    for side, pan in (("left", 0.3), ("right", -0.2)):
+        Rc = H @ m.camera_pose(side, q)[:3, :3]            # optical axes in H
+        want = _rx(-0.4) @ _rz(-pan)                       # alpha_D up about x, pan right about z
+        assert np.allclose(Rc[:, 2], want @ [0, 1, 0])     # optical z = the camera's forward
 
 
 def test_region_spherical_coordinates(model):
