@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import pathlib
 import sys
@@ -14,15 +15,19 @@ from ..core.lvs_table import LvsTable, save_table
 from ..core.urdf_model import load_robot
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
-PAPER_R = np.array([[-1.432, -0.148, -1.144], [-9.234, -2.207, 0.303], [16.888, 1.678, -0.439]])
-PAPER_C_DEG = np.array([3.086, 162.869, -99.663])
+PAPER_R = fit.PAPER_R_EQ4
+PAPER_C_DEG = fit.PAPER_C_EQ5_DEG
+# Eq. 4-5 are printed to 3 decimals: a reproduction agrees with an entry to its printed digits
+# when they differ by at most half the last digit (R, and C in deg)
+PRINTED_HALF_DIGIT = 0.0005
 
 
 def _fmt_rows(M, fmt="{:9.3f}"):
     return [" ".join(fmt.format(x) for x in row) for row in np.atleast_2d(M)]
 
 
-def report_3dof(result: fit.Fit3Dof, step_deg: float, out=sys.stdout) -> None:
+def report_3dof(result: fit.Fit3Dof, step_deg: float, out=None) -> None:
+    out = out or sys.stdout
     R, C = result.visual.R, np.degrees(result.visual.C)
     print(f"3-DOF fit (section 2.3), j3 = 0, joint region {fit.PAPER_JOINT_REGION_DEG} deg, "
           f"grid every {step_deg:g} deg: {len(result.joints)} points", file=out)
@@ -32,18 +37,37 @@ def report_3dof(result: fit.Fit3Dof, step_deg: float, out=sys.stdout) -> None:
     print("  C [deg] (this fit) | C (paper eq. 5) | difference", file=out)
     for a, b in zip(C, PAPER_C_DEG):
         print(f"  {a:18.3f} | {b:15.3f} | {a - b:10.3f}", file=out)
-    print("  linearity (Figs. 4-5): joint residuals of j = R x + C [deg]", file=out)
-    print("                          j0 rms   j1 rms   j2 rms |  j0 max   j1 max   j2 max", file=out)
-    for name, m in (("binocular V", result.visual), ("Cartesian P", result.cartesian_map)):
-        rms, mx = np.degrees(m.rms), np.degrees(m.max_abs)
-        print(f"  x = {name:18s} " + " ".join(f"{v:8.3f}" for v in rms) + " | "
-              + " ".join(f"{v:8.3f}" for v in mx), file=out)
+    dR, dC = np.abs(R - PAPER_R), np.abs(C - PAPER_C_DEG)
+    off = [f"R[{i}][{k}] = {R[i, k]:.4f} vs {PAPER_R[i, k]:.3f}" for i, k in zip(*np.nonzero(dR > PRINTED_HALF_DIGIT))]
+    off += [f"C[{i}] = {C[i]:.4f} vs {PAPER_C_DEG[i]:.3f} deg" for i in np.nonzero(dC > PRINTED_HALF_DIGIT)[0]]
+    print(f"  largest |difference|: R {dR.max():.4f}, C {dC.max():.4f} deg; entries beyond the printed "
+          f"digits (> {PRINTED_HALF_DIGIT}): " + ("; ".join(off) if off else "none"), file=out)
+    if np.abs(R[0, 1] - PAPER_R[0, 1]) > PRINTED_HALF_DIGIT and np.all(np.delete(dR.ravel(), 1) <= PRINTED_HALF_DIGIT):
+        print(f"  R[0][1]: {R[0, 1]:.3f} against the printed {PAPER_R[0, 1]:.3f}, probably a misprint "
+              "(the other 11 entries agree to the printed third decimal)", file=out)
+
+
+def report_json(result: fit.Fit3Dof, step_deg: float, path: pathlib.Path) -> None:
+    """The 3-DOF fit beside eq. 4-5 in the paper's units (R deg/deg, C deg), with the
+    linearity comparison of Figs. 4-5 (joint residuals [deg] of the fits in V and in P)."""
+    doc = {
+        "R": result.visual.R.tolist(), "C": np.degrees(result.visual.C).tolist(),
+        "R_paper": PAPER_R.tolist(), "C_paper": PAPER_C_DEG.tolist(),
+        "units": {"R": "deg/deg", "C": "deg"},
+        "grid_step_deg": step_deg, "points": len(result.joints),
+        "residuals_deg": {name: {"rms": np.degrees(m.rms).tolist(), "max_abs": np.degrees(m.max_abs).tolist()}
+                      for name, m in (("binocular", result.visual), ("cartesian", result.cartesian_map))},
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=2) + "\n")
 
 
 def fit_table(model: LegEyeModel, args) -> tuple[LvsTable, fit.Fit4Dof]:
-    region = fit.PAPER_SPHERICAL_REGION
+    scale = fit.region_scale(model) if args.r_scale is None else args.r_scale
+    region = fit.spherical_region(model, scale)
+    r_step = fit.TABLE2_R_STEP * scale if args.r_step is None else args.r_step
     nodes = fit.spherical_nodes(region["r"], np.radians(region["phi_deg"]), np.radians(region["psi_deg"]),
-                                args.r_step, math.radians(args.angle_step_deg))
+                                r_step, math.radians(args.angle_step_deg))
     j3_values = np.radians(np.arange(args.j3_min_deg, args.j3_max_deg + 1e-9, args.j3_step_deg))
     try:
         from tqdm import tqdm
@@ -57,7 +81,8 @@ def fit_table(model: LegEyeModel, args) -> tuple[LvsTable, fit.Fit4Dof]:
     meta = {
         "region": {
             "type": "spherical about the hip centre (docs/model.md)",
-            "r": list(region["r"]), "r_step": args.r_step,
+            "r_scale": float(scale),
+            "r": [float(v) for v in region["r"]], "r_step": float(r_step),
             "phi": [math.radians(v) for v in region["phi_deg"]],
             "psi": [math.radians(v) for v in region["psi_deg"]],
             "angle_step": math.radians(args.angle_step_deg),
@@ -74,8 +99,11 @@ def fit_table(model: LegEyeModel, args) -> tuple[LvsTable, fit.Fit4Dof]:
     return table, result
 
 
-def report_4dof(result: fit.Fit4Dof, out=sys.stdout) -> None:
-    print(f"4-DOF fit (section 3.1): {result.nodes_total} nodal points of Table 2's region", file=out)
+def report_4dof(result: fit.Fit4Dof, out=None, scale: float = 1.0) -> None:
+    out = out or sys.stdout
+    r = result.nodes[:, 0]
+    print(f"4-DOF fit (section 3.1): {result.nodes_total} nodal points of Table 2's region, "
+          f"r = {r.min():.3f}..{r.max():.3f} m (Table 2's r x {scale:.3g}) about the hip centre", file=out)
     print("  j3[deg] nodes  rms j0   rms j1   rms j2 [deg] | max j0   max j1   max j2 [deg]", file=out)
     for j3, n, rms, mx in zip(result.j3, result.nodes_used, result.rms, result.max_abs):
         print(f"  {math.degrees(j3):6.1f} {n:6d} " + " ".join(f"{v:8.3f}" for v in np.degrees(rms))
@@ -107,6 +135,33 @@ def plot_coefficients(result: fit.Fit4Dof, directory: pathlib.Path, robot: str) 
     return paths
 
 
+def plot_residuals(result: fit.Fit3Dof, directory: pathlib.Path, robot: str) -> pathlib.Path:
+    """Figs. 4-5 as numbers: RMS and maximum joint residuals of j = R x + C with x = V and with
+    x = P (the tip's Cartesian position), per joint."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    directory.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.4), sharey=False)
+    x = np.arange(3)
+    for ax, what in zip(axes, ("rms", "max_abs")):
+        for k, (name, m) in enumerate((("binocular V", result.visual), ("Cartesian P", result.cartesian_map))):
+            vals = np.degrees(getattr(m, what))
+            bars = ax.bar(x + (k - 0.5) * 0.38, vals, 0.38, label=name)
+            ax.bar_label(bars, fmt="%.2f", fontsize=7)
+        ax.set_xticks(x, ["j0", "j1", "j2"])
+        ax.set_ylabel(f"{'RMS' if what == 'rms' else 'max'} joint residual [deg]")
+        ax.grid(True, axis="y")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{robot}: residuals of the linear fit j = R x + C, {len(result.joints)} grid points "
+                 "(paper Figs. 4-5)", fontsize=9)
+    fig.tight_layout()
+    path = directory / f"{robot}_linearity_residuals.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def plot_linearity(result: fit.Fit3Dof, directory: pathlib.Path, robot: str) -> pathlib.Path:
     """Figs. 4-6: the joint grid projected onto Cartesian and binocular space, and the
     binocular fit's prediction of the grid."""
@@ -135,8 +190,13 @@ def plot_linearity(result: fit.Fit3Dof, directory: pathlib.Path, robot: str) -> 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="lvs fit", description=__doc__)
     ap.add_argument("--robot", default="hoap1", help="URDF preset (paper, hoap1) or a .urdf path")
-    ap.add_argument("--step-deg", type=float, default=5.0, help="3-DOF joint grid step [deg]")
-    ap.add_argument("--r-step", type=float, default=0.01, help="4-DOF radial node step [m]")
+    ap.add_argument("--step-deg", type=float, default=fit.PAPER_GRID_STEP_DEG,
+                    help="3-DOF joint grid step [deg] (the paper's: 10)")
+    ap.add_argument("--json", help="write the 3-DOF fit beside eq. 4-5 to this JSON file")
+    ap.add_argument("--r-scale", type=float, default=None,
+                    help="factor on Table 2's r (default: the chain's reach / 0.232 m; 1 for hoap1)")
+    ap.add_argument("--r-step", type=float, default=None,
+                    help="4-DOF radial node step [m] (default: 0.01 m x the r scale)")
     ap.add_argument("--angle-step-deg", type=float, default=10.0, help="4-DOF angular node step [deg]")
     ap.add_argument("--j3-min-deg", type=float, default=0.0)
     ap.add_argument("--j3-max-deg", type=float, default=70.0)
@@ -154,8 +214,12 @@ def main(argv=None) -> int:
     if not args.no_3dof:
         result3 = fit.fit_3dof(model, step_deg=args.step_deg)
         report_3dof(result3, args.step_deg)
+        if args.json:
+            report_json(result3, args.step_deg, pathlib.Path(args.json))
+            print(f"  wrote {args.json}")
         if plots:
             print(f"  wrote {plot_linearity(result3, plots, args.robot)}")
+            print(f"  wrote {plot_residuals(result3, plots, args.robot)}")
     if args.no_table:
         return 0
     try:
@@ -163,7 +227,7 @@ def main(argv=None) -> int:
     except WorkspaceError as exc:
         print(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
         return 0
-    report_4dof(result4)
+    report_4dof(result4, scale=table.meta["region"]["r_scale"])
     out = pathlib.Path(args.output or f"config/{args.robot}_lvs_table.yaml")
     save_table(out, table)
     print(f"  wrote {out}")

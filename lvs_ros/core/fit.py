@@ -13,14 +13,46 @@ import numpy as np
 from .binocular import binocular_from_camera_angles
 from .kinematics import LegEyeModel, WorkspaceError
 
-# Section 2.3: -20 <= j0 <= 20, 20 <= j1 <= 60, 60 <= j2 <= 100 [deg]
+# Section 2.3: -20 <= j0 <= 20, 20 <= j1 <= 60, 60 <= j2 <= 100 [deg], every 10 deg
 PAPER_JOINT_REGION_DEG = ((-20.0, 20.0), (20.0, 60.0), (60.0, 100.0))
-# Table 2 (r in mm in the paper, printed with a degree sign; see docs/model.md)
+PAPER_GRID_STEP_DEG = 10.0
+# Eq. 4-5 as printed: R [deg/deg = rad/rad] and C [deg] of j = R V + C (delta positive upward)
+PAPER_R_EQ4 = np.array([[-1.432, -0.148, -1.144], [-9.234, -2.207, 0.303], [16.888, 1.678, -0.439]])
+PAPER_C_EQ5_DEG = np.array([3.086, 162.869, -99.663])
+# Table 2 (r in mm in the paper, printed with a degree sign; see docs/model.md), read for a leg
+# of reach TABLE2_REACH: Table 1's L1 + L2 = 1.160 m at the HOAP-1 scale 0.2, the only reading
+# under which r = 0.110..0.210 m is reachable. spherical_region scales r to another chain.
 PAPER_SPHERICAL_REGION = {"r": (0.110, 0.210), "phi_deg": (70.0, 140.0), "psi_deg": (35.0, 90.0)}
+TABLE2_REACH = 0.232  # [m]
+TABLE2_R_STEP = 0.010  # [m] node spacing in r at TABLE2_REACH
 
 
-def region_centre(model: LegEyeModel, region=PAPER_SPHERICAL_REGION) -> np.ndarray:
-    """The base_link point at the middle of Table 2's spherical region about the model's hip."""
+def reach(model: LegEyeModel) -> float:
+    """Distance [m] from the hip centre to the tip with the leg straight (all joints 0):
+    L1 + L2, from the URDF."""
+    return float(np.linalg.norm(model.tip_position(np.zeros(3), 0.0) - model.hip_center))
+
+
+def region_scale(model: LegEyeModel) -> float:
+    """Factor that places Table 2's r on the model's chain: reach(model) / TABLE2_REACH
+    (1 for hoap1, 5 for the paper preset's 1.16 m chain), rounded to 1e-9 so that a chain of
+    reach TABLE2_REACH gets Table 2's numbers exactly."""
+    return round(reach(model) / TABLE2_REACH, 9)
+
+
+def spherical_region(model: LegEyeModel, r_scale: float | None = None) -> dict:
+    """Table 2's region about the model's hip centre with r [m] times r_scale (default
+    region_scale(model)); the angles are Table 2's."""
+    k = region_scale(model) if r_scale is None else float(r_scale)
+    region = dict(PAPER_SPHERICAL_REGION)
+    region["r"] = tuple(k * r for r in PAPER_SPHERICAL_REGION["r"])
+    return region
+
+
+def region_centre(model: LegEyeModel, region=None) -> np.ndarray:
+    """The base_link point at the middle of a spherical region about the model's hip (default:
+    Table 2's, scaled to the model's chain by spherical_region)."""
+    region = spherical_region(model) if region is None else region
     r, phi, psi = (sum(region[k]) / 2.0 for k in ("r", "phi_deg", "psi_deg"))
     return model.spherical_to_cartesian(r, np.radians(phi), np.radians(psi))
 
@@ -74,10 +106,11 @@ class Fit3Dof:
     cartesian_map: LinearMap # j = R' P + C'
 
 
-def fit_3dof(model: LegEyeModel, step_deg: float = 5.0,
+def fit_3dof(model: LegEyeModel, step_deg: float = PAPER_GRID_STEP_DEG,
              region_deg=PAPER_JOINT_REGION_DEG, neck=(0.0, 0.0)) -> Fit3Dof:
-    """Section 2.3: j3 = 0, a grid over the paper's joint region, fitted in binocular visual
-    space and, for comparison (Figs. 4-5), in Cartesian space."""
+    """Section 2.3: j3 = 0, a grid over the paper's joint region (every 10 deg as in the
+    paper: 125 points), fitted in binocular visual space and, for comparison (Figs. 4-5), in
+    Cartesian space."""
     joints = np.radians(grid(region_deg, step_deg))
     cart = np.array([model.tip_position(j, 0.0) for j in joints])
     vis = np.array([binocular_of_point(model, p, neck) for p in cart])
