@@ -38,7 +38,7 @@ test: $(BUILD_STAMP)
 # The offline fits (the 3-DOF one beside the paper's eq. 4-5, the 4-DOF R(j3) table and its
 # plots), a rebuild so that the graph uses the table just written, then the servo runs.
 demo: $(BUILD_STAMP)
-	source scripts/ros_env.sh && lvs fit --robot paper --no-table --plots docs/figures \
+	source scripts/ros_env.sh && lvs fit --robot paper --plots docs/figures --json docs/figures/paper_fit_3dof.json \
 	  && lvs fit --robot hoap1 --no-3dof --plots docs/figures
 	$(MAKE) --no-print-directory build
 	source scripts/ros_env.sh && lvs demo --summary out/demo/summary.json --plot docs/figures/demo_trajectories.png

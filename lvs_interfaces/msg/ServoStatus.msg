@@ -11,7 +11,7 @@ uint8 HALTED_LIMIT=6         # j3 outside the fitted table's range: zero command
 uint8 state
 
 string state_name            # the constant's name, for humans and logs
-float64[3] error             # V - V_d (gamma, theta, delta) [rad]
+float64[3] error             # V - V_d (gamma, theta, delta) [rad], delta positive upward
 float64 error_norm           # Euclidean norm of error [rad]
 float64 gain                 # lambda [1/s]
 float64 j3                   # redundant hip joint angle the matrix R(j3) was taken at [rad]
