@@ -181,6 +181,9 @@ def parse_args(argv) -> RecordOptions:
                         help="write the chunk in progress at least every S seconds")
     parser.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="BYTES",
                         help="MCAP chunk size")
+    parser.add_argument("--use-sim-time", action="store_true",
+                        help="stamp messages with the simulated time on /clock (as ros2 bag "
+                             "record --use-sim-time): the bag's time is then the graph's time")
     a = parser.parse_args(argv)
     if not a.topics and not a.all:
         parser.error("give topics to record, or --all")
@@ -202,6 +205,8 @@ def main(argv=None) -> int:
         i = argv.index("--ros-args")
         argv, ros_args = argv[:i], argv[i:]
     options = parse_args(argv)
+    if "--use-sim-time" in argv:
+        ros_args = (ros_args or ["--ros-args"]) + ["-p", "use_sim_time:=true"]
     nodes = []
 
     def make():

@@ -24,7 +24,7 @@ import timeit
 
 import numpy as np
 
-from ..cli.demo import DEFAULT_RUNS
+from ..experiments.scenarios import DEFAULT_RUNS
 from ..core import tracking
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION

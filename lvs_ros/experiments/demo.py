@@ -44,7 +44,9 @@ class BagRecording:
     A separate process, so that storing ~14 MB/s of images neither competes with the monitor
     for the GIL nor shares its rclpy context; SIGINT closes the bag properly."""
 
-    def __init__(self, path: pathlib.Path, log_dir: pathlib.Path, compression: str = "zstd"):
+    def __init__(self, path: pathlib.Path, log_dir: pathlib.Path, compression: str = "zstd",
+                 sim_time: bool = True):
+        """sim_time: the messages' log time is the graph's simulated time (lockstep)."""
         import lvs_ros
         self.path = path
         self.subscribed_at = None
@@ -60,7 +62,7 @@ class BagRecording:
         with open(self.log_path, "w") as log:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "lvs_ros.bag.recorder", "-o", str(path),
-                 "--compression", compression, *BAG_TOPICS],
+                 "--compression", compression, *(["--use-sim-time"] if sim_time else []), *BAG_TOPICS],
                 stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
 
     def missing(self, node, settle: float = 0.5) -> list[str]:
@@ -132,8 +134,8 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
         for i, (spec, bag) in enumerate(zip(runs, bags)):
             print(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
                   f"target {np.round(spec.target_xyz, 4).tolist()} m", file=out, flush=True)
-            recording = BagRecording(pathlib.Path(bag), pathlib.Path(cfg.log_dir) / f"run{i + 1}") \
-                if bag is not None else None
+            recording = BagRecording(pathlib.Path(bag), pathlib.Path(cfg.log_dir) / f"run{i + 1}",
+                                     sim_time=not cfg.realtime) if bag is not None else None
 
             def recorder_ready():
                 if recording is None:

@@ -87,6 +87,7 @@ class GraphSession:
         base = {
             "hoap1_bridge": {"robot": robot, "frame_rate_hz": rate_hz, "real_time_factor": 0.0},
             "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
+            "binocular_space": {"robot": robot},
             "lvs_controller": {"robot": robot, "start_paused": True},
         }
         for exe, params in (overrides or {}).items():

@@ -17,7 +17,8 @@ from sensor_msgs.msg import CameraInfo, JointState
 
 from ..core.binocular import binocular_from_image, image_vector
 from ..core.camera import Intrinsics
-from ..core.kinematics import CAMERA_JOINTS
+from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
+from ..core.urdf_model import load_robot
 from . import common, validation
 
 NAN3 = [float("nan")] * 3
@@ -34,6 +35,9 @@ class BinocularSpace(Node):
         self.camera_joints = list(common.declare(
             self, "camera_joints", list(CAMERA_JOINTS),
             "joint_states names of the left pan, right pan and common tilt joints"))
+        robot = common.declare(self, "robot", "hoap1",
+                               "URDF preset or .urdf path: which way the camera joints turn the eyes")
+        self.model = LegEyeModel(load_robot(robot))     # a missing URDF stops the node here
         max_age = common.declare(self, "max_input_age", 1.0,
                                  "features and joint_states stamped longer ago than this [s] (on this "
                                  "node's clock) are refused; the servo's own stale limit is tighter")
@@ -102,7 +106,8 @@ class BinocularSpace(Node):
             return
         if not self.rejects.accept(common.JOINT_STATES, self.gates["joints"].admit(msg.header.stamp, self.now())):
             return      # old, out of order or from the future: keep the newer angles we have
-        self.angles = validation.joint_values(msg, self.camera_joints) + self.bias
+        q = dict(zip(CAMERA_JOINTS, validation.joint_values(msg, self.camera_joints)))
+        self.angles = self.model.angles_from_joints(q) + self.bias     # eq. 1's alpha_L, alpha_R, alpha_D
         self.angles_stamp = common.stamp_to_sec(msg.header.stamp)
         self.angles_fault = ""
 

@@ -87,10 +87,26 @@ BLOB_TRACKER = Schema("blob_tracker", [
               choices=("ring", "blob")),
     ParamSpec("max_unmatched", "int", 4, "frames per side kept waiting for their stereo partner",
               range=Range.ge(1)),
+    ParamSpec("tip_model", "string", "sphere",
+              "sphere: centre of the circle through the free part of the tip marker's contour "
+              "(robust to the leg hiding part of it; docs/tracking.md); blob: centroid",
+              choices=("sphere", "blob")),
+    ParamSpec("window", "bool", True,
+              "search each blob in a window about its last box (only the window converted to "
+              "HSV), the full image when lost; false: always the full image"),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 
 BINOCULAR_SPACE = Schema("binocular_space", [
+    ParamSpec("robot", "string", DEFAULT_ROBOT,
+              "URDF preset or .urdf path: which way the camera joints turn the eyes (eq. 1's "
+              "angles from joint positions)", not_empty=True),
+    ParamSpec("max_input_age", "double", 1.0,
+              "features and joint_states stamped longer ago than this (on this node's clock) are "
+              "refused; the servo's own stale limit is tighter", unit="s", range=POSITIVE),
+    ParamSpec("future_tolerance", "double", 0.1,
+              "stamps up to this far ahead of this node's clock are taken", unit="s",
+              range=NON_NEGATIVE),
     ParamSpec("exact_arctan", "bool", False,
               "true: eq. 2 with arctan(X/f); false: the paper's small-angle X/f"),
     ParamSpec("camera_angle_bias", "double_array", (0.0, 0.0, 0.0),

@@ -48,9 +48,13 @@ def test_hand_computed_V(ros_node, launch_node):
     f = StereoFeatures(tip=[169.5, 149.5, 129.5, 139.5], tip_found=[True, True], tip_area=[30.0, 30.0],
                        target=[159.5, 159.5, 119.5, 119.5], target_found=[True, True], target_area=[9.0, 9.0])
     msg = run(ros_node, launch_node, f)
-    # gamma = (0.05 + 0.03) + 20/250, theta = 0.01 + 0, delta = 0.9 + 30/500
-    assert list(msg.tip) == pytest.approx([0.08 + 0.08, 0.01, 0.9 + 0.06], abs=1e-12)
-    assert list(msg.target) == pytest.approx([0.08, 0.01, 0.9], abs=1e-12)
+    # hoap1's camera_tilt turns about +y: a joint position of 0.9 rad tilts the eyes down,
+    # alpha_D = -0.9 (delta positive upward, eq. 1); image Y grows downward, so eq. 2's
+    # vertical term is -(Y_L + Y_R) / 2f.
+    # gamma = (0.05 + 0.03) + 20/250, theta = 0.01 + 0, delta = -0.9 - 30/500
+    assert list(msg.tip) == pytest.approx([0.08 + 0.08, 0.01, -0.9 - 0.06], abs=1e-12)
+    assert list(msg.target) == pytest.approx([0.08, 0.01, -0.9], abs=1e-12)
+    assert list(msg.camera_angles) == pytest.approx([0.05, -0.03, -0.9])
     assert msg.tip_valid and msg.target_valid
 
 
@@ -60,8 +64,8 @@ def test_camera_bias_and_lost_target(ros_node, launch_node):
     f = StereoFeatures(tip=[159.5, 159.5, 119.5, 119.5], tip_found=[True, True], tip_area=[30.0, 30.0],
                        target=[nan, 159.5, nan, 119.5], target_found=[False, True], target_area=[0.0, 9.0])
     msg = run(ros_node, launch_node, f, params={"camera_angle_bias": [0.01, 0.0, -0.02]})
-    assert list(msg.tip) == pytest.approx([0.09, 0.015, 0.88], abs=1e-12)
-    assert list(msg.camera_angles) == pytest.approx([0.06, -0.03, 0.88])
+    assert list(msg.tip) == pytest.approx([0.09, 0.015, -0.92], abs=1e-12)
+    assert list(msg.camera_angles) == pytest.approx([0.06, -0.03, -0.92])
     assert not msg.target_valid and all(math.isnan(v) for v in msg.target)
 
 
@@ -148,7 +152,7 @@ def invalid(msg):
 
 
 def valid(msg):
-    return msg.tip_valid and msg.target_valid and list(msg.tip) == pytest.approx([0.16, 0.01, 0.96], abs=1e-12)
+    return msg.tip_valid and msg.target_valid and list(msg.tip) == pytest.approx([0.16, 0.01, -0.96], abs=1e-12)
 
 
 @pytest.fixture

@@ -241,7 +241,7 @@ def converged_poses(model, j3_deg=(0.0, 30.0, 60.0), random_per_j3=6, seed=8):
     """(label, q, tip) with the tip on its target and the cameras fixating the midpoint of
     start and target as `lvs demo` does: the three default demo runs, and random start/target
     pairs over Table 2's region (the sweep's draws) at each j3."""
-    from lvs_ros.cli.demo import DEFAULT_RUNS
+    from lvs_ros.experiments.scenarios import DEFAULT_RUNS
     from lvs_ros.core.fit import PAPER_SPHERICAL_REGION
     from lvs_ros.core.simulate import sample_pairs
     sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
