@@ -4,6 +4,7 @@ hoap1_bridge:
   ros__parameters:
     # pybullet: the URDF robot in physics; ros2_control: a real robot's forward command controller
     backend: pybullet
+    # URDF preset (urdf/<name>.urdf) or a path to a .urdf file: joint names and limits
     robot: hoap1
     # zero velocity once no command came for this long [s] (as MoveIt Servo)
     command_timeout: 0.1
@@ -31,6 +32,7 @@ hoap1_bridge:
     real_time_factor: 1.0
     # realtime and ros2_control: joint_states rate [Hz]
     publish_rate_hz: 100.0
+    # pybullet integration rate [Hz] (8 steps per frame at 30 Hz in lockstep)
     physics_rate_hz: 240.0
     # pybullet gravity along z [m/s^2]; 0: the joint servos compensate it
     gravity: 0.0
@@ -38,10 +40,13 @@ hoap1_bridge:
     start_positions: [0.0, 0.6, 1.4, 0.0]
     # base_link point [m] the cameras fixate at start; all zero: the tip at start_positions
     fixate_point: [0.0, 0.0, 0.0]
+    # pybullet neck pan and tilt [rad], held still (read again by ~/reset)
     neck_positions: [0.0, 0.0]
     # calibration error added to the reported j0, j1, j2, j3 [rad] (robustness experiments)
     joint_offsets: [0.0, 0.0, 0.0, 0.0]
-    # ros2_control backend
+    # ros2_control: the forward command controller (std_msgs/Float64MultiArray on <controller>/commands)
     controller: leg_velocity_controller
+    # ros2_control: the robot's own names of j0, j1, j2, j3, in the controller's order
     joint_name_map: [j0_hip_yaw, j1_hip_pitch, j2_knee_pitch, j3_hip_rotation]
+    # ros2_control: the robot's joint_states topic (republished under our names on joint_states)
     robot_joint_states: robot/joint_states

@@ -37,5 +37,7 @@ lvs_controller:
     start_paused: false
     # rate [Hz] at which a halt is published while inputs are missing
     watchdog_rate_hz: 30.0
+    # names of j0, j1, j2 in the commands and in joint_states
     joints: [j0_hip_yaw, j1_hip_pitch, j2_knee_pitch]
+    # name of j3 in joint_states: R(j3) is read at its measured angle
     redundant_joint: j3_hip_rotation

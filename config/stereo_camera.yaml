@@ -7,8 +7,14 @@ stereo_camera:
     backend: pybullet
     # pybullet: URDF preset (urdf/<name>.urdf) or a path to a .urdf file
     robot: hoap1
+    # frame rate [Hz] when trigger is timer (the realtime graph, a real rig)
     rate_hz: 30.0
+    # pybullet: timer (render at rate_hz) | joint_states (one frame per joint_states, stamped
+    # with it: the lockstep simulation; config/sim_graph.yaml sets it)
+    trigger: timer
+    # image width [px]
     width: 320
+    # image height [px]
     height: 240
     # vertical field of view [rad] of CameraInfo's pinhole (square pixels, principal point at
     # the image centre) and of the rendering. 1.0 rad (57 deg; 70 deg horizontally at 4:3)
@@ -26,6 +32,7 @@ stereo_camera:
     target_shape: ring
     # pybullet: ring or sphere radius [m]; 0: twice (ring) or once (sphere) the tip marker's radius
     target_radius: 0.0
+    # header.frame_id of the left and right images and CameraInfo (the URDF's optical frames)
     left_frame_id: left_camera_optical_frame
     right_frame_id: right_camera_optical_frame
     # opencv: a device index ("0") or a video file path per camera

@@ -85,6 +85,7 @@ class RobotModel:
     path: pathlib.Path
     sha256: str
     joints: dict[str, Joint]
+    massless_links: tuple = ()      # links with no <inertial>: frames, as ROS tools take them
 
     @classmethod
     def from_file(cls, path) -> "RobotModel":
@@ -114,8 +115,9 @@ class RobotModel:
             except (AttributeError, TypeError, ValueError) as exc:
                 raise UrdfError(f"{path}: joint {el.get('name')!r} is malformed: {exc}") from exc
             joints[joint.name] = joint
+        massless = tuple(el.get("name") for el in root.findall("link") if el.find("inertial") is None)
         return cls(name=root.get("name", ""), path=path,
-                   sha256=hashlib.sha256(data).hexdigest(), joints=joints)
+                   sha256=hashlib.sha256(data).hexdigest(), joints=joints, massless_links=massless)
 
     def joint(self, name: str) -> Joint:
         try:

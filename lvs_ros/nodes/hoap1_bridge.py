@@ -61,7 +61,7 @@ class Hoap1Bridge(Node):
         if self.backend == "pybullet":
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
-                                        gravity=v.gravity)
+                                        gravity=v.gravity, massless_links=self.model.robot.massless_links)
             self.truth_pub = self.create_publisher(PointStamped, TIP_TRUTH, common.STREAM_QOS)
             self.true_state_pub = self.create_publisher(JointState, JOINTS_TRUTH, common.STREAM_QOS)
             self.create_service(Trigger, "~/reset", self.on_reset)

@@ -9,9 +9,14 @@ class RobotPhysics:
     """One PyBullet DIRECT client with the URDF robot on a fixed base.
 
     Joints named in `velocity_joints` follow velocity commands (motor force from the URDF's
-    effort limit); every other movable joint holds the position it was set to."""
+    effort limit); every other movable joint holds the position it was set to. A link the
+    URDF gives no <inertial> (the tip marker, the optical frames) is a frame, as ROS tools
+    take it: PyBullet would give it 1 kg and 1 kg m^2, here it gets FRAME_MASS."""
 
-    def __init__(self, urdf_path: str, time_step: float, velocity_joints, gravity: float = -9.81):
+    FRAME_MASS = 1e-6       # [kg], with an inertia of FRAME_MASS * (1 mm)^2 about each axis
+
+    def __init__(self, urdf_path: str, time_step: float, velocity_joints, gravity: float = -9.81,
+                 massless_links=()):
         self.client = pb.connect(pb.DIRECT)
         pb.setTimeStep(time_step, physicsClientId=self.client)
         pb.setGravity(0, 0, gravity, physicsClientId=self.client)
@@ -25,6 +30,10 @@ class RobotPhysics:
                 name = info[1].decode()
                 self.index[name] = i
                 self.max_force[name] = float(info[10])
+            if info[12].decode() in massless_links:
+                pb.changeDynamics(self.body, i, mass=self.FRAME_MASS,
+                                  localInertiaDiagonal=[self.FRAME_MASS * 1e-6] * 3,
+                                  physicsClientId=self.client)
         self.velocity_joints = list(velocity_joints)
         self.held: dict[str, float] = {}
         self.time_step = time_step

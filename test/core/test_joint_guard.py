@@ -215,11 +215,15 @@ def test_bad_guard_configuration_raises(n, timeout):
 
 # ---------- the bridge's PyBullet loop (issue 11: -50 rad/s drove j0 to -1.252, j1 to -0.65) ----------
 
-def physics_run(command, seconds=1.0, urdf=None, guard=True):
+def physics_run(command, seconds=1.0, urdf=None, guard=True, frames_massless=True):
+    """The bridge's loop; frames_massless as sim.physics does for the URDF's links without an
+    <inertial> (PyBullet alone would give each 1 kg and 1 kg m^2)."""
     pytest.importorskip("pybullet")
     from lvs_ros.sim.physics import RobotPhysics
-    limits = JointLimits.from_robot(load_robot("hoap1"), LEG_JOINTS)
-    physics = RobotPhysics(str(urdf or urdf_path("hoap1")), DT, LEG_JOINTS, gravity=0.0)
+    robot = load_robot("hoap1")
+    limits = JointLimits.from_robot(robot, LEG_JOINTS)
+    physics = RobotPhysics(str(urdf or urdf_path("hoap1")), DT, LEG_JOINTS, gravity=0.0,
+                           massless_links=robot.massless_links if frames_massless else ())
     try:
         physics.reset(dict(zip(list(LEG_JOINTS) + [REDUNDANT_JOINT], [0.0, 0.6, 1.4, 0.0])))
         past, speed = -np.inf, 0.0
@@ -242,13 +246,17 @@ def test_pybullet_bridge_loop_stays_inside_the_limits(value):
     assert physics_run([value] * 3, seconds=0.5, guard=False)[0] > 0.0 or value > 0  # the case it guards
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "hoap1.urdf: tip_marker and the optical frames have no <inertial>, so PyBullet gives each "
-    "1 kg and 1 kg m^2; braking j0/j1 then drags j2 (commanded 0) up to 1e-3 rad past 2.4 rad. "
-    "With tiny inertials on those links this passes (see test below)."))
 def test_pybullet_mixed_commands_stay_inside_the_limits():
-    past, _ = physics_run([-100.0, -100.0, 100.0])
-    assert past < 0.0
+    for command in ([-100.0, -100.0, 100.0], [100.0, -100.0, 100.0], [-50.0, 50.0, -50.0]):
+        past, speed = physics_run(command)
+        assert past < -DEFAULT_MARGIN / 2 and speed <= 1.0 + 1e-12
+
+
+def test_frames_given_pybullets_default_mass_drag_a_joint_past_its_limit():
+    """Why sim.physics makes the URDF's frame links massless: with PyBullet's 1 kg and
+    1 kg m^2 on the tip marker and the optical frames, braking j0/j1 drags j2 past 2.4 rad."""
+    past, _ = physics_run([-100.0, -100.0, 100.0], frames_massless=False)
+    assert past > 0.0
 
 
 def test_pybullet_mixed_commands_with_the_frame_links_given_an_inertia(tmp_path):

@@ -16,11 +16,7 @@ FILES = sorted(p for p in CONFIG.glob("*.yaml")
 
 # Keys of the current files with no comment above them (found by this test; config/ is the
 # lead's to edit). strict: once a file is documented the marker must go.
-UNDOCUMENTED = {
-    "stereo_camera.yaml": "rate_hz, width, height, left_frame_id, right_frame_id",
-    "lvs_controller.yaml": "joints, redundant_joint",
-    "hoap1_bridge.yaml": "robot, physics_rate_hz, neck_positions, joint_name_map, robot_joint_states",
-}
+UNDOCUMENTED: dict[str, str] = {}   # file -> keys known to lack a comment (none)
 
 
 def ids(paths):
