@@ -19,7 +19,7 @@ from ..core.binocular import binocular_from_image, image_vector
 from ..core.camera import Intrinsics
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
 from ..core.urdf_model import load_robot
-from . import common, validation
+from . import common, parameters, schemas, validation
 
 NAN3 = [float("nan")] * 3
 
@@ -27,35 +27,20 @@ NAN3 = [float("nan")] * 3
 class BinocularSpace(Node):
     def __init__(self):
         super().__init__("binocular_space")
-        self.exact = common.declare(self, "exact_arctan", False,
-                                    "true: eq. 2 with arctan(X/f); false: the paper's small-angle X/f")
-        self.bias = np.array(common.declare(
-            self, "camera_angle_bias", [0.0, 0.0, 0.0],
-            "calibration error injected on (alpha_L, alpha_R, alpha_D) as read [rad]"), dtype=float)
-        self.camera_joints = list(common.declare(
-            self, "camera_joints", list(CAMERA_JOINTS),
-            "joint_states names of the left pan, right pan and common tilt joints"))
-        robot = common.declare(self, "robot", "hoap1",
-                               "URDF preset or .urdf path: which way the camera joints turn the eyes")
-        self.model = LegEyeModel(load_robot(robot))     # a missing URDF stops the node here
-        max_age = common.declare(self, "max_input_age", 1.0,
-                                 "features and joint_states stamped longer ago than this [s] (on this "
-                                 "node's clock) are refused; the servo's own stale limit is tighter")
-        future = common.declare(self, "future_tolerance", 0.1,
-                                "stamps up to this far [s] ahead of this node's clock are taken")
-        if self.bias.shape != (3,) or not np.all(np.isfinite(self.bias)):
-            raise ValueError(f"camera_angle_bias = {self.bias.tolist()}: 3 finite angles [rad]")
-        if len(self.camera_joints) != 3 or len(set(self.camera_joints)) != 3:
+        self.parameters = parameters.declare(self, schemas.BINOCULAR_SPACE, on_change=self.apply_parameters)
+        v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
+        self.exact, self.camera_joints = v.exact_arctan, list(v.camera_joints)
+        self.bias = np.array(v.camera_angle_bias, dtype=float)
+        if len(set(self.camera_joints)) != 3:
             raise ValueError(f"camera_joints = {self.camera_joints}: 3 distinct joint names")
-        if not (isinstance(max_age, float) and max_age > 0 and math.isfinite(max_age)):
-            raise ValueError(f"max_input_age = {max_age!r} s must be finite and > 0")
-        self.max_age = max_age
+        self.model = LegEyeModel(load_robot(v.robot))     # a missing URDF stops the node here
+        self.max_age, future = v.max_input_age, v.future_tolerance
         self.gates = {  # ValueError here (a bad future_tolerance) is a one-line configuration error
             # a calibration does not go stale, and a republished one may repeat its stamp
             "left": validation.StampGate(math.inf, future, allow_repeat=True),
             "right": validation.StampGate(math.inf, future, allow_repeat=True),
-            "joints": validation.StampGate(max_age, future),
-            "features": validation.StampGate(max_age, future),
+            "joints": validation.StampGate(self.max_age, future),
+            "features": validation.StampGate(self.max_age, future),
         }
         self.rejects = validation.RejectionLog(self.get_logger())
         self.intrinsics: dict[str, Intrinsics] = {}
@@ -74,13 +59,10 @@ class BinocularSpace(Node):
             self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
         self.create_subscription(StereoFeatures, common.FEATURES, validation.guarded(
             self.on_features, self.rejects, common.FEATURES), common.STREAM_QOS)
-        self.add_post_set_parameters_callback(self.apply_parameters)
 
-    def apply_parameters(self, params) -> None:
+    def apply_parameters(self, values, changed) -> None:
         """camera_angle_bias may change at run time (a new run of an experiment)."""
-        for param in params:
-            if param.name == "camera_angle_bias":
-                self.bias = np.array(param.value, dtype=float)
+        self.bias = np.array(values.camera_angle_bias, dtype=float)
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

@@ -9,21 +9,18 @@ of beads (target_model ring). A few unmatched frames per side are kept for a par
 from __future__ import annotations
 
 import collections
-import math
 
 import cv2
 import numpy as np
 import rclpy.logging
 from lvs_interfaces.msg import StereoFeatures
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from ..core import tracking
-from . import common
+from . import common, parameters, schemas
 
 ENCODINGS = ("rgb8", "bgr8")
-THRESHOLD_PARAMETERS = ("tip_hsv_low", "tip_hsv_high", "target_hsv_low", "target_hsv_high", "min_area")
 
 
 def image_error(msg: Image) -> str | None:
@@ -55,45 +52,21 @@ def image_array(msg: Image) -> np.ndarray:
     return rows[:, :3 * w].reshape(h, w, 3)
 
 
+def thresholds(v) -> dict:
+    """The tip and target HSV ranges and min_area from the node's parameter values."""
+    return {"tip": (tracking.HsvRange.from_lists(v.tip_hsv_low, v.tip_hsv_high),),
+            "target": (tracking.HsvRange.from_lists(v.target_hsv_low, v.target_hsv_high),),
+            "min_area": float(v.min_area)}
+
+
 class BlobTracker(Node):
     def __init__(self):
         super().__init__("blob_tracker")
-        tip_low, tip_high = tracking.TIP_HSV[0].low, tracking.TIP_HSV[0].high
-        target_low, target_high = tracking.TARGET_HSV[0].low, tracking.TARGET_HSV[0].high
-        hue = "OpenCV HSV [h 0..179, s 0..255, v 0..255]"
-        common.declare(self, "tip_hsv_low", list(tip_low), f"tip marker (yellow): lower {hue}")
-        common.declare(self, "tip_hsv_high", list(tip_high), f"tip marker (yellow): upper {hue}")
-        common.declare(self, "target_hsv_low", list(target_low),
-                       f"target (red): lower {hue}; a lower h above the upper h wraps through 0")
-        common.declare(self, "target_hsv_high", list(target_high), f"target (red): upper {hue}")
-        common.declare(self, "min_area", tracking.MIN_AREA,
-                       "smallest blob [px^2] taken as found")
-        self.target_model = common.declare(
-            self, "target_model", "ring",
-            "ring: centre of a ring target (the beads' homography, else the ellipse fitted to "
-            "the red pixels; robust to the leg hiding part of the ring); blob: centroid of the "
-            "largest red blob (a ball or a patch)")
-        if self.target_model not in ("ring", "blob"):
-            self.get_logger().fatal(f"target_model must be 'ring' or 'blob', got {self.target_model!r}")
-            raise SystemExit(1)
-        self.tip_model = common.declare(
-            self, "tip_model", "sphere",
-            "sphere: centre of the circle through the free part of the marker's contour when the "
-            "leg hides part of it (else the centroid); blob: centroid of the largest yellow blob")
-        if self.tip_model not in ("sphere", "blob"):
-            self.get_logger().fatal(f"tip_model must be 'sphere' or 'blob', got {self.tip_model!r}")
-            raise SystemExit(1)
-        self.use_window = common.declare(
-            self, "window", True,
-            "search each blob in a window about its last box, converting only that to HSV; the "
-            "full image when it is lost or the window test fails (core.tracking.WindowTracker)")
-        self.max_unmatched = common.declare(self, "max_unmatched", 4,
-                                            "frames per side kept waiting for their stereo partner")
-        try:
-            self.thresholds = self.read_thresholds({})
-        except (TypeError, ValueError) as exc:
-            self.get_logger().fatal(f"bad threshold parameters: {exc}")
-            raise SystemExit(1)
+        self.parameters = parameters.declare(self, schemas.BLOB_TRACKER, on_change=self.apply_parameters)
+        v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
+        self.target_model, self.tip_model, self.use_window = v.target_model, v.tip_model, v.window
+        self.max_unmatched = v.max_unmatched
+        self.thresholds = thresholds(v)
         self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
@@ -103,35 +76,14 @@ class BlobTracker(Node):
                                  common.IMAGE_QOS)
         self.create_subscription(Image, common.RIGHT_IMAGE, lambda m: self.on_image("right", m),
                                  common.IMAGE_QOS)
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self.apply_parameters)
         self.get_logger().info(f"thresholds: {self.thresholds}")
 
     # ---------- parameters ----------
-    def read_thresholds(self, changed: dict):
-        """(tip ranges, target ranges, min_area) from the parameters, `changed` overriding."""
-        value = {n: changed.get(n, self.get_parameter(n).value) for n in THRESHOLD_PARAMETERS}
-        tip = (tracking.HsvRange.from_lists(value["tip_hsv_low"], value["tip_hsv_high"]),)
-        target = (tracking.HsvRange.from_lists(value["target_hsv_low"], value["target_hsv_high"]),)
-        min_area = float(value["min_area"])
-        if not math.isfinite(min_area) or min_area < 0:
-            raise ValueError(f"min_area must be >= 0, got {min_area}")
-        return {"tip": tip, "target": target, "min_area": min_area}
-
-    def check_parameters(self, params) -> SetParametersResult:
-        changed = {p.name: p.value for p in params if p.name in THRESHOLD_PARAMETERS}
-        if changed:
-            try:
-                self.read_thresholds(changed)
-            except (TypeError, ValueError) as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
-    def apply_parameters(self, params) -> None:
-        if any(p.name in THRESHOLD_PARAMETERS for p in params):
-            self.thresholds = self.read_thresholds({})
-            self.windows = self.make_windows()
-            self.get_logger().info(f"thresholds: {self.thresholds}")
+    def apply_parameters(self, values, changed) -> None:
+        """New thresholds or min_area (validated by the schema): new window trackers."""
+        self.thresholds = thresholds(values)
+        self.windows = self.make_windows()
+        self.get_logger().info(f"thresholds: {self.thresholds}")
 
     def make_windows(self) -> dict[str, tracking.WindowTracker]:
         """One window tracker per camera for the current thresholds and models."""

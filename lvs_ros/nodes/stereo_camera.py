@@ -15,61 +15,27 @@ import cv2
 import numpy as np
 import rclpy.logging
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from ..core.camera import Intrinsics
 from ..core.fit import region_centre
-from ..core.kinematics import BASE_LINK, OPTICAL_FRAMES
+from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
-from . import common
+from . import common, parameters, schemas, validation
 
-# Parameters that may change while the node runs; the others are read once at start.
-RUNTIME_PARAMETERS = {"target_xyz", "use_sim_time"}
 
 
 class StereoCamera(Node):
     def __init__(self):
         super().__init__("stereo_camera")
-        self.backend = common.declare(self, "backend", "pybullet", "pybullet | opencv")
-        robot = common.declare(self, "robot", "hoap1", "pybullet: URDF preset name or .urdf path")
-        rate = common.declare(self, "rate_hz", 30.0, "frame rate [Hz] (trigger: timer)")
-        self.trigger = common.declare(
-            self, "trigger", "timer",
-            "pybullet: timer (render at rate_hz on the node's clock) | joint_states (render "
-            "each joint_states message with a newer stamp, stamped with it: the lockstep "
-            "simulation, where the bridge publishes one per camera period)")
-        width = common.declare(self, "width", 320, "image width [px]")
-        height = common.declare(self, "height", 240, "image height [px]")
-        vfov = common.declare(self, "vertical_fov", 1.0,
-                              "vertical field of view [rad] of the pinhole in CameraInfo (and of "
-                              "the rendering); 1.0 keeps Table 2's region in view when the "
-                              "cameras fixate its centre")
-        target = common.declare(self, "target_xyz", [0.0, 0.0, 0.0],
-                                "pybullet: red target centre in base_link [m] (settable at "
-                                "runtime; also set by the target topic); all zero: the centre "
-                                "of Table 2's region of this robot")
-        target_shape = common.declare(self, "target_shape", "ring",
-                                      "pybullet: 'ring' (red beads facing the cameras, the tip "
-                                      "marker fits in its hole) or 'sphere'")
-        target_radius = common.declare(self, "target_radius", 0.0,
-                                       "pybullet: ring or sphere radius [m]; 0: twice (ring) or "
-                                       "once (sphere) the URDF tip marker's radius")
-        self.frame_ids = {
-            "left": common.declare(self, "left_frame_id", OPTICAL_FRAMES["left"],
-                                   "header.frame_id of the left image and CameraInfo"),
-            "right": common.declare(self, "right_frame_id", OPTICAL_FRAMES["right"],
-                                    "header.frame_id of the right image and CameraInfo"),
-        }
-        devices = {
-            "left": self.declare_device("left_device", "0",
-                                        "opencv: left camera, a device index ('0') or a video file path"),
-            "right": self.declare_device("right_device", "1",
-                                         "opencv: right camera, a device index ('1') or a video file path"),
-        }
-        self.loop_video = common.declare(self, "loop_video", True,
-                                         "opencv: restart video files at their end (false: stop)")
+        self.parameters = parameters.declare(self, schemas.STEREO_CAMERA, on_change=self.apply_parameters)
+        v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
+        self.backend, self.trigger, self.loop_video = v.backend, v.trigger, v.loop_video
+        self.frame_ids = {"left": v.left_frame_id, "right": v.right_frame_id}
+        devices = {"left": v.left_device, "right": v.right_device}
+        self.rejects = validation.RejectionLog(self.get_logger())
+        self.gate = validation.StampGate(math.inf, 0.1)     # joint_states: in order, not from the future
 
         self.frames_published = 0
         self.rendered_ns = -1           # trigger joint_states: newest stamp rendered
@@ -78,10 +44,7 @@ class StereoCamera(Node):
         self.captures: dict[str, cv2.VideoCapture] = {}
         self.files = False  # opencv: the sources are video files, not live devices
         self.timer = None
-        if not (rate > 0 and width > 0 and height > 0 and 0 < vfov < math.pi):
-            self.fail(f"need rate_hz > 0, width and height > 0 and 0 < vertical_fov < pi; got "
-                      f"{rate}, {width}, {height}, {vfov}")
-        self.intrinsics = Intrinsics.from_vertical_fov(width, height, vfov)
+        self.intrinsics = Intrinsics.from_vertical_fov(v.width, v.height, v.vertical_fov)
         self.pubs = {
             "left": (self.create_publisher(Image, common.LEFT_IMAGE, common.IMAGE_QOS),
                      self.create_publisher(CameraInfo, common.LEFT_INFO, common.IMAGE_QOS)),
@@ -91,77 +54,44 @@ class StereoCamera(Node):
         if self.backend == "pybullet":
             from ..sim.scene import StereoScene
             try:
-                self.scene = StereoScene(urdf_path(robot), self.intrinsics, target_radius,
-                                         target_shape=target_shape)
-                if not any(target):  # all zero: the middle of Table 2's region of this robot
-                    target = region_centre(self.scene.model).tolist()
-                self.scene.set_target(self.checked_xyz(target))
+                self.scene = StereoScene(urdf_path(v.robot), self.intrinsics, v.target_radius,
+                                         target_shape=v.target_shape)
+                self.scene.set_target(self.target_or_centre(v.target_xyz))
             except (UrdfError, RuntimeError, ValueError) as exc:
-                self.fail(f"pybullet backend: {exc}")
-            self.create_subscription(JointState, common.JOINT_STATES, self.on_joints, common.STREAM_QOS)
-            self.create_subscription(PointStamped, common.TARGET_POSITION, self.on_target,
-                                     common.STREAM_QOS)
+                self.close()
+                raise ValueError(f"pybullet backend: {exc}") from None
+            self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
+                self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
+            self.create_subscription(PointStamped, common.TARGET_POSITION, validation.guarded(
+                self.on_target, self.rejects, common.TARGET_POSITION), common.STREAM_QOS)
             if self.trigger == "timer":
-                self.create_timer(1.0 / rate, self.on_render_timer)
-            elif self.trigger != "joint_states":
-                self.fail(f"unknown trigger {self.trigger!r} (timer | joint_states)")
-            timing = f"{rate:g} Hz" if self.trigger == "timer" else "a frame per joint_states"
+                self.create_timer(1.0 / v.rate_hz, self.on_render_timer)
+            timing = f"{v.rate_hz:g} Hz" if self.trigger == "timer" else "a frame per joint_states"
             self.get_logger().info(
-                f"pybullet {robot}: {width}x{height} px, vertical fov {math.degrees(vfov):.1f} deg, "
-                f"{timing}, target {np.round(self.scene.target_position, 4).tolist()} m "
-                f"({target_shape} of radius {self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
-        elif self.backend == "opencv":
+                f"pybullet {v.robot}: {v.width}x{v.height} px, vertical fov "
+                f"{math.degrees(v.vertical_fov):.1f} deg, {timing}, target "
+                f"{np.round(self.scene.target_position, 4).tolist()} m ({v.target_shape} of radius "
+                f"{self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
+        else:   # opencv
             for side, device in devices.items():
                 self.captures[side] = self.open_capture(side, device)
-            self.timer = self.create_timer(1.0 / rate, self.on_capture_timer)
+            self.timer = self.create_timer(1.0 / v.rate_hz, self.on_capture_timer)
             self.get_logger().info(f"opencv: {devices['left']!r} | {devices['right']!r} as "
-                                   f"{width}x{height} px at {rate:g} Hz")
-        else:
-            self.fail(f"unknown backend {self.backend!r} (pybullet | opencv)")
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self.apply_parameters)
-
-    def declare_device(self, name: str, default: str, description: str) -> str:
-        """A string parameter that also takes `-p left_device:=0` (an integer) as '0'."""
-        self.declare_parameter(name, default, ParameterDescriptor(description=description,
-                                                                  dynamic_typing=True))
-        return str(self.get_parameter(name).value)
-
-    def fail(self, message: str):
-        """A configuration the node cannot run with: say why and exit non-zero."""
-        self.get_logger().fatal(message)
-        self.close()
-        raise SystemExit(1)
+                                   f"{v.width}x{v.height} px at {v.rate_hz:g} Hz")
 
     # ---------- pybullet ----------
-    @staticmethod
-    def checked_xyz(value) -> list[float]:
-        xyz = [float(v) for v in value]
-        if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
-            raise ValueError(f"target_xyz must be 3 finite numbers [m], got {list(value)}")
-        return xyz
+    def target_or_centre(self, xyz) -> list[float]:
+        """target_xyz, or for all zero the middle of Table 2's region of this robot."""
+        return [float(x) for x in xyz] if any(xyz) else region_centre(self.scene.model).tolist()
 
-    def check_parameters(self, params) -> SetParametersResult:
-        for param in params:
-            if param.name not in RUNTIME_PARAMETERS:
-                return SetParametersResult(successful=False,
-                                           reason=f"{param.name} is read at start only")
-            if param.name == "target_xyz":
-                try:
-                    self.checked_xyz(param.value)
-                except (TypeError, ValueError) as exc:
-                    return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
-    def apply_parameters(self, params) -> None:
-        for param in params:
-            if param.name == "target_xyz" and self.scene is not None:
-                self.scene.set_target(self.checked_xyz(param.value))
+    def apply_parameters(self, values, changed) -> None:
+        if "target_xyz" in changed and self.scene is not None:
+            self.scene.set_target(self.target_or_centre(values.target_xyz))
 
     def on_joints(self, msg: JointState) -> None:
-        if len(msg.position) != len(msg.name):
-            self.get_logger().error("joint_states without one position per name: ignored",
-                                    throttle_duration_sec=5.0)
+        check = validation.joint_state(msg, position=True)
+        check = check and self.gate.admit(msg.header.stamp, self.get_clock().now().nanoseconds * 1e-9)
+        if not self.rejects.accept(common.JOINT_STATES, check):
             return
         if self.q is None:
             self.q = {}
@@ -174,14 +104,10 @@ class StereoCamera(Node):
                 self.publish(msg.header.stamp, dict(zip(("left", "right"), self.scene.render(self.q))))
 
     def on_target(self, msg: PointStamped) -> None:
-        if msg.header.frame_id not in ("", BASE_LINK):
-            self.get_logger().error(f"target in frame {msg.header.frame_id!r} ignored: only "
-                                    f"{BASE_LINK} is supported", throttle_duration_sec=5.0)
-            return
-        try:
-            self.scene.set_target(self.checked_xyz((msg.point.x, msg.point.y, msg.point.z)))
-        except ValueError as exc:
-            self.get_logger().error(f"target ignored: {exc}", throttle_duration_sec=5.0)
+        # an empty frame_id is taken as base_link (the only frame the scene knows)
+        check = validation.point_stamped(msg, frame_id=BASE_LINK if msg.header.frame_id else None)
+        if self.rejects.accept(common.TARGET_POSITION, check):
+            self.scene.set_target([msg.point.x, msg.point.y, msg.point.z])
 
     def on_render_timer(self) -> None:
         if self.q is None:
@@ -196,7 +122,8 @@ class StereoCamera(Node):
         self.files = self.files or isinstance(source, str)
         capture = cv2.VideoCapture(source)
         if not capture.isOpened():
-            self.fail(f"opencv backend: cannot open the {side} camera {device!r}")
+            self.close()
+            raise ValueError(f"opencv backend: cannot open the {side} camera {device!r}")
         if isinstance(source, int):
             capture.set(cv2.CAP_PROP_FRAME_WIDTH, self.intrinsics.width)
             capture.set(cv2.CAP_PROP_FRAME_HEIGHT, self.intrinsics.height)

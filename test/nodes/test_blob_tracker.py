@@ -185,7 +185,7 @@ def test_thresholds_change_at_runtime_and_are_validated(ros_node, launch_node):
 def test_bad_thresholds_exit_nonzero(ros_node, launch_node):
     proc = launch_node("blob_tracker", params={"tip_hsv_low": [20, 150]})
     assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
-    assert proc.proc.returncode != 0 and "bad threshold parameters" in proc.log()
+    assert proc.proc.returncode == 1 and "tip_hsv_low = [20, 150] has 2 elements, needs 3" in proc.log()
 
 
 def test_image_geometry_is_checked():
