@@ -24,9 +24,9 @@ lvs_controller:
     # [rad] (ViSP's vpAdaptiveGain) instead of the constant gain; docs/control.md measures it
     adaptive_gain: false
     # adaptive: l0, lambda at zero error [1/s]
-    gain_at_zero: 6.0
+    gain_at_zero: 8.0
     # adaptive: linf, lambda for a large error [1/s]
-    gain_at_infinity: 2.0
+    gain_at_infinity: 4.0
     # adaptive: slope, |dlambda/dx| at x = 0 [1/(s rad)]
     slope_at_zero: 100.0
     # a measured j3 up to this far [rad] outside the table's range uses the table's end value;

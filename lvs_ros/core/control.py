@@ -145,8 +145,8 @@ class ServoParams:
     stale_frames: float = 8.0                           # camera periods
     j3_margin: float = 0.035                            # [rad] beyond the table's j3 range
     adaptive: bool = False                              # lambda(|V - V_d|) instead of gain
-    gain_at_zero: float = 6.0                           # lambda(0) [1/s]
-    gain_at_infinity: float = 2.0                       # lambda(inf) [1/s]
+    gain_at_zero: float = 8.0                           # lambda(0) [1/s], docs/control.md
+    gain_at_infinity: float = 4.0                       # lambda(inf) [1/s]
     slope_at_zero: float = 100.0                        # |dlambda/dx| at 0 [1/(s rad)]
 
     def gain_for(self, error_norm: float) -> float:
