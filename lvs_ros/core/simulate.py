@@ -118,8 +118,8 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         try:
             camera_angles = model.fixation_angles(0.5 * (tip + target), neck=neck)
         except WorkspaceError as exc:
-            return _result(False, "not_visible", f"cannot fixate the start-target midpoint: {exc}",
-                           math.nan, math.nan, None, 0.0, math.nan, math.nan, 0, traj)
+            return _Run(traj=traj).end("not_visible", f"cannot fixate the start-target midpoint: {exc}",
+                                       math.nan, math.nan, 0.0, 0)
     true_angles = np.asarray(camera_angles, float)
     q = model.camera_angles(*true_angles, neck=neck)
     poses = {side: model.camera_pose(side, q) for side in ("left", "right")}
@@ -128,10 +128,10 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     uv_tip, tip_visible = _images(poses, K, tip)
     e_px0 = _image_error(uv_tip, uv_target) if target_visible and tip_visible else math.nan
     e_mm0 = 1000.0 * float(np.linalg.norm(tip - target))
+    run = _Run(e_px0, e_mm0, traj)
     if not (target_visible and tip_visible):
         what = " and ".join(n for n, ok in (("target", target_visible), ("tip", tip_visible)) if not ok)
-        return _result(False, "not_visible", f"{what} not in both images at the start",
-                       e_px0, e_mm0, None, 0.0, e_px0, e_mm0, 0, traj)
+        return run.end("not_visible", f"{what} not in both images at the start", e_px0, e_mm0, 0.0, 0)
 
     def measure(uv):
         out = np.array([uv[0][0], uv[1][0], uv[0][1], uv[1][1]])
@@ -154,8 +154,8 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             e_mm = 1000.0 * float(np.linalg.norm(tip - target))
             if not tip_visible:
                 side = "left" if not project(poses["left"], K, tip)[2] else "right"
-                return _result(False, "left_image", f"the tip left the {side} image at t = {t:.2f} s",
-                               math.nan, e_mm, None, t, e_px0, e_mm0, k, traj)
+                return run.end("left_image", f"the tip left the {side} image at t = {t:.2f} s",
+                               math.nan, e_mm, t, k)
             e_px = _image_error(uv_tip, uv_target)
         if record:
             traj["t"].append(t); traj["joints"].append(j.copy()); traj["tip"].append(tip.copy())
@@ -163,13 +163,13 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         if e_px < cfg.converge_px:
             below_since = t if below_since is None else below_since
             if t - below_since >= cfg.converge_hold - 1e-9:
-                return _result(True, "converged", f"converged at t = {below_since:.2f} s",
-                               e_px, e_mm, below_since, t, e_px0, e_mm0, k, traj)
+                return run.end("converged", f"converged at t = {below_since:.2f} s", e_px, e_mm, t, k,
+                               t_conv=below_since)
         else:
             below_since = None
         if e_mm > cfg.diverge_factor * e_mm0 and e_mm > e_mm0 + 1.0:
-            return _result(False, "diverged", f"3-D error {e_mm:.1f} mm > {cfg.diverge_factor:g} x the "
-                           f"initial {e_mm0:.1f} mm at t = {t:.2f} s", e_px, e_mm, None, t, e_px0, e_mm0, k, traj)
+            return run.end("diverged", f"3-D error {e_mm:.1f} mm > {cfg.diverge_factor:g} x the "
+                           f"initial {e_mm0:.1f} mm at t = {t:.2f} s", e_px, e_mm, t, k)
         if k == n_frames:
             break
         obs = Observation(
@@ -180,11 +180,9 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         try:
             u = np.asarray(command(obs), dtype=float)
         except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
-            return _result(False, "command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, None, t,
-                           e_px0, e_mm0, k, traj)
+            return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
         if u.shape != (3,) or not np.all(np.isfinite(u)):
-            return _result(False, "command_error", f"t = {t:.2f} s: command not finite: {u}",
-                           e_px, e_mm, None, t, e_px0, e_mm0, k, traj)
+            return run.end("command_error", f"t = {t:.2f} s: command not finite: {u}", e_px, e_mm, t, k)
         if record:
             traj["command"].append(u.copy())
         pending.append(u)
@@ -195,14 +193,21 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     detail = f"not converged within {cfg.time_limit:g} s (image error {e_px:.2f} px)"
     if at_limit:
         detail += f", {', '.join(at_limit)} at a joint limit"
-    return _result(False, "timeout", detail, e_px, e_mm, None, n_frames * T, e_px0, e_mm0, n_frames, traj)
+    return run.end("timeout", detail, e_px, e_mm, n_frames * T, n_frames)
 
 
-def _result(converged, reason, detail, e_px, e_mm, t_conv, duration, e_px0, e_mm0, frames, traj) -> SimResult:
-    if traj is not None:
-        traj = {k: np.array(v) for k, v in traj.items()}
-    return SimResult(converged, reason, detail, float(e_px), float(e_mm), t_conv, float(duration),
-                     float(e_px0), float(e_mm0), int(frames), traj)
+@dataclasses.dataclass
+class _Run:
+    """What a run's result needs beyond how it ended: its initial errors and trajectory."""
+    e_px0: float = math.nan
+    e_mm0: float = math.nan
+    traj: dict | None = None
+
+    def end(self, reason: str, detail: str, e_px: float, e_mm: float, t: float, frames: int,
+            t_conv: float | None = None) -> SimResult:
+        traj = None if self.traj is None else {k: np.array(v) for k, v in self.traj.items()}
+        return SimResult(reason == "converged", reason, detail, float(e_px), float(e_mm), t_conv,
+                         float(t), float(self.e_px0), float(self.e_mm0), int(frames), traj)
 
 
 # ---------- start / target pairs ----------

@@ -138,10 +138,6 @@ class RobotModel:
             link = joint.parent
         return out[::-1]
 
-    @property
-    def movable_joints(self) -> list[str]:
-        return [j.name for j in self.joints.values() if j.movable]
-
 
 def share_dir() -> pathlib.Path:
     """The package's data directory: the installed share/lvs_ros, else the source tree."""

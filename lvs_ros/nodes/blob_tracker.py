@@ -12,7 +12,6 @@ import collections
 
 import cv2
 import numpy as np
-import rclpy.logging
 from lvs_interfaces.msg import StereoFeatures
 from rclpy.node import Node
 from sensor_msgs.msg import Image
@@ -129,14 +128,8 @@ class BlobTracker(Node):
             setattr(out, name, [bl.u, br.u, bl.v, br.v])
             setattr(out, f"{name}_found", [bl.found, br.found])
             setattr(out, f"{name}_area", [bl.area, br.area])
-        try:
-            self.pub.publish(out)
-        except Exception:
-            # Ctrl-C shuts the context down while a frame is tracked: not an error.
-            if self.context.ok():
-                raise
-            return
-        self.frames += 1
+        if common.publish_all(self, [(self.pub, out)]):
+            self.frames += 1
 
     def track(self, msg: Image, side: str = "left") -> dict[str, tracking.Blob]:
         t = self.thresholds
@@ -150,10 +143,7 @@ class BlobTracker(Node):
         return {"tip": tip(hsv, t["tip"], t["min_area"], image), "target": target}
 
     def destroy_node(self):
-        # After Ctrl-C the context is down and the node logger's rosout publisher with it.
-        logger = self.get_logger() if self.context.ok() else \
-            rclpy.logging.get_logger(self.get_logger().name + ".shutdown")
-        logger.info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected")
+        common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected")
         return super().destroy_node()
 
 

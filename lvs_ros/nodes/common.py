@@ -1,11 +1,10 @@
-"""What every lvs_ros node shares: default topic names, QoS, parameter declaration, main()."""
+"""What every lvs_ros node shares: default topic names, QoS, stamps, publishing at shutdown, main()."""
 from __future__ import annotations
 
 import os
 import sys
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -30,10 +29,25 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
 
 
-def declare(node, name: str, default, description: str):
-    """Declare a parameter with its description and return its value."""
-    node.declare_parameter(name, default, ParameterDescriptor(description=description))
-    return node.get_parameter(name).value
+def publish_all(node, messages) -> bool:
+    """Publish (publisher, message) pairs; False if Ctrl-C shut the context down meanwhile
+    (a frame rendering or tracking while the node stops: not an error)."""
+    try:
+        for pub, msg in messages:
+            pub.publish(msg)
+    except Exception:
+        if node.context.ok():
+            raise
+        return False
+    return True
+
+
+def closing_logger(node):
+    """The node's logger, or after Ctrl-C (the context and the node logger's rosout publisher
+    are down) a plain one of the same name, for the last lines a node writes."""
+    import rclpy.logging
+    return node.get_logger() if node.context.ok() else \
+        rclpy.logging.get_logger(node.get_logger().name + ".shutdown")
 
 
 def stamp_to_sec(stamp) -> float:

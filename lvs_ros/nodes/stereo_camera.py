@@ -13,7 +13,6 @@ import math
 
 import cv2
 import numpy as np
-import rclpy.logging
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -186,15 +185,8 @@ class StereoCamera(Node):
             info.header = image.header
             image_pub, info_pub = self.pubs[side]
             messages += [(image_pub, image), (info_pub, info)]
-        try:
-            for pub, msg in messages:
-                pub.publish(msg)
-        except Exception:
-            # Ctrl-C shuts the context down while a frame renders: not an error.
-            if self.context.ok():
-                raise
-            return
-        self.frames_published += 1
+        if common.publish_all(self, messages):
+            self.frames_published += 1
 
     def close(self) -> None:
         self.close_captures()
@@ -203,10 +195,7 @@ class StereoCamera(Node):
             self.scene = None
 
     def destroy_node(self):
-        # After Ctrl-C the context is down and the node logger's rosout publisher with it.
-        logger = self.get_logger() if self.context.ok() else \
-            rclpy.logging.get_logger(self.get_logger().name + ".shutdown")
-        logger.info(f"{self.frames_published} stereo frames published")
+        common.closing_logger(self).info(f"{self.frames_published} stereo frames published")
         self.close()
         return super().destroy_node()
 
