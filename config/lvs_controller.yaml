@@ -29,9 +29,12 @@ lvs_controller:
     gain_at_infinity: 4.0
     # adaptive: slope, |dlambda/dx| at x = 0 [1/(s rad)]
     slope_at_zero: 100.0
-    # a measured j3 up to this far [rad] outside the table's range uses the table's end value;
-    # further out the servo halts (HALTED_LIMIT): the table says nothing there
-    j3_margin: 0.035
+    # a measured j3 up to this far [rad] outside the table's range uses the table's end value
+    # (0.2 rad = 11.5 deg: a j3 encoder off by 10 deg at the table's edge, j3 = 0, still
+    # servos, as the paper's robustness to joint-angle errors asks); further out the servo
+    # halts (HALTED_LIMIT): the table says nothing there. The in-process model applies the
+    # same rule (core.baselines.lvs_command)
+    j3_margin: 0.2
     # start with zero commands (state WAITING) until the service ~/pause (std_srvs/SetBool)
     # is called with data: false; data: true pauses again
     start_paused: false

@@ -37,6 +37,7 @@ LVS_GAIN = ServoParams().gain       # [1/s], docs/control.md
 IBVS_GAIN = 7.0                     # [1/s], loop matrix ~ identity: 0.25 / T at 30 Hz = 7.5
 PBVS_GAIN = 7.0                     # [1/s], same argument
 MAX_VELOCITY = ServoParams().max_velocity   # [rad/s] per joint j0..j2
+J3_MARGIN = ServoParams().j3_margin         # [rad], lvs_controller's rule
 METHODS = ("lvs", "ibvs", "pbvs")
 DEFAULT_GAINS = {"lvs": LVS_GAIN, "ibvs": IBVS_GAIN, "pbvs": PBVS_GAIN}
 SIDES = ("left", "right")
@@ -163,22 +164,19 @@ def ibvs_command(model: LegEyeModel, obs: Observation, gain: float = IBVS_GAIN,
 
 # ---------- LVS ----------
 def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
-                max_velocity=MAX_VELOCITY, clamp_j3: bool = True) -> np.ndarray:
+                max_velocity=MAX_VELOCITY, j3_margin: float = J3_MARGIN) -> np.ndarray:
     """LVS (eq. 2, 10): V and V_d from the image with the measured camera angles,
     u = -gain R(j3_meas) (V - V_d); saturated. The camera angles enter V and V_d alike, so a
     bias in them cancels in V - V_d.
 
-    clamp_j3: a measured j3 outside the table's range uses the nearest end of the table (a
-    j3 offset at j3 = 0 would otherwise stop the servo); lvs_controller halts instead
-    (HALTED_LIMIT). With clamp_j3=False the TableError propagates."""
+    j3_margin: the controller's rule (ServoParams.j3_margin): a measured j3 up to this far
+    outside the table's range uses the table's end value, further out the TableError
+    propagates (lvs_controller halts there with HALTED_LIMIT; the in-process model ends the
+    run as a command_error)."""
     K = obs.intrinsics
     V = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy)
     V_d = binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
-    j3 = float(obs.j3)
-    if clamp_j3 and math.isfinite(j3):
-        lo, hi = table.j3_range
-        j3 = min(max(j3, lo), hi)
-    R, _ = table.interpolate(j3)
+    R, _ = table.interpolate(float(obs.j3), margin=j3_margin)
     return saturate(lvs_control_law(R, V, V_d, gain), max_velocity)
 
 

@@ -143,7 +143,7 @@ class ServoParams:
     converge_threshold: float = 0.003                   # |V - V_d| [rad]
     converge_hold: float = 0.3                          # [s] of input time
     stale_frames: float = 8.0                           # camera periods
-    j3_margin: float = 0.035                            # [rad] beyond the table's j3 range
+    j3_margin: float = 0.2                              # [rad] beyond the table's j3 range
     adaptive: bool = False                              # lambda(|V - V_d|) instead of gain
     gain_at_zero: float = 8.0                           # lambda(0) [1/s], docs/control.md
     gain_at_infinity: float = 4.0                       # lambda(inf) [1/s]

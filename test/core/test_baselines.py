@@ -136,16 +136,20 @@ def test_lvs_command_is_eq_10(model, table, scene):
     assert np.allclose(u, lvs_control_law_image(R, image_to_binocular_matrix(K.fx), obs.I_tip, obs.I_target, 2.0))
 
 
-def test_lvs_clamps_a_measured_j3_outside_the_table(model, table, scene):
+def test_lvs_takes_the_controllers_j3_margin_outside_the_table(model, table, scene):
+    """The controller's rule (ServoParams.j3_margin): the table's end value within the margin,
+    a TableError beyond it (lvs_controller halts there)."""
     obs = observe(model, scene)
-    low = Observation(obs.I_tip, obs.I_target, obs.camera_angles, obs.joints, table.j3_range[0] - 0.05,
-                      obs.intrinsics)
+    low = Observation(obs.I_tip, obs.I_target, obs.camera_angles, obs.joints,
+                      table.j3_range[0] - 0.9 * baselines.J3_MARGIN, obs.intrinsics)
+    too_low = Observation(obs.I_tip, obs.I_target, obs.camera_angles, obs.joints,
+                          table.j3_range[0] - 1.1 * baselines.J3_MARGIN, obs.intrinsics)
     at_edge = Observation(obs.I_tip, obs.I_target, obs.camera_angles, obs.joints, table.j3_range[0],
                           obs.intrinsics)
     assert np.allclose(baselines.lvs_command(table, low), baselines.lvs_command(table, at_edge))
     from lvs_ros.core.lvs_table import TableError
     with pytest.raises(TableError):
-        baselines.lvs_command(table, low, clamp_j3=False)
+        baselines.lvs_command(table, too_low)
 
 
 def test_unknown_method_is_refused(model):
