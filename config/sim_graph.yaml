@@ -9,6 +9,14 @@
 # Simulated time: hoap1_bridge owns the clock (/clock) and advances the physics in lockstep
 # with the frames (its `clock: lockstep`); every other node runs with use_sim_time, and the
 # camera renders one frame per joint_states of the bridge.
+#
+# When a node dies, the launcher (lvs launch and sim.launch.py alike) stops the whole graph
+# and exits non-zero, unless that node's entry says
+#     respawn: true          # start it again (as launch_ros's Node(respawn=True))
+#     respawn_delay: 1.0     # [s] after it died (default 0)
+# A respawned node starts afresh from its parameter file (runtime parameter changes are lost;
+# the controller starts paused if its start_paused says so). No entry below sets it: a death
+# is a defect to see, not to hide (docs/reliability.md).
 nodes:
   - executable: hoap1_bridge
     params: hoap1_bridge.yaml

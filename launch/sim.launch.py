@@ -3,7 +3,8 @@
 Reads the same graph description as `lvs launch sim` (config/sim_graph.yaml), so the two
 cannot drift apart: by default simulated time in lockstep (hoap1_bridge publishes /clock),
 with realtime:=true the graph's `realtime` overrides (wall clock). Any node that dies shuts
-the whole launch down."""
+the whole launch down, unless its entry says `respawn: true`: then it is started again after
+`respawn_delay` seconds (launch_ros's own respawn), as `lvs launch` does."""
 import os
 
 import yaml
@@ -31,11 +32,14 @@ def nodes(context):
             overrides.update(graph.get("realtime", {}).get(exe, {}))
         if overrides:
             params.append(overrides)
+        respawn = bool(entry.get("respawn", False))
         node = Node(package="lvs_ros", executable=exe, name=exe, parameters=params,
-                    remappings=list(entry.get("remappings", {}).items()), output="screen")
+                    remappings=list(entry.get("remappings", {}).items()), output="screen",
+                    respawn=respawn, respawn_delay=float(entry.get("respawn_delay", 0.0)))
         actions.append(node)
-        actions.append(RegisterEventHandler(OnProcessExit(
-            target_action=node, on_exit=[EmitEvent(event=Shutdown(reason=f"{exe} exited"))])))
+        if not respawn:
+            actions.append(RegisterEventHandler(OnProcessExit(
+                target_action=node, on_exit=[EmitEvent(event=Shutdown(reason=f"{exe} exited"))])))
     return actions
 
 

@@ -1,5 +1,7 @@
 """Start a node graph as separate processes, each with its parameter file and a log of its own;
-stop all of them cleanly on Ctrl-C or as soon as one dies. No rclpy import: this is the
+stop all of them cleanly on Ctrl-C or as soon as one dies, unless its entry in the graph file
+says `respawn: true` (then it is started again after `respawn_delay` seconds, as launch_ros's
+Node(respawn=True, respawn_delay=...)). No rclpy import: this is the
 `ros2 launch` stand-in for machines that have only Python (launch/sim.launch.py reads the same
 graph file on a full ROS install)."""
 from __future__ import annotations
@@ -39,9 +41,10 @@ def executable(name: str) -> pathlib.Path:
 
 
 def load_graph(name: str) -> dict:
-    """config/<name>_graph.yaml: {"nodes": [{"executable", "params", "parameters",
-    "remappings"}, ...], "realtime": {executable: {param: value}}}."""
-    path = share_dir() / "config" / f"{name}_graph.yaml"
+    """config/<name>_graph.yaml (or `name` itself if it is a path ending in .yaml): {"nodes":
+    [{"executable", "params", "parameters", "remappings", "respawn", "respawn_delay"}, ...],
+    "realtime": {executable: {param: value}}}."""
+    path = pathlib.Path(name) if name.endswith(".yaml") else share_dir() / "config" / f"{name}_graph.yaml"
     try:
         doc = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
@@ -53,6 +56,12 @@ def load_graph(name: str) -> dict:
     realtime = doc.get("realtime", {})
     if not isinstance(realtime, dict) or not all(isinstance(v, dict) for v in realtime.values()):
         raise LaunchError(f"{path}: `realtime` must map executables to parameter overrides")
+    for n in nodes:
+        delay = n.get("respawn_delay", 0.0)
+        if not isinstance(n.get("respawn", False), bool) or isinstance(delay, bool) or \
+                not isinstance(delay, (int, float)) or not 0 <= delay < float("inf"):
+            raise LaunchError(f"{path}: {n['executable']}: respawn must be true or false and "
+                              f"respawn_delay a number of seconds >= 0")
     return {"nodes": nodes, "realtime": realtime}
 
 
@@ -77,6 +86,8 @@ class Graph:
                 self.overrides.setdefault(exe, {}).update(params)
         self.echo = echo
         self.procs: list[NodeProcess] = []
+        self.died_at: dict[str, float] = {}     # respawn: monotonic time a node was seen dead
+        self.respawns: dict[str, int] = {}      # respawn: restarts per node
 
     def command(self, node: dict) -> list[str]:
         exe = node["executable"]
@@ -91,18 +102,40 @@ class Graph:
 
     def start(self) -> "Graph":
         self.log_dir.mkdir(parents=True, exist_ok=True)
+        for node in self.nodes:
+            self.procs.append(self.spawn(node))
+        return self
+
+    def spawn(self, node: dict, mode: str = "w") -> NodeProcess:
         env = dict(os.environ)
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         env["PYTHONUNBUFFERED"] = "1"
-        for node in self.nodes:
-            name = node["executable"]
-            log_path = self.log_dir / f"{name}.log"
-            log = open(log_path, "w")
-            proc = subprocess.Popen(self.command(node), stdout=log, stderr=subprocess.STDOUT,
-                                    env=env, start_new_session=True)
-            log.close()
-            self.procs.append(NodeProcess(name, proc, log_path))
-        return self
+        name = node["executable"]
+        log_path = self.log_dir / f"{name}.log"
+        log = open(log_path, mode)
+        proc = subprocess.Popen(self.command(node), stdout=log, stderr=subprocess.STDOUT,
+                                env=env, start_new_session=True)
+        log.close()
+        return NodeProcess(name, proc, log_path)
+
+    def supervise(self) -> tuple[list[NodeProcess], list[NodeProcess]]:
+        """Call periodically: restarts each dead node whose entry has `respawn: true` once
+        `respawn_delay` [s] passed since it was first seen dead (its log is appended to).
+        Returns (restarted, fatal): the new processes, and the dead ones without respawn."""
+        restarted, fatal = [], []
+        for k, (node, p) in enumerate(zip(self.nodes, self.procs)):
+            if p.proc.poll() is None:
+                continue
+            if not node.get("respawn", False):
+                fatal.append(p)
+                continue
+            died = self.died_at.setdefault(p.name, time.monotonic())
+            if time.monotonic() - died >= float(node.get("respawn_delay", 0.0)):
+                del self.died_at[p.name]
+                self.procs[k] = self.spawn(node, mode="a")
+                self.respawns[p.name] = self.respawns.get(p.name, 0) + 1
+                restarted.append(self.procs[k])
+        return restarted, fatal
 
     def dead(self) -> list[NodeProcess]:
         return [p for p in self.procs if p.proc.poll() is not None]
@@ -133,7 +166,8 @@ class Graph:
 
 
 def run_graph(name: str, log_dir, overrides=None, realtime: bool = False) -> int:
-    """Run until Ctrl-C (exit 0) or until one node dies (all stopped, exit 1)."""
+    """Run until Ctrl-C (exit 0) or until a node without `respawn: true` dies (all stopped,
+    exit 1); a node with it is started again."""
     graph = Graph(name, log_dir, overrides, realtime=realtime)
     stop = {"signal": False}
 
@@ -147,8 +181,17 @@ def run_graph(name: str, log_dir, overrides=None, realtime: bool = False) -> int
         print(f"  [{p.proc.pid}] {p.name}", flush=True)
     code = 0
     try:
+        reported: set[int] = set()
         while not stop["signal"]:
-            dead = graph.dead()
+            for node, p in zip(graph.nodes, graph.procs):
+                if node.get("respawn", False) and p.proc.poll() is not None and p.proc.pid not in reported:
+                    reported.add(p.proc.pid)
+                    print(f"lvs launch: {p.name} exited with status {p.proc.returncode}; respawning "
+                          f"in {float(node.get('respawn_delay', 0.0)):g} s\n{graph.tail(p)}",
+                          file=sys.stderr, flush=True)
+            restarted, dead = graph.supervise()
+            for p in restarted:
+                print(f"lvs launch: respawned {p.name}\n  [{p.proc.pid}] {p.name}", flush=True)
             if dead:
                 for p in dead:
                     print(f"lvs launch: {p.name} exited with status {p.proc.returncode}; stopping all\n"
