@@ -1,0 +1,156 @@
+"""SIGKILL of each node in turn mid-run, in a graph whose entries say respawn: true: the leg
+stops (its true joint velocities fall to zero) within the bridge's command_timeout of the last
+command that answered a new frame, the node is started again by the launcher's supervision
+(Graph.supervise), and the servo resumes and converges. The stop time is measured on the
+bridge's own stamps: simulated time in lockstep (asserted), wall time with --realtime (only
+reported: it depends on the machine's load). Measured values are printed (pytest -s)."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from faults.fault_helpers import NODES, LimitWatch, moving_overrides, write_graph
+from lvs_ros.launcher import Graph
+
+STOPPED = 1e-3          # [rad/s] every leg joint
+COMMAND_TIMEOUT = 0.1   # [s] config/hoap1_bridge.yaml command_timeout
+PERIOD = 1.0 / 30.0     # [s] a frame: the resolution of joint_states in lockstep
+RESPAWN_DELAY = 3.0     # [s] wall: the leg must have stopped before the node is back
+LOCKSTEP_TIMEOUT = 0.2  # [s] wall a frame waits for its command (missed frames step quickly)
+
+
+def _s(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class Rig:
+    def __init__(self, tmp, realtime=False):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from lvs_interfaces.msg import ServoStatus
+        from sensor_msgs.msg import JointState
+        from std_srvs.srv import Trigger
+        from lvs_ros.nodes import common
+        overrides, _ = moving_overrides()
+        overrides["hoap1_bridge"]["lockstep_timeout"] = LOCKSTEP_TIMEOUT
+        path = write_graph(tmp / "graph.yaml", respawn={n: RESPAWN_DELAY for n in NODES})
+        self.graph = Graph(path, tmp / "logs", overrides, realtime=realtime).start()
+        self.rclpy = rclpy
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("fault_killer", context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.watch = LimitWatch(self.node)
+        self.status = None
+        self.frame_stamp = None          # newest bridge frame [s]
+        self.last_new_command = None     # bridge time [s] at the last command answering a new frame
+        self.last_source = None
+        self.fatal = []
+        self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
+        self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.STREAM_QOS)
+        self.node.create_subscription(JointState, common.COMMAND, self._command, common.STREAM_QOS)
+        self.reset_client = self.node.create_client(Trigger, "/hoap1_bridge/reset")
+
+    def _status(self, msg):
+        self.status = msg
+
+    def _joints(self, msg):
+        self.frame_stamp = _s(msg.header.stamp)
+
+    def _command(self, msg):
+        source = _s(msg.header.stamp)
+        if source != self.last_source and any(abs(v) > 0 for v in msg.velocity):
+            self.last_source = source
+            self.last_new_command = self.frame_stamp
+
+    def spin(self, predicate, timeout, what):
+        end = time.monotonic() + timeout
+        while not predicate():
+            _, fatal = self.graph.supervise()
+            assert not fatal, [self.graph.tail(p) for p in fatal]
+            assert time.monotonic() < end, f"timed out after {timeout} s waiting for {what} " \
+                                           f"(state {self.status.state_name if self.status else None})"
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def reset(self):
+        from std_srvs.srv import Trigger
+        self.spin(self.reset_client.service_is_ready, 60.0, "~/reset")
+        f = self.reset_client.call_async(Trigger.Request())
+        self.spin(f.done, 60.0, "the reset")
+        assert f.result().success, f.result().message
+
+    def moving(self):
+        v = self.watch.speeds()
+        return self.status is not None and self.status.state_name == "RUNNING" and v is not None \
+            and v.max() > 0.02
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.ctx)
+        self.graph.stop()
+
+
+def kill_and_measure(rig: Rig, name: str) -> dict:
+    rig.reset()
+    rig.spin(rig.moving, 90.0, "the leg moving")
+    proc = next(p for p in rig.graph.procs if p.name == name)
+    respawns = rig.graph.respawns.get(name, 0)
+    os.kill(proc.proc.pid, signal.SIGKILL)
+    killed_at = rig.frame_stamp
+    out = {"node": name}
+    if name != "hoap1_bridge":
+        rig.spin(lambda: rig.watch.speeds() is not None and rig.watch.speeds().max() < STOPPED,
+                 60.0, "the leg to stop")
+        assert rig.graph.respawns.get(name, 0) == respawns, "respawned before the leg stopped"
+        out["stop_after_last_good_s"] = round(rig.frame_stamp - rig.last_new_command, 4)
+        out["stop_after_kill_s"] = round(rig.frame_stamp - killed_at, 4)
+    rig.spin(lambda: rig.graph.respawns.get(name, 0) > respawns, 60.0, f"{name} respawned")
+    t0 = time.monotonic()
+    rig.spin(lambda: rig.status is not None and rig.status.state_name == "CONVERGED" and
+             rig.graph.respawns.get(name, 0) > respawns, 180.0, "CONVERGED after the respawn")
+    out["converged_wall_s_after_respawn"] = round(time.monotonic() - t0, 1)
+    return out
+
+
+@pytest.fixture(scope="module")
+def lockstep(tmp_path_factory):
+    r = Rig(tmp_path_factory.mktemp("sigkill_lockstep"))
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("name", ["blob_tracker", "stereo_camera", "binocular_space", "lvs_controller"])
+def test_sigkill_upstream_node_stops_the_leg_in_time_and_respawns(lockstep, name):
+    m = kill_and_measure(lockstep, name)
+    print("\nlockstep", json.dumps(m))
+    assert m["stop_after_last_good_s"] <= COMMAND_TIMEOUT + PERIOD + 1e-6, m
+    assert not lockstep.watch.past_position and not lockstep.watch.over_velocity, lockstep.watch.report()
+
+
+def test_sigkill_of_the_bridge_respawns_and_the_servo_converges_again(lockstep):
+    m = kill_and_measure(lockstep, "hoap1_bridge")
+    print("\nlockstep", json.dumps(m))
+    assert not lockstep.watch.past_position and not lockstep.watch.over_velocity, lockstep.watch.report()
+
+
+@pytest.fixture(scope="module")
+def realtime(tmp_path_factory):
+    r = Rig(tmp_path_factory.mktemp("sigkill_realtime"), realtime=True)
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("name", ["blob_tracker", "lvs_controller"])
+def test_realtime_sigkill_stops_the_leg_and_respawns(realtime, name):
+    """Wall clock: the stop time is reported, not asserted (machine load)."""
+    m = kill_and_measure(realtime, name)
+    print("\nrealtime", json.dumps(m))
+    assert np.isfinite(m["stop_after_last_good_s"])
+    assert not realtime.watch.past_position and not realtime.watch.over_velocity, realtime.watch.report()
