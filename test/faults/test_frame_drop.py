@@ -1,0 +1,61 @@
+"""20 % of the stereo frames dropped at random (seeded) by a relay between stereo_camera and
+blob_tracker (lvs_ros.bench.frame_relay): the servo still converges, within 1.5x the time of
+the same run through the relay without drop (lockstep: a dropped frame is a missed frame, the
+bridge steps it after lockstep_timeout holding the last command; times are simulated). And
+2-frame jitter (each frame delayed 0..2 periods of wall time) on the wall-clock graph: still
+converges."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from faults.fault_helpers import MODEL, RELAYED, relay, write_graph
+from lvs_ros.experiments import graph_session
+from lvs_ros.experiments.scenarios import RunSpec
+from lvs_ros.launcher import Graph
+
+SLOWDOWN = 1.5
+LOCKSTEP_TIMEOUT = 0.2      # [s] wall: a dropped frame costs this much wall time, not more
+SECONDS = 10.0              # [s] simulated per run
+
+
+def spec():
+    sp = lambda r, phi, psi: MODEL.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    j3 = math.radians(30)
+    return RunSpec(j3, tuple(MODEL.inverse_kinematics(sp(0.15, 80, 70), j3)), tuple(sp(0.19, 110, 50)))
+
+
+def session(tmp, monkeypatch, realtime=False):
+    path = write_graph(tmp / "graph.yaml", remappings=RELAYED)
+    monkeypatch.setattr(graph_session, "Graph", lambda name, *a, **k: Graph(path, *a, **k))
+    return graph_session.GraphSession(tmp / "logs", overrides={"hoap1_bridge": {"lockstep_timeout": LOCKSTEP_TIMEOUT}},
+                                      realtime=realtime)
+
+
+def run_through(tmp, monkeypatch, relay_args, realtime=False):
+    r = relay(*relay_args)
+    try:
+        with session(tmp, monkeypatch, realtime) as s:
+            result = s.run(spec(), MODEL, seconds=SECONDS)
+    finally:
+        r.terminate()
+        out, _ = r.communicate(timeout=20)
+    return result, out.strip().splitlines()[-1] if out.strip() else ""
+
+
+def test_twenty_percent_drop_converges_within_1_5x(tmp_path, monkeypatch):
+    base, _ = run_through(tmp_path / "nodrop", monkeypatch, ["--drop", "0"])
+    drop, counts = run_through(tmp_path / "drop", monkeypatch, ["--drop", "0.2", "--seed", "1"])
+    report = json.dumps({"no_drop": base.summary(), "drop_20": drop.summary(), "relay": counts})
+    print("\n" + report)
+    assert base.converged and drop.converged, report
+    assert drop.time_to_converge_s <= SLOWDOWN * base.time_to_converge_s, report
+
+
+def test_two_frame_jitter_on_the_wall_clock_converges(tmp_path, monkeypatch):
+    result, counts = run_through(tmp_path / "jitter", monkeypatch,
+                                 ["--drop", "0", "--jitter-periods", "2", "--rate", "30"], realtime=True)
+    print("\n" + json.dumps({"jitter_2": result.summary(), "relay": counts}))
+    assert result.converged, result.summary()
