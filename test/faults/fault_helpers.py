@@ -39,6 +39,7 @@ def write_graph(path: pathlib.Path, remappings: dict | None = None, respawn: dic
             entry["respawn"] = True
             entry["respawn_delay"] = float(respawn[exe])
     path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(doc))
     return str(path)
 
