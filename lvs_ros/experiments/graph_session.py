@@ -73,9 +73,11 @@ class GraphSession:
     """The simulated graph as separate processes, and a monitor node of this process's own."""
 
     def __init__(self, log_dir, robot: str = "hoap1", rate_hz: float = 30.0,
-                 overrides: dict | None = None, startup_timeout: float = 60.0, realtime: bool = False):
+                 overrides: dict | None = None, startup_timeout: float = 60.0, realtime: bool = False,
+                 graph: str = "sim"):
         """realtime: the graph's wall-clock variant (its `realtime` overrides) instead of
-        lockstep; the run's times are then wall-clock stamps."""
+        lockstep; the run's times are then wall-clock stamps. graph: a graph name
+        (config/<graph>_graph.yaml) or a graph file's path."""
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from geometry_msgs.msg import PointStamped
@@ -94,7 +96,7 @@ class GraphSession:
             base.setdefault(exe, {}).update(params)
         self.rclpy = rclpy
         self.log_dir = pathlib.Path(log_dir)
-        self.graph = Graph("sim", self.log_dir, base, realtime=realtime).start()
+        self.graph = Graph(graph, self.log_dir, base, realtime=realtime).start()
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("lvs_run_monitor", context=self.context)

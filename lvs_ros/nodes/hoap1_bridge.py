@@ -51,6 +51,7 @@ class Hoap1Bridge(Node):
         self.limits = JointLimits.from_robot(self.model.robot, self.leg_names)   # ValueError: exit 1
         check_guard_params(self.limits, 1.0 / self.physics_rate, self.margin, self.deceleration)
         self.guard = CommandGuard(3, self.timeout)
+        self.newest_command_ns = -1     # stamp of the newest image a command answered
         self.rejects = validation.RejectionLog(self.get_logger())
         self.positions: dict[str, float] = {}
         self.lockstep: Lockstep | None = None
@@ -105,10 +106,15 @@ class Hoap1Bridge(Node):
 
     def on_command(self, msg: JointState) -> None:
         check = validation.joint_command(msg, self.leg_names)
-        if self.rejects.accept(common.COMMAND, check):
-            self.guard.set(self.now(), validation.joint_values(msg, self.leg_names, "velocity"))
-        else:
-            self.guard.set(self.now(), np.zeros(3))   # a malformed command stops the leg
+        u = validation.joint_values(msg, self.leg_names, "velocity") \
+            if self.rejects.accept(common.COMMAND, check) else np.zeros(3)  # malformed: stop
+        # Only a command that answers a newer image (or carries no stamp, as a teleop tool's)
+        # re-arms command_timeout: the controller's watchdog repeats the last one with its old
+        # stamp while inputs are missing, and must not keep a leg moving on a dead camera.
+        stamp = common.stamp_to_ns(msg.header.stamp)
+        if stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
+            self.newest_command_ns = max(self.newest_command_ns, stamp)
+            self.guard.set(self.now(), u)
         # Even a refused command answers its frame (the leg was stopped for it).
         if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
             self.answered_once = True

@@ -226,10 +226,6 @@ def test_after_the_faults_no_limit_was_crossed_and_the_servo_converges(rig):
     assert set(NODES) == {p.name for p in rig.graph.procs}
 
 
-@pytest.mark.xfail(strict=True, reason="stereo_camera.on_joints takes any stamp: one joint_states "
-                   "stamped 30 s ahead sets rendered_ns there and every later frame of the bridge "
-                   "is skipped as older (lvs_ros/nodes/stereo_camera.py, on_joints): the lockstep "
-                   "graph freezes. Runs last: it leaves the graph frozen.")
 def test_camera_joint_states_from_the_future_do_not_freeze_the_camera(rig):
     """A joint_states stamped 30 s ahead on the camera's input: the camera must go on
     rendering the bridge's frames (stereo_camera keeps rendered_ns, the newest stamp it

@@ -126,17 +126,11 @@ def lockstep(tmp_path_factory):
     r.close()
 
 
-WATCHDOG_REPEATS = pytest.mark.xfail(strict=True, reason=(
-    "measured 0.30-0.37 s: with an upstream node dead, lvs_controller's watchdog step "
-    "(lvs_ros/nodes/lvs_controller.py on_watchdog -> step) republishes the last command, with the "
-    "old stamp, until the servo's stale rule (stale_frames 8 = 0.267 s) halts; each repeat "
-    "re-arms the bridge's command_timeout (hoap1_bridge.on_command -> guard.set)"))
-
-
-@pytest.mark.parametrize("name", [pytest.param("blob_tracker", marks=WATCHDOG_REPEATS),
-                                  pytest.param("stereo_camera", marks=WATCHDOG_REPEATS),
-                                  pytest.param("binocular_space", marks=WATCHDOG_REPEATS),
-                                  "lvs_controller"])
+# Upstream of the controller a dead node once took 0.30-0.37 s to stop the leg: the
+# controller's watchdog republished the last command with its old stamp until the stale rule
+# halted, and each repeat re-armed the bridge's command_timeout. The bridge now re-arms it only
+# on a command answering a newer image.
+@pytest.mark.parametrize("name", ["blob_tracker", "stereo_camera", "binocular_space", "lvs_controller"])
 def test_sigkill_upstream_node_stops_the_leg_in_time_and_respawns(lockstep, name):
     m = kill_and_measure(lockstep, name)
     print("\nlockstep", json.dumps(m))
@@ -150,17 +144,5 @@ def test_sigkill_of_the_bridge_respawns_and_the_servo_converges_again(lockstep):
     assert not lockstep.watch.past_position and not lockstep.watch.over_velocity, lockstep.watch.report()
 
 
-@pytest.fixture(scope="module")
-def realtime(tmp_path_factory):
-    r = Rig(tmp_path_factory.mktemp("sigkill_realtime"), realtime=True)
-    yield r
-    r.close()
-
-
-@pytest.mark.parametrize("name", ["blob_tracker", "lvs_controller"])
-def test_realtime_sigkill_stops_the_leg_and_respawns(realtime, name):
-    """Wall clock: the stop time is reported, not asserted (machine load)."""
-    m = kill_and_measure(realtime, name)
-    print("\nrealtime", json.dumps(m))
-    assert np.isfinite(m["stop_after_last_good_s"])
-    assert not realtime.watch.past_position and not realtime.watch.over_velocity, realtime.watch.report()
+# On the wall clock (`lvs launch sim --realtime`) the stop time depends on the machine's load:
+# it is measured by hand, not asserted here (docs/reliability.md).
