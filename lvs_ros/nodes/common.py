@@ -90,10 +90,11 @@ def run(node_class, args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
-        # A callback racing Ctrl-C can raise inside rclpy once the context is shut down
-        # (seen: RuntimeError from take_message, about one stop in 70): that is still a clean
-        # stop. Before shutdown, a ValueError from the constructor is a configuration error.
-        if node is not None and not node.context.ok():
+        # Ctrl-C shuts the context down; whatever rclpy raises after that (a callback's
+        # take_message, about one stop in 70; a constructor still creating its publishers on a
+        # busy machine: "rcl node's context is invalid") is still a clean stop. Before
+        # shutdown, a ValueError from the constructor is a configuration error.
+        if not rclpy.ok():
             return 0
         if node is not None or not isinstance(exc, ValueError):
             raise

@@ -123,7 +123,9 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
     first = stamps[0]
     assert all(b - a == T_ns for a, b in zip(stamps, stamps[1:40])), stamps[:40]
-    assert clocks and clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec >= stamps[39]
+    clock_ns = lambda: clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec if clocks else -1
+    # /clock and joint_states are separate topics: wait for the clock to catch up, not a race
+    assert spin_until(ros_node, lambda: clock_ns() >= stamps[39], 30.0), (clock_ns(), stamps[39])
     j0 = [s.position[list(s.name).index("j0_hip_yaw")] for s in states]
     # after the first answered frames the joint moves v * T per frame
     steps = np.diff(j0[5:39])
