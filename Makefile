@@ -35,8 +35,9 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SOURCES)
 test: $(BUILD_STAMP)
 	scripts/run_tests.sh
 
-# The offline fits (the 3-DOF one beside the paper's eq. 4-5, the 4-DOF R(j3) table and its
-# plots), a rebuild so that the graph uses the table just written, then the servo runs.
+# The offline fits of both presets (paper: the 3-DOF fit beside eq. 4-5 and its R(j3) table;
+# hoap1: the R(j3) table and its plots), a rebuild so that the graph uses the tables just
+# written, then the servo runs.
 demo: $(BUILD_STAMP)
 	source scripts/ros_env.sh && lvs fit --robot paper --plots docs/figures --json docs/figures/paper_fit_3dof.json \
 	  && lvs fit --robot hoap1 --no-3dof --plots docs/figures

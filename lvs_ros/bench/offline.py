@@ -150,8 +150,8 @@ def cycle_inputs(servo, inputs):
 
 # ---------- fits ----------
 def fit_cost(repeat_3dof: int = 3, repeat_4dof: int = 1, quick: bool = False) -> dict:
-    """Wall time of the section 2.3 fit (paper preset, 5 deg grid: what `lvs fit --robot paper`
-    runs) and of the full 4-DOF R(j3) table (hoap1, Table 2's region every 10 mm / 10 deg,
+    """Wall time of the section 2.3 fit (paper preset, 5 deg grid; `lvs fit --robot paper` now fits
+    the paper's 10 deg grid) and of the full 4-DOF R(j3) table (hoap1, Table 2's region every 10 mm / 10 deg,
     j3 = 0..70 deg every 10 deg: `lvs fit --robot hoap1` with its defaults). quick: a 10 deg
     3-DOF grid and two j3 values."""
     paper = LegEyeModel(load_robot("paper"))
