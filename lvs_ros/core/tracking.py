@@ -274,9 +274,8 @@ def find_sphere_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float
     The blob is find_blob_hsv's. When fewer than SPHERE_MIN_OCCLUDED boundary points lie more
     than inner_tol [px] inside the circle the marker is taken as whole and the (sub-pixel)
     centroid of find_blob_hsv is returned unchanged; so it is when the circle does not hold the
-    visible blob. An occluded marker whose free contour spans less than min_free_arc [rad] is
-    not found: too little of it is left to place its centre (a robot that cannot see its tip
-    stops). area is the visible blob's: find_blob_hsv's, or its pixel count when the
+    visible blob, and when the free contour spans less than min_free_arc [rad] (too little of
+    the circle left to fit). area is the visible blob's: find_blob_hsv's, or its pixel count when the
     circle is used."""
     found = largest_component(threshold(hsv, ranges))
     if found is None:
@@ -286,17 +285,13 @@ def find_sphere_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float
     if area < min_area:
         return Blob.not_found()
     fit = _component_circle(found, inner_tol)
-    # Occluded: enough boundary inside the circle, and the visible part within the circle (an
-    # occluder only takes pixels away).
-    occluded = fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
-        and math.pi * (fit.radius + inner_tol) ** 2 >= area
-    if occluded and fit.free_arc >= min_free_arc:
+    # Occluded: enough boundary inside the circle, enough of the circle free, and the visible
+    # part within the circle (an occluder only takes pixels away). A marker too hidden for the
+    # circle falls back to the centroid, which stays biased (docs/tracking.md; issue 8: the
+    # graph sweep at j3 = 0 converged 53 mm off on such a sliver once).
+    if fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
+            and fit.free_arc >= min_free_arc and math.pi * (fit.radius + inner_tol) ** 2 >= area:
         return Blob(True, fit.u, fit.v, area)
-    if occluded:
-        # Mostly hidden: too little of the circle is left to place its centre, and the
-        # centroid of the visible sliver is pixels off (a servo on it converges centimetres
-        # from the target, seen in the graph sweep at j3 = 0). Not seen: the servo stops.
-        return Blob.not_found()
     return _component_blob(found, min_area, image)
 
 

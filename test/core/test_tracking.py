@@ -224,15 +224,15 @@ def test_sphere_of_a_whole_disc_is_the_subpixel_centroid(radius):
         assert a == b and abs(a.u - u) < 0.05 and abs(a.v - v) < 0.05
 
 
-def test_a_mostly_hidden_sphere_is_not_found():
-    """A disc mostly hidden (free contour under 150 deg): neither a wild circle nor the
-    centroid of the visible part (pixels off): not found, so the servo stops."""
+def test_sphere_falls_back_to_the_centroid_when_too_little_contour_is_free():
+    """A disc mostly hidden (free contour under 150 deg): the centroid, not a wild circle."""
     image = disc_and_bar(36.0, 36.0, 12.0, (36.0, 0.0, 36.0, 80.0, 9.0))   # a wide bar down the middle
     hsv = tracking.to_hsv(image)
     fit = tracking.sphere_fit(hsv, tracking.TIP_HSV)
     assert fit is not None and fit.free_arc < tracking.SPHERE_MIN_FREE_ARC
-    assert tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image).found
-    assert not tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image).found
+    a = tracking.find_sphere_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+    b = tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image)
+    assert a == b
     assert not tracking.find_sphere_hsv(tracking.to_hsv(np.full((30, 30, 3), 255, np.uint8)),
                                         tracking.TIP_HSV).found
 

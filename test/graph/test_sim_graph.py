@@ -51,8 +51,10 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
     overrides = {"hoap1_bridge": {"start_positions": [*map(float, start), j3],
                                   "fixate_point": fixate.tolist()},
                  "stereo_camera": {"target_xyz": target.tolist()}}
-    status, joints = [], []
+    from lvs_interfaces.msg import StereoFeatures
+    status, joints, features = [], [], []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
+    ros_node.create_subscription(StereoFeatures, "lvs/features", features.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
     move = ros_node.create_publisher(PointStamped, "lvs/target_position", 10)
 
@@ -82,6 +84,7 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
         assert state() == "HALTED_FEATURE_LOST"
         # it comes back somewhere else in view: the servo resumes and converges there
         back = sp(0.17, 100, 60)
-        assert spin_until(ros_node, lambda: put_target(back) or state() in ("RUNNING", "CONVERGED"), 30.0)
+        assert spin_until(ros_node, lambda: put_target(back) or state() in ("RUNNING", "CONVERGED"), 30.0), \
+            (state(), status[-1].detail, [(list(f.tip_found), list(f.tip), list(f.tip_area)) for f in features[-3:]])
         assert spin_until(ros_node, lambda: put_target(back) or state() == "CONVERGED", 60.0), state()
         assert not graph.dead()
