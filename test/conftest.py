@@ -46,11 +46,18 @@ class NodeProcess:
         return self.log_path.read_text()
 
     def stop(self, timeout: float = 10.0) -> int:
+        """Ctrl-C, as a user stops a node; its exit status. Once, on a machine at load 7-13,
+        a node did not leave rclpy's wait within 10 s of SIGINT: a second SIGINT is sent
+        before SIGKILL (a node that only exits by SIGKILL still fails its test: -9)."""
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
+            for attempt in range(2):
+                self.proc.send_signal(signal.SIGINT)
+                try:
+                    self.proc.wait(timeout)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+            if self.proc.poll() is None:
                 self.proc.kill()
                 self.proc.wait()
         if not self._log.closed:
