@@ -38,6 +38,7 @@ from ..core import baselines, fit, simulate
 from ..core.kinematics import LegEyeModel
 from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
+from ..core.visibility import MIN_VISIBLE, TipVisibility
 
 KINDS = ("cam_diff", "cam_common", "joint_all", "joint_alt")
 KIND_TITLES = {
@@ -91,7 +92,8 @@ def _init_worker(settings: dict) -> None:
     _W.clear()
     _W.update(settings)
     _W["model"] = model
-    _W["controllers"] = {m: baselines.controller(m, model, table, gain=settings["gains"][m])
+    _W["controllers"] = {m: baselines.controller(m, model, table, gain=settings["gains"][m],
+                                                 adaptive=settings.get("adaptive_gain", False))
                          for m in settings["methods"]}
     _W["conditions"] = [Condition(**c) for c in settings["conditions"]]
     _W["config"] = simulate.SimConfig(**settings["sim"])
@@ -147,7 +149,10 @@ def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit:
                "duration_s": round(r.duration_s, 4),
                "initial_error_px": _clean(round(r.initial_error_px, 3)),
                "initial_error_mm": _clean(round(r.initial_error_mm, 3)),
-               "halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2)}
+               "halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2),
+               "max_velocity_ratio": round(r.max_velocity_ratio, 5),
+               "max_command_ratio": round(r.max_command_ratio, 5),
+               "limit_violations": r.limit_violations}
         if not r.converged:
             row["detail"] = f"final state {r.final_state}, image error {r.final_error_px:.2f} px"
         out.append(row)
@@ -203,9 +208,15 @@ def write_report(path: pathlib.Path, doc: dict) -> None:
     L.append(f"- date: {meta['date']}; machine: {meta['machine']}; jobs: {meta['jobs']}; "
              f"wall time: {meta['wall_time_s']:.0f} s for {meta['runs']} runs")
     L.append(f"- robot `{meta['robot']}`, table `{meta['table']}`; camera {meta['camera']}")
+    hidden = ""
+    if meta.get("min_visible"):
+        hidden = (f"targets leaving less than {meta['min_visible']:g} of the tip marker in sight of a "
+                  "camera redrawn (hidden: " + ", ".join(
+                      f"{j:g} deg: {r.get('hidden', 0)}" for j, r in zip(j3s, meta["rejected_by_reason"]))
+                  + "); ")
     L.append(f"- pairs per j3: {meta['pairs']} (rejected draws per j3: "
              + ", ".join(f"{j:g} deg: {n}" for j, n in zip(j3s, meta["rejected_draws"])) + "); "
-             f"j3 = {', '.join(f'{j:g}' for j in j3s)} deg; seed {meta['seed']}")
+             + hidden + f"j3 = {', '.join(f'{j:g}' for j in j3s)} deg; seed {meta['seed']}")
     L.append("- gains [1/s]: " + ", ".join(f"{m.upper()} {meta['gains'][m]:g}" for m in methods)
              + f"; max velocity {meta['max_velocity']} rad/s; pixel noise {meta['noise_px']:g} px"
              + (", rounded to whole pixels" if meta["round"] else ""))
@@ -347,12 +358,19 @@ def main(argv=None) -> int:
                     help=f"smoke run: magnitudes {QUICK_MAGNITUDES_DEG} only (with --pairs 5 --j3 0: seconds)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--min-distance-mm", type=float, default=20.0)
+    ap.add_argument("--min-visible", type=float, default=MIN_VISIBLE,
+                    help="share of the tip marker the leg must leave in sight of each camera with "
+                         "the tip at the target (0..1; 0: no test); targets the cameras cannot "
+                         "see are redrawn")
     ap.add_argument("--noise-px", type=float, default=0.0, help="Gaussian pixel noise sigma [px]")
     ap.add_argument("--round", action="store_true", help="round measured pixels to whole pixels")
     ap.add_argument("--time-limit", type=float, default=10.0, help="per run [s]")
     ap.add_argument("--lvs-gain", type=float, default=baselines.LVS_GAIN)
     ap.add_argument("--ibvs-gain", type=float, default=baselines.IBVS_GAIN)
     ap.add_argument("--pbvs-gain", type=float, default=baselines.PBVS_GAIN)
+    ap.add_argument("--adaptive-gain", action="store_true",
+                    help="LVS with the controller's adaptive gain (lvs_controller adaptive_gain, its "
+                         "default gain_at_zero/gain_at_infinity/slope_at_zero) in the model and the graph")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default="out/sweep", help="output directory")
     ap.add_argument("--no-plots", action="store_true")
@@ -366,6 +384,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.pairs < 1 or args.jobs < 1:
         ap.error("--pairs and --jobs must be at least 1")
+    if not 0.0 <= args.min_visible <= 1.0:
+        ap.error(f"--min-visible must be within 0..1, got {args.min_visible:g}")
     if args.graph:
         args.methods, args.jobs = ["lvs"], 1
 
@@ -385,23 +405,31 @@ def main(argv=None) -> int:
     sim = dataclasses.asdict(simulate.SimConfig(time_limit=args.time_limit))
     K = simulate.default_intrinsics()
 
-    pairs_doc, tasks, rejected = [], [], []
+    pairs_doc, tasks, rejected, reasons = [], [], [], []
+    sight = TipVisibility(model)
     for ji, j3_deg in enumerate(args.j3):
         rng = np.random.default_rng([args.seed, ji, int(round(j3_deg * 1000))])
+        why: dict = {}
         pairs, rej = simulate.sample_pairs(model, math.radians(j3_deg), args.pairs, rng,
-                                           fit.PAPER_SPHERICAL_REGION, args.min_distance_mm / 1000.0, K)
+                                           fit.PAPER_SPHERICAL_REGION, args.min_distance_mm / 1000.0, K,
+                                           min_visible=args.min_visible, rejections=why)
         rejected.append(rej)
+        reasons.append(why)
         for pi, p in enumerate(pairs):
+            camera_q = model.camera_angles(*model.fixation_angles(0.5 * (p.start_xyz + p.target_xyz)))
+            seen = {"start": sight.fractions(p.start_joints, math.radians(j3_deg), camera_q),
+                    "target": sight.fractions(p.target_joints, math.radians(j3_deg), camera_q)}
             tasks.append((ji, float(j3_deg), pi, p.start_joints.tolist(), p.target_xyz.tolist()))
             pairs_doc.append({"j3_deg": float(j3_deg), "pair": pi,
                               "start_deg": np.round(np.degrees(p.start_joints), 4).tolist(),
                               "start_xyz_m": np.round(p.start_xyz, 6).tolist(),
                               "target_xyz_m": np.round(p.target_xyz, 6).tolist(),
                               "start_r_phi_psi": [round(p.start_rpp[0], 5)] + np.round(np.degrees(p.start_rpp[1:]), 3).tolist(),
-                              "target_r_phi_psi": [round(p.target_rpp[0], 5)] + np.round(np.degrees(p.target_rpp[1:]), 3).tolist()})
+                              "target_r_phi_psi": [round(p.target_rpp[0], 5)] + np.round(np.degrees(p.target_rpp[1:]), 3).tolist(),
+                              "tip_visible": {k: [round(v, 3) for v in lr] for k, lr in seen.items()}})
     settings = {"robot": args.robot, "table": str(table_path), "methods": list(args.methods), "gains": gains,
                 "conditions": [dataclasses.asdict(c) for c in conds], "sim": sim, "seed": args.seed,
-                "noise_px": args.noise_px, "round": args.round}
+                "noise_px": args.noise_px, "round": args.round, "adaptive_gain": args.adaptive_gain}
     n_runs = len(tasks) * len(conds) * len(args.methods)
     print(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
           f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)", flush=True)
@@ -417,7 +445,8 @@ def main(argv=None) -> int:
     if args.graph:
         from ..experiments.graph_session import GraphSession
         session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
-            "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path)}})
+            "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
+                               "adaptive_gain": bool(args.adaptive_gain)}})
         results = (_graph_rows(session, model, t, conds, args.time_limit) for t in tasks)
         pool = None
     elif args.jobs == 1:
@@ -451,9 +480,11 @@ def main(argv=None) -> int:
         "robot": args.robot, "table": _display_path(table_path), "urdf_sha256": model.robot.sha256,
         "camera": f"{K.width}x{K.height}, f = {K.fx:.2f} px (vertical field of view 1 rad)",
         "pairs": args.pairs, "j3_deg": [float(j) for j in args.j3], "rejected_draws": rejected,
+        "rejected_by_reason": reasons, "min_visible": args.min_visible,
         "min_distance_mm": args.min_distance_mm, "region": fit.PAPER_SPHERICAL_REGION, "seed": args.seed,
         "methods": list(args.methods), "gains": gains, "max_velocity": list(baselines.MAX_VELOCITY),
         "noise_px": args.noise_px, "round": args.round, "sim": sim,
+        "adaptive_gain": bool(args.adaptive_gain),
         "loop": "node graph, lockstep simulated time" if args.graph else "in-process model",
         "conditions": [dataclasses.asdict(c) for c in conds]},
         "pairs": pairs_doc, "summary": aggregate(runs), "runs": runs}

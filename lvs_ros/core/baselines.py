@@ -164,7 +164,8 @@ def ibvs_command(model: LegEyeModel, obs: Observation, gain: float = IBVS_GAIN,
 
 # ---------- LVS ----------
 def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
-                max_velocity=MAX_VELOCITY, j3_margin: float = J3_MARGIN) -> np.ndarray:
+                max_velocity=MAX_VELOCITY, j3_margin: float = J3_MARGIN,
+                gain_for=None) -> np.ndarray:
     """LVS (eq. 2, 10): V and V_d from the image with the measured camera angles,
     u = -gain R(j3_meas) (V - V_d); saturated. The camera angles enter V and V_d alike, so a
     bias in them cancels in V - V_d.
@@ -172,24 +173,29 @@ def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
     j3_margin: the controller's rule (ServoParams.j3_margin): a measured j3 up to this far
     outside the table's range uses the table's end value, further out the TableError
     propagates (lvs_controller halts there with HALTED_LIMIT; the in-process model ends the
-    run as a command_error)."""
+    run as a command_error). gain_for: lambda as a function of |V - V_d| [rad] instead of the
+    constant gain (ServoParams.gain_for with adaptive on: the controller's adaptive gain)."""
     K = obs.intrinsics
     V = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy)
     V_d = binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
     R, _ = table.interpolate(float(obs.j3), margin=j3_margin)
+    if gain_for is not None:
+        gain = gain_for(float(np.linalg.norm(np.asarray(V) - np.asarray(V_d))))
     return saturate(lvs_control_law(R, V, V_d, gain), max_velocity)
 
 
 def controller(method: str, model: LegEyeModel, table: LvsTable | None = None,
-               gain: float | None = None, max_velocity=MAX_VELOCITY):
-    """obs -> u for one of METHODS, with its default gain unless given."""
+               gain: float | None = None, max_velocity=MAX_VELOCITY, adaptive: bool = False):
+    """obs -> u for one of METHODS, with its default gain unless given; adaptive: LVS with
+    the controller's adaptive gain (ServoParams' defaults) instead of the constant one."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r} (one of {', '.join(METHODS)})")
     gain = DEFAULT_GAINS[method] if gain is None else gain
     if method == "lvs":
         if table is None:
             raise ValueError("LVS needs the R(j3) table")
-        return lambda obs: lvs_command(table, obs, gain, max_velocity)
+        gain_for = ServoParams(adaptive=True).gain_for if adaptive else None
+        return lambda obs: lvs_command(table, obs, gain, max_velocity, gain_for=gain_for)
     if method == "ibvs":
         return lambda obs: ibvs_command(model, obs, gain, max_velocity)
     return lambda obs: pbvs_command(model, obs, gain, max_velocity)

@@ -223,11 +223,23 @@ class Pair:
 
 def sample_pairs(model: LegEyeModel, j3: float, n: int, rng: np.random.Generator, region: dict,
                  min_distance: float = 0.020, intrinsics: Intrinsics | None = None,
-                 max_tries: int = 100000) -> tuple[list[Pair], int]:
+                 max_tries: int = 100000, min_visible: float = 0.0,
+                 rejections: dict | None = None) -> tuple[list[Pair], int]:
     """n start/target pairs sampled uniformly in (r, phi, psi) of region (fit.PAPER_SPHERICAL_REGION
     layout), both reachable by IK at j3, at least min_distance apart, both in both images when
-    the cameras fixate their midpoint. Returns the pairs and the number of rejected draws."""
+    the cameras fixate their midpoint, and with the tip at the target leaving at least
+    min_visible of the tip marker in sight of each camera (core.visibility: the leg's own
+    links can hide it; 0 skips the test). Returns the pairs and the number of rejected draws;
+    rejections, if given, is filled with the count per reason ("too_close", "unreachable",
+    "out_of_view", "hidden")."""
     K = intrinsics or default_intrinsics()
+    counts = rejections if rejections is not None else {}
+    for reason in ("too_close", "unreachable", "out_of_view", "hidden"):
+        counts.setdefault(reason, 0)
+    sight = None
+    if min_visible > 0.0:
+        from .visibility import TipVisibility
+        sight = TipVisibility(model)
     lo = np.array([region["r"][0], math.radians(region["phi_deg"][0]), math.radians(region["psi_deg"][0])])
     hi = np.array([region["r"][1], math.radians(region["phi_deg"][1]), math.radians(region["psi_deg"][1])])
     pairs, rejected = [], 0
@@ -238,6 +250,7 @@ def sample_pairs(model: LegEyeModel, j3: float, n: int, rng: np.random.Generator
         ps, pt = model.spherical_to_cartesian(*a), model.spherical_to_cartesian(*b)
         if np.linalg.norm(ps - pt) < min_distance:
             rejected += 1
+            counts["too_close"] += 1
             continue
         try:
             js = model.inverse_kinematics(ps, j3)
@@ -245,11 +258,17 @@ def sample_pairs(model: LegEyeModel, j3: float, n: int, rng: np.random.Generator
             angles = model.fixation_angles(0.5 * (ps + pt))
         except WorkspaceError:
             rejected += 1
+            counts["unreachable"] += 1
             continue
         q = model.camera_angles(*angles)
         poses = {side: model.camera_pose(side, q) for side in ("left", "right")}
         if not (_images(poses, K, ps)[1] and _images(poses, K, pt)[1]):
             rejected += 1
+            counts["out_of_view"] += 1
+            continue
+        if sight is not None and min(sight.fractions(jt, j3, q)) < min_visible:
+            rejected += 1
+            counts["hidden"] += 1
             continue
         pairs.append(Pair(js, ps, pt, jt, tuple(a), tuple(b)))
     if len(pairs) < n:

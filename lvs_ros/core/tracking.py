@@ -313,26 +313,43 @@ def _component_circle(found, inner_tol: float) -> CircleFit | None:
 
 RING_MIN_BEADS = 6        # bead centres needed for the bead fit of find_ring_hsv
 RING_BEAD_CORE = 0.6      # a bead's core: the pixels at least this fraction of the deepest
-RING_BEAD_WHOLE = (0.7, 1.5)  # cores outside these fractions of the median core are dropped
+RING_BEAD_MIN_DEPTH = 0.8  # a core whose depth (a bead's inscribed radius) is below this
+                           # fraction of the median is a bead cut by something in front of it
+RING_BEAD_MAX_ELONGATION = 1.8  # a core longer than this times its width holds beads that
+                                # did not split
 
 
 def bead_centres(mask: np.ndarray) -> np.ndarray:
     """Centres (N x 2, u, v [px]) of the whole beads of a ring of touching beads: the mask's
     cores (distance to the background at least RING_BEAD_CORE of its maximum) split the beads
-    at their narrow joints; a core much smaller than the median (RING_BEAD_WHOLE) belongs to a
-    bead that something in front of it cuts, one much larger to beads that did not split, and
-    is dropped. Empty when there are no cores."""
+    at their narrow joints. A core is dropped when its depth (the largest distance to the
+    background in it: the bead's radius in the image) is under RING_BEAD_MIN_DEPTH of the
+    median (a bead that something in front of it cuts), or when it is elongated (the ratio of
+    its principal spreads over RING_BEAD_MAX_ELONGATION: beads that did not split). Depth and
+    shape, not area: beads nearer the camera are larger, and a core's area grows with the
+    square of the difference between its depth and the threshold. Empty when there are no
+    cores."""
     dist = cv2.distanceTransform((mask > 0).astype(np.uint8), cv2.DIST_L2, 5)
     top = float(dist.max())
     if top <= 0:
         return np.zeros((0, 2))
     cores = (dist >= RING_BEAD_CORE * top).astype(np.uint8)
-    n, _, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
     if n <= 1:
         return np.zeros((0, 2))
-    area = stats[1:, cv2.CC_STAT_AREA].astype(float)
-    low, high = RING_BEAD_WHOLE
-    whole = (area >= low * np.median(area)) & (area <= high * np.median(area))
+    depth = np.zeros(n - 1)
+    round_ = np.zeros(n - 1, dtype=bool)
+    for i in range(1, n):
+        x, y, w, h = stats[i, :4]
+        box = labels[y:y + h, x:x + w] == i
+        depth[i - 1] = dist[y:y + h, x:x + w][box].max()
+        vs, us = np.nonzero(box)
+        if len(us) < 3:
+            round_[i - 1] = True
+            continue
+        spread = np.linalg.eigvalsh(np.cov(np.vstack([us, vs])) + np.eye(2) / 12.0)  # + pixel size
+        round_[i - 1] = math.sqrt(spread[1] / spread[0]) <= RING_BEAD_MAX_ELONGATION
+    whole = (depth >= RING_BEAD_MIN_DEPTH * np.median(depth)) & round_
     return centroids[1:][whole]
 
 

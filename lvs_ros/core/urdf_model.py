@@ -78,14 +78,50 @@ def _floats(text: str | None, n: int, default) -> np.ndarray:
     return np.array(values)
 
 
+@dataclasses.dataclass(frozen=True)
+class Visual:
+    """One <visual> of a link: what the cameras see of it (and PyBullet renders)."""
+    link: str
+    origin: np.ndarray          # 4x4 transform link -> geometry frame
+    shape: str                  # "box", "sphere", "cylinder" (along its z axis) or "mesh"
+    size: tuple                 # box: full (x, y, z) [m]; sphere: (radius,); cylinder: (radius, length)
+
+
+_SHAPES = {"box": ("size", 3), "sphere": ("radius", 1), "cylinder": (("radius", "length"), 2)}
+
+
+def _visual(link: str, el) -> Visual:
+    origin_el = el.find("origin")
+    xyz = _floats(origin_el.get("xyz") if origin_el is not None else None, 3, (0, 0, 0))
+    rpy = _floats(origin_el.get("rpy") if origin_el is not None else None, 3, (0, 0, 0))
+    geometry = el.find("geometry")
+    shape = geometry[0] if geometry is not None and len(geometry) else None
+    if shape is None:
+        raise UrdfError(f"visual of link {link!r} has no geometry")
+    if shape.tag == "mesh":
+        size = ()
+    elif shape.tag in _SHAPES:
+        attrs, n = _SHAPES[shape.tag]
+        if isinstance(attrs, tuple):
+            size = tuple(float(shape.get(a)) for a in attrs)
+        else:
+            size = tuple(_floats(shape.get(attrs), n, None))
+        if len(size) != n or not all(v > 0 for v in size):
+            raise UrdfError(f"visual of link {link!r}: {shape.tag} sizes must be positive, got {size}")
+    else:
+        raise UrdfError(f"visual of link {link!r}: unknown geometry {shape.tag!r}")
+    return Visual(link=link, origin=homogeneous(rpy_matrix(rpy), xyz), shape=shape.tag, size=size)
+
+
 @dataclasses.dataclass
 class RobotModel:
-    """Joints of a URDF, indexed by name and by child link."""
+    """Joints of a URDF, indexed by name and by child link, and the links' visuals."""
     name: str
     path: pathlib.Path
     sha256: str
     joints: dict[str, Joint]
     massless_links: tuple = ()      # links with no <inertial>: frames, as ROS tools take them
+    visuals: tuple = ()             # Visual of every link, in file order
 
     @classmethod
     def from_file(cls, path) -> "RobotModel":
@@ -116,8 +152,14 @@ class RobotModel:
                 raise UrdfError(f"{path}: joint {el.get('name')!r} is malformed: {exc}") from exc
             joints[joint.name] = joint
         massless = tuple(el.get("name") for el in root.findall("link") if el.find("inertial") is None)
+        try:
+            visuals = tuple(_visual(link.get("name"), v) for link in root.findall("link")
+                            for v in link.findall("visual"))
+        except (TypeError, ValueError) as exc:
+            raise UrdfError(f"{path}: {exc}") from exc
         return cls(name=root.get("name", ""), path=path,
-                   sha256=hashlib.sha256(data).hexdigest(), joints=joints, massless_links=massless)
+                   sha256=hashlib.sha256(data).hexdigest(), joints=joints, massless_links=massless,
+                   visuals=visuals)
 
     def joint(self, name: str) -> Joint:
         try:

@@ -46,6 +46,12 @@ class RunResult:
     camera_bias_deg: list
     joint_offsets_deg: list
     wall_s: float                   # wall time of the run [s]
+    # joint limits as the URDF gives them, over the run (true joint states of the simulation,
+    # commands as lvs_controller sent them): the largest |velocity| / limit, and the frames
+    # with a joint past a position limit
+    max_velocity_ratio: float = 0.0
+    max_command_ratio: float = 0.0
+    limit_violations: int = 0
     trajectory: list = dataclasses.field(default_factory=list)   # [t, x, y, z] true tip
     image_errors: list = dataclasses.field(default_factory=list)  # [t, tracked error px]
     bag: str | None = None
@@ -85,7 +91,8 @@ class GraphSession:
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import SetBool, Trigger
         from ..nodes import common
-        from ..nodes.hoap1_bridge import TIP_TRUTH
+        from sensor_msgs.msg import JointState
+        from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
         base = {
             "hoap1_bridge": {"robot": robot, "frame_rate_hz": rate_hz, "real_time_factor": 0.0},
             "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
@@ -110,9 +117,15 @@ class GraphSession:
         self.on_frame = None              # called with each StereoFeatures during a run
         self.on_state = None
         self.on_tip = None
+        self.on_joints = None              # called with each true JointState during a run
+        self.on_command = None
         n.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
         n.create_subscription(PointStamped, TIP_TRUTH, self._tip, common.STREAM_QOS)
         n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.STREAM_QOS)
+        n.create_subscription(JointState, JOINTS_TRUTH,
+                              lambda m: self.on_joints and self.on_joints(m), common.STREAM_QOS)
+        n.create_subscription(JointState, common.COMMAND,
+                              lambda m: self.on_command and self.on_command(m), common.STREAM_QOS)
         self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
         self.reset_client = n.create_client(Trigger, "/hoap1_bridge/reset")
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
@@ -240,7 +253,30 @@ class GraphSession:
                 record["trajectory"].append([(_ns(msg.header.stamp) - t0) * 1e-9,
                                              msg.point.x, msg.point.y, msg.point.z])
 
+        joints = {j.name: j for j in model.robot.joints.values() if j.movable}
+        limits = {"velocity": 0.0, "command": 0.0, "violations": 0}
+
+        def ratio(msg, values) -> float:
+            out = 0.0
+            for name, v in zip(msg.name, values):
+                j = joints.get(name)
+                if j is not None and math.isfinite(j.velocity) and j.velocity > 0:
+                    out = max(out, abs(v) / j.velocity)
+            return out
+
+        def true_joints(msg):
+            if _ns(msg.header.stamp) <= t0:
+                return
+            limits["velocity"] = max(limits["velocity"], ratio(msg, msg.velocity))
+            past = [n for n, q in zip(msg.name, msg.position) if n in joints
+                    and not joints[n].lower - 1e-6 <= q <= joints[n].upper + 1e-6]
+            limits["violations"] += bool(past)
+
+        def command(msg):
+            limits["command"] = max(limits["command"], ratio(msg, msg.velocity))
+
         self.on_frame, self.on_state, self.on_tip = frame, state, tip
+        self.on_joints, self.on_command = true_joints, command
         try:
             while True:
                 self.executor.spin_once(timeout_sec=0.05)
@@ -256,7 +292,7 @@ class GraphSession:
                 if progress is not None:
                     progress(record["t"], self.status)
         finally:
-            self.on_frame = self.on_state = self.on_tip = None
+            self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
         self.pause(True)
         converged = record["converged_at"] is not None
         return RunResult(
@@ -269,7 +305,9 @@ class GraphSession:
             start_deg=np.degrees(spec.start).round(3).tolist(), target_xyz_m=target.round(5).tolist(),
             camera_bias_deg=np.degrees(spec.camera_bias).round(3).tolist(),
             joint_offsets_deg=np.degrees(spec.joint_offsets).round(3).tolist(),
-            wall_s=time.monotonic() - wall0, trajectory=record["trajectory"],
+            wall_s=time.monotonic() - wall0, max_velocity_ratio=limits["velocity"],
+            max_command_ratio=limits["command"], limit_violations=limits["violations"],
+            trajectory=record["trajectory"],
             image_errors=record["image_errors"])
 
     def close(self) -> None:
