@@ -6,38 +6,19 @@ Node(respawn=True, respawn_delay=...)). No rclpy import: this is the
 graph file on a full ROS install)."""
 from __future__ import annotations
 
-import dataclasses
-import os
 import pathlib
 import signal
-import subprocess
 import sys
 import time
 
 import yaml
 
 from .core.urdf_model import share_dir
+from .process import Process, executable, node_command, param_value, stop_all  # noqa: F401
 
 
 class LaunchError(RuntimeError):
     pass
-
-
-def param_value(value) -> str:
-    """A parameter value in the YAML syntax that `--ros-args -p name:=value` parses."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(param_value(v) for v in value) + "]"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def executable(name: str) -> pathlib.Path:
-    """<prefix of lvs_ros>/lib/lvs_ros/<name>: where `ros2 run lvs_ros <name>` looks."""
-    from ament_index_python.packages import get_package_prefix
-    return pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / name
 
 
 def load_graph(name: str) -> dict:
@@ -65,11 +46,7 @@ def load_graph(name: str) -> dict:
     return {"nodes": nodes, "realtime": realtime}
 
 
-@dataclasses.dataclass
-class NodeProcess:
-    name: str
-    proc: subprocess.Popen
-    log_path: pathlib.Path
+NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
 
 
 class Graph:
@@ -91,14 +68,9 @@ class Graph:
 
     def command(self, node: dict) -> list[str]:
         exe = node["executable"]
-        args = [str(executable(exe)), "--ros-args"]
-        if node.get("params"):
-            args += ["--params-file", str(share_dir() / "config" / node["params"])]
-        for key, value in {**node.get("parameters", {}), **self.overrides.get(exe, {})}.items():
-            args += ["-p", f"{key}:={param_value(value)}"]
-        for source, target in node.get("remappings", {}).items():
-            args += ["-r", f"{source}:={target}"]
-        return args
+        return node_command(exe, share_dir() / "config" / node["params"] if node.get("params") else None,
+                            {**node.get("parameters", {}), **self.overrides.get(exe, {})},
+                            node.get("remappings", {}))
 
     def start(self) -> "Graph":
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -107,16 +79,9 @@ class Graph:
         return self
 
     def spawn(self, node: dict, mode: str = "w") -> NodeProcess:
-        env = dict(os.environ)
-        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        env["PYTHONUNBUFFERED"] = "1"
+        """mode "a": the log is appended to (a respawn)."""
         name = node["executable"]
-        log_path = self.log_dir / f"{name}.log"
-        log = open(log_path, mode)
-        proc = subprocess.Popen(self.command(node), stdout=log, stderr=subprocess.STDOUT,
-                                env=env, start_new_session=True)
-        log.close()
-        return NodeProcess(name, proc, log_path)
+        return Process(name, self.command(node), self.log_dir / f"{name}.log", append=mode == "a")
 
     def supervise(self) -> tuple[list[NodeProcess], list[NodeProcess]]:
         """Call periodically: restarts each dead node whose entry has `respawn: true` once
@@ -141,22 +106,12 @@ class Graph:
         return [p for p in self.procs if p.proc.poll() is not None]
 
     def stop(self, timeout: float = 8.0) -> None:
-        for p in self.procs:
-            if p.proc.poll() is None:
-                p.proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + timeout
-        for p in self.procs:
-            try:
-                p.proc.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.proc.kill()
-                p.proc.wait()
+        """All nodes at once: SIGINT, a second SIGINT after `timeout` [s], SIGKILL after
+        another (process.stop_all)."""
+        stop_all(self.procs, timeout)
 
     def tail(self, p: NodeProcess, lines: int = 15) -> str:
-        try:
-            return "\n".join(p.log_path.read_text().splitlines()[-lines:])
-        except OSError:
-            return ""
+        return p.tail(lines)
 
     def __enter__(self):
         return self.start()

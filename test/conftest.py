@@ -3,14 +3,12 @@ from __future__ import annotations
 
 import os
 import pathlib
-import signal
-import subprocess
 import sys
 import time
 
 import pytest
 
-from ros_helpers import executable
+from lvs_ros.process import Process, node_command
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
@@ -19,50 +17,13 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
-def _param_arg(key, value) -> str:
-    if isinstance(value, bool):
-        value = "true" if value else "false"
-    elif isinstance(value, (list, tuple)):
-        value = "[" + ",".join(str(v) for v in value) + "]"
-    return f"{key}:={value}"
+class NodeProcess(Process):
+    """An installed node started as `ros2 run lvs_ros <name> --ros-args ...` would start it,
+    its log in log_dir/<name>.log; stop() is lvs_ros.process's (SIGINT, a second SIGINT,
+    SIGKILL: a node that only exits by SIGKILL still fails its test, -9)."""
 
-
-class NodeProcess:
     def __init__(self, name: str, params: dict | None, params_file, log_dir: pathlib.Path, remaps):
-        args = [str(executable(name)), "--ros-args"]
-        if params_file:
-            args += ["--params-file", str(params_file)]
-        for k, v in (params or {}).items():
-            args += ["-p", _param_arg(k, v)]
-        for a, b in (remaps or {}).items():
-            args += ["-r", f"{a}:={b}"]
-        self.log_path = log_dir / f"{name}.log"
-        self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT)
-
-    def log(self) -> str:
-        if not self._log.closed:
-            self._log.flush()
-        return self.log_path.read_text()
-
-    def stop(self, timeout: float = 10.0) -> int:
-        """Ctrl-C, as a user stops a node; its exit status. Once, on a machine at load 7-13,
-        a node did not leave rclpy's wait within 10 s of SIGINT: a second SIGINT is sent
-        before SIGKILL (a node that only exits by SIGKILL still fails its test: -9)."""
-        if self.proc.poll() is None:
-            for attempt in range(2):
-                self.proc.send_signal(signal.SIGINT)
-                try:
-                    self.proc.wait(timeout)
-                    break
-                except subprocess.TimeoutExpired:
-                    continue
-            if self.proc.poll() is None:
-                self.proc.kill()
-                self.proc.wait()
-        if not self._log.closed:
-            self._log.close()
-        return self.proc.returncode
+        super().__init__(name, node_command(name, params_file, params, remaps), log_dir / f"{name}.log")
 
 
 @pytest.fixture

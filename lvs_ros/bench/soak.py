@@ -24,17 +24,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import pathlib
 import re
-import signal
-import subprocess
 import sys
 import threading
 import time
 
 import numpy as np
 
+from ..process import Process, executable
 from .procstat import loadavg, process_cpu_s
 
 NODES = ("hoap1_bridge", "stereo_camera", "blob_tracker", "binocular_space", "lvs_controller")
@@ -65,48 +63,52 @@ def cpu_percent(a: dict, b: dict, seconds: float) -> dict:
 
 
 class LaunchProcess:
-    """`lvs launch sim ...` as a child; its output is read on a thread (pids, deaths, respawns)."""
+    """`lvs launch sim ...` as a child (lvs_ros.process: its own process group, the output in
+    log_path); a thread follows the log for the node pids, deaths and respawns it prints."""
 
     def __init__(self, args: list[str], log_path: pathlib.Path):
-        from ament_index_python.packages import get_package_prefix
-        lvs = pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / "lvs"
-        self.proc = subprocess.Popen([str(lvs), "launch", "sim", *args], stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.process = Process("lvs launch", [str(executable("lvs")), "launch", "sim", *args], log_path)
+        self.proc = self.process.proc
         self.pids: dict[str, int] = {}
         self.deaths: list[str] = []
         self.respawned: list[str] = []
-        self.log = open(log_path, "w")
+        self.done = threading.Event()
         self.thread = threading.Thread(target=self._read, daemon=True)
         self.thread.start()
 
     def _read(self):
-        for line in self.proc.stdout:
-            self.log.write(line)
-            self.log.flush()
-            m = re.match(r"\s+\[(\d+)\] (\w+)", line)
-            if m:
-                self.pids[m.group(2)] = int(m.group(1))
-            m = re.match(r"lvs launch: (\w+) exited with status", line)
-            if m:
-                self.deaths.append(line.strip())
-            if line.startswith("lvs launch: respawned"):
-                self.respawned.append(line.strip())
+        with open(self.process.log_path) as log:
+            partial = ""
+            while True:
+                partial += log.readline()
+                if partial.endswith("\n"):
+                    self._line(partial)
+                    partial = ""
+                elif self.done.is_set():
+                    return
+                else:                           # nothing new, or a line still being written
+                    time.sleep(0.1)
+
+    def _line(self, line: str) -> None:
+        m = re.match(r"\s+\[(\d+)\] (\w+)", line)
+        if m:
+            self.pids[m.group(2)] = int(m.group(1))
+        m = re.match(r"lvs launch: (\w+) exited with status", line)
+        if m:
+            self.deaths.append(line.strip())
+        if line.startswith("lvs launch: respawned"):
+            self.respawned.append(line.strip())
 
     def stop(self, timeout: float = 30.0) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
+        """SIGINT (the launcher stops its nodes), a second one, then SIGKILL to the group."""
+        code = self.process.stop(timeout)
+        self.done.set()
         self.thread.join(5.0)
-        self.log.close()
-        return self.proc.returncode
+        return code
 
 
-class Monitor:
-    """Counts what the graph publishes (see the module docstring)."""
+class SoakCounters:
+    """The soak's subscriptions: counts what the graph publishes (see the module docstring)."""
 
     def __init__(self, node, limits):
         from lvs_interfaces.msg import ServoStatus
@@ -221,7 +223,7 @@ def main(argv=None) -> int:
     node = rclpy.create_node("lvs_soak_monitor", context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    mon = Monitor(node, limits)
+    mon = SoakCounters(node, limits)
     launch = LaunchProcess(launch_args, log_dir / "launch.log")
 
     def spin_for(seconds: float) -> None:

@@ -8,17 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
-import os
 import pathlib
-import signal
-import subprocess
 import sys
 import time
 
 import numpy as np
 
 from ..core.kinematics import LegEyeModel
+from ..process import Process, module_command
 from .graph_session import GraphSession, RunResult
 from .scenarios import RunSpec
 
@@ -47,23 +44,15 @@ class BagRecording:
     def __init__(self, path: pathlib.Path, log_dir: pathlib.Path, compression: str = "zstd",
                  sim_time: bool = True):
         """sim_time: the messages' log time is the graph's simulated time (lockstep)."""
-        import lvs_ros
         self.path = path
         self.subscribed_at = None
-        log_dir.mkdir(parents=True, exist_ok=True)
-        self.log_path = log_dir / "lvs_record.log"
-        env = dict(os.environ)
-        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        env["PYTHONUNBUFFERED"] = "1"
-        # the recorder imports the same lvs_ros as this process (install space or source tree)
-        here = str(pathlib.Path(lvs_ros.__file__).resolve().parents[1])
-        env["PYTHONPATH"] = here + os.pathsep + env.get("PYTHONPATH", "")
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.log_path, "w") as log:
-            self.proc = subprocess.Popen(
-                [sys.executable, "-m", "lvs_ros.bag.recorder", "-o", str(path),
-                 "--compression", compression, *(["--use-sim-time"] if sim_time else []), *BAG_TOPICS],
-                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        # the recorder imports the same lvs_ros as this process (install space or source tree)
+        self.process = Process("lvs_record", module_command(
+            "lvs_ros.bag.recorder", "-o", path, "--compression", compression,
+            *(["--use-sim-time"] if sim_time else []), *BAG_TOPICS),
+            log_dir / "lvs_record.log", this_package=True)
+        self.log_path = self.process.log_path
 
     def missing(self, node, settle: float = 0.5) -> list[str]:
         """The topics the recorder has not subscribed to yet, as `node` sees the graph; after
@@ -79,36 +68,24 @@ class BagRecording:
         return [] if time.monotonic() - self.subscribed_at >= settle else list(BAG_TOPICS)
 
     def dead(self) -> bool:
-        return self.proc.poll() is not None
+        return not self.process.running()
 
     def log(self, lines: int = 15) -> str:
-        try:
-            return "\n".join(self.log_path.read_text().splitlines()[-lines:])
-        except OSError:
-            return ""
+        return self.process.tail(lines)
 
     def stop(self, timeout: float = 30.0, spin=None) -> str:
         """SIGINT, wait for the bag to be closed (calling spin(seconds) meanwhile, so that the
         monitor keeps taking the graph's messages and none of this run's are left queued for
         the next); the recorder's summary line."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            deadline = time.monotonic() + timeout
-            while self.proc.poll() is None and time.monotonic() < deadline:
-                spin(0.05) if spin is not None else time.sleep(0.05)
-            if self.proc.poll() is None:
-                self.proc.kill()
-                self.proc.wait()
-                raise RuntimeError(f"the recorder did not close {self.path} within {timeout:g} s "
-                                   f"(killed; `lvs bag reindex --repair {self.path}` recovers "
-                                   f"what was flushed)\n{self.log()}")
-        wrote = [l for l in self.log(200).splitlines() if l.startswith("lvs record: wrote")]
-        if self.proc.returncode != 0 or not wrote:
-            raise RuntimeError(f"the recorder of {self.path} failed (status "
-                               f"{self.proc.returncode})\n{self.log()}")
+        status = self.process.stop(timeout, idle=spin)
+        if self.process.killed:
+            raise RuntimeError(f"the recorder did not close {self.path} within {timeout:g} s "
+                               f"of each of two SIGINTs (killed; `lvs bag reindex --repair {self.path}` recovers "
+                               f"what was flushed)\n{self.log()}")
+        wrote = [line for line in self.log(200).splitlines() if line.startswith("lvs record: wrote")]
+        if status != 0 or not wrote:
+            raise RuntimeError(f"the recorder of {self.path} failed (status {status})\n{self.log()}")
         return wrote[-1]
-
-
 
 
 @dataclasses.dataclass
@@ -157,7 +134,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
             finally:
                 if cfg.progress:
                     print("\r", end="", file=out)
-                if recording is not None and recording.proc.poll() is None:
+                if recording is not None and not recording.dead():
                     try:
                         recording.stop()
                     except RuntimeError as exc:

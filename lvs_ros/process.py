@@ -1,0 +1,152 @@
+"""One way to run an lvs_ros program as a child process: the executable `ros2 run` would find,
+its `--ros-args`, a process group of its own with its output in a log file, and a stop that
+is Ctrl-C first (SIGINT), a second SIGINT for a process still in rclpy's wait, then SIGKILL;
+the exit status is kept. No rclpy import (the launcher and the tests use it without a node).
+
+Used by the launcher (every node of a graph), the demo's bag recorder, the bench and the
+tests' node fixture."""
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+from typing import Callable, Iterable, Sequence
+
+
+def executable(name: str) -> pathlib.Path:
+    """<prefix of lvs_ros>/lib/lvs_ros/<name>: where `ros2 run lvs_ros <name>` looks."""
+    from ament_index_python.packages import get_package_prefix
+    return pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / name
+
+
+def package_root() -> str:
+    """The directory holding the lvs_ros this process imported (install space or source tree)."""
+    import lvs_ros
+    return str(pathlib.Path(lvs_ros.__file__).resolve().parents[1])
+
+
+def param_value(value) -> str:
+    """A parameter value in the YAML syntax that `--ros-args -p name:=value` parses: booleans
+    as true/false (also inside lists), floats as Python's shortest exact repr (numpy floats
+    too), lists as [a,b,...]."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(param_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(float(value))
+    return str(value)
+
+
+def ros_args(params_file=None, params: dict | None = None, remaps: dict | None = None) -> list[str]:
+    """`--ros-args [--params-file F] [-p name:=value ...] [-r from:=to ...]` (the -p overrides
+    after the file, so that they win)."""
+    args = ["--ros-args"]
+    if params_file:
+        args += ["--params-file", str(params_file)]
+    for key, value in (params or {}).items():
+        args += ["-p", f"{key}:={param_value(value)}"]
+    for source, target in (remaps or {}).items():
+        args += ["-r", f"{source}:={target}"]
+    return args
+
+
+def node_command(name: str, params_file=None, params: dict | None = None,
+                 remaps: dict | None = None) -> list[str]:
+    """The command line of `ros2 run lvs_ros <name> --ros-args ...`."""
+    return [str(executable(name))] + ros_args(params_file, params, remaps)
+
+
+def module_command(module: str, *args) -> list[str]:
+    """`python -m <module> args...` with this interpreter; start it with this_package=True so
+    that it imports the same lvs_ros as this process."""
+    return [sys.executable, "-m", module, *map(str, args)]
+
+
+class Process:
+    """A child process in a session (process group) of its own, its stdout and stderr in
+    log_path (append=True: added to, as after a respawn). The environment is this process's
+    with ROS_AUTOMATIC_DISCOVERY_RANGE defaulting to LOCALHOST, unbuffered Python output,
+    `env` on top, and with this_package the PYTHONPATH led by package_root()."""
+
+    def __init__(self, name: str, args: Sequence[str], log_path, env: dict | None = None,
+                 append: bool = False, this_package: bool = False):
+        self.name = name
+        self.log_path = pathlib.Path(log_path)
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        environ = dict(os.environ)
+        environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        environ["PYTHONUNBUFFERED"] = "1"
+        if this_package:
+            environ["PYTHONPATH"] = package_root() + os.pathsep + environ.get("PYTHONPATH", "")
+        environ.update(env or {})
+        with open(self.log_path, "a" if append else "w") as log:
+            self.proc = subprocess.Popen(list(args), stdout=log, stderr=subprocess.STDOUT,
+                                         env=environ, start_new_session=True)
+        self.killed = False     # stop() had to send SIGKILL
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    @property
+    def returncode(self) -> int | None:
+        """The exit status once it ended (negative: the signal that ended it), else None."""
+        return self.proc.poll()
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def interrupt(self) -> None:
+        """SIGINT (Ctrl-C) to the process itself, if it still runs."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+
+    def kill(self) -> None:
+        """SIGKILL to its whole process group (children it started too), then reap it."""
+        if self.proc.poll() is None:
+            self.killed = True
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.proc.wait()
+
+    def stop(self, timeout: float = 10.0, idle: Callable[[float], None] | None = None) -> int:
+        """stop_all([self]): its exit status."""
+        stop_all([self], timeout, idle)
+        return self.proc.returncode
+
+    def log(self) -> str:
+        try:
+            return self.log_path.read_text()
+        except OSError:
+            return ""
+
+    def tail(self, lines: int = 15) -> str:
+        """The last `lines` lines of its log."""
+        return "\n".join(self.log().splitlines()[-lines:])
+
+
+def stop_all(processes: Iterable[Process], timeout: float = 10.0,
+             idle: Callable[[float], None] | None = None) -> None:
+    """Ctrl-C to every one still running and up to `timeout` [s] for them to end; a second
+    SIGINT to those still running (once, on a machine at load 7-13, a node did not leave
+    rclpy's wait within 10 s of the first) and `timeout` more; then SIGKILL (exit status -9:
+    a test that asserts a clean exit still fails). Waiting calls idle(seconds) instead of
+    sleeping when given (the demo spins its node meanwhile)."""
+    processes = list(processes)
+    for _ in range(2):
+        pending = [p for p in processes if p.running()]
+        if not pending:
+            return
+        for p in pending:
+            p.interrupt()
+        deadline = time.monotonic() + timeout
+        while any(p.running() for p in pending) and time.monotonic() < deadline:
+            (idle or time.sleep)(0.05)
+    for p in processes:
+        p.kill()
