@@ -15,3 +15,21 @@ def spin_until(node, predicate, timeout: float, step: float = 0.02) -> bool:
         node.executor_.spin_once(timeout_sec=step)
     return bool(predicate())
 
+
+class Counts:
+    """The counts nodes publish on /diagnostics (nodes.common.publish_counts), by node name:
+    counts.latest["stereo_camera"] == {"frames_published": 12}; counts.seen: messages taken."""
+
+    def __init__(self, node):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from lvs_ros.nodes import common
+        self.latest: dict[str, dict[str, int]] = {}
+        self.seen = 0
+        node.create_subscription(DiagnosticArray, common.DIAGNOSTICS, self.add, common.STREAM_QOS)
+
+    def add(self, msg) -> None:
+        for status in msg.status:
+            name, _, what = status.name.partition(": ")
+            if what == "counts":
+                self.latest[name] = {kv.key: int(kv.value) for kv in status.values}
+                self.seen += 1

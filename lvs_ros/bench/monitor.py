@@ -9,7 +9,8 @@ features, binocular state, commands, status; both images too with --probe-images
 their DDS MessageInfo: source_timestamp (when the publisher wrote the message) and
 received_timestamp (when the monitor's DDS reader got it), both on the system clock like the
 stamps. A command whose stamp is the stamp of a published frame answers that frame; one whose
-stamp is no frame's comes from the controller's watchdog.
+stamp is no frame's comes from the controller's watchdog. The camera's and the tracker's own
+frame counts (node_totals) are those of their first /diagnostics after the window.
 
 Window: after the first commands that answer frames (the graph is up), --warmup seconds, then
 --seconds of frames by their stamps, then --drain seconds to collect the answers still in
@@ -31,6 +32,8 @@ import numpy as np
 from .procstat import CpuWindow
 
 TOPIC_KEYS = ("info", "image", "right_image", "features", "binocular", "command")
+# The nodes' own frame counts (their /diagnostics, nodes.common.publish_counts): node -> key.
+FRAME_COUNTS = {"stereo_camera": "frames_published", "blob_tracker": "frames_tracked"}
 
 
 def percentiles(values_ms) -> dict:
@@ -41,7 +44,7 @@ def percentiles(values_ms) -> dict:
             "p99": float(np.percentile(v, 99)), "max": float(v.max()), "mean": float(v.mean())}
 
 
-class Recorder:
+class MessageTimes:
     """The monitor node's subscriptions; every message is kept by stamp [ns] with its times."""
 
     def __init__(self, node, probe_images: bool, image_qos=None):
@@ -61,6 +64,23 @@ class Recorder:
         for key, kind, topic, qos in subs:
             node.create_subscription(kind, topic, lambda m, i, k=key: self.add(k, m, i), qos)
         node.create_subscription(ServoStatus, common.STATUS, self.on_status, common.STREAM_QOS)
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.counts = {}                           # node -> (stamp_ns, {key: int}), the newest
+        node.create_subscription(DiagnosticArray, common.DIAGNOSTICS, self.on_diagnostics, common.STREAM_QOS)
+
+    def on_diagnostics(self, msg) -> None:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        for status in msg.status:
+            name, _, what = status.name.partition(": ")
+            if what == "counts":
+                self.counts[name] = (stamp, {kv.key: int(kv.value) for kv in status.values})
+
+    def node_totals(self, names, after_ns: int) -> dict | None:
+        """{node: its frame count (FRAME_COUNTS)} from diagnostics stamped at or after
+        after_ns, for each of `names`; None while one of them has not reported since."""
+        fresh = {n: self.counts[n][1].get(FRAME_COUNTS[n]) for n in names
+                 if n in self.counts and self.counts[n][0] >= after_ns}
+        return fresh if len(fresh) == len(names) else None
 
     def add(self, key, msg, info) -> None:
         now = time.time_ns()
@@ -80,7 +100,7 @@ class Recorder:
         return sum(1 for s in self.seen["command"] if s in self.seen["info"])
 
 
-def summarise(rec: Recorder, t0_ns: int, t1_ns: int, rate_hz: float, mode: str = "pipeline") -> dict:
+def summarise(rec: MessageTimes, t0_ns: int, t1_ns: int, rate_hz: float, mode: str = "pipeline") -> dict:
     """Counts and latencies of the frames stamped in [t0, t1). mode transport: the frames are
     answered when both images reached the monitor (there is no tracker)."""
     stamps = set(rec.seen["info"])
@@ -174,7 +194,7 @@ def main(argv=None) -> int:
             reliability=ReliabilityPolicy.BEST_EFFORT if args.image_reliability == "best_effort"
             else ReliabilityPolicy.RELIABLE)
     transport = args.mode == "transport"
-    rec = Recorder(node, args.probe_images or transport, image_qos)
+    rec = MessageTimes(node, args.probe_images or transport, image_qos)
     ready = (lambda: sum(1 for s in rec.seen["right_image"] if s in rec.seen["image"]) >= 5) if transport \
         else (lambda: rec.answered() >= 5)
     result = {"ok": False}
@@ -202,6 +222,15 @@ def main(argv=None) -> int:
             result["cpu"] = cpu.stop()
             spin_until(time.monotonic() + args.drain)
             result.update(summarise(rec, t0, t1, args.rate, args.mode))
+            # the counting nodes' first diagnostics after the window: each count covers every
+            # frame stamped in it (a node's timer and its frames share one thread); failing
+            # those within three periods, the newest count each node sent
+            from ..nodes.common import DIAGNOSTICS_PERIOD
+            counting = [n for n in FRAME_COUNTS if n in pids]
+            spin_until(time.monotonic() + 3 * DIAGNOSTICS_PERIOD, lambda: rec.node_totals(counting, t1) is not None)
+            totals = rec.node_totals(counting, t1)
+            result["node_totals"] = totals if totals is not None else \
+                {n: rec.counts.get(n, (0, {}))[1].get(FRAME_COUNTS[n]) for n in counting}
             result["status"] = rec.status   # ServoStatus counts over the whole run, not the window
             result["ok"] = True
     except KeyboardInterrupt:

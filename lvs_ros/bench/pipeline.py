@@ -179,9 +179,6 @@ def _package_root() -> str:
     return str(pathlib.Path(lvs_ros.__file__).resolve().parents[1])
 
 
-LOG_COUNTS = {"stereo_camera": r"(\d+) stereo frames published", "blob_tracker": r"(\d+) stereo frames tracked"}
-
-
 def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
     """One benchmark run: start the graph and the monitor, wait for the monitor's window,
     stop everything. Returns the monitor's measurements with the spec and the node totals."""
@@ -250,13 +247,8 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
         tail = (work / "logs" / "monitor.log").read_text()[-2000:] if (work / "logs" / "monitor.log").exists() else ""
         result["ok"] = False
         result["error"] = error or result.get("error") or f"monitor failed:\n{tail}"
-    totals = {}
-    for p in graph.procs:
-        pattern = LOG_COUNTS.get(p.name)
-        if pattern:
-            m = re.findall(pattern, p.log_path.read_text()) if p.log_path.exists() else []
-            totals[p.name] = int(m[-1]) if m else None
-    result["node_totals"] = totals
+    # the camera's and the tracker's own frame counts, from their /diagnostics (bench.monitor)
+    result.setdefault("node_totals", {})
     result["spec"] = dataclasses.asdict(spec)
     result["label"] = spec.label
     result["run_s"] = time.monotonic() - started

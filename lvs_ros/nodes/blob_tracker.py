@@ -71,6 +71,7 @@ class BlobTracker(Node):
         self.frames = 0
         self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
+        common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected})
         self.create_subscription(Image, common.LEFT_IMAGE, lambda m: self.on_image("left", m),
                                  common.IMAGE_QOS)
         self.create_subscription(Image, common.RIGHT_IMAGE, lambda m: self.on_image("right", m),

@@ -19,6 +19,8 @@ COMMAND = "lvs/joint_velocity_command"    # sensor_msgs/JointState, velocity of 
 STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
+DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
+DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
 # Images and their CameraInfo: reliable with a short queue (a stale frame is worth less than
 # the next one). With Fast DDS's default 512 KB shared-memory segment, 640x480 frames fall back
@@ -40,6 +42,24 @@ def publish_all(node, messages) -> bool:
             raise
         return False
     return True
+
+
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
+    """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
+    named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
+    decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
+    bench's monitor read instead of the node's log. Returns the timer."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
+    name = f"{node.get_name()}: counts"
+
+    def tick():
+        msg = DiagnosticArray(status=[DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=name, message="",
+            values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])])
+        msg.header.stamp = node.get_clock().now().to_msg()
+        publish_all(node, [(pub, msg)])
+    return node.create_timer(period, tick)
 
 
 def closing_logger(node):

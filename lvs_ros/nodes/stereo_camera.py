@@ -50,6 +50,7 @@ class StereoCamera(Node):
             "right": (self.create_publisher(Image, common.RIGHT_IMAGE, common.IMAGE_QOS),
                       self.create_publisher(CameraInfo, common.RIGHT_INFO, common.IMAGE_QOS)),
         }
+        common.publish_counts(self, lambda: {"frames_published": self.frames_published})
         if self.backend == "pybullet":
             from ..sim.scene import StereoScene
             try:

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from ros_helpers import spin_until
+from ros_helpers import Counts, spin_until
 
 YELLOW = (255, 230, 0)
 RED = (255, 0, 0)
@@ -221,6 +221,7 @@ def test_malformed_images_are_rejected_without_a_crash(rig):
     """0 x 0 rgb8 images (blob_tracker died of a cv2.error, issue 11), data longer or shorter
     than height x step, a short step: each rejected with one clear error line, counted, at
     most one line per 5 s, and the tracker goes on with the next good pair."""
+    counts = Counts(rig.node)
     good = disc_image([(60.0, 50.0, 5.0, YELLOW)])
     rig.result_for(good, good)
     before = rig.sec
@@ -246,4 +247,7 @@ def test_malformed_images_are_rejected_without_a_crash(rig):
     log = rig.proc.log()
     assert log.count("image rejected") <= 2, log   # throttled: the first, maybe one more
     assert re.search(r"image rejected: .* \(1 images rejected so far\)", log), log
+    # its /diagnostics count both: the two good pairs tracked, the bad images rejected
+    assert spin_until(rig.node, lambda: counts.latest.get("blob_tracker", {}).get("images_rejected", 0) >= 1
+                      and counts.latest["blob_tracker"]["frames_tracked"] >= 2, 20.0), counts.latest
     assert rig.proc.proc.poll() is None

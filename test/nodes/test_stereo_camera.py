@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from ros_helpers import spin_until
+from ros_helpers import Counts, spin_until
 
 from lvs_ros.core import tracking
 from lvs_ros.core.camera import Intrinsics, project
@@ -103,13 +103,17 @@ def test_pybullet_frames_marker_at_the_projected_tip(ros_node, launch_node, tmp_
     K = Intrinsics.from_vertical_fov(W, H, VFOV)
     q, tip = pose(model)
     frames = Frames(ros_node)
+    counts = Counts(ros_node)
     proc = launch_node("stereo_camera", params={"robot": str(urdf), "width": W, "height": H,
                                                 "vertical_fov": VFOV, "rate_hz": 15.0})
-    # no joint_states: it waits (and says so) instead of publishing
+    # no joint_states: it waits (and says so) instead of publishing, and counts no frame
     assert spin_until(ros_node, lambda: "waiting for joint_states" in proc.log(), 20.0), proc.log()
     assert spin_until(ros_node, lambda: "stereo_camera" in ros_node.get_node_names(), 20.0)
-    assert frames.count == 0
+    assert spin_until(ros_node, lambda: "stereo_camera" in counts.latest, 20.0)
+    assert counts.latest["stereo_camera"] == {"frames_published": 0} and frames.count == 0
     frame = wait_frame(ros_node, frames, lambda f: True, joint_state_publisher(ros_node, q))
+    # its /diagnostics count the frames it published
+    assert spin_until(ros_node, lambda: counts.latest["stereo_camera"]["frames_published"] >= 1, 20.0)
     for side in ("left", "right"):
         image, info = frame[side], frame[f"{side}_info"]
         assert image.header == info.header
