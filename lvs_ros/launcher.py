@@ -14,7 +14,7 @@ import time
 import yaml
 
 from .core.urdf_model import share_dir
-from .process import Process, executable, node_command, param_value, stop_all  # noqa: F401
+from .process import EXECUTOR_ENV, Process, executable, node_command, param_value, stop_all  # noqa: F401
 
 
 class LaunchError(RuntimeError):
@@ -50,10 +50,12 @@ NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
 
 
 class Graph:
-    """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides."""
+    """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides.
+    executor: the rclpy executor of every node (nodes.common.EXECUTORS; None: the nodes' own
+    choice, the LVS_EXECUTOR of this environment or rclpy.spin)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
-                 echo: bool = False, realtime: bool = False):
+                 echo: bool = False, realtime: bool = False, executor: str | None = None):
         graph = load_graph(name)
         self.nodes = graph["nodes"]
         self.log_dir = pathlib.Path(log_dir)
@@ -62,6 +64,7 @@ class Graph:
             for exe, params in layer.items():
                 self.overrides.setdefault(exe, {}).update(params)
         self.echo = echo
+        self.env = {EXECUTOR_ENV: executor} if executor is not None else {}
         self.procs: list[NodeProcess] = []
         self.died_at: dict[str, float] = {}     # respawn: monotonic time a node was seen dead
         self.respawns: dict[str, int] = {}      # respawn: restarts per node
@@ -81,7 +84,8 @@ class Graph:
     def spawn(self, node: dict, mode: str = "w") -> NodeProcess:
         """mode "a": the log is appended to (a respawn)."""
         name = node["executable"]
-        return Process(name, self.command(node), self.log_dir / f"{name}.log", append=mode == "a")
+        return Process(name, self.command(node), self.log_dir / f"{name}.log", env=self.env,
+                       append=mode == "a")
 
     def supervise(self) -> tuple[list[NodeProcess], list[NodeProcess]]:
         """Call periodically: restarts each dead node whose entry has `respawn: true` once
@@ -120,10 +124,11 @@ class Graph:
         self.stop()
 
 
-def run_graph(name: str, log_dir, overrides=None, realtime: bool = False) -> int:
+def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
+              executor: str | None = None) -> int:
     """Run until Ctrl-C (exit 0) or until a node without `respawn: true` dies (all stopped,
     exit 1); a node with it is started again."""
-    graph = Graph(name, log_dir, overrides, realtime=realtime)
+    graph = Graph(name, log_dir, overrides, realtime=realtime, executor=executor)
     stop = {"signal": False}
 
     def on_signal(signum, frame):

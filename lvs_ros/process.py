@@ -15,6 +15,13 @@ import sys
 import time
 from typing import Callable, Iterable, Sequence
 
+# The rclpy executor of a node (nodes.common.spin), chosen by this environment variable, one
+# of EXECUTORS (unset or empty: the first). "events" is rclpy's experimental EventsExecutor
+# (C++ dispatch: about half the CPU per callback of the Python executor, docs/bench.md);
+# `lvs launch --executor` sets it for every node of a graph.
+EXECUTOR_ENV = "LVS_EXECUTOR"
+EXECUTORS = ("single_threaded", "events")
+
 
 def executable(name: str) -> pathlib.Path:
     """<prefix of lvs_ros>/lib/lvs_ros/<name>: where `ros2 run lvs_ros <name>` looks."""

@@ -22,17 +22,20 @@ class NodeProcess(Process):
     its log in log_dir/<name>.log; stop() is lvs_ros.process's (SIGINT, a second SIGINT,
     SIGKILL: a node that only exits by SIGKILL still fails its test, -9)."""
 
-    def __init__(self, name: str, params: dict | None, params_file, log_dir: pathlib.Path, remaps):
-        super().__init__(name, node_command(name, params_file, params, remaps), log_dir / f"{name}.log")
+    def __init__(self, name: str, params: dict | None, params_file, log_dir: pathlib.Path, remaps,
+                 env: dict | None = None):
+        super().__init__(name, node_command(name, params_file, params, remaps), log_dir / f"{name}.log",
+                         env=env)
 
 
 @pytest.fixture
 def launch_node(tmp_path, request):
-    """launch_node('blob_tracker', params={...}) starts the installed executable."""
+    """launch_node('blob_tracker', params={...}) starts the installed executable (env: variables
+    added to its environment)."""
     procs: list[NodeProcess] = []
 
-    def start(name, params=None, params_file=None, remaps=None):
-        p = NodeProcess(name, params, params_file, tmp_path, remaps)
+    def start(name, params=None, params_file=None, remaps=None, env=None):
+        p = NodeProcess(name, params, params_file, tmp_path, remaps, env)
         procs.append(p)
         return p
 

@@ -1,9 +1,11 @@
 """`lvs launch GRAPH`: every node of config/GRAPH_graph.yaml as its own process.
 
-  lvs launch sim [--realtime] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+  lvs launch sim [--realtime] [--executor events] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
-(hoap1_bridge.real_time_factor); --realtime runs it on the wall clock instead.
+(hoap1_bridge.real_time_factor); --realtime runs it on the wall clock instead. --executor
+chooses the rclpy executor of every node (LVS_EXECUTOR in their environment; default: this
+environment's LVS_EXECUTOR, else single_threaded, rclpy.spin).
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import time
 import yaml
 
 from ..launcher import LaunchError, run_graph
+from ..process import EXECUTORS
 
 
 def parse_overrides(items) -> dict[str, dict]:
@@ -36,10 +39,14 @@ def main(argv=None) -> int:
     ap.add_argument("-p", "--param", action="append", help="NODE.PARAM:=VALUE override")
     ap.add_argument("--realtime", action="store_true",
                     help="wall clock instead of the lockstep simulated clock")
+    ap.add_argument("--executor", choices=EXECUTORS,
+                    help="the rclpy executor of every node (events: rclpy's experimental "
+                         "EventsExecutor, less CPU per callback; docs/bench.md)")
     args = ap.parse_args(argv)
     log_dir = pathlib.Path(args.log_dir or f"log/launch/{args.graph}-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
-        return run_graph(args.graph, log_dir, parse_overrides(args.param), realtime=args.realtime)
+        return run_graph(args.graph, log_dir, parse_overrides(args.param), realtime=args.realtime,
+                         executor=args.executor)
     except LaunchError as exc:
         print(f"lvs launch: {exc}")
         return 2

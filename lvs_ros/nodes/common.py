@@ -8,6 +8,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..process import EXECUTOR_ENV, EXECUTORS
+
 # Default topic names, relative so that a namespace or a remap moves them.
 LEFT_IMAGE = "stereo/left/image_raw"
 LEFT_INFO = "stereo/left/camera_info"
@@ -84,29 +86,43 @@ def stamp_from_ns(ns: int):
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
-def spin(node) -> None:
-    """rclpy.spin, or with LVS_EXECUTOR=events rclpy's experimental EventsExecutor (C++
-    dispatch: about half the CPU per callback of the Python executor, docs/bench.md). It is
-    spun with a timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
-    if os.environ.get("LVS_EXECUTOR", "") != "events":
+def executor_name() -> str:
+    """The executor every node spins in: the environment variable LVS_EXECUTOR
+    (process.EXECUTOR_ENV, set for all nodes of a graph by `lvs launch --executor`), one of
+    process.EXECUTORS, unset or empty the first; ValueError (a configuration error) for another."""
+    name = os.environ.get(EXECUTOR_ENV, "") or EXECUTORS[0]
+    if name not in EXECUTORS:
+        raise ValueError(f"{EXECUTOR_ENV}={name!r}: one of {', '.join(EXECUTORS)} (or unset)")
+    return name
+
+
+def spin(node, executor: str = "single_threaded") -> None:
+    """rclpy.spin, or for executor "events" rclpy's EventsExecutor. That one is spun with a
+    timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
+    if executor != "events":
         rclpy.spin(node)
         return
     from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
+    events = EventsExecutor(context=node.context)
+    events.add_node(node)
     while node.context.ok():
-        executor.spin_once(timeout_sec=0.1)
+        events.spin_once(timeout_sec=0.1)
 
 
 def run(node_class, args=None) -> int:
     """init, spin, and a clean exit on Ctrl-C or SIGTERM. A node whose configuration is bad
     (its constructor raises ValueError: a malformed table, a missing URDF, a device that does
     not open) exits with status 1 and a one-line error instead of a traceback."""
+    try:
+        executor = executor_name()
+    except ValueError as exc:
+        print(f"[{node_class.__name__}] error: {exc}", file=sys.stderr, flush=True)
+        return 1
     rclpy.init(args=args)
     node = None
     try:
         node = node_class()
-        spin(node)
+        spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
