@@ -24,7 +24,7 @@ import timeit
 
 import numpy as np
 
-from ..experiments.scenarios import DEFAULT_RUNS
+from ..experiments.scenarios import DEFAULT_RUNS, spherical_point
 from ..core import tracking
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
@@ -66,8 +66,7 @@ def demo_cases(model, perturb_mm=(0.0, 2.0, 5.0, 10.0)):
     out = []
     for d in DEFAULT_RUNS:
         j3 = math.radians(d["j3_deg"])
-        sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
-        start, target = sp(d["start"]), sp(d["target"])
+        start, target = spherical_point(model, *d["start"]), spherical_point(model, *d["target"])
         u = (start - target) / np.linalg.norm(start - target)
         for mm in perturb_mm:
             out.append((f"demo j3={d['j3_deg']:g}", j3, start, target + 1e-3 * mm * u, target))

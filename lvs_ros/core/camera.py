@@ -45,6 +45,12 @@ class Intrinsics:
         return 2.0 * math.atan((self.height / 2.0) / self.fy)
 
 
+def stereo_focal(left: Intrinsics, right: Intrinsics) -> tuple[float, float]:
+    """(f, f_y) [px] of eq. 2 for a camera pair: the mean of the two cameras' fx and the mean of
+    their fy (eq. 2 has one focal length for both cameras; for the simulated pair they are equal)."""
+    return (left.fx + right.fx) / 2, (left.fy + right.fy) / 2
+
+
 def project(T_base_optical: np.ndarray, K: Intrinsics, point) -> tuple[float, float, bool]:
     """Pixel (u, v) of a base_link point in a camera whose optical frame (z forward, x right,
     y down) has pose T_base_optical; the flag says whether the point is in front of the camera

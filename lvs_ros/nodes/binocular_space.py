@@ -16,7 +16,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
 
 from ..core.binocular import binocular_from_image, image_vector
-from ..core.camera import Intrinsics
+from ..core.camera import Intrinsics, stereo_focal
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
 from ..core.urdf_model import load_robot
 from . import common, parameters, schemas, validation
@@ -145,8 +145,8 @@ class BinocularSpace(Node):
         if not all(found):
             return NAN3, False
         I = image_vector(*uv, L.cx, R.cx, L.cy, R.cy)
-        V = binocular_from_image(self.angles, *I, f=(L.fx + R.fx) / 2, f_y=(L.fy + R.fy) / 2,
-                                 exact=self.exact)
+        f, f_y = stereo_focal(L, R)
+        V = binocular_from_image(self.angles, *I, f=f, f_y=f_y, exact=self.exact)
         valid = bool(np.all(np.isfinite(V)))
         return (V.tolist() if valid else NAN3), valid
 
