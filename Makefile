@@ -12,7 +12,7 @@ SOURCES := $(shell find lvs_ros lvs_interfaces config urdf launch resource -type
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: all venv build test demo clean
+.PHONY: all venv build lint test demo clean
 all: build
 
 venv: $(VENV_STAMP)
@@ -32,7 +32,13 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SOURCES)
 	scripts/install_lvs_wrapper.sh
 	touch $@
 
+# ruff (pinned in requirements.txt, rules in ruff.toml) over the sources and the tests.
+RUFF ?= $(VENV)/bin/ruff
+lint:
+	$(RUFF) check lvs_ros test
+
 test: $(BUILD_STAMP)
+	$(MAKE) --no-print-directory lint
 	scripts/run_tests.sh
 
 # The offline fits of both presets (paper: the 3-DOF fit beside eq. 4-5 and its R(j3) table;

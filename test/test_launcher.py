@@ -5,7 +5,6 @@ import signal
 import subprocess
 import time
 
-import pytest
 
 from ros_helpers import executable, spin_until
 

@@ -125,7 +125,9 @@ def summarise(rec: MessageTimes, t0_ns: int, t1_ns: int, rate_hz: float, mode: s
         gaps = np.diff(np.asarray(frames, float)) * 1e-6
         out["frame_interval_ms"] = percentiles(gaps)
         out["published_rate_hz"] = (len(frames) - 1) / ((frames[-1] - frames[0]) * 1e-9)
-    ms = lambda a, b: (a - b) * 1e-6
+
+    def ms(a, b):
+        return (a - b) * 1e-6
     # Latency from the frame's stamp to each stage, frames that got a command only.
     stages = {
         "camera_out": [ms(rec.seen["info"][s][0], s) for s in frames if s in rec.seen["command"]],
@@ -208,7 +210,8 @@ def main(argv=None) -> int:
 
         start = time.monotonic()
         if not spin_until(start + args.startup_timeout, ready):
-            result["error"] = (f"no {'image pairs' if transport else 'commands answering frames'} within {args.startup_timeout:g} s "
+            awaited = "image pairs" if transport else "commands answering frames"
+            result["error"] = (f"no {awaited} within {args.startup_timeout:g} s "
                                f"(frames {len(rec.seen['info'])}, features {len(rec.seen['features'])}, "
                                f"commands {len(rec.seen['command'])}, answering frames {rec.answered()})")
         else:

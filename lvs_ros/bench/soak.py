@@ -209,7 +209,9 @@ def main(argv=None) -> int:
     limits = JointLimits.from_robot(model.robot, list(LEG_JOINTS))
     log_dir = pathlib.Path(args.log_dir or f"log/soak-{time.strftime('%Y%m%d-%H%M%S')}")
     log_dir.mkdir(parents=True, exist_ok=True)
-    flt = lambda xs: "[" + ",".join(repr(float(x)) for x in xs) + "]"
+
+    def flt(xs):
+        return "[" + ",".join(repr(float(x)) for x in xs) + "]"
     launch_args = ["--log-dir", str(log_dir / "nodes"),
                    "-p", f"hoap1_bridge.start_positions:={flt([*start, j3])}",
                    "-p", f"hoap1_bridge.frame_rate_hz:={args.rate!r}",

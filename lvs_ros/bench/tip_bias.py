@@ -160,11 +160,10 @@ def frame_cost(scene: StereoScene, number: int = 50) -> dict:
     the fastest of 7 timeit repeats of process time (the least disturbed by other load)."""
     m = scene.model
     d = DEFAULT_RUNS[0]
-    sp = lambda s: m.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
-    target = sp(d["target"])
+    target = spherical_point(m, *d["target"])
     j3 = math.radians(d["j3_deg"])
     q = {**m.leg_angles(m.inverse_kinematics(target, j3), j3),
-         **m.camera_angles(*m.fixation_angles((sp(d["start"]) + target) / 2))}
+         **m.camera_angles(*m.fixation_angles((spherical_point(m, *d["start"]) + target) / 2))}
     scene.set_target(target)
     image = scene.render(q)[1]
     out = {}

@@ -453,8 +453,9 @@ def specs_from_dataclass(cls, **fields: dict) -> list[ParamSpec]:
     dataclass (so the value is written once, in the core, which has no rclpy). `fields` gives
     per field the rest of the spec (description, unit, range, ...; `name` when the parameter
     is named otherwise than the field); a field's metadata may carry `unit` and
-    `description` too; Schema.build(cls, values) makes the dataclass back. Every field needs an entry: a new field of the core
-    dataclass then fails loudly here instead of silently not being a parameter."""
+    `description` too; Schema.build(cls, values) makes the dataclass back. Every field needs an
+    entry: a new field of the core dataclass then fails loudly here instead of silently not
+    being a parameter."""
     out = []
     names = [f.name for f in dataclasses.fields(cls)]
     extra = set(fields) - set(names)

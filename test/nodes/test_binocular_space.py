@@ -2,7 +2,6 @@
 inputs of every kind over the topics: the node survives, says so, and flags the points invalid."""
 import math
 
-import numpy as np
 import pytest
 
 from ros_helpers import spin_until

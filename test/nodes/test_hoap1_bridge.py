@@ -20,7 +20,9 @@ def test_stops_at_the_urdf_joint_limit_and_after_the_command_timeout(ros_node, l
     names = list(states[-1].name)
     for n in ("j0_hip_yaw", "j3_hip_rotation", "left_camera_pan", "camera_tilt", "neck_pan"):
         assert n in names
-    j0 = lambda: states[-1].position[names.index("j0_hip_yaw")]
+
+    def j0():
+        return states[-1].position[names.index("j0_hip_yaw")]
 
     def push():
         cmd_pub.publish(JointState(name=["j0_hip_yaw", "j1_hip_pitch", "j2_knee_pitch"], velocity=[1.0, 0.0, 0.0]))
@@ -123,7 +125,9 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
     first = stamps[0]
     assert all(b - a == T_ns for a, b in zip(stamps, stamps[1:40])), stamps[:40]
-    clock_ns = lambda: clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec if clocks else -1
+
+    def clock_ns():
+        return clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec if clocks else -1
     # /clock and joint_states are separate topics: wait for the clock to catch up, not a race
     assert spin_until(ros_node, lambda: clock_ns() >= stamps[39], 30.0), (clock_ns(), stamps[39])
     j0 = [s.position[list(s.name).index("j0_hip_yaw")] for s in states]

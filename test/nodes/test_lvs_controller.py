@@ -23,7 +23,8 @@ def controller(ros_node, launch_node):
     proc = launch_node("lvs_controller", params={"gain": GAIN, "max_velocity": [50.0, 50.0, 50.0]})
 
     def drive(V, Vd, j3=0.3, tip_valid=True, age=0.0, until=lambda s: True, timeout=30.0):
-        got["cmd"].clear(); got["status"].clear()
+        got["cmd"].clear()
+        got["status"].clear()
 
         def tick():
             now = ros_node.get_clock().now()

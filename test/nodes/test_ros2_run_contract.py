@@ -32,7 +32,7 @@ def test_node_executable_starts_and_joins_the_graph(name, launch_node, ros_node)
 
 def test_executor_choice_events_runs_and_an_unknown_one_is_a_configuration_error(launch_node, ros_node):
     proc = launch_node("blob_tracker", env={"LVS_EXECUTOR": "events"})
-    seen = spin_until(ros_node, lambda: "blob_tracker" in ros_node.get_node_names() or proc.proc.poll() is not None, 30.0)
+    seen = spin_until(ros_node, lambda: "blob_tracker" in ros_node.get_node_names() or not proc.running(), 30.0)
     assert seen and proc.proc.poll() is None, proc.log()
     assert proc.stop() == 0
     bad = launch_node("binocular_space", env={"LVS_EXECUTOR": "multi"})

@@ -209,13 +209,13 @@ def test_opencv_backend_on_video_files(ros_node, launch_node, tmp_path, loop):
         assert proc.proc.poll() is None   # still up, publishing nothing
     K = Intrinsics.from_vertical_fov(64, 48, VFOV)
     for frame in frames.complete():
-        l, r = rgb(frame["left"]), rgb(frame["right"])
-        assert l.shape == r.shape == (48, 64, 3)
+        left, right = rgb(frame["left"]), rgb(frame["right"])
+        assert left.shape == right.shape == (48, 64, 3)
         assert frame["left"].header.stamp == frame["right_info"].header.stamp
         assert list(frame["left_info"].k) == pytest.approx(K.k)
         # converted to RGB: red on the left, blue on the right (MJPG is lossy)
-        assert np.abs(l[30, 30].astype(int) - [200, 0, 0]).max() < 25
-        assert np.abs(r[30, 30].astype(int) - [0, 0, 200]).max() < 25
+        assert np.abs(left[30, 30].astype(int) - [200, 0, 0]).max() < 25
+        assert np.abs(right[30, 30].astype(int) - [0, 0, 200]).max() < 25
     assert proc.stop() == 0
 
 

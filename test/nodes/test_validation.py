@@ -386,7 +386,8 @@ def test_malformed_binocular_states(msg, word):
     (ns(tip=[0.1, 0.2], tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3), "tip has 2"),
     (ns(tip=[0.1] * 3, tip_valid=1, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3), "boolean"),
     (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid="no", camera_angles=[0.0] * 3), "boolean"),
-    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 4), "camera_angles has 4"),
+    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 4),
+     "camera_angles has 4"),
     (ns(tip=[0.1] * 3, tip_valid=True), "malformed"),
 ])
 def test_binocular_states_that_cannot_come_over_the_wire(msg, word):
