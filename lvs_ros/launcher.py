@@ -6,38 +6,19 @@ Node(respawn=True, respawn_delay=...)). No rclpy import: this is the
 graph file on a full ROS install)."""
 from __future__ import annotations
 
-import dataclasses
-import os
 import pathlib
 import signal
-import subprocess
 import sys
 import time
 
 import yaml
 
 from .core.urdf_model import share_dir
+from .process import EXECUTOR_ENV, Process, executable, node_command, param_value, stop_all  # noqa: F401
 
 
 class LaunchError(RuntimeError):
     pass
-
-
-def param_value(value) -> str:
-    """A parameter value in the YAML syntax that `--ros-args -p name:=value` parses."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(param_value(v) for v in value) + "]"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def executable(name: str) -> pathlib.Path:
-    """<prefix of lvs_ros>/lib/lvs_ros/<name>: where `ros2 run lvs_ros <name>` looks."""
-    from ament_index_python.packages import get_package_prefix
-    return pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / name
 
 
 def load_graph(name: str) -> dict:
@@ -65,18 +46,16 @@ def load_graph(name: str) -> dict:
     return {"nodes": nodes, "realtime": realtime}
 
 
-@dataclasses.dataclass
-class NodeProcess:
-    name: str
-    proc: subprocess.Popen
-    log_path: pathlib.Path
+NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
 
 
 class Graph:
-    """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides."""
+    """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides.
+    executor: the rclpy executor of every node (nodes.common.EXECUTORS; None: the nodes' own
+    choice, the LVS_EXECUTOR of this environment or rclpy.spin)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
-                 echo: bool = False, realtime: bool = False):
+                 echo: bool = False, realtime: bool = False, executor: str | None = None):
         graph = load_graph(name)
         self.nodes = graph["nodes"]
         self.log_dir = pathlib.Path(log_dir)
@@ -85,20 +64,16 @@ class Graph:
             for exe, params in layer.items():
                 self.overrides.setdefault(exe, {}).update(params)
         self.echo = echo
+        self.env = {EXECUTOR_ENV: executor} if executor is not None else {}
         self.procs: list[NodeProcess] = []
         self.died_at: dict[str, float] = {}     # respawn: monotonic time a node was seen dead
         self.respawns: dict[str, int] = {}      # respawn: restarts per node
 
     def command(self, node: dict) -> list[str]:
         exe = node["executable"]
-        args = [str(executable(exe)), "--ros-args"]
-        if node.get("params"):
-            args += ["--params-file", str(share_dir() / "config" / node["params"])]
-        for key, value in {**node.get("parameters", {}), **self.overrides.get(exe, {})}.items():
-            args += ["-p", f"{key}:={param_value(value)}"]
-        for source, target in node.get("remappings", {}).items():
-            args += ["-r", f"{source}:={target}"]
-        return args
+        return node_command(exe, share_dir() / "config" / node["params"] if node.get("params") else None,
+                            {**node.get("parameters", {}), **self.overrides.get(exe, {})},
+                            node.get("remappings", {}))
 
     def start(self) -> "Graph":
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -107,16 +82,10 @@ class Graph:
         return self
 
     def spawn(self, node: dict, mode: str = "w") -> NodeProcess:
-        env = dict(os.environ)
-        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        env["PYTHONUNBUFFERED"] = "1"
+        """mode "a": the log is appended to (a respawn)."""
         name = node["executable"]
-        log_path = self.log_dir / f"{name}.log"
-        log = open(log_path, mode)
-        proc = subprocess.Popen(self.command(node), stdout=log, stderr=subprocess.STDOUT,
-                                env=env, start_new_session=True)
-        log.close()
-        return NodeProcess(name, proc, log_path)
+        return Process(name, self.command(node), self.log_dir / f"{name}.log", env=self.env,
+                       append=mode == "a")
 
     def supervise(self) -> tuple[list[NodeProcess], list[NodeProcess]]:
         """Call periodically: restarts each dead node whose entry has `respawn: true` once
@@ -141,22 +110,12 @@ class Graph:
         return [p for p in self.procs if p.proc.poll() is not None]
 
     def stop(self, timeout: float = 8.0) -> None:
-        for p in self.procs:
-            if p.proc.poll() is None:
-                p.proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + timeout
-        for p in self.procs:
-            try:
-                p.proc.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.proc.kill()
-                p.proc.wait()
+        """All nodes at once: SIGINT, a second SIGINT after `timeout` [s], SIGKILL after
+        another (process.stop_all)."""
+        stop_all(self.procs, timeout)
 
     def tail(self, p: NodeProcess, lines: int = 15) -> str:
-        try:
-            return "\n".join(p.log_path.read_text().splitlines()[-lines:])
-        except OSError:
-            return ""
+        return p.tail(lines)
 
     def __enter__(self):
         return self.start()
@@ -165,10 +124,11 @@ class Graph:
         self.stop()
 
 
-def run_graph(name: str, log_dir, overrides=None, realtime: bool = False) -> int:
+def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
+              executor: str | None = None) -> int:
     """Run until Ctrl-C (exit 0) or until a node without `respawn: true` dies (all stopped,
     exit 1); a node with it is started again."""
-    graph = Graph(name, log_dir, overrides, realtime=realtime)
+    graph = Graph(name, log_dir, overrides, realtime=realtime, executor=executor)
     stop = {"signal": False}
 
     def on_signal(signum, frame):

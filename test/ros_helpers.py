@@ -1,15 +1,9 @@
 """Helpers for tests over topics (import as `from ros_helpers import ...`)."""
 from __future__ import annotations
 
-import pathlib
 import time
 
-
-def executable(name: str) -> pathlib.Path:
-    """<prefix of lvs_ros>/lib/lvs_ros/<name>, as `ros2 run lvs_ros <name>` resolves it."""
-    from ament_index_python.packages import get_package_prefix
-    return pathlib.Path(get_package_prefix("lvs_ros")) / "lib" / "lvs_ros" / name
-
+from lvs_ros.process import executable  # noqa: F401  (the launcher's lookup, for the tests)
 
 
 def spin_until(node, predicate, timeout: float, step: float = 0.02) -> bool:
@@ -20,3 +14,22 @@ def spin_until(node, predicate, timeout: float, step: float = 0.02) -> bool:
             return True
         node.executor_.spin_once(timeout_sec=step)
     return bool(predicate())
+
+
+class Counts:
+    """The counts nodes publish on /diagnostics (nodes.common.publish_counts), by node name:
+    counts.latest["stereo_camera"] == {"frames_published": 12}; counts.seen: messages taken."""
+
+    def __init__(self, node):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from lvs_ros.nodes import common
+        self.latest: dict[str, dict[str, int]] = {}
+        self.seen = 0
+        node.create_subscription(DiagnosticArray, common.DIAGNOSTICS, self.add, common.STREAM_QOS)
+
+    def add(self, msg) -> None:
+        for status in msg.status:
+            name, _, what = status.name.partition(": ")
+            if what == "counts":
+                self.latest[name] = {kv.key: int(kv.value) for kv in status.values}
+                self.seen += 1

@@ -8,6 +8,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..process import EXECUTOR_ENV, EXECUTORS
+
 # Default topic names, relative so that a namespace or a remap moves them.
 LEFT_IMAGE = "stereo/left/image_raw"
 LEFT_INFO = "stereo/left/camera_info"
@@ -19,6 +21,8 @@ COMMAND = "lvs/joint_velocity_command"    # sensor_msgs/JointState, velocity of 
 STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
+DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
+DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
 # Images and their CameraInfo: reliable with a short queue (a stale frame is worth less than
 # the next one). With Fast DDS's default 512 KB shared-memory segment, 640x480 frames fall back
@@ -40,6 +44,24 @@ def publish_all(node, messages) -> bool:
             raise
         return False
     return True
+
+
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
+    """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
+    named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
+    decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
+    bench's monitor read instead of the node's log. Returns the timer."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
+    name = f"{node.get_name()}: counts"
+
+    def tick():
+        msg = DiagnosticArray(status=[DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=name, message="",
+            values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])])
+        msg.header.stamp = node.get_clock().now().to_msg()
+        publish_all(node, [(pub, msg)])
+    return node.create_timer(period, tick)
 
 
 def closing_logger(node):
@@ -64,29 +86,43 @@ def stamp_from_ns(ns: int):
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
-def spin(node) -> None:
-    """rclpy.spin, or with LVS_EXECUTOR=events rclpy's experimental EventsExecutor (C++
-    dispatch: about half the CPU per callback of the Python executor, docs/bench.md). It is
-    spun with a timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
-    if os.environ.get("LVS_EXECUTOR", "") != "events":
+def executor_name() -> str:
+    """The executor every node spins in: the environment variable LVS_EXECUTOR
+    (process.EXECUTOR_ENV, set for all nodes of a graph by `lvs launch --executor`), one of
+    process.EXECUTORS, unset or empty the first; ValueError (a configuration error) for another."""
+    name = os.environ.get(EXECUTOR_ENV, "") or EXECUTORS[0]
+    if name not in EXECUTORS:
+        raise ValueError(f"{EXECUTOR_ENV}={name!r}: one of {', '.join(EXECUTORS)} (or unset)")
+    return name
+
+
+def spin(node, executor: str = "single_threaded") -> None:
+    """rclpy.spin, or for executor "events" rclpy's EventsExecutor. That one is spun with a
+    timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
+    if executor != "events":
         rclpy.spin(node)
         return
     from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
+    events = EventsExecutor(context=node.context)
+    events.add_node(node)
     while node.context.ok():
-        executor.spin_once(timeout_sec=0.1)
+        events.spin_once(timeout_sec=0.1)
 
 
 def run(node_class, args=None) -> int:
     """init, spin, and a clean exit on Ctrl-C or SIGTERM. A node whose configuration is bad
     (its constructor raises ValueError: a malformed table, a missing URDF, a device that does
     not open) exits with status 1 and a one-line error instead of a traceback."""
+    try:
+        executor = executor_name()
+    except ValueError as exc:
+        print(f"[{node_class.__name__}] error: {exc}", file=sys.stderr, flush=True)
+        return 1
     rclpy.init(args=args)
     node = None
     try:
         node = node_class()
-        spin(node)
+        spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
