@@ -129,6 +129,11 @@ def _run_task(task: tuple) -> list[dict]:
     return out
 
 
+def _r_phi_psi_deg(rpp) -> list:
+    """(r [m], phi [rad], psi [rad]) as [r, phi [deg], psi [deg]], rounded for the JSON."""
+    return [round(rpp[0], 5)] + np.round(np.degrees(rpp[1:]), 3).tolist()
+
+
 def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit: float) -> list[dict]:
     """The rows of one (j3, pair) task, run through the node graph (LVS only)."""
     from ..experiments.scenarios import RunSpec
@@ -276,7 +281,8 @@ def write_plots(directory: pathlib.Path, doc: dict) -> list[str]:
     index = {(s["method"], s["condition"], s["j3_deg"]): s for s in doc["summary"]}
     conds = {c["name"]: c for c in meta["conditions"]}
     # distinct line styles and marker sizes, so that coinciding curves (often at 100 %) stay visible
-    styles = {"lvs": ("tab:blue", "o", "-", 9), "ibvs": ("tab:orange", "s", "--", 6), "pbvs": ("tab:green", "^", ":", 5)}
+    styles = {"lvs": ("tab:blue", "o", "-", 9), "ibvs": ("tab:orange", "s", "--", 6),
+              "pbvs": ("tab:green", "^", ":", 5)}
     names = []
 
     def series(kind, method, j3, key):
@@ -287,9 +293,11 @@ def write_plots(directory: pathlib.Path, doc: dict) -> list[str]:
             if s is None:
                 continue
             if key == "success":
-                xs.append(e); ys.append(100 * s["success_rate"])
+                xs.append(e)
+                ys.append(100 * s["success_rate"])
             elif s["time_to_converge_s"] is not None:
-                xs.append(e); ys.append(s["time_to_converge_s"]["median"])
+                xs.append(e)
+                ys.append(s["time_to_converge_s"]["median"])
         return xs, ys
 
     for fname, kinds, key, ylabel in (
@@ -424,8 +432,8 @@ def main(argv=None) -> int:
                               "start_deg": np.round(np.degrees(p.start_joints), 4).tolist(),
                               "start_xyz_m": np.round(p.start_xyz, 6).tolist(),
                               "target_xyz_m": np.round(p.target_xyz, 6).tolist(),
-                              "start_r_phi_psi": [round(p.start_rpp[0], 5)] + np.round(np.degrees(p.start_rpp[1:]), 3).tolist(),
-                              "target_r_phi_psi": [round(p.target_rpp[0], 5)] + np.round(np.degrees(p.target_rpp[1:]), 3).tolist(),
+                              "start_r_phi_psi": _r_phi_psi_deg(p.start_rpp),
+                              "target_r_phi_psi": _r_phi_psi_deg(p.target_rpp),
                               "tip_visible": {k: [round(v, 3) for v in lr] for k, lr in seen.items()}})
     settings = {"robot": args.robot, "table": str(table_path), "methods": list(args.methods), "gains": gains,
                 "conditions": [dataclasses.asdict(c) for c in conds], "sim": sim, "seed": args.seed,

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 
 import numpy as np
 
@@ -53,7 +52,8 @@ class Observation:
 
     I_tip, I_target: (X^L, X^R, Y^L, Y^R) [px], each relative to its camera's principal point
     (X right, Y down). camera_angles: (alpha_L, alpha_R, alpha_D) [rad] of eq. 1 (pans positive
-    to the right, alpha_D positive up) as measured (they may carry a bias). joints: j0..j2 [rad] as measured (may carry offsets); j3 likewise.
+    to the right, alpha_D positive up) as measured (they may carry a bias). joints: j0..j2 [rad]
+    as measured (may carry offsets); j3 likewise.
     intrinsics: both cameras' (the graph's two cameras are identical)."""
     I_tip: np.ndarray
     I_target: np.ndarray

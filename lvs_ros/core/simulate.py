@@ -158,8 +158,9 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
                                math.nan, e_mm, t, k)
             e_px = _image_error(uv_tip, uv_target)
         if record:
-            traj["t"].append(t); traj["joints"].append(j.copy()); traj["tip"].append(tip.copy())
-            traj["error_px"].append(e_px); traj["error_mm"].append(e_mm)
+            for key, value in (("t", t), ("joints", j.copy()), ("tip", tip.copy()),
+                               ("error_px", e_px), ("error_mm", e_mm)):
+                traj[key].append(value)
         if e_px < cfg.converge_px:
             below_since = t if below_since is None else below_since
             if t - below_since >= cfg.converge_hold - 1e-9:

@@ -165,7 +165,7 @@ def plot_trajectories(results: list[RunResult], path: pathlib.Path) -> None:
             ax.plot(tr[:, 1] * 1000, tr[:, 2] * 1000, tr[:, 3] * 1000, "-", color="tab:orange", label="tip")
             ax.scatter(*(tr[0, 1:] * 1000), color="tab:orange", marker="o", label="start")
         ax.scatter(*(np.array(r.target_xyz_m) * 1000), color="red", marker="x", s=60, label="target")
-        ax.set_xlabel("x [mm]"); ax.set_ylabel("y [mm]"); ax.set_zlabel("z [mm]")
+        ax.set(xlabel="x [mm]", ylabel="y [mm]", zlabel="z [mm]")
         ax.set_title(f"{r.label}: {r.final_error_mm:.1f} mm, "
                      + (f"{r.time_to_converge_s:.2f} s" if r.converged else "not converged"), fontsize=9)
         ax.legend(fontsize=7)

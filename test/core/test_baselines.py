@@ -7,10 +7,7 @@ import pytest
 from lvs_ros.core import baselines
 from lvs_ros.core.baselines import Observation
 from lvs_ros.core.camera import project
-from lvs_ros.core.kinematics import LegEyeModel
-from lvs_ros.core.lvs_table import load_table
 from lvs_ros.core.simulate import default_intrinsics
-from lvs_ros.core.urdf_model import load_robot, share_dir
 
 
 def sph(model, r, phi_deg, psi_deg):

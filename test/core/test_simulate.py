@@ -6,9 +6,6 @@ import pytest
 
 from lvs_ros.core import baselines, fit, simulate
 from lvs_ros.core.baselines import TriangulationError
-from lvs_ros.core.kinematics import LegEyeModel
-from lvs_ros.core.lvs_table import load_table
-from lvs_ros.core.urdf_model import load_robot, share_dir
 
 
 def sph(model, r, phi_deg, psi_deg):

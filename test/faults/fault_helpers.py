@@ -106,7 +106,8 @@ def at_rest_overrides(j3: float = 0.0, target=None) -> tuple[dict, np.ndarray]:
 
 def moving_overrides(j3: float = math.radians(30)) -> tuple[dict, np.ndarray]:
     """Overrides of a run that takes a few seconds (the out-of-view test's pair)."""
-    sp = lambda r, phi, psi: MODEL.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    def sp(r, phi, psi):
+        return MODEL.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
     start = MODEL.inverse_kinematics(sp(0.15, 80, 70), j3)
     target = sp(0.19, 110, 50)
     fixate = (MODEL.tip_position(start, j3) + target) / 2

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import pytest
 
 from faults.fault_helpers import NODES, LimitWatch, moving_overrides, write_graph
@@ -92,7 +91,8 @@ class Rig:
         """New tracked frames of the bridge's own stamps still come after the injection
         (an injected stamp from the future is not one of them)."""
         now = _stamp_ns(self.stamp)
-        ok = lambda: now + 3 * 33_000_000 < _stamp_ns(self.features.header.stamp) < now + 10_000_000_000
+        def ok():
+            return now + 3 * 33_000_000 < _stamp_ns(self.features.header.stamp) < now + 10_000_000_000
         self.wait(ok, timeout, "new frames after the injection")
 
     def close(self):
@@ -215,7 +215,8 @@ def test_after_the_faults_no_limit_was_crossed_and_the_servo_converges(rig):
     rig.wait(future.done, 30.0, "the reset")
     assert future.result().success, future.result().message
     n = len(rig.status)
-    last = lambda: rig.status[-1].state_name if rig.status else None
+    def last():
+        return rig.status[-1].state_name if rig.status else None
     try:
         rig.wait(lambda: len(rig.status) > n and last() == "CONVERGED", 120.0, "CONVERGED")
     except AssertionError as exc:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import math
 
-import pytest
 
 from faults.fault_helpers import MODEL, RELAYED, relay, write_graph
 from lvs_ros.experiments import graph_session
@@ -21,7 +20,8 @@ SECONDS = 10.0              # [s] simulated per run
 
 
 def spec():
-    sp = lambda r, phi, psi: MODEL.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    def sp(r, phi, psi):
+        return MODEL.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
     j3 = math.radians(30)
     return RunSpec(j3, tuple(MODEL.inverse_kinematics(sp(0.15, 80, 70), j3)), tuple(sp(0.19, 110, 50)))
 

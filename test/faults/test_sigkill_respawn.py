@@ -11,7 +11,6 @@ import os
 import signal
 import time
 
-import numpy as np
 import pytest
 
 from faults.fault_helpers import NODES, LimitWatch, moving_overrides, write_graph

@@ -6,7 +6,6 @@ import math
 import subprocess
 
 import numpy as np
-import pytest
 
 from lvs_ros.launcher import Graph
 from ros_helpers import executable, spin_until
@@ -43,7 +42,8 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
     from lvs_ros.core.kinematics import LEG_JOINTS, LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
     model = LegEyeModel(load_robot("hoap1"))
-    sp = lambda r, phi, psi: model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    def sp(r, phi, psi):
+        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
     j3 = math.radians(30)
     start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
     target = sp(0.19, 110, 50)
@@ -69,7 +69,8 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
         return np.array([joints[-1].position[names.index(n)] for n in LEG_JOINTS])
 
     with Graph("sim", tmp_path / "logs", overrides) as graph:
-        state = lambda: status[-1].state_name if status else None
+        def state():
+            return status[-1].state_name if status else None
         assert spin_until(ros_node, lambda: state() == "CONVERGED" or bool(graph.dead()), 90.0), \
             (state(), [graph.tail(p) for p in graph.procs])
         # the target jumps far out of the cameras' view

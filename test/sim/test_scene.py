@@ -244,7 +244,8 @@ def converged_poses(model, j3_deg=(0.0, 30.0, 60.0), random_per_j3=6, seed=8):
     from lvs_ros.experiments.scenarios import DEFAULT_RUNS
     from lvs_ros.core.fit import PAPER_SPHERICAL_REGION
     from lvs_ros.core.simulate import sample_pairs
-    sp = lambda s: model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
+    def sp(s):
+        return model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
     cases = [(f"demo j3={d['j3_deg']:g}", math.radians(d["j3_deg"]), sp(d["start"]), sp(d["target"]))
              for d in DEFAULT_RUNS]
     rng = np.random.default_rng(seed)
