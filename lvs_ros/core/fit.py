@@ -91,6 +91,14 @@ def binocular_of_point(model: LegEyeModel, p, neck=(0.0, 0.0)) -> np.ndarray:
     return binocular_from_camera_angles(*model.fixation_angles(p, neck=neck))
 
 
+def binocular_of_points(model: LegEyeModel, P, neck=(0.0, 0.0)) -> np.ndarray:
+    """binocular_of_point for n points at once: P (n, 3) [m] -> V (n, 3) [rad], eq. 1 at the
+    fixating camera angles; NaN rows where a point cannot be fixated (where binocular_of_point
+    raises WorkspaceError)."""
+    a, _ = model.fixation_angles_batch(P, neck=neck)
+    return np.column_stack([a[:, 0] - a[:, 1], (a[:, 0] + a[:, 1]) / 2.0, a[:, 2]])
+
+
 def grid(ranges, step: float) -> np.ndarray:
     """Every `step` from each lower bound up to and including the upper bound."""
     axes = [np.arange(lo, hi + 1e-9 * max(1.0, abs(hi)), step) for lo, hi in ranges]
@@ -107,13 +115,21 @@ class Fit3Dof:
 
 
 def fit_3dof(model: LegEyeModel, step_deg: float = PAPER_GRID_STEP_DEG,
-             region_deg=PAPER_JOINT_REGION_DEG, neck=(0.0, 0.0)) -> Fit3Dof:
+             region_deg=PAPER_JOINT_REGION_DEG, neck=(0.0, 0.0), batch: bool = True) -> Fit3Dof:
     """Section 2.3: j3 = 0, a grid over the paper's joint region (every 10 deg as in the
     paper: 125 points), fitted in binocular visual space and, for comparison (Figs. 4-5), in
-    Cartesian space."""
+    Cartesian space. batch=True projects all grid points at once (the same numbers to
+    rounding); batch=False one point at a time."""
     joints = np.radians(grid(region_deg, step_deg))
-    cart = np.array([model.tip_position(j, 0.0) for j in joints])
-    vis = np.array([binocular_of_point(model, p, neck) for p in cart])
+    if batch:
+        cart = model.tip_positions(joints, 0.0)
+        vis = binocular_of_points(model, cart, neck)
+        if np.isnan(vis).any():
+            p = cart[np.isnan(vis).any(axis=1)][0]
+            raise WorkspaceError(f"cannot fixate {np.round(p, 4).tolist()}")
+    else:
+        cart = np.array([model.tip_position(j, 0.0) for j in joints])
+        vis = np.array([binocular_of_point(model, p, neck) for p in cart])
     return Fit3Dof(joints, vis, cart, least_squares_map(vis, joints), least_squares_map(cart, joints))
 
 
@@ -138,10 +154,17 @@ class Fit4Dof:
 
 
 def fit_4dof(model: LegEyeModel, nodes: np.ndarray, j3_values: Iterable[float],
-             neck=(0.0, 0.0), progress: Callable[[int], None] | None = None) -> Fit4Dof:
+             neck=(0.0, 0.0), progress: Callable[[int], None] | None = None,
+             batch: bool = True) -> Fit4Dof:
     """Section 3.1: the tip at every nodal point, j3 at each value, j0..j2 by inverse
     kinematics, and one least-squares fit of j = R V + C per j3. Nodes that are out of reach
-    within the joint limits for a j3 are left out of that fit and counted."""
+    within the joint limits for a j3 are left out of that fit and counted.
+
+    The inverse kinematics walks the nodes in order, each seeded from the last node's
+    solution. batch=True (the default) solves that recurrence for all nodes and all j3 at
+    once (inverse_kinematics_by_continuation); batch=False is the node-by-node loop."""
+    if batch:
+        return _fit_4dof_batch(model, nodes, j3_values, neck, progress)
     points = np.array([model.spherical_to_cartesian(*n) for n in nodes])
     vis = np.full((len(points), 3), np.nan)
     for i, p in enumerate(points):
@@ -168,6 +191,58 @@ def fit_4dof(model: LegEyeModel, nodes: np.ndarray, j3_values: Iterable[float],
         fit = least_squares_map(np.array(V), np.array(J))
         Rs.append(fit.R); Cs.append(fit.C); rms.append(fit.rms); mx.append(fit.max_abs)
         used.append(len(J))
+        if progress:
+            progress(1)
+    return Fit4Dof(j3_values, np.array(Rs), np.array(Cs), np.array(rms), np.array(mx),
+                   np.array(used), len(points), nodes, vis)
+
+
+def inverse_kinematics_by_continuation(model: LegEyeModel, P: np.ndarray, j3_values: np.ndarray,
+                                       seed_tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+    """j0..j2 [rad] of the points P (n, 3) [m] for each j3 in j3_values (k,) [rad], as the
+    node-by-node loop finds them: point i seeded from point i-1's solution (no seed after a
+    failure or for the first point). Returns (j (k, n, 3), ok (k, n)).
+
+    The recurrence j_i = IK(p_i, seed = j_{i-1}) is solved by fixed-point passes over the whole
+    batch: pass 0 seeds nothing; each later pass re-solves only the rows whose seed moved by
+    more than seed_tol [rad] (or became or stopped being "none"). After pass m the first m rows
+    are final, so this ends; where the solution from the default seeds is already the one the
+    walk finds it ends after pass 1."""
+    k, n = len(j3_values), len(P)
+    Pk = np.broadcast_to(P, (k, n, 3)).reshape(-1, 3)
+    j3k = np.repeat(np.asarray(j3_values, dtype=float), n)
+    sol, ok = model.inverse_kinematics_batch(Pk, j3k)
+    sol, ok = sol.reshape(k, n, 3), ok.reshape(k, n)
+    seeds = np.full((k, n, 3), np.nan)
+    for _ in range(n + 1):
+        new = np.full((k, n, 3), np.nan)
+        new[:, 1:] = np.where(ok[:, :-1, None], sol[:, :-1], np.nan)
+        moved = np.isnan(new[..., 0]) != np.isnan(seeds[..., 0])
+        both = ~np.isnan(new[..., 0]) & ~np.isnan(seeds[..., 0])
+        moved |= both & (np.abs(np.nan_to_num(new - seeds)).max(axis=2) > seed_tol)
+        if not moved.any():
+            break
+        seeds[moved] = new[moved]
+        s, o = model.inverse_kinematics_batch(Pk.reshape(k, n, 3)[moved], j3k.reshape(k, n)[moved],
+                                              seeds=seeds[moved])
+        sol[moved], ok[moved] = s, o
+    return sol, ok
+
+
+def _fit_4dof_batch(model, nodes, j3_values, neck, progress) -> Fit4Dof:
+    nodes = np.asarray(nodes, dtype=float)
+    points = np.array([model.spherical_to_cartesian(*n) for n in nodes]).reshape(-1, 3)
+    vis = binocular_of_points(model, points, neck)
+    j3_values = np.asarray(list(j3_values), dtype=float)
+    valid = ~np.isnan(vis).any(axis=1)
+    J, ok = inverse_kinematics_by_continuation(model, points[valid], j3_values)
+    Rs, Cs, rms, mx, used = [], [], [], [], []
+    for j3, Jk, okk in zip(j3_values, J, ok):
+        if okk.sum() < 4:
+            raise WorkspaceError(f"only {okk.sum()} nodes reachable at j3 = {np.degrees(j3):.1f} deg")
+        fit = least_squares_map(vis[valid][okk], Jk[okk])
+        Rs.append(fit.R); Cs.append(fit.C); rms.append(fit.rms); mx.append(fit.max_abs)
+        used.append(int(okk.sum()))
         if progress:
             progress(1)
     return Fit4Dof(j3_values, np.array(Rs), np.array(Cs), np.array(rms), np.array(mx),

@@ -150,3 +150,41 @@ def test_missing_urdf_and_missing_joint_are_clear_errors(tmp_path):
     with pytest.raises(UrdfError, match="does not descend"):
         LegEyeModel(RobotModel.from_file(bad))
     assert set(LEG_JOINTS)  # names are the interface to the URDF
+
+
+def test_batched_inverse_kinematics_is_the_one_point_solver(model):
+    """Reachable points give the same j to 1e-9 rad, with and without a seed; a point out of
+    reach is flagged where inverse_kinematics raises."""
+    rng = np.random.default_rng(11)
+    lo, hi = model.leg_limits[:, 0], model.leg_limits[:, 1]
+    js = rng.uniform(lo + 0.1, hi - 0.1, size=(12, 3))
+    P = model.tip_positions(js, 0.3)
+    far = model.hip_center + [0.0, 0.0, -3.0 * np.linalg.norm(P[0] - model.hip_center)]
+    P = np.vstack([P, far])
+    seeds = np.vstack([js + 0.05, np.full((1, 3), np.nan)])
+    for s in (None, seeds):
+        J, ok = model.inverse_kinematics_batch(P, 0.3, seeds=s)
+        assert ok.tolist() == [True] * 12 + [False] and np.isnan(J[-1]).all()
+        for p, j, row in zip(P[:-1], J[:-1], range(12)):
+            one = model.inverse_kinematics(p, 0.3, seed=None if s is None else s[row])
+            assert np.abs(one - j).max() < 1e-9
+    with pytest.raises(WorkspaceError):
+        model.inverse_kinematics(far, 0.3)
+
+
+def test_batched_fixation_is_the_one_point_fixation(model):
+    """Points in front of the head: the same camera angles to 1e-9 rad; a point behind the
+    cameras is flagged where fixation_angles raises."""
+    q = model.camera_angles(0.0, 0.0, 0.0)
+    pose = model.camera_pose("left", q)
+    ahead, behind = pose[:3, :3] @ [0.0, 0.0, 1.0], pose[:3, :3] @ [0.0, 0.0, -1.0]
+    reach = np.linalg.norm(model.tip_position(np.zeros(3), 0.0) - model.hip_center)
+    rng = np.random.default_rng(4)
+    P = [pose[:3, 3] + reach * (ahead + rng.uniform(-0.3, 0.3, 3)) for _ in range(8)]
+    P.append(pose[:3, 3] + reach * behind)
+    A, ok = model.fixation_angles_batch(np.array(P))
+    assert ok.tolist() == [True] * 8 + [False] and np.isnan(A[-1]).all()
+    for p, a in zip(P[:-1], A[:-1]):
+        assert np.abs(model.fixation_angles(p) - a).max() < 1e-9
+    with pytest.raises(WorkspaceError):
+        model.fixation_angles(P[-1])
