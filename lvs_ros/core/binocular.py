@@ -34,8 +34,10 @@ def binocular_from_image(camera_angles, X_L: float, X_R: float, Y_L: float, Y_R:
         xl, xr, yl, yr = np.arctan2(X_L, f), np.arctan2(X_R, f), np.arctan2(Y_L, fy), np.arctan2(Y_R, fy)
     else:
         xl, xr, yl, yr = X_L / f, X_R / f, Y_L / fy, Y_R / fy
-    return binocular_from_camera_angles(*camera_angles) + np.array(
-        [xl - xr, (xl + xr) / 2.0, -(yl + yr) / 2.0])
+    aL, aR, aD = camera_angles
+    # eq. 1 plus the image term, element by element (the same sums as adding the two vectors)
+    return np.array([(aL - aR) + (xl - xr), (aL + aR) / 2.0 + (xl + xr) / 2.0,
+                     aD + -(yl + yr) / 2.0], dtype=float)
 
 
 def image_to_binocular_matrix(f: float) -> np.ndarray:

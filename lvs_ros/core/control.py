@@ -80,12 +80,46 @@ def check_velocity_limits(max_velocity, name: str = "max_velocity") -> np.ndarra
     return limits
 
 
+_CHECKED_LIMITS: dict = {}
+
+
+def _checked_limits(max_velocity):
+    """check_velocity_limits, remembered for limits given as a number or a list or tuple of
+    numbers (what ServoParams and the baselines pass at every step): the limits as a tuple of
+    floats, or None where they are not remembered (check_velocity_limits has the say)."""
+    if isinstance(max_velocity, (list, tuple)):
+        key = tuple(max_velocity)
+    elif isinstance(max_velocity, (int, float)) and not isinstance(max_velocity, bool):
+        key = (max_velocity,)
+    else:
+        return None
+    try:
+        hit = _CHECKED_LIMITS.get(key)
+    except TypeError:       # an unhashable element
+        return None
+    if hit is None:
+        limits = check_velocity_limits(max_velocity)    # raises on a bad limit, every time
+        if len(_CHECKED_LIMITS) > 64:
+            _CHECKED_LIMITS.clear()
+        hit = _CHECKED_LIMITS[key] = tuple(float(v) for v in np.atleast_1d(limits))
+    return hit
+
+
 def saturate(u, max_velocity) -> np.ndarray:
     """Scale u [rad/s] down uniformly so that no joint exceeds its limit [rad/s] (a scalar or
     one per joint); the direction is kept. A u with a NaN or Inf gives zeros (hold still);
     a bad limit raises ValueError (check_velocity_limits)."""
-    limits = check_velocity_limits(max_velocity)
+    limits = _checked_limits(max_velocity)
     u = np.asarray(u, dtype=float)
+    if limits is not None and u.shape == (3,) and len(limits) in (1, 3):
+        # the same arithmetic on three floats, without the array machinery
+        a, b, c = u.tolist()
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+            return np.zeros_like(u)
+        la, lb, lc = limits * 3 if len(limits) == 1 else limits
+        ratio = max(0.0, abs(a) / la, abs(b) / lb, abs(c) / lc)
+        return u / ratio if ratio > 1.0 else u.copy()
+    limits = check_velocity_limits(max_velocity)
     if not np.all(np.isfinite(u)):
         return np.zeros_like(u)
     ratio = float(np.max(np.abs(u) / limits, initial=0.0))
@@ -171,10 +205,23 @@ class LinearVisualServo:
         self.period = FramePeriod()
         self._below_since: float | None = None
         self.paused = False     # zero commands (WAITING) until unpaused, inputs still checked
+        self._R_cache = None    # (table, j3, margin, R) of the last table lookup
 
     def reset(self) -> None:
         """Forget the convergence hold (a new run)."""
         self._below_since = None
+
+    def _table_R(self, j3: float, margin: float) -> np.ndarray:
+        """R(j3) of eq. 7-9 (LvsTable.interpolate), remembered for the last j3: the redundant
+        joint is held still while servoing, so the lookup repeats (the table is not changed in
+        place; assigning another table is seen)."""
+        key = (self.table, j3, margin)
+        cached = self._R_cache
+        if cached is not None and cached[0] is key[0] and cached[1] == j3 and cached[2] == margin:
+            return cached[3]
+        R, _ = self.table.interpolate(j3, margin=margin)
+        self._R_cache = (self.table, j3, margin, R)
+        return R
 
     def stale_limit(self) -> float:
         """Age [s] past which an input is stale: stale_frames periods (1/30 s until known)."""
@@ -213,10 +260,10 @@ class LinearVisualServo:
             return halt(ServoState.HALTED_NOT_FINITE, "NaN or Inf in V, V_d or j3")
         error = np.asarray(inp.V, float) - np.asarray(inp.V_d, float)
         try:
-            R, _ = self.table.interpolate(j3, margin=p.j3_margin)
+            R = self._table_R(j3, p.j3_margin)
         except TableError as exc:
             return halt(ServoState.HALTED_LIMIT, str(exc), error)
-        norm = float(np.linalg.norm(error))
+        norm = math.sqrt(error.dot(error))  # = np.linalg.norm(error), bit for bit
         if self.paused:
             return halt(ServoState.WAITING, "paused (call ~/pause with data: false)", error)
         command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)

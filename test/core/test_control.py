@@ -173,3 +173,50 @@ def test_default_and_integer_servo_params_are_accepted():
     ServoParams()
     p = ServoParams(gain=4, max_velocity=[2, 2, 2], converge_hold=0, j3_margin=0)
     assert p.gain == 4
+
+
+# ---------- the cheaper step (issue 10): the same numbers as the general path ----------
+def test_saturate_of_three_joints_is_the_array_computation_bit_for_bit():
+    """The three-float path (limits as a number, list or tuple) against the array path
+    (limits as an ndarray, not remembered): identical results, NaN/Inf included."""
+    rng = np.random.default_rng(2)
+    us = list(rng.normal(scale=2.0, size=(200, 3))) + [np.array([np.nan, 0.1, 0.2]),
+                                                       np.array([0.1, np.inf, 0.0]), np.zeros(3)]
+    for limits in ((1.0, 0.5, 2.0), [1.0, 0.5, 2.0], 0.7, (0.7,)):
+        for u in us:
+            fast = saturate(u, limits)
+            general = saturate(u, np.array(limits, dtype=float))
+            assert fast.dtype == general.dtype and np.array_equal(fast, general, equal_nan=True)
+            assert fast is not u
+
+
+def test_a_bad_limit_is_refused_every_time_not_only_the_first():
+    for _ in range(2):
+        with pytest.raises(ValueError, match="max_velocity"):
+            saturate([0.5, 0.5, 0.5], (1.0, 0.0, 1.0))
+    assert np.array_equal(saturate([2.0, 0.0, 0.0], (1.0, 1.0, 1.0)), [1.0, 0.0, 0.0])
+
+
+def test_servo_sees_a_new_table_and_a_new_j3():
+    """The remembered R(j3) follows j3 and an assigned table."""
+    s = servo()
+    first = s.step(10.0, inputs(10.0, j3=0.5)).command
+    assert np.allclose(first, -4.0 * (1.5 * R0) @ (np.array([0.2, 0.1, 0.9]) - [0.21, 0.08, 0.95]))
+    assert np.allclose(s.step(10.0, inputs(10.0, j3=1.0)).command, 2.0 / 1.5 * first)
+    s.table = LvsTable(j3=TABLE.j3, R=-TABLE.R, C=TABLE.C, joints=TABLE.joints)
+    assert np.allclose(s.step(10.0, inputs(10.0, j3=1.0)).command, -2.0 / 1.5 * first)
+    assert np.allclose(s.step(10.0, inputs(10.0, j3=0.5)).command, -first)
+
+
+def test_eq_2_is_eq_1_plus_the_image_term_bit_for_bit():
+    """binocular_from_image sums element by element what eq. 1's vector plus the image term's
+    vector give: the same floats, small-angle and exact forms."""
+    from lvs_ros.core.binocular import binocular_from_camera_angles, binocular_from_image
+    rng = np.random.default_rng(9)
+    for _ in range(100):
+        a = rng.normal(scale=0.3, size=3)
+        XL, XR, YL, YR = rng.normal(scale=150.0, size=4)
+        for exact, t in ((False, lambda x, f: x / f), (True, np.arctan2)):
+            xl, xr, yl, yr = t(XL, 500.0), t(XR, 500.0), t(YL, 510.0), t(YR, 510.0)
+            vectors = binocular_from_camera_angles(*a) + np.array([xl - xr, (xl + xr) / 2.0, -(yl + yr) / 2.0])
+            assert np.array_equal(binocular_from_image(a, XL, XR, YL, YR, f=500.0, exact=exact, f_y=510.0), vectors)
