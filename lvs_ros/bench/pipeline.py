@@ -265,6 +265,42 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
     return result
 
 
+# ---------- `lvs bench --quick --json`: one run under the defaults, a small JSON ----------
+QUICK = {"width": 640, "height": 480, "rate_hz": 60.0, "seconds": 20.0}
+
+
+def quick_spec(width: int = QUICK["width"], height: int = QUICK["height"], rate_hz: float = QUICK["rate_hz"],
+               seconds: float = QUICK["seconds"], warmup: float = 2.0, camera: str = "synthetic") -> PipelineSpec:
+    """The quick benchmark's one run: the real node graph with pre-rendered frames (camera
+    'synthetic'; 'render' renders them) under the defaults a user gets (transport 'default':
+    no transport setting of the benchmark's own), measured for `seconds` [s] after `warmup` [s]."""
+    return PipelineSpec(int(width), int(height), float(rate_hz), float(seconds), camera, "default", warmup=warmup)
+
+
+def quick_summary(r: dict) -> dict:
+    """A run_pipeline result as `lvs bench --quick --json` writes it: frames published and
+    lost (published but not answered by a joint command), the image stamp to command latency
+    [ms] (p50, p99; null if no frame was answered) and CPU [% of one core] per graph node (the
+    monitor's own under "run"), with the run's settings and outcome under "run"."""
+    ok = bool(r.get("ok"))
+    lat = (r.get("latency_ms") or {}).get(r.get("headline"), {}) if ok else {}
+    pct = dict(((r.get("cpu") or {}).get("process_pct") or {}))
+    monitor = pct.pop("monitor", None)
+    num = lambda v: None if v is None else float(v)
+    spec = r.get("spec", {})
+    run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
+           "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),
+           "transport": spec.get("transport"), "frames_expected": r.get("expected"),
+           "frames_answered": r.get("commanded"), "latency_max_ms": num(lat.get("max")),
+           "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
+    if not ok:
+        run["error"] = str(r.get("error", ""))
+    return {"frames_published": int(r.get("published") or 0), "frames_lost": int(r.get("lost") or 0),
+            "latency_ms": {"p50": num(lat.get("p50")), "p99": num(lat.get("p99"))},
+            "cpu_percent": {name: num(v) for name, v in pct.items()},
+            "run": run}
+
+
 def one_line(r: dict) -> str:
     """A one-line summary of a run_pipeline result."""
     if not r.get("ok"):

@@ -19,7 +19,13 @@ Sections (--sections, all by default):
 Writes bench.json and report.md into --out (default out/bench); with --figures also the PNG
 figures there (bench_latency.png, bench_growth.png). Use a ROS_DOMAIN_ID of your own: the
 pipeline runs start the whole graph. --quick: a few seconds per run and small settings (the
-smoke test's)."""
+smoke test's).
+
+--quick --json PATH: instead, one run of the real node graph under the defaults (Fast DDS as
+the graph gets it, no transport setting of the benchmark's own) with pre-rendered 640x480
+frames at 60 Hz for 20 s, written to PATH as {"frames_published", "frames_lost", "latency_ms":
+{"p50", "p99"}, "cpu_percent": {node: value}} (and the run's settings under "run"); --width,
+--height, --rate, --seconds, --warmup and --camera change the run."""
 from __future__ import annotations
 
 import argparse
@@ -97,6 +103,13 @@ def main(argv=None) -> int:
                     help="run every pipeline and lever spec this many times, round robin (the report "
                          "gives median (min-max) over the repeats; the growth runs run once)")
     ap.add_argument("--figures", help="also write the PNG figures into this directory")
+    ap.add_argument("--json", metavar="PATH",
+                    help="with --quick: one run under the defaults, its summary written to PATH (see above)")
+    ap.add_argument("--width", type=int, default=None, help="--quick --json: image width [px] (default 640)")
+    ap.add_argument("--height", type=int, default=None, help="--quick --json: image height [px] (default 480)")
+    ap.add_argument("--rate", type=float, default=None, help="--quick --json: camera rate [Hz] (default 60)")
+    ap.add_argument("--camera", choices=("synthetic", "render"), default="synthetic",
+                    help="--quick --json: pre-rendered frames (synthetic) or PyBullet rendering (render)")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     args = ap.parse_args(argv)
@@ -109,6 +122,12 @@ def main(argv=None) -> int:
         (out / "report.md").write_text(report.render_markdown(doc))
         print(f"lvs bench: wrote {out / 'report.md'} from {out / 'bench.json'}")
         return 0
+    if args.json and not args.quick:
+        ap.error("--json PATH goes with --quick (the full bench writes bench.json into --out)")
+    if not args.json and any(v is not None for v in (args.width, args.height, args.rate)):
+        ap.error("--width, --height and --rate go with --quick --json")
+    if args.json:
+        return quick_json(args)
     if args.seconds is None:
         args.seconds = 3.0 if args.quick else 30.0
     if args.warmup is None:
@@ -190,6 +209,28 @@ def main(argv=None) -> int:
           + (f" and {', '.join(doc['meta']['figures'])} in {args.figures}" if args.figures else "")
           + f" ({doc['meta']['duration_s'] / 60:.1f} min, {failures} failed runs)", flush=True)
     return 1 if failures else 0
+
+
+def quick_json(args) -> int:
+    """`lvs bench --quick --json PATH`: one pipeline run (bench.pipeline.quick_spec), its
+    summary (quick_summary) written to PATH; the run's files go under --out/runs."""
+    from ..bench import procstat
+    from ..bench.pipeline import QUICK, one_line, quick_spec, quick_summary, run_pipeline
+    pick = lambda v, key: QUICK[key] if v is None else v
+    spec = quick_spec(pick(args.width, "width"), pick(args.height, "height"), pick(args.rate, "rate_hz"),
+                      pick(args.seconds, "seconds"), 2.0 if args.warmup is None else args.warmup, args.camera)
+    if spec.width <= 0 or spec.height <= 0 or spec.rate_hz <= 0 or spec.seconds <= 0:
+        raise SystemExit(f"lvs bench: width, height, rate and seconds must be > 0 ({spec.label}, {spec.seconds} s)")
+    print(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "
+          f"{procstat.loadavg()}, {spec.label} for {spec.seconds:g} s", flush=True)
+    result = run_pipeline(spec, pathlib.Path(args.out) / "runs")
+    print("  " + one_line(result), flush=True)
+    summary = quick_summary(result)
+    path = pathlib.Path(args.json)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(summary, indent=1) + "\n")
+    print(f"lvs bench: wrote {path}", flush=True)
+    return 0 if summary["run"]["ok"] else 1
 
 
 if __name__ == "__main__":

@@ -1,0 +1,42 @@
+"""`lvs bench --quick --json PATH`: one short run of the real node graph (small pre-rendered
+images, a few seconds) writes the summary JSON with its keys and types; no timing asserted."""
+import json
+import numbers
+
+import pytest
+
+from lvs_ros.bench.pipeline import quick_summary
+from lvs_ros.cli import bench
+
+GRAPH_NODES = {"stereo_camera", "blob_tracker", "binocular_space", "lvs_controller", "hoap1_bridge"}
+
+
+def test_quick_json_writes_the_summary_of_one_run(tmp_path):
+    path = tmp_path / "quick" / "bench.json"
+    argv = ["--quick", "--json", str(path), "--out", str(tmp_path / "out"),
+            "--width", "320", "--height", "240", "--rate", "30", "--seconds", "3", "--warmup", "1"]
+    assert bench.main(argv) == 0
+    doc = json.loads(path.read_text())
+    assert {"frames_published", "frames_lost", "latency_ms", "cpu_percent"} <= set(doc)
+    assert isinstance(doc["frames_published"], int) and isinstance(doc["frames_lost"], int)
+    assert doc["frames_published"] > 0 and 0 <= doc["frames_lost"] <= doc["frames_published"]
+    assert set(doc["latency_ms"]) == {"p50", "p99"}
+    assert all(isinstance(v, float) for v in doc["latency_ms"].values())
+    assert doc["latency_ms"]["p50"] <= doc["latency_ms"]["p99"]
+    assert set(doc["cpu_percent"]) == GRAPH_NODES
+    assert all(isinstance(v, float) and v >= 0 for v in doc["cpu_percent"].values())
+    run = doc["run"]
+    assert run["ok"] and (run["width"], run["height"], run["rate_hz"], run["seconds"]) == (320, 240, 30.0, 3.0)
+    assert run["camera"] == "synthetic" and run["transport"] == "default"
+
+
+def test_quick_summary_of_a_failed_run_says_so():
+    doc = quick_summary({"ok": False, "error": "node died: blob_tracker", "spec": {"width": 640}})
+    assert doc["frames_published"] == 0 and doc["latency_ms"] == {"p50": None, "p99": None}
+    assert doc["cpu_percent"] == {} and not doc["run"]["ok"] and "blob_tracker" in doc["run"]["error"]
+
+
+@pytest.mark.parametrize("argv", [["--json", "x.json"], ["--quick", "--width", "320"]])
+def test_json_and_size_flags_need_quick_json(argv):
+    with pytest.raises(SystemExit):
+        bench.main(argv)
