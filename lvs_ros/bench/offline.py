@@ -218,7 +218,8 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
             render = timed(lambda: scene.render(q), 1, render_repeat)
         blobs = track_image(left) + track_image(right)
         n = max(1, int(round(40 * (320 * 240) / (w * h))))
-        pair = lambda: (track_image(left), track_image(right))
+        def pair():
+            return (track_image(left), track_image(right))
         row = {"width": w, "height": h, "pixels": w * h,
                "render_pair": render,
                "track_pair": timed(lambda: (track_image(left), track_image(right)), n, repeat),

@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
-import math
 import os
 import pathlib
 import re
@@ -278,7 +277,8 @@ def quick_summary(r: dict) -> dict:
     lat = (r.get("latency_ms") or {}).get(r.get("headline"), {}) if ok else {}
     pct = dict(((r.get("cpu") or {}).get("process_pct") or {}))
     monitor = pct.pop("monitor", None)
-    num = lambda v: None if v is None else float(v)
+    def num(v):
+        return None if v is None else float(v)
     spec = r.get("spec", {})
     run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
            "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),

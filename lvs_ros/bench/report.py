@@ -70,7 +70,8 @@ def run_row(runs: list[dict], first: str) -> str:
     if len(ok) < len(runs):
         first += f" ({len(runs) - len(ok)} of {len(runs)} runs failed)"
     lat = [r["latency_ms"][r["headline"]] for r in ok]
-    cpu = lambda n: agg([r["cpu"]["process_pct"].get(n) for r in ok], "{:.0f}")
+    def cpu(n):
+        return agg([r["cpu"]["process_pct"].get(n) for r in ok], "{:.0f}")
     answered = agg([r["both_images"] if r.get("mode") == "transport" else r["commanded"] for r in ok], "{:d}")
     if ok[0].get("mode") != "transport":
         answered = f"{agg([r['features'] for r in ok], '{:d}')} / {answered}"
@@ -112,8 +113,10 @@ def transport_row(runs: list[dict], first: str) -> str:
     if failed:
         return failed
     ok = [r for r in runs if r.get("ok")]
-    L = lambda k, q, fmt="{:.1f}": agg([r["latency_ms"][k][q] for r in ok], fmt)
-    cpu = lambda n: agg([r["cpu"]["process_pct"].get(n) for r in ok], "{:.0f}")
+    def L(k, q, fmt="{:.1f}"):
+        return agg([r["latency_ms"][k][q] for r in ok], fmt)
+    def cpu(n):
+        return agg([r["cpu"]["process_pct"].get(n) for r in ok], "{:.0f}")
     return (f"| {first} | {agg([r['published'] for r in ok], '{:d}')} ({agg([r.get('published_rate_hz') for r in ok])} Hz) "
             f"| {agg([r['both_images'] for r in ok], '{:d}')} | {agg([r['lost'] for r in ok], '{:d}')} "
             f"| {L('image_transport', 'p50', '{:.2f}')} / {L('image_transport', 'p99', '{:.2f}')} "

@@ -53,7 +53,8 @@ def lever_specs(args):
     if args.quick:
         return ([("SHM 16 MB segment + UDPv4 127.0.0.1 (XML)",
                   PipelineSpec(W, H, rate, s, "synthetic", "shm16_udp", warmup=wu, mode="transport"))], [])
-    t = lambda transport, **kw: PipelineSpec(W, H, rate, s, "synthetic", transport, warmup=wu, mode="transport", **kw)
+    def t(transport, **kw):
+        return PipelineSpec(W, H, rate, s, "synthetic", transport, warmup=wu, mode="transport", **kw)
     transport_only = [
         ("Fast DDS defaults (UDPv4 + SHM, 512 KB segment)", t("default")),
         ("FASTDDS_BUILTIN_TRANSPORTS=SHM (512 KB segment)", t("shm")),
@@ -65,7 +66,8 @@ def lever_specs(args):
         ("SHM 16 MB + UDP (XML), best-effort reader", t("shm16_udp", probe_reliability="best_effort")),
         ("SHM 16 MB + UDP (XML), reader depth 10", t("shm16_udp", probe_depth=10)),
     ]
-    p = lambda camera, transport, **kw: PipelineSpec(W, H, rate, s, camera, transport, warmup=wu, **kw)
+    def p(camera, transport, **kw):
+        return PipelineSpec(W, H, rate, s, camera, transport, warmup=wu, **kw)
     events = (("LVS_EXECUTOR", "events"),)
     pipeline = [
         ("rendered, Fast DDS defaults (the starting point)", p("render", "default")),
@@ -148,7 +150,8 @@ def main(argv=None) -> int:
                     "seconds": args.seconds, "quick": args.quick, "repeat": args.repeat}}
     print(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
           f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}", flush=True)
-    say = lambda r: print("  " + one_line(r), flush=True)
+    def say(r):
+        return print("  " + one_line(r), flush=True)
     failures = 0
 
     def run(spec, lever=None, repeat=0):
@@ -216,7 +219,8 @@ def quick_json(args) -> int:
     summary (quick_summary) written to PATH; the run's files go under --out/runs."""
     from ..bench import procstat
     from ..bench.pipeline import QUICK, one_line, quick_spec, quick_summary, run_pipeline
-    pick = lambda v, key: QUICK[key] if v is None else v
+    def pick(v, key):
+        return QUICK[key] if v is None else v
     spec = quick_spec(pick(args.width, "width"), pick(args.height, "height"), pick(args.rate, "rate_hz"),
                       pick(args.seconds, "seconds"), 2.0 if args.warmup is None else args.warmup, args.camera)
     if spec.width <= 0 or spec.height <= 0 or spec.rate_hz <= 0 or spec.seconds <= 0:

@@ -189,7 +189,10 @@ def fit_4dof(model: LegEyeModel, nodes: np.ndarray, j3_values: Iterable[float],
         if len(J) < 4:
             raise WorkspaceError(f"only {len(J)} nodes reachable at j3 = {np.degrees(j3):.1f} deg")
         fit = least_squares_map(np.array(V), np.array(J))
-        Rs.append(fit.R); Cs.append(fit.C); rms.append(fit.rms); mx.append(fit.max_abs)
+        Rs.append(fit.R)
+        Cs.append(fit.C)
+        rms.append(fit.rms)
+        mx.append(fit.max_abs)
         used.append(len(J))
         if progress:
             progress(1)
@@ -241,7 +244,10 @@ def _fit_4dof_batch(model, nodes, j3_values, neck, progress) -> Fit4Dof:
         if okk.sum() < 4:
             raise WorkspaceError(f"only {okk.sum()} nodes reachable at j3 = {np.degrees(j3):.1f} deg")
         fit = least_squares_map(vis[valid][okk], Jk[okk])
-        Rs.append(fit.R); Cs.append(fit.C); rms.append(fit.rms); mx.append(fit.max_abs)
+        Rs.append(fit.R)
+        Cs.append(fit.C)
+        rms.append(fit.rms)
+        mx.append(fit.max_abs)
         used.append(int(okk.sum()))
         if progress:
             progress(1)

@@ -1,7 +1,6 @@
 """`lvs bench --quick --json PATH`: one short run of the real node graph (small pre-rendered
 images, a few seconds) writes the summary JSON with its keys and types; no timing asserted."""
 import json
-import numbers
 
 import pytest
 

@@ -122,7 +122,8 @@ def test_lvs_is_locally_convergent_over_the_region(preset):
                 j = model.inverse_kinematics(p, j3)
             except WorkspaceError:
                 continue
-            V = lambda jj: fit.binocular_of_point(model, model.tip_position(jj, j3))
+            def V(jj):
+                return fit.binocular_of_point(model, model.tip_position(jj, j3))
             h = 1e-6
             JV = np.column_stack([(V(j + h * e) - V(j - h * e)) / (2 * h) for e in np.eye(3)])
             assert np.linalg.eigvals(R @ JV).real.min() > 0.1

@@ -110,7 +110,8 @@ def test_paper_preset_is_the_set_up_of_eq_4_5():
     cams = {s: m.camera_pose(s, q0)[:3, 3] for s in ("left", "right")}
     mid = (cams["left"] + cams["right"]) / 2
     H = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])      # base_link (REP 103) -> H axes
-    to_h = lambda p: H @ (np.asarray(p) - mid)
+    def to_h(p):
+        return H @ (np.asarray(p) - mid)
     assert np.allclose(to_h(cams["right"]), [0.085, 0, 0]) and np.allclose(to_h(cams["left"]), [-0.085, 0, 0])
     S, L1, L2, ex = np.array([0.365, 0.125, -0.180]), 0.450, 0.710, np.array([1.0, 0, 0])
     assert np.allclose(to_h(m.hip_center), S)
