@@ -315,7 +315,7 @@ RING_MIN_BEADS = 6        # bead centres needed for the bead fit of find_ring_hs
 RING_BEAD_CORE = 0.6      # a bead's core: the pixels at least this fraction of the deepest
 RING_BEAD_MIN_DEPTH = 0.8  # a core whose depth (a bead's inscribed radius) is below this
                            # fraction of the median is a bead cut by something in front of it
-RING_BEAD_MAX_ELONGATION = 1.8  # a core longer than this times its width holds beads that
+RING_BEAD_MAX_ELONGATION = 1.6  # a core longer than this times its width holds beads that
                                 # did not split
 
 

@@ -240,10 +240,13 @@ def test_marker_centroid_in_full_scene(scene):
 def converged_poses(model, j3_deg=(0.0, 30.0, 60.0), random_per_j3=6, seed=8):
     """(label, q, tip) with the tip on its target and the cameras fixating the midpoint of
     start and target as `lvs demo` does: the three default demo runs, and random start/target
-    pairs over Table 2's region (the sweep's draws) at each j3."""
+    pairs over Table 2's region (the sweep's draws: targets that leave at least MIN_VISIBLE of
+    the tip marker in sight of both cameras) at each j3."""
     from lvs_ros.experiments.scenarios import DEFAULT_RUNS
     from lvs_ros.core.fit import PAPER_SPHERICAL_REGION
     from lvs_ros.core.simulate import sample_pairs
+    from lvs_ros.core.visibility import MIN_VISIBLE
+
     def sp(s):
         return model.spherical_to_cartesian(s[0], math.radians(s[1]), math.radians(s[2]))
     cases = [(f"demo j3={d['j3_deg']:g}", math.radians(d["j3_deg"]), sp(d["start"]), sp(d["target"]))
@@ -251,7 +254,7 @@ def converged_poses(model, j3_deg=(0.0, 30.0, 60.0), random_per_j3=6, seed=8):
     rng = np.random.default_rng(seed)
     for j3d in j3_deg:
         pairs, _ = sample_pairs(model, math.radians(j3d), random_per_j3, rng, PAPER_SPHERICAL_REGION,
-                                intrinsics=K)
+                                intrinsics=K, min_visible=MIN_VISIBLE)
         cases += [(f"random j3={j3d:g}", math.radians(j3d), pr.start_xyz, pr.target_xyz) for pr in pairs]
     out = []
     for label, j3, start, target in cases:
@@ -267,7 +270,8 @@ def test_tracked_tip_and_ring_centre_at_convergence():
     image, the ring centre (find_ring_hsv) within 0.6 px; at the demo poses within 0.5 and
     0.2 px, and the stereo pair's 3-D error (the tip triangulated minus the target
     triangulated: where a converged servo stops) under 1.5 mm. The plain centroid of the
-    marker is off by more than 3 px in some of these images (the shank hides a part)."""
+    marker is off by more than 1 px in some of these images (the shank hides up to a tenth
+    of it; 3 px and more where it hides more, targets the sweep no longer draws)."""
     from lvs_ros.bench.tip_bias import triangulate
     worst_centroid = 0.0
     with StereoScene(urdf_path("hoap1"), K) as s:
@@ -294,4 +298,4 @@ def test_tracked_tip_and_ring_centre_at_convergence():
             if label.startswith("demo"):
                 error = triangulate(poses, K, points["tip"]) - triangulate(poses, K, points["ring"])
                 assert np.linalg.norm(error) < 1.5e-3, (label, error)
-    assert worst_centroid > 3.0
+    assert worst_centroid > 1.0
