@@ -22,6 +22,41 @@ from typing import Callable, Iterable, Sequence
 EXECUTOR_ENV = "LVS_EXECUTOR"
 EXECUTORS = ("single_threaded", "events")
 
+# The Fast DDS XML profile every node process gets (config/, docs/bench.md "The shipped Fast DDS
+# profile"): fastdds_single_host.xml (shared memory with a segment that holds a 640x480 stereo
+# pair, UDP on 127.0.0.1 only) when discovery stays on this host, fastdds_multihost.xml (UDP
+# only, no address of its own) when ROS_AUTOMATIC_DISCOVERY_RANGE is not LOCALHOST or
+# ROS_STATIC_PEERS names other hosts. A FASTRTPS_DEFAULT_PROFILES_FILE the user set, even to the
+# empty string (Fast DDS's own defaults), is left alone. Fast DDS 2.14 (Jazzy's) reads only this
+# variable (FASTDDS_DEFAULT_PROFILES_FILE is Fast DDS 3's name, not read here, so not set).
+# scripts/ros_env.sh makes the same choice for the shell.
+PROFILES_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
+SINGLE_HOST_PROFILE = "fastdds_single_host.xml"
+MULTIHOST_PROFILE = "fastdds_multihost.xml"
+
+
+def fastdds_profile(name: str) -> pathlib.Path | None:
+    """config/<name> of the installed package (share/lvs_ros/config), else of the source tree
+    this module lives in; None if neither has it."""
+    from .core.urdf_model import share_dir
+    for config in (share_dir() / "config", pathlib.Path(__file__).resolve().parents[1] / "config"):
+        if (config / name).is_file():
+            return config / name
+    return None
+
+
+def dds_environment(environ: dict) -> dict[str, str]:
+    """The variables to add to `environ` (a process environment) for the shipped Fast DDS
+    profile: {} if the user chose one (PROFILES_ENV present) or the file is missing."""
+    if PROFILES_ENV in environ:
+        return {}
+    local = environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST") == "LOCALHOST" and \
+        not environ.get("ROS_STATIC_PEERS", "").strip(" ;")
+    path = fastdds_profile(SINGLE_HOST_PROFILE if local else MULTIHOST_PROFILE)
+    if path is None:
+        return {}
+    return {PROFILES_ENV: str(path)}
+
 
 def executable(name: str) -> pathlib.Path:
     """<prefix of lvs_ros>/lib/lvs_ros/<name>: where `ros2 run lvs_ros <name>` looks."""
@@ -77,7 +112,8 @@ class Process:
     """A child process in a session (process group) of its own, its stdout and stderr in
     log_path (append=True: added to, as after a respawn). The environment is this process's
     with ROS_AUTOMATIC_DISCOVERY_RANGE defaulting to LOCALHOST, unbuffered Python output,
-    `env` on top, and with this_package the PYTHONPATH led by package_root()."""
+    `env` on top, with this_package the PYTHONPATH led by package_root(), and the shipped Fast
+    DDS profile unless the result names one (dds_environment)."""
 
     def __init__(self, name: str, args: Sequence[str], log_path, env: dict | None = None,
                  append: bool = False, this_package: bool = False):
@@ -90,6 +126,7 @@ class Process:
         if this_package:
             environ["PYTHONPATH"] = package_root() + os.pathsep + environ.get("PYTHONPATH", "")
         environ.update(env or {})
+        environ.update(dds_environment(environ))
         with open(self.log_path, "a" if append else "w") as log:
             self.proc = subprocess.Popen(list(args), stdout=log, stderr=subprocess.STDOUT,
                                          env=environ, start_new_session=True)

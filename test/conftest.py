@@ -8,12 +8,15 @@ import time
 
 import pytest
 
-from lvs_ros.process import Process, node_command
+from lvs_ros.process import Process, dds_environment, node_command
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# The shipped Fast DDS profile (config/fastdds_single_host.xml) for the test's own nodes too,
+# as every node process gets it (lvs_ros.process), unless the caller chose a profile.
+os.environ.update(dds_environment(os.environ))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
