@@ -24,13 +24,22 @@ TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_lin
 DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
 DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
-# Images and their CameraInfo: reliable with a short queue (a stale frame is worth less than
-# the next one). With Fast DDS's default 512 KB shared-memory segment, 640x480 frames fall back
-# to UDP fragments and a best-effort reader loses many; docs/bench.md measures the levers.
+# Images: reliable with a short queue (a stale frame is worth less than the next one). With
+# Fast DDS's default 512 KB shared-memory segment, 640x480 frames fall back to UDP fragments and
+# a best-effort reader loses many; the shipped profile (config/fastdds_single_host.xml) holds a
+# 640x480 stereo pair in shared memory; docs/bench.md measures the levers.
 IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
+# CameraInfo: the publisher (stereo_camera) and every subscriber (binocular_space, the bench's
+# monitor, the tests) use this one profile. Reliable and volatile like the images, so that any
+# reliable or best-effort reader matches it, but with the depth of the small streams: CameraInfo
+# was published with IMAGE_QOS (depth 2) while the monitor read it with STREAM_QOS (depth 10), and
+# a reliable writer keeping only 2 samples drops those a busy reader has not acknowledged yet
+# (docs/bench.md section 2: the monitor saw 1653 of 1800). One CameraInfo is under 1 KB.
+CAMERA_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE)
 
 
 def publish_all(node, messages) -> bool:

@@ -46,9 +46,9 @@ class StereoCamera(Node):
         self.intrinsics = Intrinsics.from_vertical_fov(v.width, v.height, v.vertical_fov)
         self.pubs = {
             "left": (self.create_publisher(Image, common.LEFT_IMAGE, common.IMAGE_QOS),
-                     self.create_publisher(CameraInfo, common.LEFT_INFO, common.IMAGE_QOS)),
+                     self.create_publisher(CameraInfo, common.LEFT_INFO, common.CAMERA_INFO_QOS)),
             "right": (self.create_publisher(Image, common.RIGHT_IMAGE, common.IMAGE_QOS),
-                      self.create_publisher(CameraInfo, common.RIGHT_INFO, common.IMAGE_QOS)),
+                      self.create_publisher(CameraInfo, common.RIGHT_INFO, common.CAMERA_INFO_QOS)),
         }
         common.publish_counts(self, lambda: {"frames_published": self.frames_published})
         if self.backend == "pybullet":
