@@ -11,7 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/config", glob.glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/config", glob.glob("config/*.yaml") + glob.glob("config/*.xml")),
         ("share/" + PACKAGE + "/urdf", glob.glob("urdf/*.urdf")),
         ("share/" + PACKAGE + "/launch", glob.glob("launch/*.launch.py")),
     ],

@@ -47,6 +47,11 @@ def generate_launch_description():
     return LaunchDescription([
         SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
                                os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
+        # the project's Fast DDS profile (shared memory that holds a stereo pair, UDP on
+        # 127.0.0.1; docs/bench.md), unless the user chose one (even the empty string)
+        SetEnvironmentVariable("FASTRTPS_DEFAULT_PROFILES_FILE", os.environ.get(
+            "FASTRTPS_DEFAULT_PROFILES_FILE",
+            os.path.join(get_package_share_directory("lvs_ros"), "config", "fastdds_single_host.xml"))),
         DeclareLaunchArgument("realtime", default_value="false",
                               description="wall clock instead of the lockstep simulated clock"),
         OpaqueFunction(function=nodes),

@@ -58,6 +58,11 @@ def _profile(descriptors: str, ids: list[str]) -> str:
             "</profiles>\n")
 
 
+# An empty profile file name: Fast DDS's own defaults instead of the project's profile, which
+# lvs_ros.process otherwise gives every node (process.dds_environment).
+_PROFILES = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
 @dataclasses.dataclass(frozen=True)
 class Transport:
     name: str
@@ -76,9 +81,12 @@ class Transport:
 
 
 TRANSPORTS = {t.name: t for t in (
-    Transport("default", "Fast DDS defaults (UDPv4 + SHM with its 512 KB segment), the project's setting"),
+    Transport("default", "the project's setting: config/fastdds_single_host.xml (SHM with a 16 MB "
+              "segment + UDPv4 on 127.0.0.1), as lvs launch, lvs demo and the tests run"),
+    Transport("fastdds_defaults", "Fast DDS's own defaults (UDPv4 + SHM with its 512 KB segment)",
+              env=((_PROFILES, ""),)),
     Transport("shm", "FASTDDS_BUILTIN_TRANSPORTS=SHM: shared memory only, default segment",
-              env=(("FASTDDS_BUILTIN_TRANSPORTS", "SHM"),)),
+              env=(("FASTDDS_BUILTIN_TRANSPORTS", "SHM"), (_PROFILES, ""))),
     Transport("udp_loopback", "XML: UDPv4 on 127.0.0.1 only, no shared memory",
               xml=_profile(_UDP_LOOPBACK, ["udp_loopback"])),
     Transport("shm16_udp", "XML: SHM with a 16 MB segment + UDPv4 on 127.0.0.1",
@@ -86,7 +94,7 @@ TRANSPORTS = {t.name: t for t in (
     Transport("shm16_nofrag", "XML: SHM only, 16 MB segment, 4 MB messages (an image is not fragmented)",
               xml=_profile(_shm(16, 4096), ["shm"])),
     Transport("async", "RMW_FASTRTPS_PUBLICATION_MODE=ASYNCHRONOUS (a sender thread), default transports",
-              env=(("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS"),)),
+              env=(("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS"), (_PROFILES, ""))),
 )}
 
 

@@ -56,11 +56,11 @@ def lever_specs(args):
     def t(transport, **kw):
         return PipelineSpec(W, H, rate, s, "synthetic", transport, warmup=wu, mode="transport", **kw)
     transport_only = [
-        ("Fast DDS defaults (UDPv4 + SHM, 512 KB segment)", t("default")),
+        ("Fast DDS defaults (UDPv4 + SHM, 512 KB segment)", t("fastdds_defaults")),
         ("FASTDDS_BUILTIN_TRANSPORTS=SHM (512 KB segment)", t("shm")),
         ("UDPv4 on 127.0.0.1 only, no SHM (XML)", t("udp_loopback")),
         ("RMW_FASTRTPS_PUBLICATION_MODE=ASYNCHRONOUS", t("async")),
-        ("defaults, best-effort reader", t("default", probe_reliability="best_effort")),
+        ("Fast DDS defaults, best-effort reader", t("fastdds_defaults", probe_reliability="best_effort")),
         ("SHM 16 MB segment + UDPv4 127.0.0.1 (XML)", t("shm16_udp")),
         ("SHM only, 16 MB segment, 4 MB messages (XML)", t("shm16_nofrag")),
         ("SHM 16 MB + UDP (XML), best-effort reader", t("shm16_udp", probe_reliability="best_effort")),
@@ -70,9 +70,9 @@ def lever_specs(args):
         return PipelineSpec(W, H, rate, s, camera, transport, warmup=wu, **kw)
     events = (("LVS_EXECUTOR", "events"),)
     pipeline = [
-        ("rendered, Fast DDS defaults (the starting point)", p("render", "default")),
+        ("rendered, Fast DDS defaults (the starting point)", p("render", "fastdds_defaults")),
         ("rendered, SHM 16 MB + UDP (XML)", p("render", "shm16_udp")),
-        ("pre-rendered, Fast DDS defaults", p("synthetic", "default")),
+        ("pre-rendered, Fast DDS defaults", p("synthetic", "fastdds_defaults")),
         ("pre-rendered, SHM 16 MB + UDP (XML)", p("synthetic", "shm16_udp")),
         ("pre-rendered, SHM 16 MB + UDP (XML), events executor", p("synthetic", "shm16_udp", extra_env=events)),
         ("rendered, SHM 16 MB + UDP (XML), events executor", p("render", "shm16_udp", extra_env=events)),

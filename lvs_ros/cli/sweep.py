@@ -464,12 +464,19 @@ def main(argv=None) -> int:
     else:
         pool = multiprocessing.get_context("fork").Pool(args.jobs, initializer=_init_worker, initargs=(settings,))
         results = pool.imap_unordered(_run_task, tasks, chunksize=1)
+    # Each run's row as it ends, one JSON object per line: what a long sweep that fails or is
+    # stopped has done so far (sweep.json and report.md come at the end).
+    partial = open(out / "runs.jsonl", "w")
     try:
         for rows in results:
             runs.extend(rows)
+            for row in rows:
+                partial.write(json.dumps(row) + "\n")
+            partial.flush()
             if bar:
                 bar.update(len(rows))
     finally:
+        partial.close()
         if pool is not None:
             pool.close()
             pool.join()

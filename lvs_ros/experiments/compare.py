@@ -1,10 +1,15 @@
 """The graph sweep beside the in-process sweep over the same pairs (issue 8): per j3 and
 condition the convergence of each, how often they agree, times to converge and final errors.
 
-    python -m lvs_ros.experiments.compare --graph out/sweep_graph --model out/sweep_model [--md OUT]
+    python -m lvs_ros.experiments.compare --graph out/sweep_graph --model out/sweep_model \
+        [--within 3] [--md OUT]
 
 Each of --graph and --model is a directory of `lvs sweep` outputs (sweep.json), searched
-recursively; runs are paired by (j3, pair, condition).
+recursively; runs are paired by (j3, pair, condition). --within S: a run counts as converged
+only if its hold began within S seconds (issue 8: "within 3 s"; run the sweeps with a time
+limit of S plus the hold). Below the table: the graph's joint-limit record (largest velocity
+and command over the URDF limit, frames past a position limit) and every run where the two
+differ or the graph failed, with how much of the tip marker the target leaves in sight.
 """
 from __future__ import annotations
 
@@ -16,13 +21,50 @@ import sys
 import numpy as np
 
 
-def load_runs(root) -> dict:
+def load_runs(root, within: float | None = None) -> dict:
     runs = {}
     for path in sorted(pathlib.Path(root).rglob("sweep.json")):
         for r in json.loads(path.read_text())["runs"]:
             if r["method"] == "lvs":
+                if within is not None and r["converged"] and r["time_to_converge_s"] > within + 1e-9:
+                    r = dict(r, converged=False, reason=f"converged after {within:g} s")
                 runs[(r["j3_deg"], r["pair"], r["condition"])] = r
     return runs
+
+
+def load_pairs(root) -> dict:
+    pairs = {}
+    for path in sorted(pathlib.Path(root).rglob("sweep.json")):
+        for p in json.loads(path.read_text())["pairs"]:
+            pairs[(p["j3_deg"], p["pair"])] = p
+    return pairs
+
+
+def limits_record(graph: dict) -> str:
+    rows = [r for r in graph.values() if "max_velocity_ratio" in r]
+    if not rows:
+        return "joint limits: not recorded by these graph runs"
+    return (f"joint limits over {len(rows)} graph runs: largest |velocity| / URDF limit "
+            f"{max(r['max_velocity_ratio'] for r in rows):.4f} (true joint states), largest |command| / "
+            f"limit {max(r['max_command_ratio'] for r in rows):.4f}, frames with a joint past a position "
+            f"limit {sum(r['limit_violations'] for r in rows)}")
+
+
+def differences(graph: dict, model: dict, pairs: dict) -> str:
+    lines = ["| j3 [deg] | pair | condition | graph | model | target in sight (left, right) |",
+             "|---:|---:|---|---|---|---|"]
+
+    def outcome(r):
+        if r["converged"]:
+            return f"converged {r['time_to_converge_s']:.2f} s, {r['final_error_mm']:.2f} mm"
+        return f"{r['reason']} ({r['final_error_px']} px, {r['final_error_mm']} mm)"
+    for k in sorted(set(graph) & set(model)):
+        g, m = graph[k], model[k]
+        if g["converged"] and m["converged"]:
+            continue
+        seen = pairs.get((k[0], k[1]), {}).get("tip_visible", {}).get("target", "-")
+        lines.append(f"| {k[0]:g} | {k[1]} | {k[2]} | {outcome(g)} | {outcome(m)} | {seen} |")
+    return "\n".join(lines) if len(lines) > 2 else "(none)"
 
 
 def quartiles(values) -> str:
@@ -68,13 +110,15 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--graph", required=True)
     ap.add_argument("--model", required=True)
+    ap.add_argument("--within", type=float, help="converged only if the hold began within this many s")
     ap.add_argument("--md", help="write the table here too")
     args = ap.parse_args(argv)
-    graph, model = load_runs(args.graph), load_runs(args.model)
+    graph, model = load_runs(args.graph, args.within), load_runs(args.model, args.within)
     if not set(graph) & set(model):
         print("no shared runs", file=sys.stderr)
         return 2
-    table = compare(graph, model)
+    table = (compare(graph, model) + "\n\n" + limits_record(graph) + "\n\nRuns that differ or fail:\n\n"
+             + differences(graph, model, load_pairs(args.graph)))
     print(table)
     if args.md:
         pathlib.Path(args.md).write_text(table + "\n")

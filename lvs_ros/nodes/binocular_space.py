@@ -54,7 +54,7 @@ class BinocularSpace(Node):
         # the camera's own QoS for CameraInfo, so that a change there cannot silently cut it off
         for side, topic in (("left", common.LEFT_INFO), ("right", common.RIGHT_INFO)):
             self.create_subscription(CameraInfo, topic, validation.guarded(
-                lambda m, s=side: self.on_info(s, m), self.rejects, topic), common.IMAGE_QOS)
+                lambda m, s=side: self.on_info(s, m), self.rejects, topic), common.CAMERA_INFO_QOS)
         self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
             self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
         self.create_subscription(StereoFeatures, common.FEATURES, validation.guarded(
