@@ -6,8 +6,10 @@ hoap1_bridge:
     backend: pybullet
     # URDF preset (urdf/<name>.urdf) or a path to a .urdf file: joint names and limits
     robot: hoap1
-    # zero velocity once no command came for this long [s] (as MoveIt Servo)
-    command_timeout: 0.1
+    # zero velocity once no command came for this long [s] (as MoveIt Servo; lockstep: since the
+    # image the last command answers). 0.09: the leg is still within 0.1 s of the last good
+    # image, the physics step (1/240 s) included
+    command_timeout: 0.09
     # every command is cut so that no joint comes closer than this [rad] to a URDF position
     # limit (MoveIt Servo's joint_limit_margin); commands are also scaled to the URDF's
     # velocity limits, whatever the controller sends

@@ -111,10 +111,17 @@ class Hoap1Bridge(Node):
         # Only a command that answers a newer image (or carries no stamp, as a teleop tool's)
         # re-arms command_timeout: the controller's watchdog repeats the last one with its old
         # stamp while inputs are missing, and must not keep a leg moving on a dead camera.
+        # In lockstep the timeout runs from the simulated time of the image the command answers
+        # (the last good input), not from its arrival one frame later: the leg stops within
+        # command_timeout of the last good image. On the wall clock, from the arrival (the
+        # stamp may come from another host's clock).
         stamp = common.stamp_to_ns(msg.header.stamp)
         if stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
             self.newest_command_ns = max(self.newest_command_ns, stamp)
-            self.guard.set(self.now(), u)
+            received = self.now()
+            if self.lockstep is not None and stamp > 0:
+                received = min(received, stamp * 1e-9)
+            self.guard.set(received, u)
         # Even a refused command answers its frame (the leg was stopped for it).
         if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
             self.answered_once = True

@@ -177,8 +177,9 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
               "pybullet: the URDF robot in physics; ros2_control: a real robot's forward command "
               "controller", choices=("pybullet", "ros2_control")),
     ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path", not_empty=True),
-    ParamSpec("command_timeout", "double", 0.1,
-              "zero velocity when no command came for this long", unit="s", range=POSITIVE),
+    ParamSpec("command_timeout", "double", 0.09,
+              "zero velocity when no command came for this long (lockstep: since the image the "
+              "last command answers)", unit="s", range=POSITIVE),
     ParamSpec("clock", "string", "lockstep",
               "pybullet: lockstep (simulated time on /clock; the physics advances one camera period "
               "once the command answering an earlier frame came) | realtime (wall clock)",

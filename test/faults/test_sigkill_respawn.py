@@ -1,6 +1,6 @@
 """SIGKILL of each node in turn mid-run, in a graph whose entries say respawn: true: the leg
-stops (its true joint velocities fall to zero) within the bridge's command_timeout of the last
-command that answered a new frame, the node is started again by the launcher's supervision
+stops (its true joint velocities fall to zero) within 0.1 s (issue 11) of the image that the
+last command answering a new frame was computed from (the last good input), the node is started again by the launcher's supervision
 (Graph.supervise), and the servo resumes and converges. The stop time is measured on the
 bridge's own stamps: simulated time in lockstep (asserted), wall time with --realtime (only
 reported: it depends on the machine's load). Measured values are printed (pytest -s)."""
@@ -17,8 +17,8 @@ from faults.fault_helpers import NODES, LimitWatch, moving_overrides, write_grap
 from lvs_ros.launcher import Graph
 
 STOPPED = 1e-3          # [rad/s] every leg joint
-COMMAND_TIMEOUT = 0.1   # [s] config/hoap1_bridge.yaml command_timeout
-PERIOD = 1.0 / 30.0     # [s] a frame: the resolution of joint_states in lockstep
+STOP_BUDGET = 0.1       # [s] from the last good image to a still leg (config/hoap1_bridge.yaml
+                        # command_timeout 0.09 runs from that image's time in lockstep)
 RESPAWN_DELAY = 3.0     # [s] wall: the leg must have stopped before the node is back
 LOCKSTEP_TIMEOUT = 0.2  # [s] wall a frame waits for its command (missed frames step quickly)
 
@@ -49,6 +49,7 @@ class Rig:
         self.status = None
         self.frame_stamp = None          # newest bridge frame [s]
         self.last_new_command = None     # bridge time [s] at the last command answering a new frame
+        self.last_good_image = None      # the stamp [s] of the image that command answers
         self.last_source = None
         self.fatal = []
         self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
@@ -67,6 +68,7 @@ class Rig:
         if source != self.last_source and any(abs(v) > 0 for v in msg.velocity):
             self.last_source = source
             self.last_new_command = self.frame_stamp
+            self.last_good_image = source
 
     def spin(self, predicate, timeout, what):
         end = time.monotonic() + timeout
@@ -108,7 +110,8 @@ def kill_and_measure(rig: Rig, name: str) -> dict:
         rig.spin(lambda: rig.watch.speeds() is not None and rig.watch.speeds().max() < STOPPED,
                  60.0, "the leg to stop")
         assert rig.graph.respawns.get(name, 0) == respawns, "respawned before the leg stopped"
-        out["stop_after_last_good_s"] = round(rig.frame_stamp - rig.last_new_command, 4)
+        out["stop_after_last_good_s"] = round(rig.frame_stamp - rig.last_good_image, 4)
+        out["stop_after_last_command_s"] = round(rig.frame_stamp - rig.last_new_command, 4)
         out["stop_after_kill_s"] = round(rig.frame_stamp - killed_at, 4)
     rig.spin(lambda: rig.graph.respawns.get(name, 0) > respawns, 60.0, f"{name} respawned")
     t0 = time.monotonic()
@@ -133,7 +136,7 @@ def lockstep(tmp_path_factory):
 def test_sigkill_upstream_node_stops_the_leg_in_time_and_respawns(lockstep, name):
     m = kill_and_measure(lockstep, name)
     print("\nlockstep", json.dumps(m))
-    assert m["stop_after_last_good_s"] <= COMMAND_TIMEOUT + PERIOD + 1e-6, m
+    assert m["stop_after_last_good_s"] <= STOP_BUDGET + 1e-6, m
     assert not lockstep.watch.past_position and not lockstep.watch.over_velocity, lockstep.watch.report()
 
 
