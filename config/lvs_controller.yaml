@@ -35,6 +35,19 @@ lvs_controller:
     # halts (HALTED_LIMIT): the table says nothing there. The in-process model applies the
     # same rule (core.baselines.lvs_command)
     j3_margin: 0.2
+    # true: lvs_controller commands j3 too (issue 12): dj3/dt = -gain (j3 - j3_goal), at
+    # most j3_max_velocity, sent with j0..j2 in lvs/joint_velocity_command; false: j3 is not
+    # commanded (the paper's servo, j3 held by the bridge)
+    j3_control: false
+    # j3_control: the posture [rad] j3 moves toward, clipped to the table's j3 range; the
+    # topic lvs/j3_goal (std_msgs/Float64, rad) sets it at runtime
+    j3_goal: 0.0
+    # j3_control: largest j3 velocity [rad/s] commanded, at most the URDF's velocity limit of
+    # j3_hip_rotation (the node refuses more)
+    j3_max_velocity: 0.5
+    # j3_control: add the feed-forward (R'(j3) V + C'(j3)) dj3/dt (derivatives of the table's
+    # interpolation) to the j0..j2 command so the tip holds still while j3 moves
+    feed_forward: true
     # start with zero commands (state WAITING) until the service ~/pause (std_srvs/SetBool)
     # is called with data: false; data: true pauses again
     start_paused: false

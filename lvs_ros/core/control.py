@@ -1,7 +1,12 @@
 """Linear visual servoing, u = -lambda R(j3) (V - V_d) (eq. 6 and 10), and the servo's states.
 
 LinearVisualServo is the pipeline: it knows nothing of topics. Feed it the newest inputs with
-their timestamps at each control step; it returns the joint velocity command and a status."""
+their timestamps at each control step; it returns the joint velocity command and a status.
+
+Beyond the paper (issue 12): the redundant axis j3 under control. A secondary task moves j3
+toward a goal posture, rate-limited (j3_task_velocity), and the motion of j3 is compensated by
+the feed-forward that holds the tip still under the table's model j' = R(j3) V + C(j3) (eq. 4-5
+form): dj'/dt = (R'(j3) V + C'(j3)) dj3/dt (j3_feed_forward); docs/control.md."""
 from __future__ import annotations
 
 import dataclasses
@@ -36,6 +41,48 @@ def lvs_control_law(R: np.ndarray, V, V_d, gain: float) -> np.ndarray:
 def lvs_control_law_image(R: np.ndarray, T: np.ndarray, I, I_d, gain: float) -> np.ndarray:
     """Eq. 6 in image form: u = -lambda R T (I - I_d), I = (X^L, X^R, Y^L, Y^R) [px]."""
     return -gain * (np.asarray(R) @ (np.asarray(T) @ (np.asarray(I, float) - np.asarray(I_d, float))))
+
+
+def j3_task_velocity(j3: float, j3_goal: float, gain: float, max_velocity: float) -> float:
+    """The secondary task: dj3/dt = -gain (j3 - j3_goal), clipped to +-max_velocity [rad/s];
+    j3, j3_goal [rad], gain [1/s]. A first-order approach, at most max_velocity."""
+    w = -gain * (float(j3) - float(j3_goal))
+    return float(min(max(w, -max_velocity), max_velocity))
+
+
+def j3_feed_forward(dR: np.ndarray, dC: np.ndarray, V, j3_rate: float) -> np.ndarray:
+    """dj'/dt = (R'(j3) V + C'(j3)) dj3/dt [rad/s]: the j0..j2 velocities that keep the tip
+    (V [rad]) where it is under j' = R(j3) V + C(j3) while j3 turns at j3_rate [rad/s]; dR, dC
+    the derivatives of the table's interpolation (LvsTable.derivative) [1/rad of R, C]."""
+    return (np.asarray(dR) @ np.asarray(V, dtype=float) + np.asarray(dC, dtype=float)) * float(j3_rate)
+
+
+def saturate_with_j3(u, w: float, max_velocity) -> tuple[np.ndarray, float]:
+    """saturate() for the command j0..j2 u [rad/s] with j3's w [rad/s]: scaled by the same
+    factor, so that the feed-forward in u still matches w (w's own limit is j3_max_velocity,
+    applied by j3_task_velocity)."""
+    u = np.asarray(u, dtype=float)
+    s = saturate(u, max_velocity)
+    if not np.all(np.isfinite(u)) or not math.isfinite(w):
+        return np.zeros_like(u), 0.0
+    big = int(np.argmax(np.abs(u)))
+    ratio = 1.0 if u[big] == 0.0 else s[big] / u[big]
+    return s, float(w * ratio)
+
+
+def lvs_j3_command(table: LvsTable, V, V_d, j3: float, j3_goal: float, gain: float,
+                   params: "ServoParams") -> tuple[np.ndarray, float]:
+    """Eq. 10 with j3 under control: w = j3_task_velocity(j3, j3_goal, lambda, j3_max_velocity),
+    u = -lambda R(j3) (V - V_d) + (R'(j3) V + C'(j3)) w (the second term only with
+    feed_forward), both saturated together (saturate_with_j3). j3 is the measured angle [rad];
+    returns (u [rad/s] for j0..j2, w [rad/s] for j3). TableError where the table ends."""
+    R, _ = table.interpolate(j3, margin=params.j3_margin)
+    u = lvs_control_law(R, V, V_d, gain)
+    w = j3_task_velocity(j3, j3_goal, params.gain, params.j3_max_velocity)
+    if params.feed_forward and w != 0.0:
+        dR, dC = table.derivative(j3, margin=params.j3_margin, direction=w)
+        u = u + j3_feed_forward(dR, dC, V, w)
+    return saturate_with_j3(u, w, params.max_velocity)
 
 
 def adaptive_gain(x: float, gain_at_zero: float, gain_at_infinity: float, slope_at_zero: float) -> float:
@@ -134,7 +181,8 @@ def check_servo_params(params) -> None:
     rules = (("gain", "> 0", lambda v: v > 0), ("converge_threshold", "> 0", lambda v: v > 0),
              ("stale_frames", ">= 1", lambda v: v >= 1), ("converge_hold", ">= 0", lambda v: v >= 0),
              ("j3_margin", ">= 0", lambda v: v >= 0), ("gain_at_infinity", "> 0", lambda v: v > 0),
-             ("gain_at_zero", "> 0", lambda v: v > 0), ("slope_at_zero", ">= 0", lambda v: v >= 0))
+             ("gain_at_zero", "> 0", lambda v: v > 0), ("slope_at_zero", ">= 0", lambda v: v >= 0),
+             ("j3_goal", "[rad]", lambda v: True), ("j3_max_velocity", "> 0", lambda v: v > 0))
     for name, text, ok in rules:
         value = getattr(params, name, None)
         if value is None:
@@ -168,6 +216,7 @@ class ServoOutput:
     error_norm: float
     j3: float
     detail: str = ""
+    j3_command: float = 0.0             # j3 velocity [rad/s] (j3_control; 0 otherwise)
 
 
 @dataclasses.dataclass
@@ -182,6 +231,10 @@ class ServoParams:
     gain_at_zero: float = 8.0                           # lambda(0) [1/s], docs/control.md
     gain_at_infinity: float = 4.0                       # lambda(inf) [1/s]
     slope_at_zero: float = 100.0                        # |dlambda/dx| at 0 [1/(s rad)]
+    j3_control: bool = False                            # command j3 too (issue 12)
+    j3_goal: float = 0.0                                # [rad], the secondary task's posture
+    j3_max_velocity: float = 0.5                        # [rad/s]
+    feed_forward: bool = True                           # (R' V + C') dj3/dt on j0..j2
 
     def gain_for(self, error_norm: float) -> float:
         """lambda [1/s] for an error |V - V_d| [rad]: constant, or ViSP's adaptive form."""
@@ -206,6 +259,20 @@ class LinearVisualServo:
         self._below_since: float | None = None
         self.paused = False     # zero commands (WAITING) until unpaused, inputs still checked
         self._R_cache = None    # (table, j3, margin, R) of the last table lookup
+        self.j3_goal = self.clip_j3_goal(params.j3_goal)
+
+    def clip_j3_goal(self, j3_goal: float) -> float:
+        """A j3 goal [rad] within the table's j3 range (beyond it the servo would halt,
+        HALTED_LIMIT); ValueError if it is not finite."""
+        if not math.isfinite(j3_goal):
+            raise ValueError(f"j3_goal = {j3_goal!r} rad is not finite")
+        lo, hi = self.table.j3_range
+        return float(min(max(j3_goal, lo), hi))
+
+    def set_j3_goal(self, j3_goal: float) -> float:
+        """Set the secondary task's goal [rad], clipped to the table's range; returns it."""
+        self.j3_goal = self.clip_j3_goal(float(j3_goal))
+        return self.j3_goal
 
     def reset(self) -> None:
         """Forget the convergence hold (a new run)."""
@@ -266,7 +333,12 @@ class LinearVisualServo:
         norm = math.sqrt(error.dot(error))  # = np.linalg.norm(error), bit for bit
         if self.paused:
             return halt(ServoState.WAITING, "paused (call ~/pause with data: false)", error)
-        command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)
+        j3_command = 0.0
+        if p.j3_control:
+            command, j3_command = lvs_j3_command(self.table, inp.V, inp.V_d, j3, self.j3_goal,
+                                                 p.gain_for(norm), p)
+        else:
+            command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)
         if norm < p.converge_threshold:
             if self._below_since is None:
                 self._below_since = inp.visual_stamp
@@ -275,4 +347,4 @@ class LinearVisualServo:
         else:
             self._below_since = None
             state = ServoState.RUNNING
-        return ServoOutput(command, state, error, norm, j3)
+        return ServoOutput(command, state, error, norm, j3, j3_command=j3_command)

@@ -48,6 +48,27 @@ class LvsTable:
         return ((1 - t) * self.R[i] + t * self.R[i + 1], (1 - t) * self.C[i] + t * self.C[i + 1])
 
 
+    def derivative(self, j3: float, margin: float = 0.0, direction: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """R'(j3), C'(j3): the derivatives [1/rad of R and C's units] of `interpolate` at j3.
+        Linear interpolation makes them constant on each grid interval: (R[i+1] - R[i]) / h.
+        At a grid point inside the table the interval is the one j3 is moving into (direction
+        > 0: the next one, < 0: the previous one, 0: the interval `interpolate` uses, the
+        previous one). Outside the grid (within `margin`, where interpolate holds the end
+        values) and for a table of one j3 they are zero; further out raises as interpolate."""
+        lo, hi = self.j3_range
+        if not (math.isfinite(j3) and lo - margin - 1e-9 <= j3 <= hi + margin + 1e-9):
+            raise TableError(f"j3 = {j3!r} rad is outside the table's range [{lo}, {hi}]"
+                             + (f" by more than {margin} rad" if margin else ""))
+        zero = (np.zeros_like(self.R[0]), np.zeros_like(self.C[0]))
+        if len(self.j3) == 1 or j3 < lo or j3 > hi or (j3 == lo and direction < 0) \
+                or (j3 == hi and direction > 0):
+            return zero
+        side = "right" if direction > 0 else "left"
+        i = int(np.clip(np.searchsorted(self.j3, j3, side=side) - 1, 0, len(self.j3) - 2))
+        h = self.j3[i + 1] - self.j3[i]
+        return (self.R[i + 1] - self.R[i]) / h, (self.C[i + 1] - self.C[i]) / h
+
+
 def save_table(path, table: LvsTable, extra: dict | None = None) -> None:
     doc = {
         "format_version": FORMAT_VERSION,

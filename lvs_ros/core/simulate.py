@@ -15,6 +15,12 @@ A run ends
   command_error   the method cannot compute a command (or it is not finite),
   not_visible     the tip or the target is not in both images at the start,
   timeout         time_limit passed first.
+
+j3 under control (issue 12): a command of four values is j0..j2 and j3's velocity; j3 then
+moves too (integrated like j0..j2, cut at its URDF limits), and the observation carries the
+new j3. J3Servo is the model of lvs_controller with j3_control on. With continue_after > 0 a
+converged run goes on that long after the hold was reached (on_converged is called once
+then, e.g. to set a new j3 goal); it still reports the first convergence.
 """
 from __future__ import annotations
 
@@ -25,10 +31,12 @@ from typing import Callable
 import numpy as np
 
 from .baselines import Observation, TriangulationError
+from .binocular import binocular_from_image
 from .camera import Intrinsics, project
+from .control import ServoParams, lvs_j3_command
 from .joint_guard import limit_velocity
 from .kinematics import LegEyeModel, WorkspaceError
-from .lvs_table import TableError
+from .lvs_table import LvsTable, TableError
 
 FRAME_PERIOD = 1.0 / 30.0
 
@@ -95,11 +103,13 @@ def _image_error(uv_tip, uv_target) -> float:
 def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], start_joints,
              j3: float, target, errors: Errors | None = None, config: SimConfig | None = None,
              intrinsics: Intrinsics | None = None, camera_angles=None, seed: int = 0,
-             record: bool = False, neck=(0.0, 0.0)) -> SimResult:
+             record: bool = False, neck=(0.0, 0.0), continue_after: float = 0.0,
+             on_converged: Callable[[float], None] | None = None) -> SimResult:
     """One closed-loop run from the true joints start_joints (j0..j2, with j3 held) toward the
-    3-D target (base_link, m). command: Observation -> u [rad/s] (baselines.controller).
-    camera_angles: the true camera angles (default: fixate the midpoint of start tip and
-    target)."""
+    3-D target (base_link, m). command: Observation -> u [rad/s] (baselines.controller), or
+    4 values: j0..j2 and j3 [rad/s] (J3Servo). camera_angles: the true camera angles
+    (default: fixate the midpoint of start tip and target). continue_after [s]: run on that
+    long after convergence, calling on_converged(t) once when it is reached."""
     errors = errors or Errors()
     cfg = config or SimConfig()
     K = intrinsics or default_intrinsics()
@@ -111,7 +121,10 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     offsets = np.asarray(errors.joint_offsets, float)
     T = cfg.frame_period
     dt = T / cfg.substeps
-    traj = {k: [] for k in ("t", "joints", "tip", "error_px", "error_mm", "command")} if record else None
+    traj = {k: [] for k in ("t", "joints", "tip", "error_px", "error_mm", "command", "j3")} if record else None
+    j3 = float(j3)
+    j3_lower, j3_upper = model.j3_limits
+    converged_at = None     # (t_conv, t_hold) once the hold was reached with continue_after
 
     tip = model.tip_position(j, j3)
     if camera_angles is None:
@@ -159,13 +172,21 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             e_px = _image_error(uv_tip, uv_target)
         if record:
             for key, value in (("t", t), ("joints", j.copy()), ("tip", tip.copy()),
-                               ("error_px", e_px), ("error_mm", e_mm)):
+                               ("error_px", e_px), ("error_mm", e_mm), ("j3", j3)):
                 traj[key].append(value)
-        if e_px < cfg.converge_px:
+        if converged_at is not None:
+            if t - converged_at[1] >= continue_after - 1e-9:
+                return run.end("converged", f"converged at t = {converged_at[0]:.2f} s", e_px, e_mm, t, k,
+                               t_conv=converged_at[0])
+        elif e_px < cfg.converge_px:
             below_since = t if below_since is None else below_since
             if t - below_since >= cfg.converge_hold - 1e-9:
-                return run.end("converged", f"converged at t = {below_since:.2f} s", e_px, e_mm, t, k,
-                               t_conv=below_since)
+                if continue_after <= 0:
+                    return run.end("converged", f"converged at t = {below_since:.2f} s", e_px, e_mm, t, k,
+                                   t_conv=below_since)
+                converged_at = (below_since, t)
+                if on_converged is not None:
+                    on_converged(t)
         else:
             below_since = None
         if e_mm > cfg.diverge_factor * e_mm0 and e_mm > e_mm0 + 1.0:
@@ -182,19 +203,55 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             u = np.asarray(command(obs), dtype=float)
         except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
             return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
-        if u.shape != (3,) or not np.all(np.isfinite(u)):
+        if u.shape not in ((3,), (4,)) or not np.all(np.isfinite(u)):
             return run.end("command_error", f"t = {t:.2f} s: command not finite: {u}", e_px, e_mm, t, k)
         if record:
             traj["command"].append(u.copy())
         pending.append(u)
         u_now = pending.pop(0)
+        w_now = float(u_now[3]) if len(u_now) == 4 else 0.0
+        u_now = u_now[:3]
         for _ in range(cfg.substeps):
             j = j + dt * limit_velocity(j, u_now, lower, upper, dt)
+            if w_now != 0.0:
+                j3 = j3 + dt * float(limit_velocity([j3], [w_now], [j3_lower], [j3_upper], dt)[0])
     at_limit = [f"j{i}" for i in range(3) if j[i] <= lower[i] + 1e-6 or j[i] >= upper[i] - 1e-6]
     detail = f"not converged within {cfg.time_limit:g} s (image error {e_px:.2f} px)"
     if at_limit:
         detail += f", {', '.join(at_limit)} at a joint limit"
+    if converged_at is not None:    # continue_after reached past time_limit
+        return run.end("converged", f"converged at t = {converged_at[0]:.2f} s", e_px, e_mm,
+                       n_frames * T, n_frames, t_conv=converged_at[0])
     return run.end("timeout", detail, e_px, e_mm, n_frames * T, n_frames)
+
+
+class J3Servo:
+    """The model of lvs_controller with j3_control on: obs -> (j0, j1, j2, j3) [rad/s] by
+    core.control.lvs_j3_command (eq. 10 plus the j3 task and, with params.feed_forward,
+    (R'(j3) V + C'(j3)) dj3/dt). `goal` [rad] is the secondary task's posture (clipped to the
+    table's range, as the controller does); set it between frames to move j3."""
+
+    def __init__(self, table: LvsTable, params: ServoParams, goal: float | None = None):
+        self.table, self.params = table, params
+        self.goal = params.j3_goal if goal is None else goal
+
+    @property
+    def goal(self) -> float:
+        return self._goal
+
+    @goal.setter
+    def goal(self, value: float) -> None:
+        lo, hi = self.table.j3_range
+        self._goal = float(min(max(float(value), lo), hi))
+
+    def __call__(self, obs: Observation) -> np.ndarray:
+        K = obs.intrinsics
+        V = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy)
+        V_d = binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
+        norm = float(np.linalg.norm(np.asarray(V) - np.asarray(V_d)))
+        u, w = lvs_j3_command(self.table, V, V_d, float(obs.j3), self.goal, self.params.gain_for(norm),
+                              self.params)
+        return np.array([*u, w])
 
 
 @dataclasses.dataclass

@@ -10,7 +10,12 @@ than lockstep_timeout counts as a missed frame): a run's outcome does not depend
 the machine is. Every other node of the simulated graph runs with use_sim_time. With clock:
 realtime the physics follows the wall clock. The service ~/reset (std_srvs/Trigger) puts the
 robot back at start_positions, with the cameras on fixate_point and joint_offsets, as those
-parameters are at the call: a new run without restarting the graph."""
+parameters are at the call: a new run without restarting the graph.
+
+A command may carry j3's velocity after j0..j2 (lvs_controller's j3_control); the guard cuts it
+at the URDF's limits as the others. In PyBullet j3 is velocity-driven while its command is not
+zero and held at its position otherwise (as before: a command without j3 leaves it held). The
+ros2_control backend still sends j0..j2 only."""
 from __future__ import annotations
 
 import time
@@ -48,9 +53,11 @@ class Hoap1Bridge(Node):
         self.model = LegEyeModel(load_robot(robot))
         self.leg_names = list(LEG_JOINTS)
         self.all_leg = self.leg_names + [REDUNDANT_JOINT]
-        self.limits = JointLimits.from_robot(self.model.robot, self.leg_names)   # ValueError: exit 1
+        # the guarded joints: j0..j2 and j3 (a command without j3 gives it 0)
+        self.limits = JointLimits.from_robot(self.model.robot, self.all_leg)   # ValueError: exit 1
+        self.leg_limits = JointLimits.from_robot(self.model.robot, self.leg_names)
         check_guard_params(self.limits, 1.0 / self.physics_rate, self.margin, self.deceleration)
-        self.guard = CommandGuard(3, self.timeout)
+        self.guard = CommandGuard(len(self.all_leg), self.timeout)
         self.newest_command_ns = -1     # stamp of the newest image a command answered
         self.rejects = validation.RejectionLog(self.get_logger())
         self.positions: dict[str, float] = {}
@@ -105,9 +112,12 @@ class Hoap1Bridge(Node):
         return common.stamp_from_ns(self.lockstep.stamp_ns())
 
     def on_command(self, msg: JointState) -> None:
-        check = validation.joint_command(msg, self.leg_names)
-        u = validation.joint_values(msg, self.leg_names, "velocity") \
-            if self.rejects.accept(common.COMMAND, check) else np.zeros(3)  # malformed: stop
+        names = self.all_leg if REDUNDANT_JOINT in msg.name else self.leg_names
+        check = validation.joint_command(msg, names)
+        u = validation.joint_values(msg, names, "velocity") \
+            if self.rejects.accept(common.COMMAND, check) else np.zeros(len(names))  # malformed: stop
+        if len(u) < len(self.all_leg):
+            u = np.append(u, 0.0)    # no j3 velocity: j3 is held
         # Only a command that answers a newer image (or carries no stamp, as a teleop tool's)
         # re-arms command_timeout: the controller's watchdog repeats the last one with its old
         # stamp while inputs are missing, and must not keep a leg moving on a dead camera.
@@ -121,12 +131,29 @@ class Hoap1Bridge(Node):
             if self.lockstep.ready() and self.paced():
                 self.step_frame(missed=False)
 
-    def safe_velocity(self, now: float, dt: float) -> np.ndarray:
+    def safe_velocity(self, now: float, dt: float, leg_only: bool = False) -> np.ndarray:
         """The command for the next dt [s]: the newest one until command_timeout, within the
         URDF's velocity limits and braking before joint_limit_margin (zero where a joint
-        position is unknown)."""
-        q = np.array([self.positions.get(n, np.nan) for n in self.leg_names])
+        position is unknown); j0..j2 and j3, or j0..j2 only (leg_only: ros2_control)."""
+        if leg_only:
+            q = np.array([self.positions.get(n, np.nan) for n in self.leg_names])
+            return safe_velocity(q, self.guard.velocity(now)[:3], self.leg_limits, dt, self.margin,
+                                 self.deceleration)
+        q = np.array([self.positions.get(n, np.nan) for n in self.all_leg])
         return safe_velocity(q, self.guard.velocity(now), self.limits, dt, self.margin, self.deceleration)
+
+    def step_physics(self, u) -> None:
+        """One physics step with u (j0..j2, j3) [rad/s]: j3 velocity-driven while its velocity
+        is not zero, held at its position from when it stopped otherwise."""
+        ph, j3 = self.physics, REDUNDANT_JOINT
+        moving = u[3] != 0.0
+        if moving and j3 not in ph.velocity_joints:
+            ph.velocity_joints.append(j3)
+            ph.held.pop(j3, None)
+        elif not moving and j3 in ph.velocity_joints:
+            ph.velocity_joints.remove(j3)
+            ph.held[j3] = self.positions[j3]
+        ph.step(u if moving else u[:3])
 
     # ---------- pybullet ----------
     def reset_robot(self) -> np.ndarray:
@@ -141,8 +168,10 @@ class Hoap1Bridge(Node):
         point = np.array(fixate) if any(fixate) else self.model.tip_position(self.start[:3], self.start[3])
         aL, aR, aD = self.model.fixation_angles(point, neck=self.neck)
         q0.update(self.model.camera_angles(aL, aR, aD, neck=self.neck))
+        if REDUNDANT_JOINT in self.physics.velocity_joints:     # j3 held again
+            self.physics.velocity_joints.remove(REDUNDANT_JOINT)
         self.physics.reset(q0)
-        self.guard = CommandGuard(3, self.timeout)   # no command of the previous run
+        self.guard = CommandGuard(len(self.all_leg), self.timeout)   # no command of the previous run
         self.positions = self.physics.positions()
         return point
 
@@ -188,7 +217,7 @@ class Hoap1Bridge(Node):
         t0 = self.now()
         for i in range(self.substeps):
             self.positions = self.physics.positions()
-            self.physics.step(self.safe_velocity(t0 + i * dt, dt))
+            self.step_physics(self.safe_velocity(t0 + i * dt, dt))
         self.lockstep.advance(missed)
         if missed and self.lockstep.missed in (1, 10, 100) or missed and self.lockstep.missed % 1000 == 0:
             self.get_logger().warning(f"{self.lockstep.missed} frame(s) stepped without their command "
@@ -208,7 +237,7 @@ class Hoap1Bridge(Node):
         dt = 1.0 / self.physics_rate
         for _ in range(max(steps, 0)):
             self.positions = self.physics.positions()
-            self.physics.step(self.safe_velocity(now, dt))
+            self.step_physics(self.safe_velocity(now, dt))
         self.sim_time += steps * dt if steps > 0 else 0.0
         if now - self.sim_time > 1.0:   # fell far behind (machine paused): do not catch up
             self.sim_time = now
@@ -243,7 +272,7 @@ class Hoap1Bridge(Node):
         if not all(n in self.positions for n in self.leg_names):
             self.get_logger().warn("no robot joint_states yet: not commanding", throttle_duration_sec=5.0)
             return
-        u = self.safe_velocity(self.now(), self.period)
+        u = self.safe_velocity(self.now(), self.period, leg_only=True)
         self.cmd_pub.publish(Float64MultiArray(data=[float(v) for v in u]))
 
     def publish_states(self, positions: dict, velocities: dict, publisher=None,

@@ -1,4 +1,8 @@
-"""lvs_controller: u = -lambda R(j3) (V - V_d) at every new binocular state, and a servo status."""
+"""lvs_controller: u = -lambda R(j3) (V - V_d) at every new binocular state, and a servo status.
+
+With j3_control, j3 is commanded too (issue 12, docs/control.md): toward j3_goal (the topic
+lvs/j3_goal, std_msgs/Float64 [rad], sets it), with the feed-forward (R' V + C') dj3/dt on
+j0..j2; its velocity goes in the same command message, after j0..j2."""
 from __future__ import annotations
 
 import math
@@ -6,7 +10,9 @@ import math
 import numpy as np
 from lvs_interfaces.msg import BinocularState, ServoStatus
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
@@ -17,6 +23,9 @@ from . import common, parameters, schemas, validation
 # [s] a stamp may be ahead of this node's clock: /clock and the data travel on separate topics,
 # so in the lockstep simulation an input can arrive a frame before the clock that covers it.
 FUTURE_TOLERANCE = 0.1
+J3_GOAL = "lvs/j3_goal"     # std_msgs/Float64 [rad]
+# a setpoint: reliable (one message must not be lost), the newest only
+GOAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class LvsController(Node):
@@ -27,7 +36,12 @@ class LvsController(Node):
         params = schemas.LVS_CONTROLLER.build(ServoParams, v)
         self.joint_names, self.j3_name = list(v.joints), v.redundant_joint
         path = v.table or str(share_dir() / "config" / f"{v.robot}_lvs_table.yaml")
-        table = load_table(path, urdf_sha256=load_robot(v.robot).sha256)  # a bad table stops the node here
+        robot = load_robot(v.robot)
+        table = load_table(path, urdf_sha256=robot.sha256)  # a bad table stops the node here
+        j3_limit = robot.joint(self.j3_name).velocity
+        if params.j3_max_velocity > j3_limit:
+            raise ValueError(f"j3_max_velocity = {params.j3_max_velocity} rad/s exceeds the URDF's velocity "
+                             f"limit of {self.j3_name}, {j3_limit} rad/s")
         self.servo = LinearVisualServo(table, params)
         self.servo.paused = v.start_paused
         self.inputs = ServoInputs()
@@ -46,11 +60,16 @@ class LvsController(Node):
         self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
             self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
         self.create_service(SetBool, "~/pause", self.on_pause)
+        self.create_subscription(Float64, J3_GOAL, validation.guarded(
+            self.on_j3_goal, self.rejects, J3_GOAL), GOAL_QOS)
         self.period = 1.0 / v.watchdog_rate_hz
         self.create_timer(self.period, self.on_watchdog)
         lo, hi = table.j3_range
         self.get_logger().info(f"table {path}: j3 in [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}] deg, "
-                               f"gain {params.gain} 1/s" + (" (adaptive)" if params.adaptive else ""))
+                               f"gain {params.gain} 1/s" + (" (adaptive)" if params.adaptive else "")
+                               + (f"; j3 under control, goal {math.degrees(self.servo.j3_goal):.1f} deg, "
+                                  f"at most {params.j3_max_velocity} rad/s, feed-forward "
+                                  f"{'on' if params.feed_forward else 'off'}" if params.j3_control else ""))
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -78,6 +97,16 @@ class LvsController(Node):
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
         self.step()
 
+    def on_j3_goal(self, msg: Float64) -> None:
+        ok = math.isfinite(msg.data)
+        if not self.rejects.accept(J3_GOAL, validation.Check(ok, "" if ok else f"j3 goal {msg.data!r} is not finite")):
+            return
+        goal = self.servo.set_j3_goal(msg.data)
+        self.get_logger().info(f"j3 goal {math.degrees(goal):.2f} deg"
+                               + ("" if goal == msg.data else f" (asked {math.degrees(msg.data):.2f}, "
+                                  "clipped to the table's range)")
+                               + ("" if self.servo.params.j3_control else " (j3_control is off: not used)"))
+
     def on_pause(self, request, response):
         self.servo.paused = bool(request.data)
         if self.servo.paused:
@@ -101,7 +130,11 @@ class LvsController(Node):
         now = self.now()
         self.last_step = now
         out = self.servo.step(now, self.inputs)
-        cmd = JointState(name=self.joint_names, velocity=out.command.tolist())
+        if self.servo.params.j3_control:
+            cmd = JointState(name=self.joint_names + [self.j3_name],
+                             velocity=out.command.tolist() + [float(out.j3_command)])
+        else:
+            cmd = JointState(name=self.joint_names, velocity=out.command.tolist())
         if self.source_stamp is not None:
             cmd.header.stamp = self.source_stamp
         self.cmd_pub.publish(cmd)

@@ -144,6 +144,16 @@ SERVO = specs_from_dataclass(
                           range=POSITIVE),
     slope_at_zero=dict(description="adaptive: |dlambda/dx| at x = |V - V_d| = 0", unit="1/(s rad)",
                        range=NON_NEGATIVE),
+    j3_control=dict(description="command j3 too: a secondary task moves it toward j3_goal (also "
+                                "set by the topic lvs/j3_goal) at most j3_max_velocity, in the same "
+                                "command message as j0..j2; false: j3 is not commanded"),
+    j3_goal=dict(description="j3_control: the j3 posture the secondary task moves toward (clipped "
+                             "to the table's j3 range)", unit="rad", range=Range.closed(-math.pi, math.pi)),
+    j3_max_velocity=dict(description="j3_control: the largest j3 velocity the task commands; at most "
+                                     "the URDF's velocity limit of the redundant joint", unit="rad/s",
+                         range=POSITIVE),
+    feed_forward=dict(description="j3_control: add (R'(j3) V + C'(j3)) dj3/dt to the j0..j2 command, "
+                                  "holding the tip still while j3 moves; false: the plain law"),
 )
 
 

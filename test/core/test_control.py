@@ -220,3 +220,69 @@ def test_eq_2_is_eq_1_plus_the_image_term_bit_for_bit():
             xl, xr, yl, yr = t(XL, 500.0), t(XR, 500.0), t(YL, 510.0), t(YR, 510.0)
             vectors = binocular_from_camera_angles(*a) + np.array([xl - xr, (xl + xr) / 2.0, -(yl + yr) / 2.0])
             assert np.array_equal(binocular_from_image(a, XL, XR, YL, YR, f=500.0, exact=exact, f_y=510.0), vectors)
+
+
+# ---------- j3 under control (issue 12) ----------
+from lvs_ros.core.control import j3_feed_forward, j3_task_velocity, lvs_j3_command  # noqa: E402
+
+C_TABLE = LvsTable(j3=np.array([0.0, 1.0]), R=np.stack([R0, 2 * R0]),
+                   C=np.array([[0.0, 0.0, 0.0], [0.1, -0.2, 0.3]]), joints=list("abc"))
+
+
+def test_j3_task_is_first_order_and_rate_limited():
+    assert j3_task_velocity(0.0, 1.0, 4.0, 0.5) == 0.5
+    assert j3_task_velocity(1.0, 0.0, 4.0, 0.5) == -0.5
+    assert math.isclose(j3_task_velocity(0.95, 1.0, 4.0, 0.5), 0.2)
+    assert j3_task_velocity(1.0, 1.0, 4.0, 0.5) == 0.0
+
+
+def test_feed_forward_is_the_derivative_of_j_prime_times_the_j3_rate():
+    V = np.array([0.2, 0.1, 0.9])
+    dR, dC = C_TABLE.derivative(0.5)
+    ff = j3_feed_forward(dR, dC, V, 0.3)
+    h = 1e-6
+    (Rp, Cp), (Rm, Cm) = C_TABLE.interpolate(0.5 + h), C_TABLE.interpolate(0.5 - h)
+    fd = ((Rp @ V + Cp) - (Rm @ V + Cm)) / (2 * h) * 0.3
+    assert np.allclose(ff, fd, atol=1e-8)
+
+
+def test_j3_servo_commands_j3_and_adds_the_feed_forward():
+    s = LinearVisualServo(C_TABLE, ServoParams(gain=4.0, max_velocity=(10, 10, 10), j3_control=True,
+                                               j3_goal=1.0, j3_max_velocity=0.5))
+    out = s.step(10.0, inputs(10.0))
+    assert out.state == ServoState.RUNNING and out.j3_command == 0.5
+    V, V_d = np.array([0.2, 0.1, 0.9]), np.array([0.21, 0.08, 0.95])
+    plain = lvs_control_law(1.5 * R0, V, V_d, 4.0)
+    assert np.allclose(out.command, plain + (R0 @ V + [0.1, -0.2, 0.3]) * 0.5)
+    s.params = ServoParams(gain=4.0, max_velocity=(10, 10, 10), j3_control=True, j3_goal=1.0,
+                           j3_max_velocity=0.5, feed_forward=False)
+    assert np.allclose(s.step(10.1, inputs(10.1)).command, plain)
+
+
+def test_j3_off_is_the_plain_law_and_halts_stop_j3():
+    s = servo(j3_goal=1.0)
+    out = s.step(10.0, inputs(10.0))
+    assert out.j3_command == 0.0
+    assert np.allclose(out.command, lvs_control_law(1.5 * R0, [0.2, 0.1, 0.9], [0.21, 0.08, 0.95], 4.0))
+    s = servo(j3_control=True, j3_goal=1.0)
+    assert s.step(10.0, inputs(10.0, tip_valid=False)).j3_command == 0.0
+
+
+def test_j3_goal_is_clipped_to_the_table_and_saturation_scales_j3_alike():
+    s = servo(j3_control=True, j3_goal=3.0)
+    assert s.j3_goal == 1.0 and s.set_j3_goal(-1.0) == 0.0
+    with pytest.raises(ValueError):
+        s.set_j3_goal(float("nan"))
+    p = ServoParams(j3_control=True, j3_max_velocity=0.5, max_velocity=(0.01, 0.01, 0.01))
+    u, w = lvs_j3_command(C_TABLE, [0.2, 0.1, 0.9], [0.21, 0.08, 0.95], 0.5, 1.0, 4.0, p)
+    free, w_free = lvs_j3_command(C_TABLE, [0.2, 0.1, 0.9], [0.21, 0.08, 0.95], 0.5, 1.0, 4.0,
+                                  ServoParams(j3_control=True, j3_max_velocity=0.5, max_velocity=(9, 9, 9)))
+    assert np.max(np.abs(u)) <= 0.01 + 1e-12 and w_free == 0.5
+    assert np.allclose(u / np.max(np.abs(u)), free / np.max(np.abs(free))) and math.isclose(w / w_free, u[0] / free[0])
+
+
+@pytest.mark.parametrize("name, value", [("j3_max_velocity", 0.0), ("j3_max_velocity", float("nan")),
+                                         ("j3_goal", float("inf"))])
+def test_bad_j3_params_are_refused(name, value):
+    with pytest.raises(ValueError, match=name):
+        ServoParams(**{name: value})
