@@ -4,7 +4,12 @@ Without --j3/--start/--target it makes the three runs of the paper's Figs. 12-14
 (j3 = 0, 30 and 60 deg). The graph runs on simulated time in lockstep, so the outcome does not
 depend on how busy the machine is. One line per run: final image error [px], final 3-D error
 [mm], time to converge [s of simulated time]; a JSON summary and 3-D trajectory plots. Exit 0
-when every run's image error reached 0.5 px in both images and held it."""
+when every run's image error reached 0.5 px in both images and held it.
+
+--j3-goal DEG: the redundant axis under control (issue 12): lvs_controller commands j3; each
+run (the first default run, j3 = 0, unless --j3/--start/--target say otherwise) converges,
+then j3 moves to DEG (--j3-back: and back) while the tip holds; the tip's excursion during each
+motion is printed, with the same run in the in-process model."""
 from __future__ import annotations
 
 import argparse
@@ -15,7 +20,8 @@ import sys
 from ..core.kinematics import LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot
 from ..experiments import scenarios
-from ..experiments.demo import DemoConfig, bag_paths, plot_trajectories, run_demo, write_summary
+from ..experiments.demo import (DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo,
+                                write_summary)
 from .launch import parse_overrides
 
 
@@ -43,6 +49,12 @@ def main(argv=None) -> int:
     ap.add_argument("--joint-error", type=float, default=0.0, help="offset on j0..j3 [deg]")
     ap.add_argument("--hold", type=float, default=1.0, help="keep running this long after convergence [s]")
     ap.add_argument("--adaptive-gain", action="store_true", help="the controller's adaptive gain")
+    ap.add_argument("--j3-goal", type=float, metavar="DEG",
+                    help="after convergence move j3 to DEG [deg] under control (lvs_controller j3_control)")
+    ap.add_argument("--j3-back", action="store_true", help="--j3-goal: then back to the start j3")
+    ap.add_argument("--j3-max-velocity", type=float, default=0.5, help="--j3-goal: [rad/s]")
+    ap.add_argument("--no-feed-forward", dest="feed_forward", action="store_false",
+                    help="--j3-goal: without the (R' V + C') dj3/dt feed-forward (the comparison)")
     ap.add_argument("--realtime", action="store_true",
                     help="the wall-clock graph (lvs launch sim --realtime) instead of lockstep: "
                          "the outcome then depends on the machine's load")
@@ -62,6 +74,8 @@ def main(argv=None) -> int:
     try:
         if any(v is not None for v in (args.j3, args.start, args.target, args.target_xyz)):
             runs = [scenarios.custom_run(model, args.j3, args.start, args.target, args.target_xyz)]
+        elif args.j3_goal is not None:
+            runs = scenarios.default_runs(model)[:1]
         else:
             runs = scenarios.default_runs(model)
     except WorkspaceError as exc:
@@ -77,17 +91,40 @@ def main(argv=None) -> int:
     overrides = parse_overrides(args.param)
     if args.adaptive_gain:
         overrides.setdefault("lvs_controller", {})["adaptive_gain"] = True
+    plan = None
+    if args.j3_goal is not None:
+        if not args.j3_max_velocity > 0:
+            print("lvs demo: --j3-max-velocity must be > 0", file=sys.stderr)
+            return 2
+        plan = J3Plan(math.radians(args.j3_goal), back=args.j3_back, max_velocity=args.j3_max_velocity,
+                      feed_forward=args.feed_forward)
     cfg = DemoConfig(robot=args.robot, rate_hz=args.rate, seconds=args.seconds, hold=args.hold,
                      startup_timeout=args.startup_timeout, log_dir=args.log_dir,
                      progress=args.progress and sys.stdout.isatty(),
-                     realtime=args.realtime, overrides=overrides)
+                     realtime=args.realtime, overrides=overrides, j3=plan)
     try:
         results = run_demo(runs, model, cfg, bags)
     except RuntimeError as exc:
         print(f"lvs demo: failed: {exc}", file=sys.stderr)
         return 1
+    models = []
+    if plan is not None:
+        from ..core.lvs_table import load_table
+        from ..core.urdf_model import share_dir
+        table = load_table(overrides.get("lvs_controller", {}).get("table")
+                           or share_dir() / "config" / f"{args.robot}_lvs_table.yaml")
+        for spec in runs:
+            m = model_j3_run(spec, model, table, plan, args.seconds)
+            models.append(m)
+            for ph in m["phases"]:
+                print(f"  model, {spec.label}: j3 -> {ph['goal_deg']:.1f} deg: tip excursion "
+                      f"{ph['max_error_mm']:.2f} mm, {ph['max_error_px']:.2f} px (true)")
     write_summary(pathlib.Path(args.summary), results,
-                  {"robot": args.robot, "camera_error_deg": args.camera_error,
+                  {"j3_plan": None if plan is None else {"goal_deg": args.j3_goal, "back": plan.back,
+                                                         "max_velocity": plan.max_velocity,
+                                                         "feed_forward": plan.feed_forward},
+                   "model_j3_runs": models,
+                   "robot": args.robot, "camera_error_deg": args.camera_error,
                    "joint_error_deg": args.joint_error, "rate_hz": args.rate,
                    "adaptive_gain": args.adaptive_gain, "parameters": overrides,
                    "clock": "realtime" if args.realtime else "lockstep"})

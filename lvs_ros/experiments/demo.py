@@ -3,11 +3,17 @@
 The graph is started once (simulated time, lockstep: the result does not depend on how busy
 the machine is) and each run is set up through the nodes (graph_session.py). One line per
 run: final image error [px], final 3-D error [mm], time to converge [s, simulated]; a JSON
-summary and 3-D trajectory plots (the paper's Figs. 12-14)."""
+summary and 3-D trajectory plots (the paper's Figs. 12-14).
+
+j3 under control (issue 12, `lvs demo --j3-goal DEG`): lvs_controller runs with j3_control;
+each run converges with the j3 goal at its start j3, then the goal is sent on lvs/j3_goal
+(and, with back, the start j3 again once j3 got there): the tip's excursion from the target
+during each j3 motion is reported, beside the same run in the in-process model."""
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import pathlib
 import sys
 import time
@@ -99,6 +105,134 @@ class DemoConfig:
     progress: bool = False
     realtime: bool = False         # the wall-clock graph instead of lockstep
     overrides: dict = dataclasses.field(default_factory=dict)
+    j3: "J3Plan | None" = None     # j3 under control: the goal sequence after convergence
+
+
+@dataclasses.dataclass(frozen=True)
+class J3Plan:
+    """After the tip converged, move j3 to `goal` [rad] (and back to the start j3 with `back`),
+    each time waiting until j3 is within `tolerance` [rad] of the goal and `settle` [s] more."""
+    goal: float
+    back: bool = False
+    max_velocity: float = 0.5       # [rad/s], lvs_controller's j3_max_velocity
+    feed_forward: bool = True
+    tolerance: float = math.radians(0.5)
+    settle: float = 1.0
+
+    def goals(self, start_j3: float) -> list[float]:
+        return [self.goal, start_j3] if self.back else [self.goal]
+
+    def extra_time(self, start_j3: float) -> float:
+        """[s] of simulated time the j3 motions take, with their settling."""
+        out, j3 = 0.0, start_j3
+        for g in self.goals(start_j3):
+            out += abs(g - j3) / self.max_velocity + self.settle + 0.5
+            j3 = g
+        return out
+
+
+def excursion(phase: dict, trajectory, image_errors, target) -> dict:
+    """The largest 3-D [mm] and tracked image [px] error between a phase's goal change and
+    the end of its settling (phase: t_goal, t_end [s])."""
+    t0, t1 = phase["t_goal"], phase.get("t_end", math.inf)
+    tr = np.array([p for p in trajectory if t0 <= p[0] <= t1]).reshape(-1, 4)
+    im = np.array([p for p in image_errors if t0 <= p[0] <= t1]).reshape(-1, 2)
+    mm = 1000.0 * np.linalg.norm(tr[:, 1:] - np.asarray(target), axis=1) if len(tr) else np.array([np.nan])
+    px = im[:, 1] if len(im) else np.array([np.nan])
+    seen = px[np.isfinite(px)]
+    return {**phase, "max_error_mm": float(np.max(mm)), "max_error_px": float(np.max(seen)) if len(seen) else math.nan,
+            "lost_frames": int(np.sum(~np.isfinite(px)))}
+
+
+class J3Sequencer:
+    """The goal sequence of a J3Plan over one graph run, driven by the servo status (state and
+    measured j3): the first goal once CONVERGED, the next once j3 settled at the last."""
+
+    def __init__(self, plan: J3Plan, start_j3: float, publish):
+        self.plan, self.publish = plan, publish
+        self.goals = plan.goals(start_j3)
+        self.phases: list[dict] = []
+        self.reached_at = None
+
+    def __call__(self, t: float, status) -> None:
+        if status is None or t <= 0:
+            return
+        if not self.phases:
+            if status.state_name == "CONVERGED":
+                self._next(t)
+            return
+        phase = self.phases[-1]
+        if "t_end" in phase:
+            return
+        if abs(status.j3 - phase["goal_rad"]) < self.plan.tolerance:
+            if "t_reached" not in phase:
+                phase["t_reached"] = t
+            elif t - phase["t_reached"] >= self.plan.settle:
+                phase["t_end"] = t
+                if len(self.phases) < len(self.goals):
+                    self._next(t)
+
+    def _next(self, t: float) -> None:
+        goal = self.goals[len(self.phases)]
+        self.publish(goal)
+        self.phases.append({"goal_rad": goal, "goal_deg": math.degrees(goal), "t_goal": t})
+
+
+def j3_goal_publisher(session, timeout: float = 30.0):
+    """A publisher of lvs/j3_goal on the session's monitor node, once lvs_controller listens."""
+    from std_msgs.msg import Float64
+    from ..nodes.lvs_controller import GOAL_QOS, J3_GOAL
+    pub = session.node.create_publisher(Float64, J3_GOAL, GOAL_QOS)
+    session._wait(lambda: pub.get_subscription_count() > 0, timeout, f"lvs_controller to subscribe to {J3_GOAL}")
+    return lambda goal: pub.publish(Float64(data=float(goal)))
+
+
+def model_j3_run(spec, model: LegEyeModel, table, plan: J3Plan, seconds: float = 10.0) -> dict:
+    """The same run in the in-process model (core.simulate, J3Servo): converge, then the plan's
+    goals in the same sequence as J3Sequencer (the next goal once j3 settled at the last); the
+    true image [px] and 3-D [mm] excursion of each phase, as excursion()."""
+    from ..core.control import ServoParams
+    from ..core.simulate import FRAME_PERIOD, Errors, J3Servo, SimConfig, simulate
+    measured_j3 = spec.j3 + spec.joint_offsets[3]
+    servo = J3Servo(table, ServoParams(j3_control=True, j3_max_velocity=plan.max_velocity,
+                                       feed_forward=plan.feed_forward), goal=measured_j3)
+    clock = {"frame": 0}
+
+    def publish(goal):
+        servo.goal = goal
+
+    seq = J3Sequencer(plan, measured_j3, publish)
+
+    class Status:       # what J3Sequencer reads of a ServoStatus
+        state_name = "RUNNING"
+        j3 = measured_j3
+
+    status = Status()
+
+    def command(obs):
+        t = clock["frame"] * FRAME_PERIOD
+        clock["frame"] += 1
+        status.j3 = float(obs.j3)
+        seq(t, status)
+        return servo(obs)
+
+    def converged(t):
+        status.state_name = "CONVERGED"
+
+    extra = plan.extra_time(measured_j3)
+    r = simulate(model, command, spec.start, spec.j3, spec.target_xyz,
+                 errors=Errors(camera_bias=spec.camera_bias, joint_offsets=spec.joint_offsets),
+                 config=SimConfig(time_limit=seconds + extra), record=True,
+                 continue_after=extra, on_converged=converged)
+    tr = r.trajectory
+    out = {"converged": r.converged, "time_to_converge_s": r.time_to_converge_s, "reason": r.reason,
+           "final_error_px": r.final_error_px, "final_error_mm": r.final_error_mm,
+           "final_j3_deg": math.degrees(float(tr["j3"][-1])), "phases": []}
+    for ph in seq.phases:
+        inside = (tr["t"] >= ph["t_goal"]) & (tr["t"] <= ph.get("t_end", math.inf))
+        out["phases"].append({**ph, "max_error_px": float(np.max(tr["error_px"][inside])),
+                              "max_error_mm": float(np.max(tr["error_mm"][inside]))})
+    return out
 
 
 def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
@@ -106,8 +240,13 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
     """Every run through one graph; a bag per run where bags[i] is a path."""
     bags = bags or [None] * len(runs)
     results = []
-    with GraphSession(cfg.log_dir, cfg.robot, cfg.rate_hz, cfg.overrides,
+    overrides = {k: dict(v) for k, v in cfg.overrides.items()}
+    if cfg.j3 is not None:
+        overrides.setdefault("lvs_controller", {}).update(
+            j3_control=True, j3_max_velocity=cfg.j3.max_velocity, feed_forward=cfg.j3.feed_forward)
+    with GraphSession(cfg.log_dir, cfg.robot, cfg.rate_hz, overrides,
                       startup_timeout=cfg.startup_timeout, realtime=cfg.realtime) as session:
+        publish_goal = j3_goal_publisher(session, cfg.startup_timeout) if cfg.j3 is not None else None
         for i, (spec, bag) in enumerate(zip(runs, bags)):
             print(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
                   f"target {np.round(spec.target_xyz, 4).tolist()} m", file=out, flush=True)
@@ -125,9 +264,23 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                 print(f"\r  {spec.label}: t = {t:5.2f} s  |V - Vd| = {err:.4f} rad  "
                       f"state {status.state_name if status else '-':20s}", end="", file=out, flush=True)
 
+            seconds, hold, sequencer = cfg.seconds, cfg.hold, None
+            if cfg.j3 is not None:
+                measured_j3 = spec.j3 + spec.joint_offsets[3]
+                publish_goal(measured_j3)        # converge first, j3 where it starts
+                session.spin(0.2)
+                sequencer = J3Sequencer(cfg.j3, measured_j3, publish_goal)
+                extra = cfg.j3.extra_time(measured_j3)
+                seconds, hold = seconds + extra, hold + extra
+
+            def step(t, status):
+                if sequencer is not None:
+                    sequencer(t, status)
+                if cfg.progress:
+                    progress(t, status)
+
             try:
-                r = session.run(spec, model, cfg.seconds, cfg.hold, before_start=recorder_ready,
-                                progress=progress if cfg.progress else None)
+                r = session.run(spec, model, seconds, hold, before_start=recorder_ready, progress=step)
                 if recording is not None:
                     print(f"  {recording.stop(spin=session.spin)}", file=out, flush=True)
                     r.bag = str(bag)
@@ -139,6 +292,18 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                         recording.stop()
                     except RuntimeError as exc:
                         print(f"  {exc}", file=sys.stderr)
+            if sequencer is not None:
+                r.j3_phases = [excursion(ph, r.trajectory, r.image_errors, r.target_xyz_m)
+                               for ph in sequencer.phases]
+                for ph in r.j3_phases:
+                    reached = (f"reached at t = {ph['t_reached']:.2f} s" if "t_reached" in ph
+                               else "not reached")
+                    print(f"  j3 -> {ph['goal_deg']:.1f} deg at t = {ph['t_goal']:.2f} s, {reached}: "
+                          f"tip excursion {ph['max_error_mm']:.2f} mm, {ph['max_error_px']:.2f} px "
+                          f"(tracked), {ph['lost_frames']} frames without both blobs", file=out, flush=True)
+                if len(r.j3_phases) < len(sequencer.goals):
+                    print(f"  j3: only {len(r.j3_phases)} of {len(sequencer.goals)} goals sent "
+                          "(the tip did not converge first?)", file=out, flush=True)
             results.append(r)
             ttc = f"{r.time_to_converge_s:.2f} s" if r.converged else "not converged"
             halts = ", ".join(f"{k} x{v}" for k, v in r.halts.items()) or "none"
@@ -150,7 +315,9 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
 
 def write_summary(path: pathlib.Path, results: list[RunResult], meta: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({**meta, "runs": [dataclasses.asdict(r) for r in results]}, indent=1))
+    runs = [{**dataclasses.asdict(r), **({"j3_phases": r.j3_phases} if hasattr(r, "j3_phases") else {})}
+            for r in results]
+    path.write_text(json.dumps({**meta, "runs": runs}, indent=1))
 
 
 def plot_trajectories(results: list[RunResult], path: pathlib.Path) -> None:
