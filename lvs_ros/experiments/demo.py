@@ -341,3 +341,71 @@ def plot_trajectories(results: list[RunResult], path: pathlib.Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)
     plt.close(fig)
+
+
+def j3_sweep_pairs(model: LegEyeModel, n: int, seed: int, goal: float):
+    """n random start/target pairs (Table 2's region) at j3 = 0 whose target is reachable at
+    j3 = goal [rad] too, as RunSpecs at j3 = 0."""
+    from ..core import fit, simulate as sim
+    from ..core.kinematics import WorkspaceError
+    from .scenarios import RunSpec
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        (p,), _ = sim.sample_pairs(model, 0.0, 1, rng, fit.PAPER_SPHERICAL_REGION)
+        try:
+            model.inverse_kinematics(p.target_xyz, goal)
+        except WorkspaceError:
+            continue
+        out.append(RunSpec(0.0, tuple(map(float, p.start_joints)), tuple(map(float, p.target_xyz)),
+                           f"pair{len(out) + 1}"))
+    return out
+
+
+def j3_sweep(n: int = 20, seed: int = 12, goal_deg: float = 60.0, feed_forward: bool = True,
+             graph_runs: int = 0, log_dir: str = "out/j3_sweep/logs", out=sys.stdout) -> dict:
+    """Convergence with j3 moving (issue 12): each pair starts at j3 = 0 with the j3 goal at
+    goal_deg from the start, so j3 moves while the tip converges. A run succeeds when the tip
+    converged (0.5 px held 0.3 s), j3 got within 0.5 deg of the goal and the tip is within
+    0.5 px at the end (1 s after both). In-process model for all n; the graph for the first
+    graph_runs pairs."""
+    from ..core.control import ServoParams
+    from ..core.lvs_table import load_table
+    from ..core.simulate import J3Servo, SimConfig, simulate
+    from ..core.urdf_model import load_robot, share_dir
+    model = LegEyeModel(load_robot("hoap1"))
+    table = load_table(share_dir() / "config" / "hoap1_lvs_table.yaml", model.robot.sha256)
+    goal = math.radians(goal_deg)
+    specs = j3_sweep_pairs(model, n, seed, goal)
+    params = ServoParams(j3_control=True, feed_forward=feed_forward)
+    settle = abs(goal) / params.j3_max_velocity + 1.0
+    rows = {"model": [], "graph": []}
+    for spec in specs:
+        r = simulate(model, J3Servo(table, params, goal=goal), spec.start, 0.0, spec.target_xyz,
+                     config=SimConfig(time_limit=10.0 + settle), record=True, continue_after=settle)
+        j3_end = float(r.trajectory["j3"][-1])
+        ok = r.converged and abs(j3_end - goal) < math.radians(0.5) and r.final_error_px < 0.5
+        rows["model"].append({"label": spec.label, "ok": bool(ok), "reason": r.reason,
+                              "time_to_converge_s": r.time_to_converge_s, "final_error_px": r.final_error_px,
+                              "final_error_mm": r.final_error_mm, "j3_end_deg": math.degrees(j3_end)})
+        print(f"model {spec.label}: {'ok' if ok else 'FAILED'} {r.reason} ttc {r.time_to_converge_s} "
+              f"final {r.final_error_px:.3f} px {r.final_error_mm:.2f} mm j3 {math.degrees(j3_end):.2f} deg",
+              file=out, flush=True)
+    if graph_runs:
+        overrides = {"lvs_controller": {"j3_control": True, "feed_forward": feed_forward, "j3_goal": goal}}
+        with GraphSession(log_dir, overrides=overrides) as session:
+            j3_goal_publisher(session)(goal)
+            for spec in specs[:graph_runs]:
+                g = session.run(spec, model, seconds=10.0 + settle, hold=settle)
+                j3_end = float(session.status.j3)
+                ok = g.converged and abs(j3_end - goal) < math.radians(0.5) and g.final_error_px < 0.5
+                rows["graph"].append({"label": spec.label, "ok": bool(ok), "time_to_converge_s": g.time_to_converge_s,
+                                      "final_error_px": g.final_error_px, "final_error_mm": g.final_error_mm,
+                                      "j3_end_deg": math.degrees(j3_end), "halts": g.halts})
+                print(f"graph {spec.label}: {'ok' if ok else 'FAILED'} ttc {g.time_to_converge_s} final "
+                      f"{g.final_error_px:.3f} px {g.final_error_mm:.2f} mm j3 {math.degrees(j3_end):.2f} deg "
+                      f"halts {g.halts}", file=out, flush=True)
+    for k, v in rows.items():
+        if v:
+            print(f"{k}: {sum(r['ok'] for r in v)} / {len(v)} ok", file=out, flush=True)
+    return rows
