@@ -389,6 +389,12 @@ def main(argv=None) -> int:
     ap.add_argument("--conditions", nargs="+", metavar="NAME",
                     help="only these conditions (e.g. none cam_diff+10 joint_all-10)")
     ap.add_argument("--log-dir", default=None, help="--graph: node logs (default OUT/logs)")
+    ap.add_argument("--pair-slice", metavar="START:STOP",
+                    help="run only the pairs with these indices (the pairs are drawn as for all of "
+                         "--pairs, so slices of one sweep run in separate processes share them)")
+    ap.add_argument("--by-pair", action="store_true",
+                    help="run pair 0 at every j3, then pair 1, ...: a sweep stopped early (its "
+                         "runs.jsonl) covers every j3 alike")
     args = ap.parse_args(argv)
     if args.pairs < 1 or args.jobs < 1:
         ap.error("--pairs and --jobs must be at least 1")
@@ -438,6 +444,16 @@ def main(argv=None) -> int:
     settings = {"robot": args.robot, "table": str(table_path), "methods": list(args.methods), "gains": gains,
                 "conditions": [dataclasses.asdict(c) for c in conds], "sim": sim, "seed": args.seed,
                 "noise_px": args.noise_px, "round": args.round, "adaptive_gain": args.adaptive_gain}
+    if args.pair_slice:
+        try:
+            lo, hi = (int(v) if v else None for v in args.pair_slice.split(":"))
+        except ValueError:
+            ap.error(f"--pair-slice must be START:STOP, got {args.pair_slice!r}")
+        keep = set(range(args.pairs)[slice(lo, hi)])
+        tasks = [t for t in tasks if t[2] in keep]
+        pairs_doc = [d for d in pairs_doc if d["pair"] in keep]
+    if args.by_pair:
+        tasks.sort(key=lambda t: (t[2], t[0]))
     n_runs = len(tasks) * len(conds) * len(args.methods)
     print(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
           f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)", flush=True)
@@ -494,7 +510,8 @@ def main(argv=None) -> int:
         "machine": _machine(), "jobs": args.jobs, "wall_time_s": round(wall, 1), "runs": len(runs),
         "robot": args.robot, "table": _display_path(table_path), "urdf_sha256": model.robot.sha256,
         "camera": f"{K.width}x{K.height}, f = {K.fx:.2f} px (vertical field of view 1 rad)",
-        "pairs": args.pairs, "j3_deg": [float(j) for j in args.j3], "rejected_draws": rejected,
+        "pairs": args.pairs, "pair_slice": args.pair_slice, "j3_deg": [float(j) for j in args.j3],
+        "rejected_draws": rejected,
         "rejected_by_reason": reasons, "min_visible": args.min_visible,
         "min_distance_mm": args.min_distance_mm, "region": fit.PAPER_SPHERICAL_REGION, "seed": args.seed,
         "methods": list(args.methods), "gains": gains, "max_velocity": list(baselines.MAX_VELOCITY),

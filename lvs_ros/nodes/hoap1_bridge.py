@@ -123,14 +123,16 @@ class Hoap1Bridge(Node):
         # stamp while inputs are missing, and must not keep a leg moving on a dead camera.
         # In lockstep the timeout runs from the simulated time of the image the command answers
         # (the last good input), not from its arrival one frame later: the leg stops within
-        # command_timeout of the last good image. On the wall clock, from the arrival (the
-        # stamp may come from another host's clock).
+        # command_timeout of the last good image. With a modelled loop delay of d > 1 frames
+        # the command is due (d - 1) frames later, and the timeout runs from then. On the wall
+        # clock, from the arrival (the stamp may come from another host's clock).
         stamp = common.stamp_to_ns(msg.header.stamp)
         if stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
             self.newest_command_ns = max(self.newest_command_ns, stamp)
             received = self.now()
             if self.lockstep is not None and stamp > 0:
-                received = min(received, stamp * 1e-9)
+                due = stamp + max(0, self.lockstep.delay_frames - 1) * self.lockstep.period_ns
+                received = min(received, due * 1e-9)
             self.guard.set(received, u)
         # Even a refused command answers its frame (the leg was stopped for it).
         if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
