@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
+import re
 
 import numpy as np
 import yaml
@@ -11,6 +12,11 @@ import yaml
 FORMAT_VERSION = 1
 UNITS = {"angles": "rad", "lengths": "m", "R": "rad/rad", "C": "rad"}
 V_ORDER = ["gamma", "theta", "delta"]
+# Where a table's R, C come from: "urdf" (`lvs fit`, the offline fit over the URDF's kinematics;
+# field urdf_sha256) or "bag" (`lvs fit --from-bag`, the robot's own recorded (V, j) pairs;
+# field bag_sha256, the sha256 of the bag's .mcap files). A table without the field is "urdf".
+PROVENANCES = ("urdf", "bag")
+SHA256_HEX = re.compile(r"^[0-9a-f]{64}$")
 
 
 class TableError(ValueError):
@@ -26,6 +32,11 @@ class LvsTable:
     urdf_sha256: str = ""
     robot: str = ""
     meta: dict = dataclasses.field(default_factory=dict)
+    bag_sha256: str = ""        # set: a table fitted from a recorded bag (provenance "bag")
+
+    @property
+    def provenance(self) -> str:
+        return "bag" if self.bag_sha256 else "urdf"
 
     @property
     def j3_range(self) -> tuple[float, float]:
@@ -52,7 +63,8 @@ def save_table(path, table: LvsTable, extra: dict | None = None) -> None:
     doc = {
         "format_version": FORMAT_VERSION,
         "robot": table.robot,
-        "urdf_sha256": table.urdf_sha256,
+        **({"provenance": "bag", "bag_sha256": table.bag_sha256} if table.bag_sha256
+           else {"urdf_sha256": table.urdf_sha256}),
         "units": dict(UNITS),
         "V_order": list(V_ORDER),
         "joints": list(table.joints),
@@ -83,8 +95,11 @@ def _array(doc, key, shape, where) -> np.ndarray:
     return arr
 
 
-def load_table(path, urdf_sha256: str | None = None) -> LvsTable:
-    """Read and validate a table; with urdf_sha256, also check it was fitted on that URDF."""
+def load_table(path, urdf_sha256: str | None = None, bag_sha256: str | None = None) -> LvsTable:
+    """Read and validate a table. With urdf_sha256, also check that a table fitted on a URDF
+    was fitted on that URDF; a table fitted from a bag (provenance: bag) passes that check, as
+    it comes from the robot's own measurements, not from any URDF. With bag_sha256, require a
+    table fitted from that bag."""
     where = str(path)
     try:
         doc = yaml.safe_load(pathlib.Path(path).read_text())
@@ -113,10 +128,29 @@ def load_table(path, urdf_sha256: str | None = None) -> LvsTable:
         raise TableError(f"{where}: field 'j3' must be strictly increasing")
     R = _array(doc, "R", (k, 3, 3), where)
     C = _array(doc, "C", (k, 3), where)
+    provenance = doc.get("provenance", "urdf")
+    if provenance not in PROVENANCES:
+        raise TableError(f"{where}: field 'provenance' is {provenance!r}, expected one of {list(PROVENANCES)}")
     sha = doc.get("urdf_sha256", "")
-    if urdf_sha256 is not None and sha != urdf_sha256:
+    bag = doc.get("bag_sha256", "")
+    if provenance == "bag":
+        if not (isinstance(bag, str) and SHA256_HEX.match(bag)):
+            raise TableError(f"{where}: provenance 'bag' needs field 'bag_sha256' (64 hex digits), got {bag!r}")
+        if sha:
+            raise TableError(f"{where}: provenance 'bag' with a field 'urdf_sha256' as well: fitted from a bag "
+                             "or on a URDF, not both")
+    elif bag:
+        raise TableError(f"{where}: field 'bag_sha256' in a table of provenance 'urdf' (add 'provenance: bag')")
+    if urdf_sha256 is not None and provenance == "urdf" and sha != urdf_sha256:
         raise TableError(f"{where}: field 'urdf_sha256' is {sha!r} but the robot's URDF hashes to "
                          f"{urdf_sha256!r}: the table was fitted on another robot; run `lvs fit`")
-    known = {"format_version", "robot", "urdf_sha256", "units", "V_order", "joints", "j3", "R", "C"}
+    if bag_sha256 is not None and provenance != "bag":
+        raise TableError(f"{where}: the table was fitted on a URDF (urdf_sha256 {sha!r}), not from the bag "
+                         f"{bag_sha256!r}; run `lvs fit --from-bag`")
+    if bag_sha256 is not None and bag != bag_sha256:
+        raise TableError(f"{where}: field 'bag_sha256' is {bag!r} but the bag hashes to {bag_sha256!r}: "
+                         "the table was fitted from another recording; run `lvs fit --from-bag`")
+    known = {"format_version", "robot", "urdf_sha256", "bag_sha256", "provenance", "units", "V_order",
+             "joints", "j3", "R", "C"}
     return LvsTable(j3=j3, R=R, C=C, joints=joints, urdf_sha256=sha, robot=str(doc.get("robot", "")),
-                    meta={k: v for k, v in doc.items() if k not in known})
+                    meta={k: v for k, v in doc.items() if k not in known}, bag_sha256=bag)
