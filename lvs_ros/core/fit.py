@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from typing import Callable, Iterable
 
 import numpy as np
@@ -253,3 +254,67 @@ def _fit_4dof_batch(model, nodes, j3_values, neck, progress) -> Fit4Dof:
             progress(1)
     return Fit4Dof(j3_values, np.array(Rs), np.array(Cs), np.array(rms), np.array(mx),
                    np.array(used), len(points), nodes, vis)
+
+
+# ---------- R(j3), C(j3) from measured (V, j) pairs: no kinematic model ----------
+J3_BIN_TOL = math.radians(0.5)   # [rad] readings of j3 this close to a bin's value belong to it
+
+
+@dataclasses.dataclass
+class SampleFit:
+    """One least-squares fit of j = R V + C per j3 bin, over measured pairs."""
+    j3: np.ndarray            # (k,) [rad] the bins' j3: the mean reading of each bin
+    R: np.ndarray             # (k, 3, 3) [rad/rad]
+    C: np.ndarray             # (k, 3) [rad]
+    rms: np.ndarray           # (k, 3) [rad] joint residuals of each bin's fit
+    max_abs: np.ndarray       # (k, 3) [rad]
+    samples_used: np.ndarray  # (k,)
+    samples_total: int        # pairs given
+    unbinned: int             # pairs whose j3 is in no bin (left out)
+    bins_dropped: list        # [(j3 [rad], samples)] bins with fewer than min_samples (left out)
+
+
+def j3_bins(j3: np.ndarray, tol: float = J3_BIN_TOL) -> np.ndarray:
+    """The distinct j3 values [rad] of readings that were held at a few values: sorted readings
+    split where consecutive ones differ by more than tol; each group's mean."""
+    s = np.sort(np.asarray(j3, float))
+    if len(s) == 0:
+        return s
+    cut = np.nonzero(np.diff(s) > tol)[0] + 1
+    return np.array([g.mean() for g in np.split(s, cut)])
+
+
+def fit_from_samples(V: np.ndarray, J: np.ndarray, j3: np.ndarray, j3_values=None,
+                     tol: float = J3_BIN_TOL, min_samples: int = 8) -> SampleFit:
+    """Eq. 7-9 from data: V (n, 3) [rad] the measured binocular coordinates of the tip,
+    J (n, 3) [rad] the measured j0..j2, j3 (n,) [rad] the measured j3 of the same instants.
+    One fit per j3 bin, as fit_4dof fits one per j3 value: the pairs whose j3 is within tol of
+    a bin's value (j3_values [rad], default j3_bins of the readings) are fitted together and the
+    bin's j3 is their mean reading. Bins with fewer than min_samples pairs (4 are the least a
+    fit of 12 coefficients can take; more for a fit worth its name) are left out and listed.
+    Raises ValueError when no bin is left."""
+    V, J, j3 = (np.asarray(a, float) for a in (V, J, j3))
+    if V.ndim != 2 or V.shape[1] != 3 or J.shape != V.shape or j3.shape != (len(V),):
+        raise ValueError(f"V (n, 3), J (n, 3), j3 (n,) expected, got {V.shape}, {J.shape}, {j3.shape}")
+    ok = np.all(np.isfinite(V), axis=1) & np.all(np.isfinite(J), axis=1) & np.isfinite(j3)
+    V, J, j3 = V[ok], J[ok], j3[ok]
+    centres = j3_bins(j3, tol) if j3_values is None else np.sort(np.asarray(list(j3_values), float))
+    binned = np.zeros(len(j3), bool)
+    out = {k: [] for k in ("j3", "R", "C", "rms", "max_abs", "used")}
+    dropped = []
+    for c in centres:
+        member = np.abs(j3 - c) <= tol
+        binned |= member
+        if member.sum() < max(4, min_samples):
+            dropped.append((float(c), int(member.sum())))
+            continue
+        m = least_squares_map(V[member], J[member])
+        for key, value in (("j3", j3[member].mean()), ("R", m.R), ("C", m.C), ("rms", m.rms),
+                           ("max_abs", m.max_abs), ("used", int(member.sum()))):
+            out[key].append(value)
+    if not out["j3"]:
+        raise ValueError(f"no j3 bin has {max(4, min_samples)} pairs or more "
+                         f"({len(j3)} usable pairs; bins {[(round(math.degrees(c), 2), n) for c, n in dropped]})")
+    return SampleFit(np.array(out["j3"]), np.array(out["R"]), np.array(out["C"]), np.array(out["rms"]),
+                     np.array(out["max_abs"]), np.array(out["used"]), int(len(ok)),
+                     int(len(j3) - binned.sum()) + int((~ok).sum()), dropped)
