@@ -1,7 +1,10 @@
-"""`lvs fit`: the paper's offline least-squares fits (sections 2.3 and 3.1)."""
+"""`lvs fit`: the paper's offline least-squares fits (sections 2.3 and 3.1), and with
+--from-bag BAG the same table fitted from a recorded bag of the robot (`lvs explore`) instead of
+its URDF: no kinematic model."""
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import pathlib
@@ -10,8 +13,8 @@ import sys
 import numpy as np
 
 from ..core import fit
-from ..core.kinematics import LEG_JOINTS, LegEyeModel, WorkspaceError
-from ..core.lvs_table import LvsTable, save_table
+from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
+from ..core.lvs_table import LvsTable, TableError, load_table, save_table
 from ..core.urdf_model import load_robot
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
@@ -195,6 +198,156 @@ def plot_linearity(result: fit.Fit3Dof, directory: pathlib.Path, robot: str) -> 
     return path
 
 
+# ---------- --from-bag: R(j3), C(j3) from the robot's recorded (V, j) pairs ----------
+BAG_BINOCULAR = "/lvs/binocular"
+BAG_JOINT_STATES = "/joint_states"
+POSE_TOL = 1e-3       # [rad] joint_states this close in j0..j3 hold the same (still) pose
+SETTLE_AFTER = 2      # frames of a pose that must follow a pair's for it to count (see pair_samples)
+
+
+def bag_sha256(path) -> str:
+    """sha256 of a bag's recorded data: the bytes of its .mcap files in the reader's order
+    (metadata.yaml, which `lvs bag reindex` may rewrite, is not part of it)."""
+    from ..bag.reader import BagReader
+    h = hashlib.sha256()
+    for f in BagReader(path).files:
+        with open(f.path, "rb") as stream:
+            for block in iter(lambda: stream.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()
+
+
+def read_bag_samples(path) -> tuple[dict, dict]:
+    """The bag's lvs/binocular and joint_states by header stamp [ns]:
+    ({stamp: (V tip (3,) [rad], tip_valid)}, {stamp: {joint name: position [rad]}}); a stamp seen
+    twice on a topic keeps its first message."""
+    from rclpy.serialization import deserialize_message
+    from ..bag.player import message_class
+    from ..bag.reader import BagReader
+    binocular, joints = {}, {}
+    classes = {}
+    for m in BagReader(path).messages(topics=[BAG_BINOCULAR, BAG_JOINT_STATES]):
+        cls = classes.setdefault(m.type, message_class(m.type))
+        msg = deserialize_message(m.data, cls)
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if m.topic == BAG_BINOCULAR:
+            binocular.setdefault(stamp, (np.array(msg.tip, float), bool(msg.tip_valid)))
+        else:
+            joints.setdefault(stamp, dict(zip(msg.name, map(float, msg.position))))
+    return binocular, joints
+
+
+def pair_samples(binocular: dict, joints: dict, names=(*LEG_JOINTS, REDUNDANT_JOINT),
+                 pose_tol: float = POSE_TOL, settle_after: int = SETTLE_AFTER,
+                 all_frames: bool = False) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(V, j) pairs of the same header stamp (exact match: in lockstep the whole graph copies
+    the frame's stamp, joint_states -> image -> features -> binocular state).
+
+    `lvs explore` holds each pose still for some frames. A pair counts when the joint_states
+    of the frame before it and of the settle_after frames after it hold the same pose (within
+    pose_tol in every one of j0..j3): the first frame of a pose and its last settle_after are
+    left out, since binocular_space may have taken the camera angles of the next pose for
+    them (a frame is at most two frames ahead of the binocular state in the lockstep graph).
+    Of each still pose the first counted pair is kept (all_frames: every counted pair), so
+    that every pose weighs the same. Returns V (n, 3), q (n, 4) = j0, j1, j2, j3 [rad] and
+    the counts of what was left out and why."""
+    stamps = sorted(joints)
+    q = np.array([[joints[s].get(n, np.nan) for n in names] for s in stamps]).reshape(-1, len(names))
+    index = {s: i for i, s in enumerate(stamps)}
+    counts = {"binocular": len(binocular), "joint_states": len(joints),
+              "unmatched_binocular": 0, "unmatched_joint_states": len(set(joints) - set(binocular)),
+              "tip_invalid": 0, "joint_missing": 0, "not_settled": 0, "same_pose": 0, "pairs": 0}
+    V_out, q_out, last_pose = [], [], None
+    for s in sorted(binocular):
+        v, valid = binocular[s]
+        i = index.get(s)
+        if i is None:
+            counts["unmatched_binocular"] += 1
+            continue
+        if not valid:
+            counts["tip_invalid"] += 1
+            continue
+        if not np.all(np.isfinite(q[i])):
+            counts["joint_missing"] += 1
+            continue
+        window = q[max(i - 1, 0):i + settle_after + 1]
+        if i == 0 or len(window) < settle_after + 2 or np.abs(window - q[i]).max() > pose_tol:
+            counts["not_settled"] += 1
+            continue
+        if not all_frames and last_pose is not None and np.abs(q[i] - last_pose).max() <= pose_tol:
+            counts["same_pose"] += 1
+            continue
+        last_pose = q[i]
+        V_out.append(v)
+        q_out.append(q[i])
+    counts["pairs"] = len(V_out)
+    return np.array(V_out).reshape(-1, 3), np.array(q_out).reshape(-1, len(names)), counts
+
+
+def fit_from_bag(path, robot: str = "", j3_tol: float = fit.J3_BIN_TOL, min_samples: int = 8,
+                 all_frames: bool = False) -> tuple[LvsTable, fit.SampleFit, dict]:
+    """The table of a bag: pair_samples, then core.fit.fit_from_samples per j3 bin."""
+    binocular, joints = read_bag_samples(path)
+    V, q, counts = pair_samples(binocular, joints, all_frames=all_frames)
+    result = fit.fit_from_samples(V, q[:, :3], q[:, 3], tol=j3_tol, min_samples=min_samples)
+    sha = bag_sha256(path)
+    meta = {
+        "fit": "one least-squares fit of j = R V + C per j3 bin (lvs fit --from-bag)",
+        "source": {"bag": str(path), "topics": [BAG_BINOCULAR, BAG_JOINT_STATES],
+                   "pairing": "exact header stamp; one pair per still pose", "j3_bin_tol": float(j3_tol),
+                   **{k: int(v) for k, v in counts.items()},
+                   "bins_dropped": [{"j3": c, "samples": n} for c, n in result.bins_dropped]},
+        "residuals": [
+            {"j3": float(j3), "samples_used": int(n), "rms": [float(v) for v in rms],
+             "max_abs": [float(v) for v in mx]}
+            for j3, n, rms, mx in zip(result.j3, result.samples_used, result.rms, result.max_abs)],
+    }
+    table = LvsTable(j3=result.j3, R=result.R, C=result.C, joints=list(LEG_JOINTS), robot=robot,
+                     meta=meta, bag_sha256=sha)
+    return table, result, counts
+
+
+def report_bag_fit(table: LvsTable, result: fit.SampleFit, counts: dict, reference: LvsTable | None = None,
+                   out=None) -> None:
+    out = out or sys.stdout
+    print(f"pairs: {counts['binocular']} binocular states, {counts['joint_states']} joint_states; "
+          f"{counts['unmatched_binocular']} binocular states without joint_states of their stamp, "
+          f"{counts['unmatched_joint_states']} joint_states without a binocular state, "
+          f"{counts['tip_invalid']} with the tip not seen, {counts['not_settled']} not settled, "
+          f"{counts['same_pose']} repeats of a pose; {counts['pairs']} pairs fitted", file=out)
+    for c, n in result.bins_dropped:
+        print(f"  j3 = {math.degrees(c):.2f} deg left out: {n} pairs (fewer than the minimum)", file=out)
+    print("  j3[deg] pairs  rms j0   rms j1   rms j2 [deg] | max j0   max j1   max j2 [deg]"
+          + (" | vs reference: max|dR|  max|dC| [deg]" if reference else ""), file=out)
+    for k, (j3, n, rms, mx) in enumerate(zip(result.j3, result.samples_used, result.rms, result.max_abs)):
+        line = (f"  {math.degrees(j3):6.2f} {n:6d} " + " ".join(f"{v:8.3f}" for v in np.degrees(rms))
+                + " | " + " ".join(f"{v:8.3f}" for v in np.degrees(mx)))
+        if reference is not None:
+            try:
+                R, C = reference.interpolate(float(j3), margin=math.radians(1.0))
+                line += f" | {np.abs(result.R[k] - R).max():8.3f} {np.degrees(np.abs(result.C[k] - C)).max():8.3f}"
+            except TableError:
+                line += " | outside the reference's j3 range"
+        print(line, file=out)
+
+
+def main_from_bag(args) -> int:
+    from ..bag.format import BagError
+    try:
+        reference = load_table(args.compare) if args.compare else None
+        table, result, counts = fit_from_bag(args.from_bag, args.robot, math.radians(args.j3_tol_deg),
+                                             args.min_samples, args.all_frames)
+    except (OSError, TableError, ValueError, BagError) as exc:
+        print(f"lvs fit: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"bag {args.from_bag} (sha256 {table.bag_sha256[:12]})")
+    report_bag_fit(table, result, counts, reference)
+    out = pathlib.Path(args.output)
+    save_table(out, table)
+    print(f"  wrote {out}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="lvs fit", description=__doc__)
     ap.add_argument("--robot", default="hoap1", help="URDF preset (paper, hoap1) or a .urdf path")
@@ -209,12 +362,29 @@ def main(argv=None) -> int:
     ap.add_argument("--j3-min-deg", type=float, default=0.0)
     ap.add_argument("--j3-max-deg", type=float, default=70.0)
     ap.add_argument("--j3-step-deg", type=float, default=10.0, help="j3 grid step [deg] (finer: 5)")
-    ap.add_argument("--output", help="table path (default config/<robot>_lvs_table.yaml)")
+    ap.add_argument("--output", "--out", help="table path (default config/<robot>_lvs_table.yaml; "
+                    "required with --from-bag)")
+    ap.add_argument("--from-bag", metavar="BAG", help="fit the table from a bag of lvs/binocular and joint_states "
+                    "(`lvs explore`) instead of the URDF")
+    ap.add_argument("--j3-tol-deg", type=float, default=math.degrees(fit.J3_BIN_TOL),
+                    help="--from-bag: j3 readings this close to a bin's value belong to it [deg]")
+    ap.add_argument("--min-samples", type=int, default=8, help="--from-bag: fewest pairs a j3 bin is fitted with")
+    ap.add_argument("--all-frames", action="store_true",
+                    help="--from-bag: every settled frame of a pose, not one pair per pose")
+    ap.add_argument("--compare", metavar="TABLE", help="--from-bag: print the differences to this table")
     ap.add_argument("--plots", help="directory for the PNG plots (default: no plots)")
     ap.add_argument("--no-3dof", action="store_true", help="skip the section 2.3 fit")
     ap.add_argument("--no-table", action="store_true", help="skip the section 3.1 table")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even without a tty")
     args = ap.parse_args(argv)
+    if args.from_bag:
+        if not args.output:
+            ap.error("--from-bag needs --out TABLE")
+        if args.j3_tol_deg <= 0 or args.min_samples < 4:
+            ap.error("--j3-tol-deg must be > 0 and --min-samples at least 4")
+        return main_from_bag(args)
+    if args.compare or args.all_frames:
+        ap.error("--compare and --all-frames go with --from-bag")
 
     model = LegEyeModel(load_robot(args.robot))
     plots = pathlib.Path(args.plots) if args.plots else None

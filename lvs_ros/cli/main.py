@@ -1,8 +1,9 @@
 """The `lvs` command. Subcommands:
 
-  lvs fit       offline least-squares fits (3-DOF beside the paper, 4-DOF R(j3) table)
+  lvs fit       offline least-squares fits (3-DOF beside the paper, 4-DOF R(j3) table; --from-bag)
   lvs launch    start the node graph (lvs launch sim)
   lvs demo      servo the tip onto the target in simulation and report
+  lvs explore   move the simulated leg through the region and record a bag (for lvs fit --from-bag)
   lvs record    record topics into a rosbag2-layout MCAP bag
   lvs play      replay a bag onto live topics
   lvs bench     pipeline, control-law, fit and growth benchmarks with a report
@@ -34,6 +35,7 @@ COMMANDS = {
     "fit": "lvs_ros.cli.fit",
     "launch": "lvs_ros.cli.launch",
     "demo": "lvs_ros.cli.demo",
+    "explore": "lvs_ros.cli.explore",
     "record": "lvs_ros.bag.recorder",
     "play": "lvs_ros.bag.player",
     "sweep": "lvs_ros.cli.sweep",
