@@ -142,6 +142,8 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
     log_dir = pathlib.Path(cfg.log_dir)
     wall0 = time.monotonic()
     seen = {"stamp": -1, "pose_at": None}
+    refused: list[str] = []
+    last = None
     rate_hz = 30.0
     period_ns = int(round(1e9 / rate_hz))     # the lockstep frame period (sim/lockstep.py)
     with GraphSession(log_dir, cfg.robot, rate_hz=rate_hz, overrides=overrides,
@@ -175,8 +177,9 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                                                         "joint_offsets": [0.0, 0.0, 0.0, 0.0]})
                 wanted["q"], seen["pose_at"] = [float(v) for v in q], None
                 result = session._call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
-                if not result.success:
-                    raise RuntimeError(result.message)
+                if not result.success:   # the simulated robot's cameras cannot fixate its tip there
+                    refused.append(result.message)
+                    continue
                 session._wait(lambda: seen["pose_at"] is not None, cfg.pose_timeout,
                               f"the joint_states of pose {k + 1}")
                 last = seen["pose_at"] + (cfg.frames_per_pose - 1) * period_ns
@@ -185,7 +188,8 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                 if (k + 1) % 20 == 0 or k + 1 == len(poses):
                     print(f"  {k + 1}/{len(poses)} poses, wall {time.monotonic() - wall0:.0f} s", file=out, flush=True)
             # the last pose's frames after `last` still count for it (pair_samples' settle_after)
-            session._wait(lambda: seen["stamp"] >= last + 2 * period_ns, cfg.pose_timeout, "the last frames")
+            if last is not None:
+                session._wait(lambda: seen["stamp"] >= last + 2 * period_ns, cfg.pose_timeout, "the last frames")
             wrote = recording.stop(spin=session.spin)
         finally:
             if not recording.dead():
@@ -193,8 +197,10 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                     recording.stop()
                 except RuntimeError as exc:
                     print(f"  {exc}", file=sys.stderr)
-    print(f"  {wrote}", file=out, flush=True)
-    return {"bag": str(out_bag), "poses": len(poses), "j3_deg": np.degrees(j3_values).round(4).tolist(),
+    print(f"  {wrote}" + (f"; {len(refused)} resets refused (first: {refused[0]})" if refused else ""),
+          file=out, flush=True)
+    return {"bag": str(out_bag), "poses": len(poses), "resets_refused": len(refused),
+            "j3_deg": np.degrees(j3_values).round(4).tolist(),
             "points": cfg.points, "seed": cfg.seed, "robot": cfg.robot, "sim_robot": sim_robot,
             "table": str(table_path), "rejected_draws": rejected, "wall_s": round(time.monotonic() - wall0, 1)}
 
@@ -242,3 +248,110 @@ def variant_urdf(source, out, length_scale: float = 1.1, offsets: dict | None = 
     out.parent.mkdir(parents=True, exist_ok=True)
     tree.write(out, xml_declaration=True, encoding="utf-8")
     return out
+
+
+# ---------- the measured case: the table of the wrong URDF against the table of a bag ----------
+def _quartiles(v) -> list | None:
+    return [round(float(x), 3) for x in np.percentile(v, [25, 50, 75])] if len(v) else None
+
+
+def _stats(rows: list[dict]) -> dict:
+    conv = [r for r in rows if r["converged"]]
+    ttc = [r["time_to_converge_s"] for r in conv]
+    mm = [r["final_error_mm"] for r in rows if r["final_error_mm"] is not None and math.isfinite(r["final_error_mm"])]
+    return {"runs": len(rows), "converged": len(conv), "rate": round(len(conv) / max(1, len(rows)), 3),
+            "time_to_converge_s_q25_q50_q75": _quartiles(ttc), "final_error_mm_q25_q50_q75": _quartiles(mm),
+            "final_error_mm_converged_q50": _quartiles([r["final_error_mm"] for r in conv])[1] if conv else None,
+            "reasons": {k: sum(r["reason"] == k for r in rows) for k in sorted({r["reason"] for r in rows})}}
+
+
+def compare_tables(true_urdf: str, tables: dict, j3_deg=(0.0, 30.0, 60.0), pairs: int = 50, seed: int = 0,
+                   time_limit: float = 8.0, graph_runs: int = 0, graph_j3_deg: float = 30.0,
+                   log_dir: str = "out/bagfit/logs", out=sys.stdout) -> dict:
+    """Servo the robot of true_urdf (in-process model, core.simulate: truth = true_urdf) with
+    each table of `tables` (name -> path) over the same pairs: `pairs` start/target pairs per
+    j3, sampled in Table 2's region on the true robot (reachable, in view, the marker in sight
+    as lvs sweep draws them). With graph_runs, also the first graph_runs // len(tables) pairs
+    at graph_j3_deg through the lockstep graph, whose bridge and cameras run true_urdf and
+    whose controller (robot hoap1) uses each table in turn."""
+    from ..core import baselines, fit, simulate
+    from ..core.lvs_table import load_table
+    from ..core.visibility import MIN_VISIBLE
+    true = LegEyeModel(load_robot(true_urdf))
+    loaded = {name: load_table(path) for name, path in tables.items()}
+    cfg = simulate.SimConfig(time_limit=time_limit)
+    doc = {"true_urdf": str(true_urdf), "tables": {k: str(v) for k, v in tables.items()}, "pairs_per_j3": pairs,
+           "seed": seed, "time_limit_s": time_limit, "model": {}, "graph": {}}
+    drawn = {}
+    for ji, j3d in enumerate(j3_deg):
+        rng = np.random.default_rng([seed, ji, int(round(j3d * 1000))])
+        drawn[j3d], _ = simulate.sample_pairs(true, math.radians(j3d), pairs, rng, fit.PAPER_SPHERICAL_REGION,
+                                              0.020, min_visible=MIN_VISIBLE)
+    for name, table in loaded.items():
+        law = baselines.controller("lvs", true, table)
+        rows = []
+        for j3d, ps in drawn.items():
+            for pi, p in enumerate(ps):
+                r = simulate.simulate(true, law, p.start_joints, math.radians(j3d), p.target_xyz, config=cfg)
+                rows.append({"j3_deg": j3d, "pair": pi, "converged": r.converged, "reason": r.reason,
+                             "time_to_converge_s": r.time_to_converge_s, "final_error_mm": r.final_error_mm,
+                             "final_error_px": r.final_error_px})
+        doc["model"][name] = {"all": _stats(rows), **{f"j3={j3d:g}": _stats([r for r in rows if r["j3_deg"] == j3d])
+                                                       for j3d in drawn}, "rows": rows}
+        s = doc["model"][name]["all"]
+        print(f"model, {name}: {s['converged']}/{s['runs']} converged, time to converge q25/q50/q75 "
+              f"{s['time_to_converge_s_q25_q50_q75']} s, final error {s['final_error_mm_q25_q50_q75']} mm, "
+              f"{s['reasons']}", file=out, flush=True)
+    if graph_runs:
+        from .graph_session import GraphSession
+        from .scenarios import RunSpec
+        per = max(1, graph_runs // len(tables))
+        ps = drawn.get(graph_j3_deg) or simulate.sample_pairs(
+            true, math.radians(graph_j3_deg), per, np.random.default_rng([seed, 99]), fit.PAPER_SPHERICAL_REGION,
+            0.020, min_visible=MIN_VISIBLE)[0]
+        for name, path in tables.items():
+            overrides = {"hoap1_bridge": {"robot": str(true_urdf)}, "stereo_camera": {"robot": str(true_urdf)},
+                         "lvs_controller": {"table": str(path)}}
+            rows = []
+            with GraphSession(pathlib.Path(log_dir) / name, "hoap1", overrides=overrides) as session:
+                for pi, p in enumerate(ps[:per]):
+                    spec = RunSpec(math.radians(graph_j3_deg), tuple(map(float, p.start_joints)),
+                                   tuple(map(float, p.target_xyz)), f"pair {pi}")
+                    r = session.run(spec, true, seconds=time_limit, hold=0.0)
+                    rows.append({"j3_deg": graph_j3_deg, "pair": pi, "converged": r.converged,
+                                 "reason": "converged" if r.converged else r.final_state,
+                                 "time_to_converge_s": r.time_to_converge_s, "final_error_mm": r.final_error_mm,
+                                 "final_error_px": r.final_error_px, "wall_s": round(r.wall_s, 1)})
+                    print(f"graph, {name}, pair {pi}: converged {r.converged}, t {r.time_to_converge_s}, "
+                          f"{r.final_error_mm:.2f} mm, {r.final_error_px:.2f} px, wall {r.wall_s:.0f} s",
+                          file=out, flush=True)
+            doc["graph"][name] = {"all": _stats(rows), "rows": rows}
+    return doc
+
+
+def main(argv=None) -> int:
+    """python -m lvs_ros.experiments.explore --true-urdf U --table NAME=PATH ... : compare_tables."""
+    import argparse
+    import json
+    ap = argparse.ArgumentParser(prog="python -m lvs_ros.experiments.explore", description=compare_tables.__doc__)
+    ap.add_argument("--true-urdf", required=True)
+    ap.add_argument("--table", action="append", required=True, metavar="NAME=PATH")
+    ap.add_argument("--j3", type=float, nargs="+", default=[0.0, 30.0, 60.0])
+    ap.add_argument("--pairs", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--time-limit", type=float, default=8.0)
+    ap.add_argument("--graph-runs", type=int, default=0)
+    ap.add_argument("--graph-j3", type=float, default=30.0)
+    ap.add_argument("--log-dir", default="out/bagfit/logs")
+    ap.add_argument("--json", required=True)
+    args = ap.parse_args(argv)
+    tables = dict(t.split("=", 1) for t in args.table)
+    doc = compare_tables(args.true_urdf, tables, args.j3, args.pairs, args.seed, args.time_limit,
+                         args.graph_runs, args.graph_j3, args.log_dir)
+    pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    pathlib.Path(args.json).write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
