@@ -1,0 +1,23 @@
+"""`lvs explore` through the lockstep graph: a short exploration's bag pairs every pose once and
+`lvs fit --from-bag` fits it (the fit's accuracy is test/cli/test_fit_from_bag.py's, on the
+committed bag)."""
+import numpy as np
+
+from lvs_ros.cli import explore as explore_cli
+from lvs_ros.cli import fit as fit_cli
+from lvs_ros.core.lvs_table import load_table
+
+
+def test_explore_records_pairs_that_fit_a_table(tmp_path):
+    bag = tmp_path / "bag"
+    assert explore_cli.main(["--out", str(bag), "--points", "10", "--j3", "0", "30", "--seed", "3",
+                             "--log-dir", str(tmp_path / "logs")]) == 0
+    binocular, joints = fit_cli.read_bag_samples(bag)
+    V, q, counts = fit_cli.pair_samples(binocular, joints)
+    # the 20 sampled poses and the bridge's start pose, each once, at the two j3 values
+    assert counts["pairs"] == 21 and counts["tip_invalid"] == 0
+    assert sorted(set(np.round(np.degrees(q[:, 3]), 6))) == [0.0, 30.0]
+    out = tmp_path / "table.yaml"
+    assert fit_cli.main(["--from-bag", str(bag), "--out", str(out)]) == 0
+    table = load_table(out, bag_sha256=fit_cli.bag_sha256(bag))
+    assert np.allclose(np.degrees(table.j3), [0.0, 30.0], atol=1e-6)
