@@ -49,6 +49,9 @@ def main(argv=None) -> int:
     ap.add_argument("--joint-error", type=float, default=0.0, help="offset on j0..j3 [deg]")
     ap.add_argument("--hold", type=float, default=1.0, help="keep running this long after convergence [s]")
     ap.add_argument("--adaptive-gain", action="store_true", help="the controller's adaptive gain")
+    ap.add_argument("--table", metavar="TABLE",
+                    help="the controller's R(j3) table (default config/<robot>_lvs_table.yaml), e.g. "
+                         "one from `lvs fit --from-bag`")
     ap.add_argument("--j3-goal", type=float, metavar="DEG",
                     help="after convergence move j3 to DEG [deg] under control (lvs_controller j3_control)")
     ap.add_argument("--j3-back", action="store_true", help="--j3-goal: then back to the start j3")
@@ -89,6 +92,8 @@ def main(argv=None) -> int:
             print(f"lvs demo: {b} already exists; choose a new --bag path", file=sys.stderr)
             return 2
     overrides = parse_overrides(args.param)
+    if args.table:
+        overrides.setdefault("lvs_controller", {})["table"] = str(pathlib.Path(args.table).resolve())
     if args.adaptive_gain:
         overrides.setdefault("lvs_controller", {})["adaptive_gain"] = True
     plan = None
