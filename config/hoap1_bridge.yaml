@@ -27,6 +27,10 @@ hoap1_bridge:
     # lockstep: the step after frame n uses the command answering frame n - d (1: a command
     # acts one frame after its image, as in the in-process model and docs/control.md)
     lockstep_delay_frames: 1
+    # lockstep: the command answering frame k comes into effect 0..lockstep_jitter_frames frames
+    # after frame k + d (uniform, seeded by lockstep_jitter_seed): a jittering loop delay
+    lockstep_jitter_frames: 0
+    lockstep_jitter_seed: 0
     # lockstep: wall time [s] a frame waits for its command; then it is stepped as missed
     lockstep_timeout: 1.0
     # lockstep: at most this many simulated seconds per wall second (1: real time, for

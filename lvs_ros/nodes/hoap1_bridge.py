@@ -59,6 +59,7 @@ class Hoap1Bridge(Node):
         check_guard_params(self.limits, 1.0 / self.physics_rate, self.margin, self.deceleration)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)
         self.newest_command_ns = -1     # stamp of the newest image a command answered
+        self.pending: list = []         # lockstep jitter: (stamp, u) not yet in effect
         self.rejects = validation.RejectionLog(self.get_logger())
         self.positions: dict[str, float] = {}
         self.lockstep: Lockstep | None = None
@@ -76,7 +77,9 @@ class Hoap1Bridge(Node):
             if self.clock_mode == "lockstep":
                 frame_rate = v.frame_rate_hz
                 self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)),
-                                         delay_frames=v.lockstep_delay_frames)
+                                         delay_frames=v.lockstep_delay_frames,
+                                         jitter_frames=v.lockstep_jitter_frames,
+                                         jitter_seed=v.lockstep_jitter_seed)
                 self.substeps = max(1, int(round(self.physics_rate / frame_rate)))
                 self.clock_pub = self.create_publisher(Clock, "/clock", common.STREAM_QOS)
                 self.answered_once = False
@@ -127,7 +130,10 @@ class Hoap1Bridge(Node):
         # the command is due (d - 1) frames later, and the timeout runs from then. On the wall
         # clock, from the arrival (the stamp may come from another host's clock).
         stamp = common.stamp_to_ns(msg.header.stamp)
-        if stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
+        if self.lockstep is not None and self.lockstep.jitter_frames > 0 and stamp > self.newest_command_ns:
+            self.newest_command_ns = stamp
+            self.pending.append((stamp, u))     # in effect from its jittered frame (step_frame)
+        elif stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
             self.newest_command_ns = max(self.newest_command_ns, stamp)
             received = self.now()
             if self.lockstep is not None and stamp > 0:
@@ -181,6 +187,7 @@ class Hoap1Bridge(Node):
             self.physics.velocity_joints.remove(REDUNDANT_JOINT)
         self.physics.reset(q0)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)   # no command of the previous run
+        self.pending = []
         self.positions = self.physics.positions()
         return point
 
@@ -220,8 +227,22 @@ class Hoap1Bridge(Node):
         elif not self.answered_once and waited >= self.lockstep_timeout / 4.0:
             self.step_frame(missed=False)
 
+    def take_effective_command(self) -> None:
+        """Lockstep jitter: the newest pending command whose jittered frame has come goes to the
+        guard, its timeout running from one frame before it came into effect (as without
+        jitter: from the frame before a command is due)."""
+        ready = [(s, u) for s, u in self.pending if self.lockstep.effect_frame(s) <= self.lockstep.frame]
+        if not ready:
+            return
+        stamp, u = max(ready, key=lambda c: c[0])
+        self.pending = [c for c in self.pending if c[0] > stamp]
+        due = self.lockstep.stamp_ns(self.lockstep.effect_frame(stamp) - 1)
+        self.guard.set(min(self.now(), due * 1e-9), u)
+
     def step_frame(self, missed: bool) -> None:
         """Advance the physics by one camera period and publish the new frame's state."""
+        if self.pending:
+            self.take_effective_command()
         dt = self.lockstep.period_ns * 1e-9 / self.substeps
         t0 = self.now()
         for i in range(self.substeps):

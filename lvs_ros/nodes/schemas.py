@@ -199,6 +199,11 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
     ParamSpec("lockstep_delay_frames", "int", 1,
               "pybullet lockstep: the step after frame n uses the command answering frame n - d",
               unit="frames", range=Range.ge(0)),
+    ParamSpec("lockstep_jitter_frames", "int", 0,
+              "pybullet lockstep: the command answering frame k comes into effect 0..J frames "
+              "after frame k + d (uniform, seeded): a loop delay that jitters", unit="frames",
+              range=Range.ge(0)),
+    ParamSpec("lockstep_jitter_seed", "int", 0, "pybullet lockstep: seed of the jitter draws"),
     ParamSpec("lockstep_timeout", "double", 1.0,
               "pybullet lockstep: wall time a frame waits for its command before it is stepped as a "
               "missed frame (holding the last command)", unit="s", range=POSITIVE),

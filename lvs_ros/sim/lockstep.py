@@ -10,10 +10,16 @@ n - d: d = 1 (the default) is a command computed from the image of frame k actin
 frame k+1, as the in-process model (core.simulate) and the gain analysis (docs/control.md)
 assume, and it lets the pipeline work on frame n while the physics computes frame n+1;
 d = 0 runs everything one after the other. Frames before the first (n - d < 0) need no answer.
+
+With `jitter_frames` J > 0 the loop's delay varies: the command answering frame k comes into
+effect at frame k + d + j_k, j_k drawn uniformly from 0..J (seeded by jitter_seed, the run and
+k, so a run repeats), and each step uses the newest command in effect. The step still waits
+only for the answer to frame n - d, so the graph runs at the same pace.
 """
 from __future__ import annotations
 
 import dataclasses
+import random
 
 
 @dataclasses.dataclass
@@ -24,16 +30,33 @@ class Lockstep:
     start_ns: int = 0               # simulated time of frame 0
     newest_answer_ns: int = -1      # newest frame stamp a command has answered
     missed: int = 0                 # frames stepped without their answer
+    jitter_frames: int = 0          # J
+    jitter_seed: int = 0
 
     def __post_init__(self):
         if self.period_ns <= 0:
             raise ValueError(f"lockstep period must be > 0 ns, got {self.period_ns}")
         if self.delay_frames < 0:
             raise ValueError(f"lockstep delay_frames must be >= 0, got {self.delay_frames}")
+        if self.jitter_frames < 0:
+            raise ValueError(f"lockstep jitter_frames must be >= 0, got {self.jitter_frames}")
 
     def stamp_ns(self, frame: int | None = None) -> int:
         """Simulated time of a frame (default: the current one) [ns]."""
         return self.start_ns + (self.frame if frame is None else frame) * self.period_ns
+
+    def frame_of(self, stamp_ns: int) -> int:
+        """The frame index of this run that a stamp [ns] belongs to (negative: before it)."""
+        return int(round((stamp_ns - self.start_ns) / self.period_ns))
+
+    def effect_frame(self, stamp_ns: int) -> int:
+        """The frame from which the command answering the frame stamped stamp_ns is in
+        effect: k + d, plus the jitter j_k (0..J) drawn for it."""
+        k = self.frame_of(stamp_ns)
+        jitter = 0
+        if self.jitter_frames > 0:
+            jitter = random.Random(f"{self.jitter_seed}:{self.start_ns}:{k}").randint(0, self.jitter_frames)
+        return k + self.delay_frames + jitter
 
     def awaited_ns(self) -> int | None:
         """The frame stamp whose answer the next step needs; None: no answer is needed."""

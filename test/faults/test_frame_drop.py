@@ -1,9 +1,10 @@
 """20 % of the stereo frames dropped at random (seeded) by a relay between stereo_camera and
 blob_tracker (lvs_ros.bench.frame_relay): the servo still converges, within 1.5x the time of
 the same run through the relay without drop (lockstep: a dropped frame is a missed frame, the
-bridge steps it after lockstep_timeout holding the last command; times are simulated). And
-2-frame jitter (each frame delayed 0..2 periods of wall time) on the wall-clock graph: still
-converges."""
+bridge steps it after lockstep_timeout holding the last command; times are simulated). And a
+loop delay that jitters by 2 frames (the bridge's lockstep_jitter_frames: each command comes
+into effect 1..3 frames after its image, seeded) still converges, within 1.5x the time without
+jitter."""
 from __future__ import annotations
 
 import json
@@ -52,5 +53,16 @@ def test_twenty_percent_drop_converges_within_1_5x(tmp_path, monkeypatch):
     assert drop.time_to_converge_s <= SLOWDOWN * base.time_to_converge_s, report
 
 
-# Frame jitter on the wall clock (frame_relay --jitter-periods) is not a test: its outcome
-# depends on how busy the machine is (docs/reliability.md has the one measured run).
+def test_two_frame_jitter_converges_within_1_5x(tmp_path):
+    """Jitter in simulated time, so that the outcome does not depend on the machine's load
+    (on the wall clock, frame_relay --jitter-periods, it does: docs/reliability.md)."""
+    runs = {}
+    for jitter in (0, 2):
+        with graph_session.GraphSession(tmp_path / f"jitter{jitter}", overrides={"hoap1_bridge": {
+                "lockstep_jitter_frames": jitter, "lockstep_jitter_seed": 3}}) as s:
+            runs[jitter] = s.run(spec(), MODEL, seconds=SECONDS)
+    report = json.dumps({f"jitter_{j}": r.summary() for j, r in runs.items()})
+    print("\n" + report)
+    assert runs[0].converged and runs[2].converged, report
+    assert runs[2].time_to_converge_s <= SLOWDOWN * runs[0].time_to_converge_s, report
+    assert runs[2].final_error_mm < 1.5, report

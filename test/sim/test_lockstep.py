@@ -46,3 +46,19 @@ def test_restart_moves_time_forward_and_old_answers_do_not_count():
 def test_bad_settings_are_refused(period, delay):
     with pytest.raises(ValueError):
         Lockstep(period, delay_frames=delay)
+
+
+def test_jitter_draws_a_delay_between_d_and_d_plus_j_that_repeats():
+    from lvs_ros.sim.lockstep import Lockstep
+    T = 33_333_333
+    a = Lockstep(period_ns=T, delay_frames=1, jitter_frames=2, jitter_seed=5)
+    b = Lockstep(period_ns=T, delay_frames=1, jitter_frames=2, jitter_seed=5)
+    delays = [a.effect_frame(a.stamp_ns(k)) - k for k in range(300)]
+    assert set(delays) == {1, 2, 3}                       # d .. d + J, each drawn
+    assert delays == [b.effect_frame(b.stamp_ns(k)) - k for k in range(300)]   # a run repeats
+    other = Lockstep(period_ns=T, delay_frames=1, jitter_frames=2, jitter_seed=6)
+    assert delays != [other.effect_frame(other.stamp_ns(k)) - k for k in range(300)]
+    plain = Lockstep(period_ns=T, delay_frames=1)
+    assert all(plain.effect_frame(plain.stamp_ns(k)) == k + 1 for k in range(50))
+    with pytest.raises(ValueError):
+        Lockstep(period_ns=T, jitter_frames=-1)
