@@ -21,14 +21,26 @@ import sys
 import numpy as np
 
 
+def _rows(root):
+    """Every run row under root: sweep.json where a sweep finished, else its runs.jsonl (the
+    rows of a sweep still running or stopped)."""
+    for directory in sorted({p.parent for p in pathlib.Path(root).rglob("*")
+                             if p.name in ("sweep.json", "runs.jsonl")}):
+        if (directory / "sweep.json").exists():
+            yield from json.loads((directory / "sweep.json").read_text())["runs"]
+        else:
+            for line in (directory / "runs.jsonl").read_text().splitlines():
+                if line.strip():
+                    yield json.loads(line)
+
+
 def load_runs(root, within: float | None = None) -> dict:
     runs = {}
-    for path in sorted(pathlib.Path(root).rglob("sweep.json")):
-        for r in json.loads(path.read_text())["runs"]:
-            if r["method"] == "lvs":
-                if within is not None and r["converged"] and r["time_to_converge_s"] > within + 1e-9:
-                    r = dict(r, converged=False, reason=f"converged after {within:g} s")
-                runs[(r["j3_deg"], r["pair"], r["condition"])] = r
+    for r in _rows(root):
+        if r["method"] == "lvs":
+            if within is not None and r["converged"] and r["time_to_converge_s"] > within + 1e-9:
+                r = dict(r, converged=False, reason=f"converged after {within:g} s")
+            runs[(r["j3_deg"], r["pair"], r["condition"])] = r
     return runs
 
 
@@ -118,7 +130,7 @@ def main(argv=None) -> int:
         print("no shared runs", file=sys.stderr)
         return 2
     table = (compare(graph, model) + "\n\n" + limits_record(graph) + "\n\nRuns that differ or fail:\n\n"
-             + differences(graph, model, load_pairs(args.graph)))
+             + differences(graph, model, load_pairs(args.graph) or load_pairs(args.model)))
     print(table)
     if args.md:
         pathlib.Path(args.md).write_text(table + "\n")
