@@ -136,6 +136,20 @@ class Rig:
         assert spin_until(self.node, done, timeout, step=0.05), "no BinocularState came"
         return next(self.states[k] for k in keys if k in self.states)
 
+    def answer_where(self, send, accept, timeout=10.0):
+        """Call send() until a state answering one of its keys satisfies accept(state); that
+        state. For inputs on different topics (CameraInfo, joint_states, features), which DDS
+        does not order among each other: the node must come to the answer, not at once."""
+        keys, seen = [], []
+
+        def done():
+            keys.append(send())
+            seen[:] = [self.states[k] for k in keys if k in self.states]
+            return any(accept(m) for m in seen)
+        assert spin_until(self.node, done, timeout, step=0.05), \
+            f"no accepted BinocularState in {timeout} s ({len(seen)} answers, last {seen[-1] if seen else None})"
+        return next(m for m in seen if accept(m))
+
     def good(self):
         def send():
             self.info("left")
@@ -178,7 +192,7 @@ def test_bad_joint_states_make_the_points_invalid_until_good_ones_come(rig, bad_
     def send():
         rig.joints(**bad_joints)
         return rig.features()
-    msg = rig.answer(lambda: (spin_until(rig.node, lambda: False, 0.05) or True) and send())
+    msg = rig.answer_where(lambda: (spin_until(rig.node, lambda: False, 0.05) or True) and send(), invalid)
     assert invalid(msg) and len(msg.camera_angles) == 3
     assert valid(rig.good())
     assert "joint_states: message rejected" in rig.proc.log()
@@ -209,7 +223,8 @@ def test_bad_features_are_answered_with_invalid_points(rig, bad_features):
     dict(d=[0.1, float("nan"), 0.0, 0.0, 0.0]),
 ])
 def test_a_bad_camera_info_makes_the_points_invalid_until_a_good_one(rig, bad_info):
-    msg = rig.answer(lambda: (rig.info("right", **bad_info) or rig.joints() or True) and rig.features())
+    msg = rig.answer_where(lambda: (rig.info("right", **bad_info) or rig.joints() or True) and rig.features(),
+                           invalid)
     assert invalid(msg)
     assert valid(rig.good())
     assert "stereo/right/camera_info: message rejected" in rig.proc.log()
