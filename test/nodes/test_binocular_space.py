@@ -151,12 +151,14 @@ class Rig:
         return next(m for m in seen if accept(m))
 
     def good(self):
+        """Good inputs on every topic until the node answers with valid points (a bad message
+        sent before may still be on its way on another topic); that state."""
         def send():
             self.info("left")
             self.info("right")
             self.joints()
             return self.features()
-        return self.answer(send)
+        return self.answer_where(send, valid)
 
 
 def invalid(msg):
