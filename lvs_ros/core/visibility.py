@@ -21,8 +21,8 @@ from .urdf_model import UrdfError
 _EPS = 1e-12
 
 # The share of the tip marker a target must leave in sight of each camera for `lvs sweep` to
-# draw it: measured in the graph (docs/sweep.md), the servo converged within 0.7 mm at targets
-# with 0.85-1.0 of the marker in sight, 1.4-2.0 mm at 0.55-0.78, and 7-53 mm off at 0.20-0.51.
+# draw it: measured in the graph (docs/tracking.md), the servo converged within 1.0 mm at targets
+# with 0.85-1.0 of the marker in sight, 0.7-2.0 mm at 0.55-0.78, and 7-53 mm off at 0.20-0.51.
 MIN_VISIBLE = 0.9
 
 
