@@ -47,8 +47,12 @@ def test_camera_info_publishers_and_subscribers_match_and_binocular_space_uses_i
         subs = {t: [s for s in ros_node.get_subscriptions_info_by_topic(t) if s.node_name == "binocular_space"]
                 for t in INFO_TOPICS}
         return pubs, subs
-    assert spin_until(ros_node, lambda: all(p and s for p, s in zip(*map(dict.values, endpoints()))), 30.0), \
-        camera.log() + binocular.log()
+    # until the endpoints carry their node names too (discovery can list an endpoint before
+    # its node: '_NODE_NAME_UNKNOWN_', seen once on a busy machine)
+    def discovered():
+        pubs, subs = endpoints()
+        return all(s and any(p.node_name == "stereo_camera" for p in pubs[t]) for t, s in subs.items())
+    assert spin_until(ros_node, discovered, 30.0), camera.log() + binocular.log()
     pubs, subs = endpoints()
     for topic in INFO_TOPICS:
         assert [p.node_name for p in pubs[topic]] == ["stereo_camera"], pubs[topic]
