@@ -9,7 +9,8 @@ A run, in the lockstep graph (hoap1_bridge clock: lockstep, real_time_factor 0):
   3. wait for the first tracked frame of the new pose, unpause, and follow the run until the
      tracked image error stayed below converge_px in both images for converge_hold + hold
      seconds of simulated time, or `seconds` passed.
-Times are simulated seconds from the frame at which the servo was unpaused.
+Times are simulated seconds from the frame the servo first answered running (t = 0 is the frame
+its first command was computed from, as in core.simulate).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
 CONVERGE_HOLD = 0.3      # [s]
+START_FRAMES = 3         # frames after the unpause to wait for the servo's first running answer
 
 
 @dataclasses.dataclass
@@ -34,7 +36,7 @@ class RunResult:
     converged: bool                 # the image error reached converge_px and held it
     final_error_px: float           # tracked, max over both images [px]
     final_error_mm: float           # true 3-D tip-target distance [mm]
-    time_to_converge_s: float | None  # simulated [s] from unpause to the start of the hold
+    time_to_converge_s: float | None  # simulated [s] from the servo's first frame to the start of the hold
     duration_s: float               # simulated [s]
     frames: int                     # tracked stereo frames of the run
     final_state: str                # the controller's last ServoStatus state
@@ -102,6 +104,7 @@ class GraphSession:
         for exe, params in (overrides or {}).items():
             base.setdefault(exe, {}).update(params)
         self.rclpy = rclpy
+        self.rate_hz = float(rate_hz)
         self.log_dir = pathlib.Path(log_dir)
         self.graph = Graph(graph, self.log_dir, base, realtime=realtime).start()
         self.context = rclpy.context.Context()
@@ -218,22 +221,34 @@ class GraphSession:
         if before_start is not None:
             before_start()
         self.pause(False)
-        t0 = _ns(self.features.header.stamp)
-        e_px0 = image_error_px(self.features)
+        unpause_ns = _ns(self.features.header.stamp)
+        period_ns = int(round(1e9 / self.rate_hz))
+        e_at = {unpause_ns: image_error_px(self.features)}    # stamp -> tracked error [px]
         e_mm0 = float(np.linalg.norm(self.tip - target) * 1000.0)
 
+        # The run's origin t0 is the frame the servo first answered running: the frame current at
+        # the unpause may still have been answered paused (the controller can take it before the
+        # unpause request), and then the servo starts one frame later. Frames are kept until t0
+        # is known; without a running answer within START_FRAMES frames (a servo that halts at
+        # once), t0 is the frame current at the unpause.
+        start = {"t0": None}
+        pending = []
         record = {"frames": 0, "below_since": None, "converged_at": None, "t": 0.0,
                   "halts": {}, "last_state": None, "trajectory": [], "image_errors": [],
                   "last_new": time.monotonic()}
 
-        def frame(msg):
-            if _ns(msg.header.stamp) <= t0:
+        def begin(t0_ns):
+            start["t0"] = t0_ns
+            for stamp_ns, e in pending:
+                count(stamp_ns, e)
+            pending.clear()
+
+        def count(stamp_ns, e):
+            if stamp_ns <= start["t0"]:
                 return
-            t = (_ns(msg.header.stamp) - t0) * 1e-9
+            t = (stamp_ns - start["t0"]) * 1e-9
             record["frames"] += 1
             record["t"] = t
-            record["last_new"] = time.monotonic()
-            e = image_error_px(msg)
             record["image_errors"].append([t, e])
             if e < converge_px:       # NaN (a blob lost) is not below
                 if record["below_since"] is None:
@@ -243,15 +258,28 @@ class GraphSession:
             else:
                 record["below_since"] = None
 
+        def frame(msg):
+            stamp_ns = _ns(msg.header.stamp)
+            if stamp_ns <= unpause_ns:
+                return
+            record["last_new"] = time.monotonic()
+            e = image_error_px(msg)
+            e_at[stamp_ns] = e
+            if start["t0"] is not None:
+                count(stamp_ns, e)
+                return
+            pending.append((stamp_ns, e))
+            if stamp_ns >= unpause_ns + START_FRAMES * period_ns:
+                begin(unpause_ns)
+
         def state(msg):
             if msg.state_name != record["last_state"] and msg.state_name.startswith("HALTED"):
                 record["halts"][msg.state_name] = record["halts"].get(msg.state_name, 0) + 1
             record["last_state"] = msg.state_name
 
         def tip(msg):
-            if _ns(msg.header.stamp) > t0:
-                record["trajectory"].append([(_ns(msg.header.stamp) - t0) * 1e-9,
-                                             msg.point.x, msg.point.y, msg.point.z])
+            if _ns(msg.header.stamp) > unpause_ns:
+                record["trajectory"].append([_ns(msg.header.stamp), msg.point.x, msg.point.y, msg.point.z])
 
         joints = {j.name: j for j in model.robot.joints.values() if j.movable}
         limits = {"velocity": 0.0, "command": 0.0, "violations": 0}
@@ -265,7 +293,7 @@ class GraphSession:
             return out
 
         def true_joints(msg):
-            if _ns(msg.header.stamp) <= t0:
+            if _ns(msg.header.stamp) <= unpause_ns:
                 return
             limits["velocity"] = max(limits["velocity"], ratio(msg, msg.velocity))
             past = [n for n, q in zip(msg.name, msg.position) if n in joints
@@ -274,6 +302,8 @@ class GraphSession:
 
         def command(msg):
             limits["command"] = max(limits["command"], ratio(msg, msg.velocity))
+            if start["t0"] is None and _ns(msg.header.stamp) >= unpause_ns and any(msg.velocity):
+                begin(_ns(msg.header.stamp))
 
         self.on_frame, self.on_state, self.on_tip = frame, state, tip
         self.on_joints, self.on_command = true_joints, command
@@ -294,6 +324,9 @@ class GraphSession:
         finally:
             self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
         self.pause(True)
+        t0 = start["t0"] if start["t0"] is not None else unpause_ns
+        e_px0 = e_at.get(t0, e_at[unpause_ns])
+        trajectory = [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in record["trajectory"] if stamp > t0]
         converged = record["converged_at"] is not None
         return RunResult(
             label=spec.label, j3_deg=math.degrees(spec.j3), converged=converged,
@@ -307,7 +340,7 @@ class GraphSession:
             joint_offsets_deg=np.degrees(spec.joint_offsets).round(3).tolist(),
             wall_s=time.monotonic() - wall0, max_velocity_ratio=limits["velocity"],
             max_command_ratio=limits["command"], limit_violations=limits["violations"],
-            trajectory=record["trajectory"],
+            trajectory=trajectory,
             image_errors=record["image_errors"])
 
     def close(self) -> None:
