@@ -10,8 +10,10 @@ lvs_controller:
     # e[k+1] = e[k] - lambda T mu e[k-1], mu an eigenvalue of R dV/dj (0.32..1.74 over the
     # hoap1 region). Well damped needs lambda T mu <= 0.25: lambda <= 4.3 1/s (docs/control.md).
     gain: 4.0
-    # saturation of the j0, j1, j2 velocity commands [rad/s]; the vector is scaled as a whole
-    max_velocity: [1.0, 1.0, 1.0]
+    # saturation of the j0, j1, j2 velocity commands [rad/s]; the vector is scaled as a whole.
+    # Half the URDF's 3 rad/s: at 1.0 the approach was rate-limited in 719 of 732 graph sweep
+    # runs and the far pairs at j3 = 45-60 deg ended past 3 s (docs/control.md)
+    max_velocity: [1.5, 1.5, 1.5]
     # CONVERGED once |V - V_d| [rad] stays below this for converge_hold [s]
     converge_threshold: 0.003
     # [s] of input (image stamp) time; a late frame holds the leg without restarting it
@@ -23,10 +25,12 @@ lvs_controller:
     # true: lambda(x) = (l0 - linf) exp(-slope x / (l0 - linf)) + linf with x = |V - V_d|
     # [rad] (ViSP's vpAdaptiveGain) instead of the constant gain; docs/control.md measures it
     adaptive_gain: false
-    # adaptive: l0, lambda at zero error [1/s]
-    gain_at_zero: 8.0
+    # adaptive: l0, lambda at zero error [1/s]. 6, not 8: near the target a higher gain
+    # amplifies the tracker's sub-pixel jitter into a ring that keeps the error from holding
+    # under 0.5 px (docs/control.md, "Choosing the adaptive gain")
+    gain_at_zero: 6.0
     # adaptive: linf, lambda for a large error [1/s]
-    gain_at_infinity: 4.0
+    gain_at_infinity: 5.0
     # adaptive: slope, |dlambda/dx| at x = 0 [1/(s rad)]
     slope_at_zero: 100.0
     # a measured j3 up to this far [rad] outside the table's range uses the table's end value

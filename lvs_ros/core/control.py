@@ -222,14 +222,14 @@ class ServoOutput:
 @dataclasses.dataclass
 class ServoParams:
     gain: float = 4.0                                   # lambda [1/s], docs/control.md
-    max_velocity: tuple = (1.0, 1.0, 1.0)               # [rad/s] per joint j0..j2
+    max_velocity: tuple = (1.5, 1.5, 1.5)               # [rad/s] per joint j0..j2, docs/control.md
     converge_threshold: float = 0.003                   # |V - V_d| [rad]
     converge_hold: float = 0.3                          # [s] of input time
     stale_frames: float = 8.0                           # camera periods
     j3_margin: float = 0.2                              # [rad] beyond the table's j3 range
     adaptive: bool = False                              # lambda(|V - V_d|) instead of gain
-    gain_at_zero: float = 8.0                           # lambda(0) [1/s], docs/control.md
-    gain_at_infinity: float = 4.0                       # lambda(inf) [1/s]
+    gain_at_zero: float = 6.0                           # lambda(0) [1/s], docs/control.md
+    gain_at_infinity: float = 5.0                       # lambda(inf) [1/s]
     slope_at_zero: float = 100.0                        # |dlambda/dx| at 0 [1/(s rad)]
     j3_control: bool = False                            # command j3 too (issue 12)
     j3_goal: float = 0.0                                # [rad], the secondary task's posture

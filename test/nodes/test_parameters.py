@@ -238,7 +238,7 @@ def test_non_dynamic_is_refused_at_run_time_even_without_read_only(make_node):
 # ---------- values object and core dataclasses ----------
 def test_values_are_frozen_and_typed():
     values = LVS_CONTROLLER.validate({"gain": 2.0})
-    assert values.gain == 2.0 and values.max_velocity == (1.0, 1.0, 1.0)
+    assert values.gain == 2.0 and values.max_velocity == ServoParams().max_velocity
     with pytest.raises(dataclasses.FrozenInstanceError):
         values.gain = 3.0
     hints = {f.name: f.type for f in dataclasses.fields(values)}
