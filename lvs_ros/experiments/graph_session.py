@@ -14,9 +14,12 @@ its first command was computed from, as in core.simulate).
 """
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import math
 import pathlib
+import signal
+import threading
 import time
 
 import numpy as np
@@ -73,6 +76,20 @@ def image_error_px(features) -> float:
     return float(max(math.hypot(d[0], d[2]), math.hypot(d[1], d[3])))
 
 
+def _terminated(signum, frame):
+    raise SystemExit(128 + signum)
+
+
+def _stop_on_sigterm():
+    """SIGTERM (kill, a CI timeout) raises SystemExit, so that the session's close() stops the
+    graph's nodes instead of leaving them running without their parent. Only from the main
+    thread and over Python's default action; returns the handler to restore, or None."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        return None
+    return signal.signal(signal.SIGTERM, _terminated)
+
+
 def _ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
@@ -87,6 +104,7 @@ class GraphSession:
         lockstep; the run's times are then wall-clock stamps. graph: a graph name
         (config/<graph>_graph.yaml) or a graph file's path."""
         import rclpy
+        from rclpy.signals import SignalHandlerOptions
         from rclpy.executors import SingleThreadedExecutor
         from geometry_msgs.msg import PointStamped
         from lvs_interfaces.msg import ServoStatus, StereoFeatures
@@ -107,11 +125,16 @@ class GraphSession:
         self.rate_hz = float(rate_hz)
         self.log_dir = pathlib.Path(log_dir)
         self.graph = Graph(graph, self.log_dir, base, realtime=realtime).start()
+        self._sigterm = _stop_on_sigterm()
         self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
+        # no rclpy signal handlers: Ctrl-C raises KeyboardInterrupt in the caller, and close()
+        # (by `with`, or at exit) stops the nodes, which run in process sessions of their own
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("lvs_run_monitor", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._closed = False
+        atexit.register(self.close)      # also without `with`: an uncaught Ctrl-C or SIGTERM
         n = self.node
         self.status = None
         self.features = None
@@ -344,12 +367,19 @@ class GraphSession:
             image_errors=record["image_errors"])
 
     def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        atexit.unregister(self.close)
         try:
             self.executor.shutdown()
             self.node.destroy_node()
             self.rclpy.shutdown(context=self.context)
         finally:
             self.graph.stop()
+            if self._sigterm is not None:
+                signal.signal(signal.SIGTERM, self._sigterm)
+                self._sigterm = None
 
     def __enter__(self):
         return self

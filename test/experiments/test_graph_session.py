@@ -1,0 +1,56 @@
+"""GraphSession's processes end with it: Ctrl-C (SIGINT) and SIGTERM (kill, a CI timeout) on
+the process that holds a session stop the graph's nodes, which run in sessions of their own and
+would otherwise be left running without their parent."""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = """
+import signal, sys
+# as in a terminal: a test runner started in the background may have inherited SIGINT ignored
+signal.signal(signal.SIGINT, signal.default_int_handler)
+from lvs_ros.experiments.graph_session import GraphSession
+session = GraphSession(sys.argv[1])
+print("ready", *[p.proc.pid for p in session.graph.procs], flush=True)
+while True:
+    session.spin(0.1)
+"""
+
+
+def alive(pid: int) -> bool:
+    """A process that exists and is not a zombie (an orphan is re-parented and still runs)."""
+    try:
+        stat = pathlib.Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_to_the_session_stops_every_node(tmp_path, signum):
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(tmp_path / "logs")],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    nodes = []
+    try:
+        for line in proc.stdout:         # waits for the graph to come up, however long it takes
+            if line.startswith("ready"):
+                nodes = [int(v) for v in line.split()[1:]]
+                break
+        assert len(nodes) == 5, f"the session did not come up:\n{proc.stdout.read() if proc.poll() is not None else ''}"
+        assert all(alive(pid) for pid in nodes)
+        proc.send_signal(signum)
+        out = proc.communicate(timeout=120)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for pid in nodes:          # whatever happened, leave no node behind for the next test
+            if alive(pid):
+                os.killpg(pid, signal.SIGKILL)
+    assert proc.returncode != 0, out
+    left = [pid for pid in nodes if alive(pid)]
+    assert not left, f"nodes {left} still run after {signal.Signals(signum).name}\n{out}"
