@@ -9,7 +9,8 @@ class RobotPhysics:
     """One PyBullet DIRECT client with the URDF robot on a fixed base.
 
     Joints named in `velocity_joints` follow velocity commands (motor force from the URDF's
-    effort limit); every other movable joint holds the position it was set to. A link the
+    effort limit); every other movable joint holds the position it was set to; drive() moves a
+    joint from one group to the other. A link the
     URDF gives no <inertial> (the tip marker, the optical frames) is a frame, as ROS tools
     take it: PyBullet would give it 1 kg and 1 kg m^2, here it gets FRAME_MASS."""
 
@@ -37,6 +38,17 @@ class RobotPhysics:
         self.velocity_joints = list(velocity_joints)
         self.held: dict[str, float] = {}
         self.time_step = time_step
+
+    def drive(self, joint: str, velocity_driven: bool) -> None:
+        """Switch `joint` between following velocity commands (appended to velocity_joints: the
+        next step's velocities give its command after the others') and holding a position (the
+        one it has now, until reset sets another). No change when it already is so."""
+        if velocity_driven and joint not in self.velocity_joints:
+            self.velocity_joints.append(joint)
+            self.held.pop(joint, None)
+        elif not velocity_driven and joint in self.velocity_joints:
+            self.velocity_joints.remove(joint)
+            self.held[joint] = pb.getJointState(self.body, self.index[joint], physicsClientId=self.client)[0]
 
     @property
     def joint_names(self) -> list[str]:
