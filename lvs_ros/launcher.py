@@ -14,7 +14,7 @@ import time
 import yaml
 
 from .core.urdf_model import share_dir
-from .process import EXECUTOR_ENV, Process, executable, node_command, param_value, stop_all  # noqa: F401
+from .process import EXECUTOR_ENV, Process, executable, merge_params, node_command, param_value, stop_all  # noqa: F401
 
 
 class LaunchError(RuntimeError):
@@ -51,8 +51,11 @@ NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
 
 class Graph:
     """realtime: the graph's `realtime` overrides (wall clock) under the caller's overrides.
-    executor: the rclpy executor of every node (nodes.common.EXECUTORS; None: the nodes' own
-    choice, the LVS_EXECUTOR of this environment or rclpy.spin)."""
+    Parameters (the graph file's and the overrides) by dotted ROS names or nested mappings
+    (process.flat_params): {"hoap1_bridge": {"pybullet.clock": "realtime"}} or
+    {"hoap1_bridge": {"pybullet": {"clock": "realtime"}}}. executor: the rclpy executor of
+    every node (nodes.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
+    environment or rclpy.spin)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
                  echo: bool = False, realtime: bool = False, executor: str | None = None):
@@ -62,7 +65,7 @@ class Graph:
         self.overrides: dict[str, dict] = {}
         for layer in ((graph["realtime"] if realtime else {}), overrides or {}):
             for exe, params in layer.items():
-                self.overrides.setdefault(exe, {}).update(params)
+                self.overrides[exe] = merge_params(self.overrides.get(exe), params)
         self.echo = echo
         self.env = {EXECUTOR_ENV: executor} if executor is not None else {}
         self.procs: list[NodeProcess] = []
@@ -72,7 +75,7 @@ class Graph:
     def command(self, node: dict) -> list[str]:
         exe = node["executable"]
         return node_command(exe, share_dir() / "config" / node["params"] if node.get("params") else None,
-                            {**node.get("parameters", {}), **self.overrides.get(exe, {})},
+                            merge_params(node.get("parameters"), self.overrides.get(exe)),
                             node.get("remappings", {}))
 
     def start(self) -> "Graph":

@@ -83,13 +83,35 @@ def param_value(value) -> str:
     return str(value)
 
 
+def flat_params(params: dict | None, prefix: str = "") -> dict:
+    """{dotted ROS name: value} of parameters given by dotted names, nested mappings or both,
+    as a parameter file nests them under ros__parameters: {"pybullet": {"clock": "realtime"}}
+    and {"pybullet.clock": "realtime"} both give {"pybullet.clock": "realtime"}. Later keys win
+    (a nested and a dotted spelling of one name: the last)."""
+    out: dict = {}
+    for key, value in (params or {}).items():
+        if isinstance(value, dict):
+            out.update(flat_params(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def merge_params(*layers: dict | None) -> dict:
+    """The layers' flat_params, each later one over the earlier ones."""
+    out: dict = {}
+    for layer in layers:
+        out.update(flat_params(layer))
+    return out
+
+
 def ros_args(params_file=None, params: dict | None = None, remaps: dict | None = None) -> list[str]:
     """`--ros-args [--params-file F] [-p name:=value ...] [-r from:=to ...]` (the -p overrides
-    after the file, so that they win)."""
+    after the file, so that they win); params by dotted names or nested (flat_params)."""
     args = ["--ros-args"]
     if params_file:
         args += ["--params-file", str(params_file)]
-    for key, value in (params or {}).items():
+    for key, value in flat_params(params).items():
         args += ["-p", f"{key}:={param_value(value)}"]
     for source, target in (remaps or {}).items():
         args += ["-r", f"{source}:={target}"]

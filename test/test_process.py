@@ -46,6 +46,17 @@ def test_ros_args_order_params_file_then_overrides_then_remaps():
     assert P.ros_args() == ["--ros-args"]
 
 
+def test_nested_parameters_become_dotted_ros_names():
+    """A backend's namespace (pybullet.*) nested as in a parameter file, or dotted as -p takes it."""
+    given = {"robot": "hoap1", "pybullet": {"clock": "realtime", "a": {"b": 1}}, "pybullet.gravity": 0.0}
+    assert P.flat_params(given) == {"robot": "hoap1", "pybullet.clock": "realtime", "pybullet.a.b": 1,
+                                    "pybullet.gravity": 0.0}
+    assert P.ros_args(params={"pybullet": {"clock": "realtime"}}) == ["--ros-args", "-p", "pybullet.clock:=realtime"]
+    # later layers win, whichever spelling each uses
+    assert P.merge_params({"pybullet": {"clock": "lockstep", "gravity": 1.0}}, None,
+                          {"pybullet.clock": "realtime"}) == {"pybullet.clock": "realtime", "pybullet.gravity": 1.0}
+
+
 def test_first_sigint_stops_a_well_behaved_child_and_its_log_is_kept(tmp_path):
     p = child(tmp_path, 1)
     assert os.getpgid(p.pid) == p.pid          # a process group of its own
