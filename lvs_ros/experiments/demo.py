@@ -42,28 +42,30 @@ def bag_paths(path: str, runs: int) -> list[pathlib.Path]:
 
 
 class BagRecording:
-    """`lvs record` of BAG_TOPICS (zstd chunks) as a process of its own, beside the graph.
+    """`lvs record` of `topics` (default BAG_TOPICS; zstd chunks) as a process of its own,
+    beside the graph.
 
     A separate process, so that storing ~14 MB/s of images neither competes with the monitor
     for the GIL nor shares its rclpy context; SIGINT closes the bag properly."""
 
     def __init__(self, path: pathlib.Path, log_dir: pathlib.Path, compression: str = "zstd",
-                 sim_time: bool = True):
+                 sim_time: bool = True, topics=BAG_TOPICS):
         """sim_time: the messages' log time is the graph's simulated time (lockstep)."""
         self.path = path
+        self.topics = tuple(topics)
         self.subscribed_at = None
         path.parent.mkdir(parents=True, exist_ok=True)
         # the recorder imports the same lvs_ros as this process (install space or source tree)
         self.process = Process("lvs_record", module_command(
             "lvs_ros.bag.recorder", "-o", path, "--compression", compression,
-            *(["--use-sim-time"] if sim_time else []), *BAG_TOPICS),
+            *(["--use-sim-time"] if sim_time else []), *self.topics),
             log_dir / "lvs_record.log", this_package=True)
         self.log_path = self.process.log_path
 
     def missing(self, node, settle: float = 0.5) -> list[str]:
         """The topics the recorder has not subscribed to yet, as `node` sees the graph; after
         the last one appears, still all of them for `settle` s (for the DDS matching)."""
-        missing = [t for t in BAG_TOPICS
+        missing = [t for t in self.topics
                    if not any(i.node_name == RECORDER_NODE
                               for i in node.get_subscriptions_info_by_topic(t))]
         if missing:
@@ -71,7 +73,7 @@ class BagRecording:
             return missing
         if self.subscribed_at is None:
             self.subscribed_at = time.monotonic()
-        return [] if time.monotonic() - self.subscribed_at >= settle else list(BAG_TOPICS)
+        return [] if time.monotonic() - self.subscribed_at >= settle else list(self.topics)
 
     def dead(self) -> bool:
         return not self.process.running()
@@ -183,7 +185,8 @@ def j3_goal_publisher(session, timeout: float = 30.0):
     from std_msgs.msg import Float64
     from ..nodes.lvs_controller import GOAL_QOS, J3_GOAL
     pub = session.node.create_publisher(Float64, J3_GOAL, GOAL_QOS)
-    session._wait(lambda: pub.get_subscription_count() > 0, timeout, f"lvs_controller to subscribe to {J3_GOAL}")
+    session.wait_until(lambda: pub.get_subscription_count() > 0, timeout,
+                       f"lvs_controller to subscribe to {J3_GOAL}")
     return lambda goal: pub.publish(Float64(data=float(goal)))
 
 
@@ -256,8 +259,8 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
             def recorder_ready():
                 if recording is None:
                     return
-                session._wait(lambda: not recording.missing(session.node), cfg.startup_timeout,
-                              f"the recorder of {bag} to subscribe")
+                session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,
+                                   f"the recorder of {bag} to subscribe")
 
             def progress(t, status):
                 err = status.error_norm if status is not None else float("nan")

@@ -29,34 +29,9 @@ import numpy as np
 
 from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import axis_angle_matrix, load_robot, rpy_matrix
-from ..process import Process, module_command
-from .demo import RECORDER_NODE, BagRecording
+from .demo import BagRecording
 
 EXPLORE_TOPICS = ("/lvs/binocular", "/joint_states")
-
-
-class TopicRecording(BagRecording):
-    """BagRecording of other topics than demo's BAG_TOPICS (lvs record as a process of its
-    own, sim time)."""
-
-    def __init__(self, path: pathlib.Path, log_dir: pathlib.Path, topics=EXPLORE_TOPICS,
-                 compression: str = "zstd"):
-        self.path, self.topics, self.subscribed_at = path, tuple(topics), None
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.process = Process("lvs_record", module_command(
-            "lvs_ros.bag.recorder", "-o", path, "--compression", compression, "--use-sim-time",
-            *self.topics), log_dir / "lvs_record.log", this_package=True)
-        self.log_path = self.process.log_path
-
-    def missing(self, node, settle: float = 0.5) -> list[str]:
-        missing = [t for t in self.topics
-                   if not any(i.node_name == RECORDER_NODE for i in node.get_subscriptions_info_by_topic(t))]
-        if missing:
-            self.subscribed_at = None
-            return missing
-        if self.subscribed_at is None:
-            self.subscribed_at = time.monotonic()
-        return [] if time.monotonic() - self.subscribed_at >= settle else list(self.topics)
 
 
 @dataclasses.dataclass
@@ -166,30 +141,30 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
         session.node.create_subscription(BinocularState, common.BINOCULAR, binocular, common.STREAM_QOS)
         session.node.create_subscription(JointState, common.JOINT_STATES, joint_states, common.STREAM_QOS)
         session.pause(True)
-        recording = TopicRecording(out_bag, log_dir)
+        recording = BagRecording(out_bag, log_dir, topics=EXPLORE_TOPICS)
         wrote = ""
         try:
-            session._wait(lambda: not recording.missing(session.node), cfg.startup_timeout,
-                          f"the recorder of {out_bag} to subscribe")
+            session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,
+                               f"the recorder of {out_bag} to subscribe")
             for k, q in enumerate(poses):
                 session.set_parameters("hoap1_bridge", {"start_positions": [float(v) for v in q],
                                                         "fixate_point": [0.0, 0.0, 0.0],
                                                         "joint_offsets": [0.0, 0.0, 0.0, 0.0]})
                 wanted["q"], seen["pose_at"] = [float(v) for v in q], None
-                result = session._call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
+                result = session.call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
                 if not result.success:   # the simulated robot's cameras cannot fixate its tip there
                     refused.append(result.message)
                     continue
-                session._wait(lambda: seen["pose_at"] is not None, cfg.pose_timeout,
-                              f"the joint_states of pose {k + 1}")
+                session.wait_until(lambda: seen["pose_at"] is not None, cfg.pose_timeout,
+                                   f"the joint_states of pose {k + 1}")
                 last = seen["pose_at"] + (cfg.frames_per_pose - 1) * period_ns
-                session._wait(lambda: seen["stamp"] >= last, cfg.pose_timeout,
-                              f"{cfg.frames_per_pose} frames of pose {k + 1}")
+                session.wait_until(lambda: seen["stamp"] >= last, cfg.pose_timeout,
+                                   f"{cfg.frames_per_pose} frames of pose {k + 1}")
                 if (k + 1) % 20 == 0 or k + 1 == len(poses):
                     print(f"  {k + 1}/{len(poses)} poses, wall {time.monotonic() - wall0:.0f} s", file=out, flush=True)
             # the last pose's frames after `last` still count for it (pair_samples' settle_after)
             if last is not None:
-                session._wait(lambda: seen["stamp"] >= last + 2 * period_ns, cfg.pose_timeout, "the last frames")
+                session.wait_until(lambda: seen["stamp"] >= last + 2 * period_ns, cfg.pose_timeout, "the last frames")
             wrote = recording.stop(spin=session.spin)
         finally:
             if not recording.dead():

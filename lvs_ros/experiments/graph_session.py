@@ -134,8 +134,8 @@ class GraphSession:
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
                               for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")}
         try:
-            self._wait(lambda: self.features is not None and self.status is not None
-                       and self.tip is not None, startup_timeout, "the graph to come up")
+            self.wait_until(lambda: self.features is not None and self.status is not None
+                            and self.tip is not None, startup_timeout, "the graph to come up")
         except BaseException:
             self.close()
             raise
@@ -168,7 +168,10 @@ class GraphSession:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
 
-    def _wait(self, predicate, timeout: float, what: str) -> None:
+    def wait_until(self, predicate, timeout: float, what: str) -> None:
+        """Spin the monitor node until predicate() is true; RuntimeError after `timeout` [s,
+        wall] ("timed out after ... waiting for <what>") or as soon as a node of the graph
+        died."""
         end = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() > end:
@@ -176,10 +179,12 @@ class GraphSession:
             self.check_alive()
             self.executor.spin_once(timeout_sec=0.02)
 
-    def _call(self, client, request, what: str, timeout: float = 30.0):
-        self._wait(client.service_is_ready, timeout, f"the service of {what}")
+    def call(self, client, request, what: str, timeout: float = 30.0):
+        """The response of a service call (client: one of the monitor node's clients), once
+        the service is there (wait_until, up to `timeout` [s] for each of the two waits)."""
+        self.wait_until(client.service_is_ready, timeout, f"the service of {what}")
         future = client.call_async(request)
-        self._wait(future.done, timeout, what)
+        self.wait_until(future.done, timeout, what)
         return future.result()
 
     def set_parameters(self, exe: str, values: dict) -> None:
@@ -187,14 +192,14 @@ class GraphSession:
         from rclpy.parameter import Parameter
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
-        result = self._call(self.param_clients[exe], request, f"{exe} set_parameters")
+        result = self.call(self.param_clients[exe], request, f"{exe} set_parameters")
         refused = [f"{k}: {r.reason}" for k, r in zip(values, result.results) if not r.successful]
         if refused:
             raise RuntimeError(f"{exe} refused " + "; ".join(refused))
 
     def pause(self, paused: bool) -> None:
         from std_srvs.srv import SetBool
-        self._call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
+        self.call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
 
     # ---------- one run ----------
     def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,
@@ -213,11 +218,11 @@ class GraphSession:
             "fixate_point": [float(v) for v in spec.fixation_point(model)],
             "joint_offsets": [float(v) for v in spec.joint_offsets]})
         reset_after = max(self.tip_stamp_ns, _ns(self.features.header.stamp))
-        result = self._call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
+        result = self.call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
         if not result.success:
             raise RuntimeError(result.message)
-        self._wait(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
-                   stall_timeout, "the first frame after the reset")
+        self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
+                        stall_timeout, "the first frame after the reset")
         if before_start is not None:
             before_start()
         self.pause(False)
