@@ -1,5 +1,6 @@
 # hoap1_bridge: joint velocity commands -> robot, with the URDF's joint limits and a command
 # timeout; publishes joint_states for every joint.
+# The parameters only one backend reads are under its name (pybullet.*, ros2_control.*).
 hoap1_bridge:
   ros__parameters:
     # pybullet: the URDF robot in physics; ros2_control: a real robot's forward command controller
@@ -17,42 +18,44 @@ hoap1_bridge:
     # the braking [rad/s^2] the guard counts on near a limit (PyBullet's force-limited
     # motors cannot stop a fast joint in one physics step)
     limit_deceleration: 20.0
-    # pybullet: lockstep (the bridge owns simulated time and publishes /clock; the physics
-    # advances one camera period once the command answering an earlier frame came, so a run
-    # does not depend on how busy the machine is) | realtime (physics follows the wall clock)
-    clock: lockstep
-    # lockstep: camera frames per simulated second (the simulated camera renders one frame
-    # per joint_states; `lvs demo --rate` sets both)
-    frame_rate_hz: 30.0
-    # lockstep: the step after frame n uses the command answering frame n - d (1: a command
-    # acts one frame after its image, as in the in-process model and docs/control.md)
-    lockstep_delay_frames: 1
-    # lockstep: the command answering frame k comes into effect 0..lockstep_jitter_frames frames
-    # after frame k + d (uniform, seeded by lockstep_jitter_seed): a jittering loop delay
-    lockstep_jitter_frames: 0
-    lockstep_jitter_seed: 0
-    # lockstep: wall time [s] a frame waits for its command; then it is stepped as missed
-    lockstep_timeout: 1.0
-    # lockstep: at most this many simulated seconds per wall second (1: real time, for
-    # watching; 0: as fast as the graph answers, as lvs demo and lvs sweep --graph run)
-    real_time_factor: 1.0
-    # realtime and ros2_control: joint_states rate [Hz]
+    # pybullet with clock realtime, and ros2_control: joint_states rate [Hz]
     publish_rate_hz: 100.0
-    # pybullet integration rate [Hz] (8 steps per frame at 30 Hz in lockstep)
-    physics_rate_hz: 240.0
-    # pybullet gravity along z [m/s^2]; 0: the joint servos compensate it
-    gravity: 0.0
-    # pybullet start angles of j0, j1, j2, j3 [rad]
-    start_positions: [0.0, 0.6, 1.4, 0.0]
-    # base_link point [m] the cameras fixate at start; all zero: the tip at start_positions
-    fixate_point: [0.0, 0.0, 0.0]
-    # pybullet neck pan and tilt [rad], held still (read again by ~/reset)
-    neck_positions: [0.0, 0.0]
-    # calibration error added to the reported j0, j1, j2, j3 [rad] (robustness experiments)
-    joint_offsets: [0.0, 0.0, 0.0, 0.0]
-    # ros2_control: the forward command controller (std_msgs/Float64MultiArray on <controller>/commands)
-    controller: leg_velocity_controller
-    # ros2_control: the robot's own names of j0, j1, j2, j3, in the controller's order
-    joint_name_map: [j0_hip_yaw, j1_hip_pitch, j2_knee_pitch, j3_hip_rotation]
-    # ros2_control: the robot's joint_states topic (republished under our names on joint_states)
-    robot_joint_states: robot/joint_states
+    pybullet:
+      # lockstep (the bridge owns simulated time and publishes /clock; the physics advances
+      # one camera period once the command answering an earlier frame came, so a run does not
+      # depend on how busy the machine is) | realtime (physics follows the wall clock)
+      clock: lockstep
+      # lockstep: camera frames per simulated second (the simulated camera renders one frame
+      # per joint_states; `lvs demo --rate` sets both)
+      frame_rate_hz: 30.0
+      # lockstep: the step after frame n uses the command answering frame n - d (1: a command
+      # acts one frame after its image, as in the in-process model and docs/control.md)
+      lockstep_delay_frames: 1
+      # lockstep: the command answering frame k comes into effect 0..lockstep_jitter_frames
+      # frames after frame k + d (uniform, seeded by lockstep_jitter_seed): a jittering loop delay
+      lockstep_jitter_frames: 0
+      lockstep_jitter_seed: 0
+      # lockstep: wall time [s] a frame waits for its command; then it is stepped as missed
+      lockstep_timeout: 1.0
+      # lockstep: at most this many simulated seconds per wall second (1: real time, for
+      # watching; 0: as fast as the graph answers, as lvs demo and lvs sweep --graph run)
+      real_time_factor: 1.0
+      # integration rate [Hz] (8 steps per frame at 30 Hz in lockstep)
+      physics_rate_hz: 240.0
+      # gravity along z [m/s^2]; 0: the joint servos compensate it
+      gravity: 0.0
+      # start angles of j0, j1, j2, j3 [rad] (read again by ~/reset)
+      start_positions: [0.0, 0.6, 1.4, 0.0]
+      # base_link point [m] the cameras fixate at start; all zero: the tip at start_positions
+      fixate_point: [0.0, 0.0, 0.0]
+      # neck pan and tilt [rad], held still (read again by ~/reset)
+      neck_positions: [0.0, 0.0]
+      # calibration error added to the reported j0, j1, j2, j3 [rad] (robustness experiments)
+      joint_offsets: [0.0, 0.0, 0.0, 0.0]
+    ros2_control:
+      # the forward command controller (std_msgs/Float64MultiArray on <controller>/commands)
+      controller: leg_velocity_controller
+      # the robot's own names of j0, j1, j2, j3, in the controller's order
+      joint_name_map: [j0_hip_yaw, j1_hip_pitch, j2_knee_pitch, j3_hip_rotation]
+      # the robot's joint_states topic (republished under our names on joint_states)
+      robot_joint_states: robot/joint_states

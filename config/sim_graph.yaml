@@ -7,7 +7,7 @@
 # its encoders say it is (joint_states, which carry hoap1_bridge's joint_offsets).
 #
 # Simulated time: hoap1_bridge owns the clock (/clock) and advances the physics in lockstep
-# with the frames (its `clock: lockstep`); every other node runs with use_sim_time, and the
+# with the frames (its `pybullet.clock: lockstep`); every other node runs with use_sim_time, and the
 # camera renders one frame per joint_states of the bridge.
 #
 # When a node dies, the launcher (lvs launch and sim.launch.py alike) stops the whole graph
@@ -17,12 +17,17 @@
 # A respawned node starts afresh from its parameter file (runtime parameter changes are lost;
 # the controller starts paused if its start_paused says so). No entry below sets it: a death
 # is a defect to see, not to hide (docs/reliability.md).
+#
+# An entry's `parameters:` (and the `realtime:` overrides) reach the node after its parameter
+# file, as `-p` overrides. A backend's parameter goes by its dotted ROS name
+# (pybullet.trigger); a nested mapping (pybullet: {trigger: ...}) means the same, both
+# launchers flatten it.
 nodes:
   - executable: hoap1_bridge
     params: hoap1_bridge.yaml
   - executable: stereo_camera
     params: stereo_camera.yaml
-    parameters: {use_sim_time: true, trigger: joint_states}
+    parameters: {use_sim_time: true, pybullet.trigger: joint_states}
     remappings:
       joint_states: lvs/sim/joint_states
   - executable: blob_tracker
@@ -37,8 +42,8 @@ nodes:
 # `lvs launch sim --realtime` (ros2 launch lvs_ros sim.launch.py realtime:=true): the physics
 # follows the wall clock, every node its system clock, and the camera renders at its rate_hz.
 realtime:
-  hoap1_bridge: {clock: realtime}
-  stereo_camera: {use_sim_time: false, trigger: timer}
+  hoap1_bridge: {pybullet.clock: realtime}
+  stereo_camera: {use_sim_time: false, pybullet.trigger: timer}
   blob_tracker: {use_sim_time: false}
   binocular_space: {use_sim_time: false}
   lvs_controller: {use_sim_time: false}

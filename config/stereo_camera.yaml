@@ -1,17 +1,15 @@
 # stereo_camera: left/right images (rgb8) and CameraInfo on stereo/{left,right}/..., both
 # images and both infos of a frame with one header.stamp (the render or capture time).
+# The parameters only one backend reads are under its name (pybullet.*, opencv.*).
 stereo_camera:
   ros__parameters:
     # pybullet: render the URDF robot posed by joint_states, and the red target;
     # opencv: two cv2.VideoCapture devices or video files
     backend: pybullet
-    # pybullet: URDF preset (urdf/<name>.urdf) or a path to a .urdf file
+    # URDF preset (urdf/<name>.urdf) or a path to a .urdf file (pybullet renders it)
     robot: hoap1
-    # frame rate [Hz] when trigger is timer (the realtime graph, a real rig)
+    # frame rate [Hz] (opencv; pybullet when pybullet.trigger is timer: the realtime graph)
     rate_hz: 30.0
-    # pybullet: timer (render at rate_hz) | joint_states (one frame per joint_states, stamped
-    # with it: the lockstep simulation; config/sim_graph.yaml sets it)
-    trigger: timer
     # image width [px]
     width: 320
     # image height [px]
@@ -21,22 +19,28 @@ stereo_camera:
     # keeps all of Table 2's region (hoap1: +-29 deg across, +-21 deg up/down) in view when
     # the cameras fixate its centre. A real rig needs its calibrated K instead.
     vertical_fov: 1.0
-    # pybullet: red target centre in base_link [m], settable at runtime
-    # (ros2 param set /stereo_camera target_xyz "[x, y, z]") and by lvs/target_position
-    # (geometry_msgs/PointStamped, frame base_link); all zero: the centre of Table 2's region
-    # about the robot's hip (r 0.16 m, phi 105 deg, psi 62.5 deg), computed from the URDF
-    target_xyz: [0.0, 0.0, 0.0]
-    # pybullet: the red object. ring: red beads about the target point that face the cameras;
-    # the tip marker fits in its hole, so near convergence neither hides the other (a sphere
-    # at the point would). sphere: a red ball at the point.
-    target_shape: ring
-    # pybullet: ring or sphere radius [m]; 0: twice (ring) or once (sphere) the tip marker's radius
-    target_radius: 0.0
     # header.frame_id of the left and right images and CameraInfo (the URDF's optical frames)
     left_frame_id: left_camera_optical_frame
     right_frame_id: right_camera_optical_frame
-    # opencv: a device index ("0") or a video file path per camera
-    left_device: "0"
-    right_device: "1"
-    # opencv: restart video files at their end; false: stop publishing there
-    loop_video: true
+    pybullet:
+      # timer (render at rate_hz) | joint_states (one frame per joint_states, stamped with
+      # it: the lockstep simulation; config/sim_graph.yaml sets it)
+      trigger: timer
+      # red target centre in base_link [m], settable at runtime
+      # (ros2 param set /stereo_camera pybullet.target_xyz "[x, y, z]") and by
+      # lvs/target_position (geometry_msgs/PointStamped, frame base_link); all zero: the centre
+      # of Table 2's region about the robot's hip (r 0.16 m, phi 105 deg, psi 62.5 deg),
+      # computed from the URDF
+      target_xyz: [0.0, 0.0, 0.0]
+      # the red object. ring: red beads about the target point that face the cameras; the tip
+      # marker fits in its hole, so near convergence neither hides the other (a sphere at the
+      # point would). sphere: a red ball at the point.
+      target_shape: ring
+      # ring or sphere radius [m]; 0: twice (ring) or once (sphere) the tip marker's radius
+      target_radius: 0.0
+    opencv:
+      # a device index ("0") or a video file path per camera
+      left_device: "0"
+      right_device: "1"
+      # restart video files at their end; false: stop publishing there
+      loop_video: true

@@ -16,6 +16,7 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from lvs_ros.process import merge_params
 
 
 def nodes(context):
@@ -27,9 +28,9 @@ def nodes(context):
     for entry in graph["nodes"]:
         exe = entry["executable"]
         params = [os.path.join(config, entry["params"])] if entry.get("params") else []
-        overrides = dict(entry.get("parameters", {}))
-        if realtime:
-            overrides.update(graph.get("realtime", {}).get(exe, {}))
+        # dotted ROS names (pybullet.clock) or nested mappings, flattened as lvs launch does
+        overrides = merge_params(entry.get("parameters"),
+                                 graph.get("realtime", {}).get(exe) if realtime else None)
         if overrides:
             params.append(overrides)
         respawn = bool(entry.get("respawn", False))

@@ -36,6 +36,21 @@ def alive(pid):
         return f.read().split()[2] != "Z"
 
 
+def test_graph_parameters_reach_the_command_line_as_dotted_names(tmp_path):
+    """The graph file's parameters, its realtime overrides and the caller's, nested or dotted,
+    merged per name (a caller's nested pybullet: {...} does not drop the file's other pybullet.*)."""
+    from lvs_ros.launcher import Graph
+    graph = Graph("sim", tmp_path, {"hoap1_bridge": {"pybullet": {"real_time_factor": 0.0}},
+                                    "stereo_camera": {"pybullet.trigger": "joint_states"}}, realtime=True)
+    nodes = {n["executable"]: n for n in graph.nodes}
+
+    def overrides(exe):
+        args = graph.command(nodes[exe])
+        return [args[i + 1] for i, a in enumerate(args) if a == "-p"]
+    assert overrides("hoap1_bridge") == ["pybullet.clock:=realtime", "pybullet.real_time_factor:=0.0"]
+    assert overrides("stereo_camera") == ["use_sim_time:=false", "pybullet.trigger:=joint_states"]
+
+
 def test_ctrl_c_stops_every_node_cleanly(tmp_path, ros_node):
     proc, pids = start_launch(tmp_path)
     try:

@@ -139,9 +139,9 @@ def still_pose(robot: str = "hoap1") -> dict:
     from ..experiments.scenarios import default_runs
     model = LegEyeModel(load_robot(robot))
     run = default_runs(model)[0]
-    return {"start_positions": [*run.start, run.j3],
-            "fixate_point": [float(v) for v in run.fixation_point(model)],
-            "target_xyz": list(run.target_xyz)}
+    return {"pybullet.start_positions": [*run.start, run.j3],
+            "pybullet.fixate_point": [float(v) for v in run.fixation_point(model)],
+            "pybullet.target_xyz": list(run.target_xyz)}
 
 
 class BenchGraph(Graph):
@@ -197,10 +197,10 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
     env.update(dict(spec.extra_env))
     pose = still_pose(spec.robot)
     overrides = {
-        "hoap1_bridge": {"robot": spec.robot, "start_positions": pose["start_positions"],
-                         "fixate_point": pose["fixate_point"]},
+        "hoap1_bridge": {"robot": spec.robot, "pybullet.start_positions": pose["pybullet.start_positions"],
+                         "pybullet.fixate_point": pose["pybullet.fixate_point"]},
         "stereo_camera": {"robot": spec.robot, "width": spec.width, "height": spec.height,
-                          "rate_hz": float(spec.rate_hz), "target_xyz": pose["target_xyz"]},
+                          "rate_hz": float(spec.rate_hz), "pybullet.target_xyz": pose["pybullet.target_xyz"]},
         "lvs_controller": {"robot": spec.robot, "start_paused": True},
     }
     if spec.mode not in ("pipeline", "transport"):

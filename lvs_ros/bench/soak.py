@@ -4,9 +4,9 @@ minutes; what leaks, what flaps, what exceeds a limit (issue 11, docs/reliabilit
   python -m lvs_ros.bench.soak [--minutes 10] [--rate 30] [--realtime] [--j3-deg 0]
                                [--warmup 30] [--out soak.json] [--log-dir DIR]
 
-The graph starts converged: start_positions = inverse kinematics of the target (the middle of
+The graph starts converged: pybullet.start_positions = inverse kinematics of the target (the middle of
 Table 2's region unless --target), the cameras fixate the tip there. `lvs launch sim` runs as
-a child process (default: lockstep at real_time_factor 1; --realtime: the wall clock), and a
+a child process (default: lockstep at pybullet.real_time_factor 1; --realtime: the wall clock), and a
 monitor node of this process counts
 
   * servo state transitions and halts (lvs/servo_status; every change of state_name),
@@ -213,10 +213,10 @@ def main(argv=None) -> int:
     def flt(xs):
         return "[" + ",".join(repr(float(x)) for x in xs) + "]"
     launch_args = ["--log-dir", str(log_dir / "nodes"),
-                   "-p", f"hoap1_bridge.start_positions:={flt([*start, j3])}",
-                   "-p", f"hoap1_bridge.frame_rate_hz:={args.rate!r}",
+                   "-p", f"hoap1_bridge.pybullet.start_positions:={flt([*start, j3])}",
+                   "-p", f"hoap1_bridge.pybullet.frame_rate_hz:={args.rate!r}",
                    "-p", f"stereo_camera.rate_hz:={args.rate!r}",
-                   "-p", f"stereo_camera.target_xyz:={flt(target)}"]
+                   "-p", f"stereo_camera.pybullet.target_xyz:={flt(target)}"]
     if args.realtime:
         launch_args.append("--realtime")
 

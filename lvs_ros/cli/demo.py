@@ -62,7 +62,8 @@ def main(argv=None) -> int:
                     help="the wall-clock graph (lvs launch sim --realtime) instead of lockstep: "
                          "the outcome then depends on the machine's load")
     ap.add_argument("-p", "--param", action="append", metavar="NODE.PARAM:=VALUE",
-                    help="a node parameter for every run, e.g. hoap1_bridge.lockstep_delay_frames:=3")
+                    help="a node parameter for every run, e.g. "
+                         "hoap1_bridge.pybullet.lockstep_delay_frames:=3")
     ap.add_argument("--startup-timeout", type=float, default=90.0, help="[s, wall]")
     ap.add_argument("--summary", default="out/demo/summary.json")
     ap.add_argument("--plot", default="out/demo/trajectories.png")

@@ -3,9 +3,11 @@
   lvs launch sim [--realtime] [--executor events] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
-(hoap1_bridge.real_time_factor); --realtime runs it on the wall clock instead. --executor
-chooses the rclpy executor of every node (LVS_EXECUTOR in their environment; default: this
-environment's LVS_EXECUTOR, else single_threaded, rclpy.spin).
+(hoap1_bridge's pybullet.real_time_factor); --realtime runs it on the wall clock instead.
+--executor chooses the rclpy executor of every node (LVS_EXECUTOR in their environment;
+default: this environment's LVS_EXECUTOR, else single_threaded, rclpy.spin). -p takes the
+node's name, then the parameter's ROS name, dotted for a backend's parameter:
+-p hoap1_bridge.pybullet.real_time_factor:=0.0.
 """
 from __future__ import annotations
 
@@ -20,6 +22,8 @@ from ..process import EXECUTORS
 
 
 def parse_overrides(items) -> dict[str, dict]:
+    """{node: {parameter: value}} of NODE.PARAM:=VALUE items; PARAM is everything after the
+    node's name (pybullet.clock), VALUE parsed as YAML."""
     out: dict[str, dict] = {}
     for item in items or []:
         try:

@@ -1,6 +1,6 @@
 """The loop delay study of docs/control.md: one start/target pair run with 0..N frames between
 an image and the action of its command, in the in-process model and in the lockstep graph
-(hoap1_bridge lockstep_delay_frames), side by side.
+(hoap1_bridge pybullet.lockstep_delay_frames), side by side.
 
     python -m lvs_ros.experiments.delay --out docs/figures/control_delay.png [--graph-delays 1 3 5]
 """
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
         rows.append(("model", d, _settle(t, r.trajectory["error_px"])))
     for d in args.graph_delays:
         with GraphSession(pathlib.Path(args.log_dir) / f"d{d}",
-                          overrides={"hoap1_bridge": {"lockstep_delay_frames": d}}) as session:
+                          overrides={"hoap1_bridge": {"pybullet.lockstep_delay_frames": d}}) as session:
             g = session.run(spec, model, seconds=args.seconds, hold=args.seconds)
         tr = np.array(g.image_errors)
         curves[("graph", d)] = (tr[:, 0], tr[:, 1])

@@ -3,8 +3,8 @@ of lvs/binocular and joint_states, from which `lvs fit --from-bag` fits R(j3), C
 kinematic model.
 
 How the leg is moved: not by servoing. The controller stays paused (zero commands) and each
-pose is a reset of hoap1_bridge to sampled start_positions (j0..j3), with the cameras
-fixating the tip (fixate_point all zero: the bridge fixates the tip where its simulated robot
+pose is a reset of hoap1_bridge to sampled pybullet.start_positions (j0..j3), with the cameras
+fixating the tip (pybullet.fixate_point all zero: the bridge fixates the tip where its simulated robot
 puts it, as a gaze that keeps the marker in view would). The leg holds each pose for
 frames_per_pose lockstep frames, then the next reset. So the bag holds a sequence of still
 poses, each several frames long, not a continuous motion; pair_samples in `lvs fit --from-bag`
@@ -147,9 +147,9 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
             session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,
                                f"the recorder of {out_bag} to subscribe")
             for k, q in enumerate(poses):
-                session.set_parameters("hoap1_bridge", {"start_positions": [float(v) for v in q],
-                                                        "fixate_point": [0.0, 0.0, 0.0],
-                                                        "joint_offsets": [0.0, 0.0, 0.0, 0.0]})
+                session.set_parameters("hoap1_bridge", {"pybullet.start_positions": [float(v) for v in q],
+                                                        "pybullet.fixate_point": [0.0, 0.0, 0.0],
+                                                        "pybullet.joint_offsets": [0.0, 0.0, 0.0, 0.0]})
                 wanted["q"], seen["pose_at"] = [float(v) for v in q], None
                 result = session.call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
                 if not result.success:   # the simulated robot's cameras cannot fixate its tip there

@@ -2,10 +2,11 @@
 set up through the nodes' parameters and the bridge's ~/reset service, and judged by what the
 graph published. Used by `lvs demo`, `lvs sweep --graph` and the graph tests.
 
-A run, in the lockstep graph (hoap1_bridge clock: lockstep, real_time_factor 0):
+A run, in the lockstep graph (hoap1_bridge pybullet.clock: lockstep, pybullet.real_time_factor 0):
   1. pause the controller (zero commands; its convergence hold restarts),
-  2. set the target (stereo_camera target_xyz), the camera-angle bias (binocular_space) and
-     the start pose, fixation point and joint offsets (hoap1_bridge), then ~/reset,
+  2. set the target (stereo_camera pybullet.target_xyz), the camera-angle bias (binocular_space)
+     and the start pose, fixation point and joint offsets (hoap1_bridge pybullet.start_positions,
+     pybullet.fixate_point, pybullet.joint_offsets), then ~/reset,
   3. wait for the first tracked frame of the new pose, unpause, and follow the run until the
      tracked image error stayed below converge_px in both images for converge_hold + hold
      seconds of simulated time, or `seconds` passed.
@@ -22,6 +23,7 @@ import time
 import numpy as np
 
 from ..launcher import Graph
+from ..process import flat_params, merge_params
 from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
@@ -73,6 +75,17 @@ def image_error_px(features) -> float:
     return float(max(math.hypot(d[0], d[2]), math.hypot(d[1], d[3])))
 
 
+def refusal(exe: str, name: str, reason: str) -> str:
+    """"<name>: <reason>" of a refused set_parameters; for a name the node's schema does not
+    declare (rclpy refuses it before any callback of the node, as "Invalid access to undeclared
+    parameter(s)"), with the schema's nearest name: an old un-namespaced name gets its new one."""
+    from ..nodes.schemas import SCHEMAS
+    schema = SCHEMAS.get(exe)
+    if schema is None or name in schema:
+        return f"{name}: {reason}"
+    return f"{name}: {reason} ({schema.unknown(name)})"
+
+
 def _ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
@@ -85,7 +98,8 @@ class GraphSession:
                  graph: str = "sim"):
         """realtime: the graph's wall-clock variant (its `realtime` overrides) instead of
         lockstep; the run's times are then wall-clock stamps. graph: a graph name
-        (config/<graph>_graph.yaml) or a graph file's path."""
+        (config/<graph>_graph.yaml) or a graph file's path. overrides: {executable: {name:
+        value}}, names dotted (pybullet.lockstep_delay_frames) or nested, as Graph takes them."""
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from geometry_msgs.msg import PointStamped
@@ -96,13 +110,14 @@ class GraphSession:
         from sensor_msgs.msg import JointState
         from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
         base = {
-            "hoap1_bridge": {"robot": robot, "frame_rate_hz": rate_hz, "real_time_factor": 0.0},
+            "hoap1_bridge": {"robot": robot, "pybullet.frame_rate_hz": rate_hz,
+                             "pybullet.real_time_factor": 0.0},
             "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
             "binocular_space": {"robot": robot},
             "lvs_controller": {"robot": robot, "start_paused": True},
         }
         for exe, params in (overrides or {}).items():
-            base.setdefault(exe, {}).update(params)
+            base[exe] = merge_params(base.get(exe), params)
         self.rclpy = rclpy
         self.rate_hz = float(rate_hz)
         self.log_dir = pathlib.Path(log_dir)
@@ -188,12 +203,16 @@ class GraphSession:
         return future.result()
 
     def set_parameters(self, exe: str, values: dict) -> None:
+        """Set parameters of a node of the graph (names dotted or nested, flat_params);
+        RuntimeError naming each refused one and why (a name the node does not declare, an
+        old un-namespaced one among them: with the nearest declared name)."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
+        values = flat_params(values)
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
         result = self.call(self.param_clients[exe], request, f"{exe} set_parameters")
-        refused = [f"{k}: {r.reason}" for k, r in zip(values, result.results) if not r.successful]
+        refused = [refusal(exe, k, r.reason) for k, r in zip(values, result.results) if not r.successful]
         if refused:
             raise RuntimeError(f"{exe} refused " + "; ".join(refused))
 
@@ -211,12 +230,12 @@ class GraphSession:
         wall0 = time.monotonic()
         target = np.asarray(spec.target_xyz, float)
         self.pause(True)
-        self.set_parameters("stereo_camera", {"target_xyz": [float(v) for v in target]})
+        self.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in target]})
         self.set_parameters("binocular_space", {"camera_angle_bias": [float(v) for v in spec.camera_bias]})
         self.set_parameters("hoap1_bridge", {
-            "start_positions": [*map(float, spec.start), float(spec.j3)],
-            "fixate_point": [float(v) for v in spec.fixation_point(model)],
-            "joint_offsets": [float(v) for v in spec.joint_offsets]})
+            "pybullet.start_positions": [*map(float, spec.start), float(spec.j3)],
+            "pybullet.fixate_point": [float(v) for v in spec.fixation_point(model)],
+            "pybullet.joint_offsets": [float(v) for v in spec.joint_offsets]})
         reset_after = max(self.tip_stamp_ns, _ns(self.features.header.stamp))
         result = self.call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
         if not result.success:

@@ -1,16 +1,20 @@
 """hoap1_bridge: joint velocity commands -> the robot, with joint limits and a command timeout.
 
-Backends: `pybullet` (the URDF robot in physics, integrated at physics_rate_hz) and
+Backends: `pybullet` (the URDF robot in physics, integrated at pybullet.physics_rate_hz) and
 `ros2_control` (Float64MultiArray to a forward command controller of a real robot).
 
-The pybullet backend owns the simulated clock (as Gazebo does). With clock: lockstep it
-publishes rosgraph_msgs/Clock on /clock, and the physics advances one camera period at a time,
-once the command that answers an earlier frame has come back (sim/lockstep.py; a wait longer
-than lockstep_timeout counts as a missed frame): a run's outcome does not depend on how busy
-the machine is. Every other node of the simulated graph runs with use_sim_time. With clock:
-realtime the physics follows the wall clock. The service ~/reset (std_srvs/Trigger) puts the
-robot back at start_positions, with the cameras on fixate_point and joint_offsets, as those
-parameters are at the call: a new run without restarting the graph.
+The parameters only one backend reads are under its name (pybullet.*, ros2_control.*;
+schemas.HOAP1_BRIDGE).
+
+The pybullet backend owns the simulated clock (as Gazebo does). With pybullet.clock: lockstep
+it publishes rosgraph_msgs/Clock on /clock, and the physics advances one camera period at a
+time, once the command that answers an earlier frame has come back (sim/lockstep.py; a wait
+longer than pybullet.lockstep_timeout counts as a missed frame): a run's outcome does not
+depend on how busy the machine is. Every other node of the simulated graph runs with
+use_sim_time. With pybullet.clock: realtime the physics follows the wall clock. The service
+~/reset (std_srvs/Trigger) puts the robot back at pybullet.start_positions, with the cameras on
+pybullet.fixate_point and pybullet.joint_offsets, as those parameters are at the call: a new
+run without restarting the graph.
 
 A command may carry j3's velocity after j0..j2 (lvs_controller's j3_control); the guard cuts it
 at the URDF's limits as the others. In PyBullet j3 is velocity-driven while its command is not
@@ -43,12 +47,14 @@ class Hoap1Bridge(Node):
         super().__init__("hoap1_bridge")
         self.parameters = parameters.declare(self, schemas.HOAP1_BRIDGE)   # ParameterError: exit 1
         v = self.parameters.values
+        pb = v.pybullet
         self.backend, robot, self.timeout = v.backend, v.robot, v.command_timeout
-        self.physics_rate, self.clock_mode = v.physics_rate_hz, v.clock
-        self.lockstep_timeout, self.real_time_factor = v.lockstep_timeout, v.real_time_factor
-        self.offsets = np.array(v.joint_offsets, dtype=float)
-        self.robot_names = list(v.joint_name_map)
+        self.physics_rate, self.clock_mode = pb.physics_rate_hz, pb.clock
+        self.lockstep_timeout, self.real_time_factor = pb.lockstep_timeout, pb.real_time_factor
+        self.offsets = np.array(pb.joint_offsets, dtype=float)
+        self.robot_names = list(v.ros2_control.joint_name_map)
         self.margin, self.deceleration = v.joint_limit_margin, v.limit_deceleration
+        self.period = 1.0 / v.publish_rate_hz
 
         self.model = LegEyeModel(load_robot(robot))
         self.leg_names = list(LEG_JOINTS)
@@ -56,7 +62,9 @@ class Hoap1Bridge(Node):
         # the guarded joints: j0..j2 and j3 (a command without j3 gives it 0)
         self.limits = JointLimits.from_robot(self.model.robot, self.all_leg)   # ValueError: exit 1
         self.leg_limits = JointLimits.from_robot(self.model.robot, self.leg_names)
-        check_guard_params(self.limits, 1.0 / self.physics_rate, self.margin, self.deceleration)
+        # the guard's step: a physics step (pybullet), a command period (ros2_control)
+        step = 1.0 / self.physics_rate if self.backend == "pybullet" else self.period
+        check_guard_params(self.limits, step, self.margin, self.deceleration)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)
         self.newest_command_ns = -1     # stamp of the newest image a command answered
         self.pending: list = []         # lockstep jitter: (stamp, u) not yet in effect
@@ -66,20 +74,19 @@ class Hoap1Bridge(Node):
         self.state_pub = self.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
         self.create_subscription(JointState, common.COMMAND, validation.guarded(
             self.on_command, self.rejects, common.COMMAND), common.STREAM_QOS)
-        self.period = 1.0 / v.publish_rate_hz
         if self.backend == "pybullet":
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
-                                        gravity=v.gravity, massless_links=self.model.robot.massless_links)
+                                        gravity=pb.gravity, massless_links=self.model.robot.massless_links)
             self.truth_pub = self.create_publisher(PointStamped, TIP_TRUTH, common.STREAM_QOS)
             self.true_state_pub = self.create_publisher(JointState, JOINTS_TRUTH, common.STREAM_QOS)
             self.create_service(Trigger, "~/reset", self.on_reset)
             if self.clock_mode == "lockstep":
-                frame_rate = v.frame_rate_hz
+                frame_rate = pb.frame_rate_hz
                 self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)),
-                                         delay_frames=v.lockstep_delay_frames,
-                                         jitter_frames=v.lockstep_jitter_frames,
-                                         jitter_seed=v.lockstep_jitter_seed)
+                                         delay_frames=pb.lockstep_delay_frames,
+                                         jitter_frames=pb.lockstep_jitter_frames,
+                                         jitter_seed=pb.lockstep_jitter_seed)
                 self.substeps = max(1, int(round(self.physics_rate / frame_rate)))
                 self.clock_pub = self.create_publisher(Clock, "/clock", common.STREAM_QOS)
                 self.answered_once = False
@@ -98,9 +105,10 @@ class Hoap1Bridge(Node):
             if self.lockstep is not None:
                 self.publish_frame()
         else:   # ros2_control
-            self.cmd_pub = self.create_publisher(Float64MultiArray, f"{v.controller}/commands", common.STREAM_QOS)
-            self.create_subscription(JointState, v.robot_joint_states, validation.guarded(
-                self.on_robot_states, self.rejects, v.robot_joint_states), common.STREAM_QOS)
+            rc = v.ros2_control
+            self.cmd_pub = self.create_publisher(Float64MultiArray, f"{rc.controller}/commands", common.STREAM_QOS)
+            self.create_subscription(JointState, rc.robot_joint_states, validation.guarded(
+                self.on_robot_states, self.rejects, rc.robot_joint_states), common.STREAM_QOS)
             self.create_timer(self.period, self.on_ros2_control_timer)
 
     def now(self) -> float:
@@ -160,31 +168,24 @@ class Hoap1Bridge(Node):
     def step_physics(self, u) -> None:
         """One physics step with u (j0..j2, j3) [rad/s]: j3 velocity-driven while its velocity
         is not zero, held at its position from when it stopped otherwise."""
-        ph, j3 = self.physics, REDUNDANT_JOINT
         moving = u[3] != 0.0
-        if moving and j3 not in ph.velocity_joints:
-            ph.velocity_joints.append(j3)
-            ph.held.pop(j3, None)
-        elif not moving and j3 in ph.velocity_joints:
-            ph.velocity_joints.remove(j3)
-            ph.held[j3] = self.positions[j3]
-        ph.step(u if moving else u[:3])
+        self.physics.drive(REDUNDANT_JOINT, velocity_driven=moving)
+        self.physics.step(u if moving else u[:3])
 
     # ---------- pybullet ----------
     def reset_robot(self) -> np.ndarray:
-        """Put the robot at start_positions and the cameras on fixate_point (the parameters as
-        they are now); returns the fixation point [m]."""
-        v = self.parameters.values      # validated by the schema at start-up and on change
-        self.start = [float(x) for x in v.start_positions]
-        fixate = [float(x) for x in v.fixate_point]
-        self.neck = [float(x) for x in v.neck_positions]
-        self.offsets = np.array(v.joint_offsets, dtype=float)
+        """Put the robot at pybullet.start_positions and the cameras on pybullet.fixate_point
+        (the parameters as they are now); returns the fixation point [m]."""
+        pb = self.parameters.values.pybullet      # validated by the schema at start-up and on change
+        self.start = [float(x) for x in pb.start_positions]
+        fixate = [float(x) for x in pb.fixate_point]
+        self.neck = [float(x) for x in pb.neck_positions]
+        self.offsets = np.array(pb.joint_offsets, dtype=float)
         q0 = dict(zip(self.all_leg, self.start))
         point = np.array(fixate) if any(fixate) else self.model.tip_position(self.start[:3], self.start[3])
         aL, aR, aD = self.model.fixation_angles(point, neck=self.neck)
         q0.update(self.model.camera_angles(aL, aR, aD, neck=self.neck))
-        if REDUNDANT_JOINT in self.physics.velocity_joints:     # j3 held again
-            self.physics.velocity_joints.remove(REDUNDANT_JOINT)
+        self.physics.drive(REDUNDANT_JOINT, velocity_driven=False)     # j3 held again
         self.physics.reset(q0)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)   # no command of the previous run
         self.pending = []
@@ -209,7 +210,7 @@ class Hoap1Bridge(Node):
         return response
 
     def paced(self) -> bool:
-        """real_time_factor allows the next step now."""
+        """pybullet.real_time_factor allows the next step now."""
         if self.real_time_factor <= 0:
             return True
         T = self.lockstep.period_ns * 1e-9
@@ -307,7 +308,7 @@ class Hoap1Bridge(Node):
 
     def publish_states(self, positions: dict, velocities: dict, publisher=None,
                        with_offsets: bool = True, stamp=None) -> None:
-        """joint_states as the encoders report them: the true angles plus joint_offsets."""
+        """joint_states as the encoders report them: the true angles plus pybullet.joint_offsets."""
         names = list(positions)
         pos = [positions[n] for n in names]
         if with_offsets:

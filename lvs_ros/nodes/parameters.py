@@ -351,7 +351,10 @@ class Schema:
         return list(self.specs)
 
     def nearest(self, name: str) -> str | None:
-        return nearest(name, self.names)
+        """The declared name closest to `name`; for the last part of a dotted name (an old
+        un-namespaced name: gravity for pybullet.gravity), that dotted name."""
+        moved = [n for n in self.names if "." in n and n.rpartition(".")[2] == name]
+        return moved[0] if moved else nearest(name, self.names)
 
     def unknown(self, name: str) -> ParameterError:
         near = self.nearest(name)
@@ -551,11 +554,18 @@ class BoundParameters:
         node.add_post_set_parameters_callback(self._post_set)
 
     def _pre_set(self, params):
-        """Run time: an integer for a double parameter is taken as the double (as at start-up)."""
+        """Run time: an integer for a double parameter is taken as the double (as at start-up).
+        A name the node does not declare (an old un-namespaced one: target_xyz for
+        pybullet.target_xyz) is logged with the nearest declared name: rclpy refuses it next,
+        before any callback, with a reason that does not say which (rclpy 7.1.6 lists the
+        undeclared names after consuming the first: "Invalid access to undeclared
+        parameter(s): []")."""
         from rclpy.parameter import Parameter
         out = []
         for p in params:
             spec = self.schema.specs.get(p.name)
+            if spec is None and not self.node.has_parameter(p.name):
+                self.node.get_logger().warning(f"set_parameters refused: {self.schema.unknown(p.name)}")
             if spec is not None and spec.scalar_type == "double" and p.type_ in (
                     Parameter.Type.INTEGER, Parameter.Type.INTEGER_ARRAY):
                 p = Parameter(p.name, value=_ros_value(spec, coerce(spec, p.value)))

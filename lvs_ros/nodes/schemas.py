@@ -5,6 +5,12 @@ Defaults are written once: here, or in the core where the core already holds the
 in core.control.ServoParams, the HSV thresholds in core.tracking, joint and frame names in
 core.kinematics), read from there. config/<node>.yaml holds the values a graph runs with;
 test/nodes/test_config_files.py checks each against its schema.
+
+A parameter that only one backend reads is under that backend's namespace, a dotted ROS name
+(`pybullet.target_xyz`: in a parameter file `pybullet: {target_xyz: [...]}` under
+ros__parameters, on the command line `-p pybullet.target_xyz:=[...]`, in the values object
+`values.pybullet.target_xyz`); what every backend reads stays top-level. `robot` is top-level in
+every node: it names the URDF, the one source of geometry, whichever backend runs.
 """
 from __future__ import annotations
 
@@ -32,41 +38,45 @@ def _hsv_pair(low, high):
 STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("backend", "string", "pybullet",
               "pybullet: render the URDF robot posed by joint_states and the red target; "
-              "opencv: two cv2.VideoCapture devices or video files", choices=("pybullet", "opencv")),
-    ParamSpec("robot", "string", DEFAULT_ROBOT, "pybullet: URDF preset name or .urdf path",
+              "opencv: two cv2.VideoCapture devices or video files; each backend's own parameters "
+              "are under its name (pybullet.*, opencv.*)", choices=("pybullet", "opencv")),
+    # top-level in every node: the URDF is the one source of geometry (the pybullet backend
+    # renders it; any backend's node names and frames come from it)
+    ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset name or .urdf path (pybullet renders it)",
               not_empty=True),
-    ParamSpec("rate_hz", "double", 30.0, "frame rate (trigger: timer)", unit="Hz", range=POSITIVE),
-    ParamSpec("trigger", "string", "timer",
-              "pybullet: timer (render at rate_hz on the node's clock) | joint_states (render each "
-              "joint_states message with a newer stamp, stamped with it: the lockstep simulation, "
-              "where the bridge publishes one per camera period)", choices=("timer", "joint_states")),
+    ParamSpec("rate_hz", "double", 30.0, "frame rate (opencv; pybullet with pybullet.trigger timer)",
+              unit="Hz", range=POSITIVE),
     ParamSpec("width", "int", 320, "image width", unit="px", range=Range.ge(1)),
     ParamSpec("height", "int", 240, "image height", unit="px", range=Range.ge(1)),
     ParamSpec("vertical_fov", "double", 1.0,
               "vertical field of view of the pinhole in CameraInfo (and of the rendering); 1.0 "
               "keeps Table 2's region in view when the cameras fixate its centre", unit="rad",
               range=Range.open(0.0, math.pi)),
-    ParamSpec("target_xyz", "double_array", (0.0, 0.0, 0.0),
-              "pybullet: red target centre in base_link (settable at runtime; also set by the "
-              "target topic); all zero: the centre of Table 2's region of this robot", unit="m",
-              length=3, dynamic=True),
-    ParamSpec("target_shape", "string", "ring",
-              "pybullet: 'ring' (red beads facing the cameras, the tip marker fits in its hole) "
-              "or 'sphere'", choices=("ring", "sphere")),
-    ParamSpec("target_radius", "double", 0.0,
-              "pybullet: ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip "
-              "marker's radius", unit="m", range=NON_NEGATIVE),
     ParamSpec("left_frame_id", "string", OPTICAL_FRAMES["left"],
               "header.frame_id of the left image and CameraInfo", not_empty=True),
     ParamSpec("right_frame_id", "string", OPTICAL_FRAMES["right"],
               "header.frame_id of the right image and CameraInfo", not_empty=True),
-    ParamSpec("left_device", "string", "0",
-              "opencv: left camera, a device index ('0') or a video file path", not_empty=True,
+    ParamSpec("pybullet.trigger", "string", "timer",
+              "timer (render at rate_hz on the node's clock) | joint_states (render each "
+              "joint_states message with a newer stamp, stamped with it: the lockstep simulation, "
+              "where the bridge publishes one per camera period)", choices=("timer", "joint_states")),
+    ParamSpec("pybullet.target_xyz", "double_array", (0.0, 0.0, 0.0),
+              "red target centre in base_link (settable at runtime; also set by the target "
+              "topic); all zero: the centre of Table 2's region of this robot", unit="m",
+              length=3, dynamic=True),
+    ParamSpec("pybullet.target_shape", "string", "ring",
+              "'ring' (red beads facing the cameras, the tip marker fits in its hole) or 'sphere'",
+              choices=("ring", "sphere")),
+    ParamSpec("pybullet.target_radius", "double", 0.0,
+              "ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip marker's "
+              "radius", unit="m", range=NON_NEGATIVE),
+    ParamSpec("opencv.left_device", "string", "0",
+              "left camera, a device index ('0') or a video file path", not_empty=True,
               int_as_string=True),
-    ParamSpec("right_device", "string", "1",
-              "opencv: right camera, a device index ('1') or a video file path", not_empty=True,
+    ParamSpec("opencv.right_device", "string", "1",
+              "right camera, a device index ('1') or a video file path", not_empty=True,
               int_as_string=True),
-    ParamSpec("loop_video", "bool", True, "opencv: restart video files at their end (false: stop)"),
+    ParamSpec("opencv.loop_video", "bool", True, "restart video files at their end (false: stop)"),
 ])
 
 BLOB_TRACKER = Schema("blob_tracker", [
@@ -185,64 +195,67 @@ LVS_CONTROLLER = Schema("lvs_controller", [
 HOAP1_BRIDGE = Schema("hoap1_bridge", [
     ParamSpec("backend", "string", "pybullet",
               "pybullet: the URDF robot in physics; ros2_control: a real robot's forward command "
-              "controller", choices=("pybullet", "ros2_control")),
-    ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path", not_empty=True),
+              "controller; each backend's own parameters are under its name (pybullet.*, "
+              "ros2_control.*)", choices=("pybullet", "ros2_control")),
+    ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path: joint names and limits",
+              not_empty=True),
     ParamSpec("command_timeout", "double", 0.09,
               "zero velocity when no command came for this long (lockstep: since the image the "
               "last command answers)", unit="s", range=POSITIVE),
-    ParamSpec("clock", "string", "lockstep",
-              "pybullet: lockstep (simulated time on /clock; the physics advances one camera period "
-              "once the command answering an earlier frame came) | realtime (wall clock)",
-              choices=("lockstep", "realtime")),
-    ParamSpec("frame_rate_hz", "double", 30.0, "pybullet lockstep: camera frames per simulated second",
-              unit="Hz", range=POSITIVE),
-    ParamSpec("lockstep_delay_frames", "int", 1,
-              "pybullet lockstep: the step after frame n uses the command answering frame n - d",
-              unit="frames", range=Range.ge(0)),
-    ParamSpec("lockstep_jitter_frames", "int", 0,
-              "pybullet lockstep: the command answering frame k comes into effect 0..J frames "
-              "after frame k + d (uniform, seeded): a loop delay that jitters", unit="frames",
-              range=Range.ge(0)),
-    ParamSpec("lockstep_jitter_seed", "int", 0, "pybullet lockstep: seed of the jitter draws"),
-    ParamSpec("lockstep_timeout", "double", 1.0,
-              "pybullet lockstep: wall time a frame waits for its command before it is stepped as a "
-              "missed frame (holding the last command)", unit="s", range=POSITIVE),
-    ParamSpec("real_time_factor", "double", 1.0,
-              "pybullet lockstep: at most this many simulated seconds per wall second; 0: as fast "
-              "as the graph answers", range=NON_NEGATIVE),
-    ParamSpec("publish_rate_hz", "double", 100.0, "joint_states rate (realtime and ros2_control)",
-              unit="Hz", range=POSITIVE),
-    # the simulation advances whole physics steps, at most physics_rate_hz of them per timer
-    # call: below 1 Hz it would never step
-    ParamSpec("physics_rate_hz", "double", 240.0, "pybullet integration rate", unit="Hz",
-              range=Range.ge(1.0)),
+    ParamSpec("publish_rate_hz", "double", 100.0,
+              "joint_states rate (pybullet with pybullet.clock realtime, and ros2_control)", unit="Hz",
+              range=POSITIVE),
     ParamSpec("joint_limit_margin", "double", DEFAULT_MARGIN,
               "every command is cut so that no joint comes closer than this to a URDF position "
               "limit (as MoveIt Servo's joint_limit_margin)", unit="rad", range=NON_NEGATIVE),
     ParamSpec("limit_deceleration", "double", DEFAULT_DECELERATION,
               "the braking the guard counts on near a limit (PyBullet's force-limited motors "
               "cannot stop in one step)", unit="rad/s^2", range=POSITIVE),
-    ParamSpec("start_positions", "double_array", (0.0, 0.6, 1.4, 0.0),
-              "pybullet start angles of j0, j1, j2, j3 (read again by ~/reset)", unit="rad",
+    ParamSpec("pybullet.clock", "string", "lockstep",
+              "lockstep (simulated time on /clock; the physics advances one camera period once "
+              "the command answering an earlier frame came) | realtime (wall clock)",
+              choices=("lockstep", "realtime")),
+    ParamSpec("pybullet.frame_rate_hz", "double", 30.0, "lockstep: camera frames per simulated second",
+              unit="Hz", range=POSITIVE),
+    ParamSpec("pybullet.lockstep_delay_frames", "int", 1,
+              "lockstep: the step after frame n uses the command answering frame n - d",
+              unit="frames", range=Range.ge(0)),
+    ParamSpec("pybullet.lockstep_jitter_frames", "int", 0,
+              "lockstep: the command answering frame k comes into effect 0..J frames after frame "
+              "k + d (uniform, seeded): a loop delay that jitters", unit="frames",
+              range=Range.ge(0)),
+    ParamSpec("pybullet.lockstep_jitter_seed", "int", 0, "lockstep: seed of the jitter draws"),
+    ParamSpec("pybullet.lockstep_timeout", "double", 1.0,
+              "lockstep: wall time a frame waits for its command before it is stepped as a "
+              "missed frame (holding the last command)", unit="s", range=POSITIVE),
+    ParamSpec("pybullet.real_time_factor", "double", 1.0,
+              "lockstep: at most this many simulated seconds per wall second; 0: as fast as the "
+              "graph answers", range=NON_NEGATIVE),
+    # the simulation advances whole physics steps, at most physics_rate_hz of them per timer
+    # call: below 1 Hz it would never step
+    ParamSpec("pybullet.physics_rate_hz", "double", 240.0, "integration rate", unit="Hz",
+              range=Range.ge(1.0)),
+    ParamSpec("pybullet.start_positions", "double_array", (0.0, 0.6, 1.4, 0.0),
+              "start angles of j0, j1, j2, j3 (read again by ~/reset)", unit="rad",
               length=LEG_AND_J3, dynamic=True),
-    ParamSpec("gravity", "double", 0.0,
-              "pybullet gravity along z; 0: the servos compensate it, as HOAP-1's position servos "
-              "do at this scale", unit="m/s^2"),
-    ParamSpec("fixate_point", "double_array", (0.0, 0.0, 0.0),
+    ParamSpec("pybullet.gravity", "double", 0.0,
+              "gravity along z; 0: the servos compensate it, as HOAP-1's position servos do at "
+              "this scale", unit="m/s^2"),
+    ParamSpec("pybullet.fixate_point", "double_array", (0.0, 0.0, 0.0),
               "base_link point the cameras fixate at start (read again by ~/reset); all zero: the "
               "tip at start_positions", unit="m", length=3, dynamic=True),
-    ParamSpec("neck_positions", "double_array", (0.0, 0.0), "neck pan, tilt (read again by ~/reset)",
-              unit="rad", length=len(NECK_JOINTS), dynamic=True),
-    ParamSpec("joint_offsets", "double_array", (0.0, 0.0, 0.0, 0.0),
+    ParamSpec("pybullet.neck_positions", "double_array", (0.0, 0.0),
+              "neck pan, tilt (read again by ~/reset)", unit="rad", length=len(NECK_JOINTS),
+              dynamic=True),
+    ParamSpec("pybullet.joint_offsets", "double_array", (0.0, 0.0, 0.0, 0.0),
               "calibration error added to the reported j0, j1, j2, j3 (read again by ~/reset)",
               unit="rad", length=LEG_AND_J3, dynamic=True),
-    ParamSpec("controller", "string", "leg_velocity_controller",
-              "ros2_control: forward command controller name", not_empty=True),
-    ParamSpec("joint_name_map", "string_array", (*LEG_JOINTS, REDUNDANT_JOINT),
-              "ros2_control: the robot's names of j0, j1, j2, j3", length=LEG_AND_J3,
-              not_empty=True),
-    ParamSpec("robot_joint_states", "string", "robot/joint_states",
-              "ros2_control: the robot's joint_states topic", not_empty=True),
+    ParamSpec("ros2_control.controller", "string", "leg_velocity_controller",
+              "forward command controller name", not_empty=True),
+    ParamSpec("ros2_control.joint_name_map", "string_array", (*LEG_JOINTS, REDUNDANT_JOINT),
+              "the robot's names of j0, j1, j2, j3", length=LEG_AND_J3, not_empty=True),
+    ParamSpec("ros2_control.robot_joint_states", "string", "robot/joint_states",
+              "the robot's joint_states topic", not_empty=True),
 ])
 
 SCHEMAS = {s.node: s for s in (STEREO_CAMERA, BLOB_TRACKER, BINOCULAR_SPACE, LVS_CONTROLLER, HOAP1_BRIDGE)}

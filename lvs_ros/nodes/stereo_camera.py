@@ -4,7 +4,10 @@ Backends: `pybullet` renders the URDF robot posed by joint_states and a red targ
 simulation); `opencv` reads two cv2.VideoCapture devices or video files (a real rig, or a
 recording). The CameraInfo of both backends is the pinhole of the width, height and
 vertical_fov parameters with no distortion: right for the simulation, a placeholder for a
-real rig, which needs its calibrated K (and undistorted images) for sub-pixel work.
+real rig, which needs its calibrated K (and undistorted images) for sub-pixel work. The
+parameters only one backend reads are under its name (pybullet.trigger, pybullet.target_xyz,
+pybullet.target_shape, pybullet.target_radius; opencv.left_device, opencv.right_device,
+opencv.loop_video; schemas.STEREO_CAMERA).
 """
 from __future__ import annotations
 
@@ -30,9 +33,9 @@ class StereoCamera(Node):
         super().__init__("stereo_camera")
         self.parameters = parameters.declare(self, schemas.STEREO_CAMERA, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
-        self.backend, self.trigger, self.loop_video = v.backend, v.trigger, v.loop_video
+        self.backend, self.trigger, self.loop_video = v.backend, v.pybullet.trigger, v.opencv.loop_video
         self.frame_ids = {"left": v.left_frame_id, "right": v.right_frame_id}
-        devices = {"left": v.left_device, "right": v.right_device}
+        devices = {"left": v.opencv.left_device, "right": v.opencv.right_device}
         self.rejects = validation.RejectionLog(self.get_logger())
         self.gate = validation.StampGate(math.inf, 0.1)     # joint_states: in order, not from the future
 
@@ -53,10 +56,11 @@ class StereoCamera(Node):
         common.publish_counts(self, lambda: {"frames_published": self.frames_published})
         if self.backend == "pybullet":
             from ..sim.scene import StereoScene
+            pb = v.pybullet
             try:
-                self.scene = StereoScene(urdf_path(v.robot), self.intrinsics, v.target_radius,
-                                         target_shape=v.target_shape)
-                self.scene.set_target(self.target_or_centre(v.target_xyz))
+                self.scene = StereoScene(urdf_path(v.robot), self.intrinsics, pb.target_radius,
+                                         target_shape=pb.target_shape)
+                self.scene.set_target(self.target_or_centre(pb.target_xyz))
             except (UrdfError, RuntimeError, ValueError) as exc:
                 self.close()
                 raise ValueError(f"pybullet backend: {exc}") from None
@@ -70,7 +74,7 @@ class StereoCamera(Node):
             self.get_logger().info(
                 f"pybullet {v.robot}: {v.width}x{v.height} px, vertical fov "
                 f"{math.degrees(v.vertical_fov):.1f} deg, {timing}, target "
-                f"{np.round(self.scene.target_position, 4).tolist()} m ({v.target_shape} of radius "
+                f"{np.round(self.scene.target_position, 4).tolist()} m ({pb.target_shape} of radius "
                 f"{self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
         else:   # opencv
             for side, device in devices.items():
@@ -81,12 +85,12 @@ class StereoCamera(Node):
 
     # ---------- pybullet ----------
     def target_or_centre(self, xyz) -> list[float]:
-        """target_xyz, or for all zero the middle of Table 2's region of this robot."""
+        """pybullet.target_xyz, or for all zero the middle of Table 2's region of this robot."""
         return [float(x) for x in xyz] if any(xyz) else region_centre(self.scene.model).tolist()
 
     def apply_parameters(self, values, changed) -> None:
-        if "target_xyz" in changed and self.scene is not None:
-            self.scene.set_target(self.target_or_centre(values.target_xyz))
+        if "pybullet.target_xyz" in changed and self.scene is not None:
+            self.scene.set_target(self.target_or_centre(values.pybullet.target_xyz))
 
     def on_joints(self, msg: JointState) -> None:
         check = validation.joint_state(msg, position=True)
@@ -131,7 +135,7 @@ class StereoCamera(Node):
 
     def read_frames(self) -> dict[str, np.ndarray] | None:
         """One frame of each camera: both grabbed first, then decoded, to keep them close in
-        time. None at the end of a video (after restarting it when loop_video is set)."""
+        time. None at the end of a video (after restarting it when opencv.loop_video is set)."""
         if all(c.grab() for c in self.captures.values()):
             frames = {side: c.retrieve()[1] for side, c in self.captures.items()}
             if all(f is not None for f in frames.values()):

@@ -100,8 +100,8 @@ def at_rest_overrides(j3: float = 0.0, target=None) -> tuple[dict, np.ndarray]:
     from lvs_ros.core.fit import region_centre
     target = np.asarray(target if target is not None else region_centre(MODEL), float)
     start = MODEL.inverse_kinematics(target, j3)
-    return ({"hoap1_bridge": {"start_positions": [*map(float, start), float(j3)]},
-             "stereo_camera": {"target_xyz": [float(v) for v in target]}}, target)
+    return ({"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), float(j3)]},
+             "stereo_camera": {"pybullet.target_xyz": [float(v) for v in target]}}, target)
 
 
 def moving_overrides(j3: float = math.radians(30)) -> tuple[dict, np.ndarray]:
@@ -111,9 +111,9 @@ def moving_overrides(j3: float = math.radians(30)) -> tuple[dict, np.ndarray]:
     start = MODEL.inverse_kinematics(sp(0.15, 80, 70), j3)
     target = sp(0.19, 110, 50)
     fixate = (MODEL.tip_position(start, j3) + target) / 2
-    return ({"hoap1_bridge": {"start_positions": [*map(float, start), float(j3)],
-                              "fixate_point": [float(v) for v in fixate]},
-             "stereo_camera": {"target_xyz": [float(v) for v in target]}}, target)
+    return ({"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), float(j3)],
+                              "pybullet.fixate_point": [float(v) for v in fixate]},
+             "stereo_camera": {"pybullet.target_xyz": [float(v) for v in target]}}, target)
 
 
 def relay(*args) -> subprocess.Popen:

@@ -1,8 +1,8 @@
 """20 % of the stereo frames dropped at random (seeded) by a relay between stereo_camera and
 blob_tracker (lvs_ros.bench.frame_relay): the servo still converges, within 1.5x the time of
 the same run through the relay without drop (lockstep: a dropped frame is a missed frame, the
-bridge steps it after lockstep_timeout holding the last command; times are simulated). And a
-loop delay that jitters by 2 frames (the bridge's lockstep_jitter_frames: each command comes
+bridge steps it after pybullet.lockstep_timeout holding the last command; times are simulated). And a
+loop delay that jitters by 2 frames (the bridge's pybullet.lockstep_jitter_frames: each command comes
 into effect 1..3 frames after its image, seeded) still converges, within 1.5x the time without
 jitter."""
 from __future__ import annotations
@@ -29,7 +29,7 @@ def spec():
 
 def session(tmp, monkeypatch, realtime=False):
     path = write_graph(tmp / "graph.yaml", remappings=RELAYED)
-    return graph_session.GraphSession(tmp / "logs", overrides={"hoap1_bridge": {"lockstep_timeout": LOCKSTEP_TIMEOUT}},
+    return graph_session.GraphSession(tmp / "logs", overrides={"hoap1_bridge": {"pybullet.lockstep_timeout": LOCKSTEP_TIMEOUT}},
                                       realtime=realtime, graph=str(path))
 
 
@@ -59,7 +59,7 @@ def test_two_frame_jitter_converges_within_1_5x(tmp_path):
     runs = {}
     for jitter in (0, 2):
         with graph_session.GraphSession(tmp_path / f"jitter{jitter}", overrides={"hoap1_bridge": {
-                "lockstep_jitter_frames": jitter, "lockstep_jitter_seed": 3}}) as s:
+                "pybullet.lockstep_jitter_frames": jitter, "pybullet.lockstep_jitter_seed": 3}}) as s:
             runs[jitter] = s.run(spec(), MODEL, seconds=SECONDS)
     report = json.dumps({f"jitter_{j}": r.summary() for j, r in runs.items()})
     print("\n" + report)

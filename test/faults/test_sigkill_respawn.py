@@ -36,7 +36,7 @@ class Rig:
         from std_srvs.srv import Trigger
         from lvs_ros.nodes import common
         overrides, _ = moving_overrides()
-        overrides["hoap1_bridge"]["lockstep_timeout"] = LOCKSTEP_TIMEOUT
+        overrides["hoap1_bridge"]["pybullet.lockstep_timeout"] = LOCKSTEP_TIMEOUT
         path = write_graph(tmp / "graph.yaml", respawn={n: RESPAWN_DELAY for n in NODES})
         self.graph = Graph(path, tmp / "logs", overrides, realtime=realtime).start()
         self.rclpy = rclpy

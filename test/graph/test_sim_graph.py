@@ -48,9 +48,9 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
     start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
     target = sp(0.19, 110, 50)
     fixate = (model.tip_position(start, j3) + target) / 2
-    overrides = {"hoap1_bridge": {"start_positions": [*map(float, start), j3],
-                                  "fixate_point": fixate.tolist()},
-                 "stereo_camera": {"target_xyz": target.tolist()}}
+    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
+                                  "pybullet.fixate_point": fixate.tolist()},
+                 "stereo_camera": {"pybullet.target_xyz": target.tolist()}}
     from lvs_interfaces.msg import StereoFeatures
     status, joints, features = [], [], []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)

@@ -8,6 +8,7 @@ import yaml
 
 from lvs_ros.nodes.parameters import BUILTIN, ParameterError, check_yaml
 from lvs_ros.nodes.schemas import SCHEMAS
+from lvs_ros.process import flat_params
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / "config"
 GRAPH = CONFIG / "sim_graph.yaml"
@@ -43,13 +44,15 @@ def test_config_file_documents_every_key(path):
 
 def test_sim_graph_node_parameters_are_declared_and_valid():
     """The graph file's per-node `parameters:` and its `realtime:` overrides reach the nodes
-    as -p overrides: the same rules as the nodes' own files."""
+    as -p overrides (nested mappings flattened to dotted names, as the launchers do): the same
+    rules as the nodes' own files."""
     graph = yaml.safe_load(GRAPH.read_text())
     given = [(n["executable"], n.get("parameters") or {}) for n in graph["nodes"]]
     given += list((graph.get("realtime") or {}).items())
     assert given
     for exe, params in given:
         schema = SCHEMAS[exe]
+        params = flat_params(params)
         ours = {k: v for k, v in params.items() if k not in BUILTIN}
         assert all(isinstance(params[k], bool) for k in params if k in BUILTIN), (exe, params)
         try:

@@ -1,5 +1,5 @@
 """hoap1_bridge alone (pybullet backend): joint limits and the command timeout on the wall
-clock (clock: realtime), and the lockstep simulated clock driven by a stand-in pipeline."""
+clock (pybullet.clock: realtime), and the lockstep simulated clock driven by a stand-in pipeline."""
 import time
 
 import numpy as np
@@ -15,7 +15,8 @@ def test_stops_at_the_urdf_joint_limit_and_after_the_command_timeout(ros_node, l
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"start_positions": [1.0, 0.6, 1.4, 0.0], "clock": "realtime"})
+    proc = launch_node("hoap1_bridge", params={"pybullet.start_positions": [1.0, 0.6, 1.4, 0.0],
+                                               "pybullet.clock": "realtime"})
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     names = list(states[-1].name)
     for n in ("j0_hip_yaw", "j3_hip_rotation", "left_camera_pan", "camera_tilt", "neck_pan"):
@@ -47,7 +48,7 @@ def test_non_finite_commands_are_refused(ros_node, launch_node):
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"clock": "realtime"})
+    proc = launch_node("hoap1_bridge", params={"pybullet": {"clock": "realtime"}})   # nested: as a parameter file
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     before = np.array(states[-1].position)
 
@@ -63,7 +64,7 @@ def test_non_finite_commands_are_refused(ros_node, launch_node):
 def test_ros2_control_backend_maps_names_limits_and_times_out(ros_node, launch_node):
     """A stand-in for a real robot's ros2_control: it publishes its joint_states under its own
     joint names; the bridge must republish them under ours and send limited velocities to the
-    forward command controller, in the joint_name_map order, and zeros after the timeout."""
+    forward command controller, in the ros2_control.joint_name_map order, and zeros after the timeout."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     robot_names = ["R_HIP_Y", "R_HIP_P", "R_KNEE", "R_HIP_R"]
@@ -73,7 +74,8 @@ def test_ros2_control_backend_maps_names_limits_and_times_out(ros_node, launch_n
     ros_node.create_subscription(JointState, "joint_states", ours.append, 50)
     robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"backend": "ros2_control", "joint_name_map": robot_names})
+    proc = launch_node("hoap1_bridge", params={"backend": "ros2_control",
+                                               "ros2_control.joint_name_map": robot_names})
     positions = [0.1, upper, 1.0, 0.2]      # j1 sits at its upper limit
 
     def robot_and_command(vel):
@@ -118,9 +120,10 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     ros_node.create_subscription(JointState, "joint_states", on_state, 50)
     ros_node.create_subscription(Clock, "/clock", clocks.append, 50)
     reset = ros_node.create_client(Trigger, "hoap1_bridge/reset")
-    proc = launch_node("hoap1_bridge", params={"clock": "lockstep", "frame_rate_hz": rate,
-                                               "real_time_factor": 0.0, "lockstep_timeout": 30.0,
-                                               "start_positions": [0.0, 0.6, 1.4, 0.0]})
+    proc = launch_node("hoap1_bridge", params={"pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
+                                               "pybullet.real_time_factor": 0.0,
+                                               "pybullet.lockstep_timeout": 30.0,
+                                               "pybullet.start_positions": [0.0, 0.6, 1.4, 0.0]})
     assert spin_until(ros_node, lambda: len(states) >= 40, 120.0), proc.log()
     stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
     first = stamps[0]

@@ -72,7 +72,7 @@ def test_descriptors_carry_type_range_unit_and_read_only(context):
     assert (r.from_value, r.to_value, r.step) == (1, 2 ** 63 - 1, 1)
     fov = P.descriptor(STEREO_CAMERA["vertical_fov"]).floating_point_range[0]
     assert (fov.from_value, fov.to_value) == (0.0, math.pi)
-    target = P.descriptor(STEREO_CAMERA["target_xyz"])
+    target = P.descriptor(STEREO_CAMERA["pybullet.target_xyz"])
     assert target.type == ParameterType.PARAMETER_DOUBLE_ARRAY and not target.read_only
     assert "3 elements" in target.additional_constraints and target.description.endswith("[m]")
     hsv = P.descriptor(BLOB_TRACKER["tip_hsv_low"])
@@ -138,7 +138,8 @@ def test_p_after_the_params_file_wins_and_is_validated(make_node):
 def test_wrong_types_lengths_choices_and_non_finite_are_refused_at_startup(make_node):
     assert "is not one of 'pybullet', 'opencv' (nearest: 'pybullet')" in \
         startup_error(make_node, STEREO_CAMERA, "-p", "backend:=pybulet")
-    assert "has 2 elements, needs 3" in startup_error(make_node, STEREO_CAMERA, params={"target_xyz": [1.0, 2.0]})
+    assert "has 2 elements, needs 3" in startup_error(make_node, STEREO_CAMERA,
+                                                      params={"pybullet": {"target_xyz": [1.0, 2.0]}})
     assert "width = 320.5 is not an integer" in startup_error(make_node, STEREO_CAMERA, "-p", "width:=320.5")
     assert "gain = nan is not finite" in startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=.nan")
     assert "is not one of 'ring', 'blob'" in startup_error(make_node, BLOB_TRACKER, params={"target_model": "disc"})
@@ -158,9 +159,9 @@ def test_integers_for_doubles_and_for_device_strings_are_taken(make_node):
     _, bound = make_node(LVS_CONTROLLER, "-p", "gain:=3", "-p", "max_velocity:=[2,2,2]")
     assert bound.values.gain == 3.0 and isinstance(bound.values.gain, float)
     assert bound.values.max_velocity == (2.0, 2.0, 2.0)
-    node, bound = make_node(STEREO_CAMERA, "-p", "left_device:=0", params={"right_device": 2})
-    assert (bound.values.left_device, bound.values.right_device) == ("0", "2")
-    assert node.get_parameter("right_device").value == "2"
+    node, bound = make_node(STEREO_CAMERA, "-p", "opencv.left_device:=0", params={"opencv": {"right_device": 2}})
+    assert (bound.values.opencv.left_device, bound.values.opencv.right_device) == ("0", "2")
+    assert node.get_parameter("opencv.right_device").value == "2"
     # a bool is not an integer, an integer is not a string elsewhere
     assert "is not a number" in startup_error(make_node, LVS_CONTROLLER, "-p", "gain:=true")
     assert "robot = 3 is not a string" in startup_error(make_node, LVS_CONTROLLER, "-p", "robot:=3")
@@ -172,8 +173,33 @@ def test_unknown_name_is_a_startup_error_naming_the_nearest(make_node):
     assert "unknown parameter 'gian'" in message and "nearest declared name: 'gain'" in message
     message = startup_error(make_node, BLOB_TRACKER, "-p", "max_unmached:=3")
     assert "'max_unmached'" in message and "'max_unmatched'" in message
-    message = startup_error(make_node, HOAP1_BRIDGE, "-p", "pybullet.gravity:=1.0")
-    assert "unknown parameter 'pybullet.gravity'" in message and "'gravity'" in message
+    message = startup_error(make_node, HOAP1_BRIDGE, "-p", "pybulet.gravity:=1.0")
+    assert "unknown parameter 'pybulet.gravity'" in message and "'pybullet.gravity'" in message
+
+
+@pytest.mark.parametrize("schema, old, new", [
+    (STEREO_CAMERA, "trigger", "pybullet.trigger"), (STEREO_CAMERA, "target_xyz", "pybullet.target_xyz"),
+    (STEREO_CAMERA, "loop_video", "opencv.loop_video"), (HOAP1_BRIDGE, "gravity", "pybullet.gravity"),
+    (HOAP1_BRIDGE, "clock", "pybullet.clock"), (HOAP1_BRIDGE, "controller", "ros2_control.controller"),
+])
+def test_an_old_un_namespaced_name_is_unknown_and_names_the_new_one(make_node, schema, old, new):
+    """At start-up (a parameter file or -p of before the namespaces) and at run time."""
+    assert old not in schema and new in schema
+    message = startup_error(make_node, schema, params={old: schema[new].default})
+    assert f"unknown parameter {old!r}" in message and f"nearest declared name: {new!r}" in message
+    from rclpy.exceptions import ParameterNotDeclaredException
+    node, _ = make_node(schema)
+    with pytest.raises(ParameterNotDeclaredException, match="undeclared"):
+        set_param(node, old, schema[new].default)
+
+
+def test_nested_and_dotted_names_reach_the_node_alike(make_node):
+    """A parameter file nests a namespace (pybullet: {clock: ...}), -p dots it; -p wins."""
+    _, bound = make_node(HOAP1_BRIDGE, "-p", "pybullet.frame_rate_hz:=15.0",
+                         params={"pybullet": {"clock": "realtime", "frame_rate_hz": 60.0},
+                                 "ros2_control": {"controller": "c"}, "publish_rate_hz": 50.0})
+    assert (bound.values.pybullet.clock, bound.values.pybullet.frame_rate_hz) == ("realtime", 15.0)
+    assert bound.values.ros2_control.controller == "c" and bound.values.publish_rate_hz == 50.0
 
 
 def test_rclpy_own_parameters_are_not_unknown(make_node):
@@ -219,12 +245,12 @@ def test_run_time_changes_are_validated_and_applied(make_node):
 
 def test_run_time_refuses_non_finite_and_wrong_length_arrays(make_node):
     node, bound = make_node(STEREO_CAMERA)
-    assert not set_param(node, "target_xyz", [math.nan, 0.0, 0.0]).successful
-    assert not set_param(node, "target_xyz", [math.inf, 0.0, 0.0]).successful
-    assert not set_param(node, "target_xyz", [0.1, 0.2]).successful
+    assert not set_param(node, "pybullet.target_xyz", [math.nan, 0.0, 0.0]).successful
+    assert not set_param(node, "pybullet.target_xyz", [math.inf, 0.0, 0.0]).successful
+    assert not set_param(node, "pybullet.target_xyz", [0.1, 0.2]).successful
     assert not set_param(node, "width", 64).successful
-    assert set_param(node, "target_xyz", [0.1, 0.2, 0.3]).successful
-    assert bound.values.target_xyz == (0.1, 0.2, 0.3)
+    assert set_param(node, "pybullet.target_xyz", [0.1, 0.2, 0.3]).successful
+    assert bound.values.pybullet.target_xyz == (0.1, 0.2, 0.3)
 
 
 def test_non_dynamic_is_refused_at_run_time_even_without_read_only(make_node):
@@ -302,6 +328,35 @@ def test_yaml_checker_passes_a_documented_valid_file(tmp_path):
             max_velocity: [1.0,
                            1.0, 1.0]
         """) == []
+
+
+def test_yaml_checker_reads_namespaces_as_nested_mappings_and_dotted_keys(tmp_path):
+    assert yaml_problems(tmp_path, HOAP1_BRIDGE, """\
+        hoap1_bridge:
+          ros__parameters:
+            # wall clock
+            pybullet:
+              # realtime | lockstep
+              clock: realtime
+            # the controller
+            ros2_control.controller: c
+        """) == []
+    problems = yaml_problems(tmp_path, HOAP1_BRIDGE, """\
+        hoap1_bridge:
+          ros__parameters:
+            # an old name
+            gravity: 0.0
+            pybullet:
+              # not a choice
+              clock: wall
+              frame_rate_hz: 30.0
+        """)
+    assert problems == [
+        "x.yaml:4: unknown parameter 'gravity': hoap1_bridge declares no such name (nearest declared name: "
+        "'pybullet.gravity')",
+        "x.yaml:7: parameter pybullet.clock = 'wall' is not one of 'lockstep', 'realtime' (nearest: 'realtime')",
+        "x.yaml:8: pybullet.frame_rate_hz has no comment above it",
+    ]
 
 
 def test_yaml_checker_finds_unknown_key_bad_value_and_missing_comment(tmp_path):

@@ -143,9 +143,9 @@ def test_pybullet_target_from_parameter_topic_and_runtime_parameter(ros_node, la
     first, second, third = (tip + f * (cams - tip) + d for f, d in (
         (0.3, np.zeros(3)), (0.35, np.array([0.0, 0.02, 0.0])), (0.25, np.array([0.01, -0.015, 0.0]))))
     frames = Frames(ros_node)
-    launch_node("stereo_camera", params={"robot": "hoap1", "width": W, "height": H, "vertical_fov": VFOV,
-                                         "rate_hz": 15.0, "target_xyz": first.tolist(),
-                                         "target_shape": "sphere"})
+    proc = launch_node("stereo_camera", params={"robot": "hoap1", "width": W, "height": H, "vertical_fov": VFOV,
+                                                "rate_hz": 15.0, "pybullet.target_xyz": first.tolist(),
+                                                "pybullet.target_shape": "sphere"})
     publish_joints = joint_state_publisher(ros_node, q)
 
     def target_at(point):
@@ -165,7 +165,7 @@ def test_pybullet_target_from_parameter_topic_and_runtime_parameter(ros_node, la
     client = ros_node.create_client(SetParameters, "/stereo_camera/set_parameters")
     assert client.wait_for_service(timeout_sec=20.0)
     request = SetParameters.Request(parameters=[
-        Parameter(name="target_xyz", value=ParameterValue(
+        Parameter(name="pybullet.target_xyz", value=ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=third.tolist())),
         ])
     future = client.call_async(request)
@@ -176,6 +176,14 @@ def test_pybullet_target_from_parameter_topic_and_runtime_parameter(ros_node, la
         Parameter(name="width", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=64))]))
     assert spin_until(ros_node, future.done, 20.0)
     assert not future.result().results[0].successful
+    # the old, un-namespaced name is no parameter: rclpy refuses it, the node's log names the new one
+    future = client.call_async(SetParameters.Request(parameters=[
+        Parameter(name="target_xyz", value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=first.tolist()))]))
+    assert spin_until(ros_node, future.done, 20.0)
+    result = future.result().results[0]
+    assert not result.successful and "undeclared" in result.reason
+    assert spin_until(ros_node, lambda: "nearest declared name: 'pybullet.target_xyz'" in proc.log(), 10.0), proc.log()
 
 
 def write_video(path, bgr, frames, size=(64, 48)):
@@ -198,8 +206,8 @@ def test_opencv_backend_on_video_files(ros_node, launch_node, tmp_path, loop):
     write_video(right, (200, 0, 0), n)     # BGR: blue
     frames = Frames(ros_node)
     proc = launch_node("stereo_camera", params={
-        "backend": "opencv", "left_device": str(left), "right_device": str(right),
-        "width": 64, "height": 48, "vertical_fov": VFOV, "rate_hz": 20.0, "loop_video": loop})
+        "backend": "opencv", "opencv": {"left_device": str(left), "right_device": str(right), "loop_video": loop},
+        "width": 64, "height": 48, "vertical_fov": VFOV, "rate_hz": 20.0})
     if loop:   # more frames than the files hold
         assert spin_until(ros_node, lambda: len(frames.complete()) > 2 * n, 30.0), proc.log()
     else:
@@ -221,8 +229,8 @@ def test_opencv_backend_on_video_files(ros_node, launch_node, tmp_path, loop):
 
 def test_opencv_backend_exits_nonzero_on_a_missing_device(ros_node, launch_node, tmp_path):
     proc = launch_node("stereo_camera", params={"backend": "opencv",
-                                                "left_device": str(tmp_path / "missing.avi"),
-                                                "right_device": str(tmp_path / "missing.avi")})
+                                                "opencv.left_device": str(tmp_path / "missing.avi"),
+                                                "opencv.right_device": str(tmp_path / "missing.avi")})
     assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
     assert proc.proc.returncode != 0
     assert "cannot open the left camera" in proc.log()
