@@ -2,10 +2,11 @@
 set up through the nodes' parameters and the bridge's ~/reset service, and judged by what the
 graph published. Used by `lvs demo`, `lvs sweep --graph` and the graph tests.
 
-A run, in the lockstep graph (hoap1_bridge clock: lockstep, real_time_factor 0):
+A run, in the lockstep graph (hoap1_bridge pybullet.clock: lockstep, pybullet.real_time_factor 0):
   1. pause the controller (zero commands; its convergence hold restarts),
-  2. set the target (stereo_camera target_xyz), the camera-angle bias (binocular_space) and
-     the start pose, fixation point and joint offsets (hoap1_bridge), then ~/reset,
+  2. set the target (stereo_camera pybullet.target_xyz), the camera-angle bias (binocular_space)
+     and the start pose, fixation point and joint offsets (hoap1_bridge pybullet.start_positions,
+     pybullet.fixate_point, pybullet.joint_offsets), then ~/reset,
   3. wait for the first tracked frame of the new pose, unpause, and follow the run until the
      tracked image error stayed below converge_px in both images for converge_hold + hold
      seconds of simulated time, or `seconds` passed.
@@ -25,6 +26,7 @@ import time
 import numpy as np
 
 from ..launcher import Graph
+from ..process import flat_params, merge_params
 from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
@@ -90,6 +92,17 @@ def _stop_on_sigterm():
     return signal.signal(signal.SIGTERM, _terminated)
 
 
+def refusal(exe: str, name: str, reason: str) -> str:
+    """"<name>: <reason>" of a refused set_parameters; for a name the node's schema does not
+    declare (rclpy refuses it before any callback of the node, as "Invalid access to undeclared
+    parameter(s)"), with the schema's nearest name: an old un-namespaced name gets its new one."""
+    from ..nodes.schemas import SCHEMAS
+    schema = SCHEMAS.get(exe)
+    if schema is None or name in schema:
+        return f"{name}: {reason}"
+    return f"{name}: {reason} ({schema.unknown(name)})"
+
+
 def _ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
@@ -102,7 +115,8 @@ class GraphSession:
                  graph: str = "sim"):
         """realtime: the graph's wall-clock variant (its `realtime` overrides) instead of
         lockstep; the run's times are then wall-clock stamps. graph: a graph name
-        (config/<graph>_graph.yaml) or a graph file's path."""
+        (config/<graph>_graph.yaml) or a graph file's path. overrides: {executable: {name:
+        value}}, names dotted (pybullet.lockstep_delay_frames) or nested, as Graph takes them."""
         import rclpy
         from rclpy.signals import SignalHandlerOptions
         from rclpy.executors import SingleThreadedExecutor
@@ -114,13 +128,14 @@ class GraphSession:
         from sensor_msgs.msg import JointState
         from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
         base = {
-            "hoap1_bridge": {"robot": robot, "frame_rate_hz": rate_hz, "real_time_factor": 0.0},
+            "hoap1_bridge": {"robot": robot, "pybullet.frame_rate_hz": rate_hz,
+                             "pybullet.real_time_factor": 0.0},
             "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
             "binocular_space": {"robot": robot},
             "lvs_controller": {"robot": robot, "start_paused": True},
         }
         for exe, params in (overrides or {}).items():
-            base.setdefault(exe, {}).update(params)
+            base[exe] = merge_params(base.get(exe), params)
         self.rclpy = rclpy
         self.rate_hz = float(rate_hz)
         self.log_dir = pathlib.Path(log_dir)
@@ -157,8 +172,8 @@ class GraphSession:
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
                               for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")}
         try:
-            self._wait(lambda: self.features is not None and self.status is not None
-                       and self.tip is not None, startup_timeout, "the graph to come up")
+            self.wait_until(lambda: self.features is not None and self.status is not None
+                            and self.tip is not None, startup_timeout, "the graph to come up")
         except BaseException:
             self.close()
             raise
@@ -191,7 +206,10 @@ class GraphSession:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
 
-    def _wait(self, predicate, timeout: float, what: str) -> None:
+    def wait_until(self, predicate, timeout: float, what: str) -> None:
+        """Spin the monitor node until predicate() is true; RuntimeError after `timeout` [s,
+        wall] ("timed out after ... waiting for <what>") or as soon as a node of the graph
+        died."""
         end = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() > end:
@@ -199,25 +217,31 @@ class GraphSession:
             self.check_alive()
             self.executor.spin_once(timeout_sec=0.02)
 
-    def _call(self, client, request, what: str, timeout: float = 30.0):
-        self._wait(client.service_is_ready, timeout, f"the service of {what}")
+    def call(self, client, request, what: str, timeout: float = 30.0):
+        """The response of a service call (client: one of the monitor node's clients), once
+        the service is there (wait_until, up to `timeout` [s] for each of the two waits)."""
+        self.wait_until(client.service_is_ready, timeout, f"the service of {what}")
         future = client.call_async(request)
-        self._wait(future.done, timeout, what)
+        self.wait_until(future.done, timeout, what)
         return future.result()
 
     def set_parameters(self, exe: str, values: dict) -> None:
+        """Set parameters of a node of the graph (names dotted or nested, flat_params);
+        RuntimeError naming each refused one and why (a name the node does not declare, an
+        old un-namespaced one among them: with the nearest declared name)."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
+        values = flat_params(values)
         request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
                                                     for k, v in values.items()])
-        result = self._call(self.param_clients[exe], request, f"{exe} set_parameters")
-        refused = [f"{k}: {r.reason}" for k, r in zip(values, result.results) if not r.successful]
+        result = self.call(self.param_clients[exe], request, f"{exe} set_parameters")
+        refused = [refusal(exe, k, r.reason) for k, r in zip(values, result.results) if not r.successful]
         if refused:
             raise RuntimeError(f"{exe} refused " + "; ".join(refused))
 
     def pause(self, paused: bool) -> None:
         from std_srvs.srv import SetBool
-        self._call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
+        self.call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
 
     # ---------- one run ----------
     def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,
@@ -229,18 +253,18 @@ class GraphSession:
         wall0 = time.monotonic()
         target = np.asarray(spec.target_xyz, float)
         self.pause(True)
-        self.set_parameters("stereo_camera", {"target_xyz": [float(v) for v in target]})
+        self.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in target]})
         self.set_parameters("binocular_space", {"camera_angle_bias": [float(v) for v in spec.camera_bias]})
         self.set_parameters("hoap1_bridge", {
-            "start_positions": [*map(float, spec.start), float(spec.j3)],
-            "fixate_point": [float(v) for v in spec.fixation_point(model)],
-            "joint_offsets": [float(v) for v in spec.joint_offsets]})
+            "pybullet.start_positions": [*map(float, spec.start), float(spec.j3)],
+            "pybullet.fixate_point": [float(v) for v in spec.fixation_point(model)],
+            "pybullet.joint_offsets": [float(v) for v in spec.joint_offsets]})
         reset_after = max(self.tip_stamp_ns, _ns(self.features.header.stamp))
-        result = self._call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
+        result = self.call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
         if not result.success:
             raise RuntimeError(result.message)
-        self._wait(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
-                   stall_timeout, "the first frame after the reset")
+        self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
+                        stall_timeout, "the first frame after the reset")
         if before_start is not None:
             before_start()
         self.pause(False)

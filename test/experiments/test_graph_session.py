@@ -1,6 +1,7 @@
-"""GraphSession's processes end with it: Ctrl-C (SIGINT) and SIGTERM (kill, a CI timeout) on
-the process that holds a session stop the graph's nodes, which run in sessions of their own and
-would otherwise be left running without their parent."""
+"""GraphSession: the message of a refused set_parameters (no graph), and that its processes end
+with it: Ctrl-C (SIGINT) and SIGTERM (kill, a CI timeout) on the process that holds a session
+stop the graph's nodes, which run in sessions of their own and would otherwise be left running
+without their parent."""
 import os
 import pathlib
 import signal
@@ -8,6 +9,8 @@ import subprocess
 import sys
 
 import pytest
+
+from lvs_ros.experiments.graph_session import refusal
 
 SCRIPT = """
 import signal, sys
@@ -54,3 +57,18 @@ def test_a_signal_to_the_session_stops_every_node(tmp_path, signum):
     assert proc.returncode != 0, out
     left = [pid for pid in nodes if alive(pid)]
     assert not left, f"nodes {left} still run after {signal.Signals(signum).name}\n{out}"
+
+
+UNDECLARED = "Invalid access to undeclared parameter(s): ['target_xyz']"   # rclpy's reason
+
+
+def test_an_old_un_namespaced_name_is_refused_naming_the_new_one():
+    text = refusal("stereo_camera", "target_xyz", UNDECLARED)
+    assert text.startswith(f"target_xyz: {UNDECLARED} (unknown parameter 'target_xyz'")
+    assert "nearest declared name: 'pybullet.target_xyz'" in text
+
+
+def test_a_declared_name_keeps_the_nodes_reason():
+    assert refusal("hoap1_bridge", "pybullet.start_positions", "has 3 elements, needs 4") == \
+        "pybullet.start_positions: has 3 elements, needs 4"
+    assert refusal("some_other_node", "x", "why") == "x: why"
