@@ -19,7 +19,7 @@ from lvs_ros.launcher import Graph
 STOPPED = 1e-3          # [rad/s] every leg joint
 STOP_BUDGET = 0.1       # [s] from the last good image to a still leg (config/hoap1_bridge.yaml
                         # command_timeout 0.09 runs from that image's time in lockstep)
-RESPAWN_DELAY = 3.0     # [s] wall: the leg must have stopped before the node is back
+RESPAWN_DELAY = 3.0     # [s] wall before the launcher starts the node again
 LOCKSTEP_TIMEOUT = 0.2  # [s] wall a frame waits for its command (missed frames step quickly)
 
 
@@ -109,7 +109,10 @@ def kill_and_measure(rig: Rig, name: str) -> dict:
     if name != "hoap1_bridge":
         rig.spin(lambda: rig.watch.speeds() is not None and rig.watch.speeds().max() < STOPPED,
                  60.0, "the leg to stop")
-        assert rig.graph.respawns.get(name, 0) == respawns, "respawned before the leg stopped"
+        # Whether the launcher restarted the node (RESPAWN_DELAY of wall time) before this
+        # monitor saw the still leg depends on the machine's load (it did once at load 15), not
+        # on the graph: only reported. The stop itself is judged on the bridge's simulated time.
+        out["respawned_before_stop_seen"] = rig.graph.respawns.get(name, 0) > respawns
         out["stop_after_last_good_s"] = round(rig.frame_stamp - rig.last_good_image, 4)
         out["stop_after_last_command_s"] = round(rig.frame_stamp - rig.last_new_command, 4)
         out["stop_after_kill_s"] = round(rig.frame_stamp - killed_at, 4)

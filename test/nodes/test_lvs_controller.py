@@ -9,6 +9,7 @@ from lvs_ros.core.urdf_model import load_robot, share_dir
 from ros_helpers import spin_until
 
 GAIN = 3.0
+PERIOD_NS = 33_333_333      # the synthetic inputs' frame period [ns]
 
 
 @pytest.fixture
@@ -26,8 +27,17 @@ def controller(ros_node, launch_node):
         got["cmd"].clear()
         got["status"].clear()
 
+        last = {"ns": None}
+
         def tick():
+            # a camera's pace, 30 Hz by this node's clock: spin_until calls tick() after every
+            # message, and a burst of stamps a millisecond apart would make the controller's
+            # period (the median stamp interval) and so its stale limit tiny (a busy-machine run
+            # halted a fresh input as stale at "limit 8 frames = 0.006 s")
             now = ros_node.get_clock().now()
+            if last["ns"] is not None and now.nanoseconds - last["ns"] < PERIOD_NS:
+                return bool(got["status"]) and until(got["status"][-1])
+            last["ns"] = now.nanoseconds
             js = JointState(name=["j3_hip_rotation"], position=[j3])
             js.header.stamp = now.to_msg()
             pub_j.publish(js)

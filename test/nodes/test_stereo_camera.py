@@ -1,5 +1,7 @@
 """stereo_camera alone: the pybullet backend posed by joint_states, and the opencv backend on
 two video files."""
+import math
+import time
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -73,12 +75,20 @@ def joint_state_publisher(node, q):
     return lambda: pub.publish(msg)
 
 
-def wait_frame(node, frames, predicate, tick=lambda: None, timeout=20.0):
-    """Spin (calling tick) until a complete frame satisfies predicate; return it."""
+TICK_PERIOD = 1.0 / 30.0   # [s] between the inputs wait_frame's tick publishes
+
+
+def wait_frame(node, frames, predicate, tick=lambda: None, timeout=60.0):
+    """Spin (calling tick at most every TICK_PERIOD: spin_until checks after every message,
+    and a flood of joint_states kept a busy machine's camera from rendering in 20 s) until a
+    complete frame satisfies predicate; return it. timeout [s]: an upper bound only."""
     hit = []
+    last = [-math.inf]
 
     def check():
-        tick()
+        if time.monotonic() - last[0] >= TICK_PERIOD:
+            last[0] = time.monotonic()
+            tick()
         for f in frames.complete():
             if predicate(f):
                 hit.append(f)
