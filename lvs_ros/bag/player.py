@@ -11,6 +11,16 @@ then ends with an error (exit code 1).
 With --clock [HZ] it also acts as the ROS time source, like `ros2 bag play --clock`: it
 publishes the playback time (the bag's log time, advancing at --rate) on /clock at HZ (40 by
 default), so that nodes started with use_sim_time:=true live in the bag's time.
+
+With --pace-on TOPIC the playback waits for the graph it feeds, as the lockstep simulation
+does: once a frame (a header stamp) has been published on every --pace-source topic (default:
+the played sensor_msgs/msg/Image topics), nothing more is played, and the playback time and
+/clock stand still, until a message with that header stamp comes on TOPIC (e.g. lvs_controller's
+command, which carries the stamp of the image it answers), or --pace-timeout s passed (a frame
+without an answer; counted and reported). /clock then also never passes the log time of the
+next message to play: a player running late does not age what it has played. A replay then gives the same messages however busy
+the machine is: a loaded pipeline that cannot keep up with the bag's rate slows the playback
+instead of dropping frames.
 """
 from __future__ import annotations
 
@@ -30,6 +40,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 from lvs_ros.bag.format import SERIALIZATION_FORMAT, BagError, is_infinite_time, split_type
 from lvs_ros.bag.reader import BagReader, TopicInfo
 
+IMAGE_TYPE = "sensor_msgs/msg/Image"
 PLAYBACK_DEPTH = 10       # rosbag2's default_history(): keep_last(rmw default depth)
 CLOCK_TOPIC = "/clock"
 DEFAULT_CLOCK_HZ = 40.0   # `ros2 bag play --clock` without a value
@@ -48,6 +59,9 @@ class PlayOptions:
     start_offset: float = 0.0
     wait_for_subscribers: float = 0.0
     clock: float = 0.0        # publish /clock at this rate [Hz]; 0: not at all
+    pace_on: str | None = None          # wait for the answer to each frame on this topic
+    pace_sources: list | None = None    # the topics that make up a frame (default: images)
+    pace_timeout: float = 5.0           # [s] of wall time to wait for one answer
 
 
 def message_class(type_name: str):
@@ -105,6 +119,8 @@ class _Plan:
     topics: list            # TopicInfo to play
     classes: dict           # topic -> message class
     start_ns: int | None    # bag time that plays at t = 0
+    pace_sources: list = dataclasses.field(default_factory=list)   # topic names
+    pace_type: str | None = None   # the pace topic's type, if the bag has it
 
 
 def prepare(options: PlayOptions) -> _Plan:
@@ -136,7 +152,27 @@ def prepare(options: PlayOptions) -> _Plan:
     start = info.start_ns
     if start is not None:
         start += int(round(options.start_offset * 1e9))
-    return _Plan(reader, topics, classes, start)
+    sources, pace_type = [], None
+    if options.pace_on:
+        if not options.pace_timeout > 0:
+            raise BagError(f"--pace-timeout must be > 0 s (got {options.pace_timeout})")
+        played = {t.name: t for t in topics}
+        if options.pace_sources:
+            sources = [t if t.startswith("/") else "/" + t for t in options.pace_sources]
+            missing = [t for t in sources if t not in played]
+            if missing:
+                raise BagError(f"pace source {', '.join(missing)} is not played")
+        else:
+            sources = [t.name for t in topics if t.type == IMAGE_TYPE]
+            if not sources:
+                raise BagError(f"--pace-on needs a frame: no {IMAGE_TYPE} topic is played "
+                               "(name the topics with --pace-source)")
+        headerless = [t for t in sources if "header" not in getattr(classes[t], "_fields_and_field_types", {})]
+        if headerless:
+            raise BagError(f"pace source {', '.join(headerless)} has no header stamp")
+        pace = "/" + options.pace_on.lstrip("/")
+        pace_type = by_name[pace].type if pace in by_name else None
+    return _Plan(reader, topics, classes, start, sources, pace_type)
 
 
 class BagPlayer(Node):
@@ -157,6 +193,57 @@ class BagPlayer(Node):
             from rosgraph_msgs.msg import Clock
             self._clock_class = Clock
             self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self._clock_ns = 0                        # the last playback time published [ns]
+        self._clock_cap_ns = None                 # paced: the next message's log time [ns]
+        self.paced = self.answered_in_time = 0    # frames waited for, and answered in time
+        self.answers: set[int] = set()            # header stamps [ns] seen on the pace topic
+        self._frames: dict[int, set] = {}         # stamp -> pace sources published with it
+
+    def subscribe_pace(self, timeout: float) -> None:
+        """Subscribe to the pace topic: its type from the bag, else from the graph (waiting
+        up to `timeout` s for a publisher)."""
+        topic = "/" + self.options.pace_on.lstrip("/")
+        type_name = self.plan.pace_type
+        deadline = time.monotonic() + timeout
+        while type_name is None:
+            types = dict(self.get_topic_names_and_types()).get(topic)
+            if types:
+                type_name = types[0]
+            elif time.monotonic() >= deadline or not self.context.ok():
+                raise BagError(f"--pace-on {topic}: not in the bag and no publisher of it in "
+                               f"{timeout:g} s (its type is needed)")
+            else:
+                time.sleep(0.05)
+        cls = message_class(type_name)
+        if "header" not in getattr(cls, "_fields_and_field_types", {}):
+            raise BagError(f"--pace-on {topic}: {type_name} has no header stamp")
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(cls, topic, lambda m: self.answers.add(_stamp_ns(m.header.stamp)), qos)
+
+    def _paced(self, topic: str, data: bytes) -> int | None:
+        """The frame stamp [ns] to wait for once `data` went out on `topic`, else None."""
+        if topic not in self.plan.pace_sources:
+            return None
+        from rclpy.serialization import deserialize_message
+        stamp = _stamp_ns(deserialize_message(data, self.plan.classes[topic]).header.stamp)
+        seen = self._frames.setdefault(stamp, set())
+        seen.add(topic)
+        if len(seen) < len(self.plan.pace_sources):
+            return None
+        del self._frames[stamp]
+        return stamp
+
+    def _wait_for_answer(self, stamp: int) -> float:
+        """Spin until the pace topic answered `stamp` or the timeout; the wall time waited [s]."""
+        start = time.monotonic()
+        self.paced += 1
+        while self.context.ok() and stamp not in self.answers:
+            if time.monotonic() - start >= self.options.pace_timeout:
+                return time.monotonic() - start
+            rclpy.spin_once(self, timeout_sec=0.005)
+        self.answered_in_time += stamp in self.answers
+        self.answers.discard(stamp)
+        return time.monotonic() - start
 
     def _publisher(self, t: TopicInfo):
         qos = playback_qos(t.offered_qos_profiles,
@@ -183,6 +270,9 @@ class BagPlayer(Node):
         if not force and now < self._next_tick:
             return
         ns = zero_ns + int((now - zero_wall) * self.options.rate * 1e9)
+        if self._clock_cap_ns is not None:     # paced: not past what has been played
+            ns = max(min(ns, self._clock_cap_ns), self._clock_ns)
+        self._clock_ns = ns
         msg = self._clock_class()
         msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
         self.clock_pub.publish(msg)
@@ -216,10 +306,18 @@ class BagPlayer(Node):
                     zero_ns = msg.log_time
                     self._tick(zero_ns, zero_wall, force=True)
                 due = zero_wall + max(0, msg.log_time - zero_ns) / 1e9 / self.options.rate
+                if self.options.pace_on:
+                    # a player that is late (a busy machine) holds /clock at the bag time of
+                    # the next message, so the nodes never see a time the bag has not reached
+                    self._clock_cap_ns = msg.log_time
                 if not self._sleep_until(due, zero_ns, zero_wall):
                     return self.played
                 self.pubs[msg.topic].publish(msg.data)
                 self.played += 1
+                if self.options.pace_on:
+                    stamp = self._paced(msg.topic, msg.data)
+                    if stamp is not None:    # the playback time stands still while waiting
+                        zero_wall += self._wait_for_answer(stamp)
             if not self.options.loop or not self.context.ok() or self.played == 0:
                 return self.played
 
@@ -230,6 +328,10 @@ class BagPlayer(Node):
                 p.wait_for_all_acked(Duration(seconds=timeout))
             except Exception:
                 pass
+
+
+def _stamp_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def _split_ros_args(argv):
@@ -255,16 +357,28 @@ def parse_args(argv) -> PlayOptions:
     parser.add_argument("--clock", type=float, nargs="?", const=DEFAULT_CLOCK_HZ, default=None,
                         metavar="HZ", help="publish the playback time on /clock at HZ "
                         f"(default {DEFAULT_CLOCK_HZ:g}), for nodes with use_sim_time:=true")
+    parser.add_argument("--pace-on", metavar="TOPIC",
+                        help="after each frame, wait for a message on TOPIC with the frame's "
+                             "header stamp (the playback time stands still meanwhile)")
+    parser.add_argument("--pace-source", nargs="+", metavar="TOPIC",
+                        help="with --pace-on: the played topics that make up a frame "
+                             f"(default: every played {IMAGE_TYPE} topic)")
+    parser.add_argument("--pace-timeout", type=float, default=5.0, metavar="S",
+                        help="with --pace-on: wall seconds to wait for one answer (default 5)")
     a = parser.parse_args(argv)
     if a.clock is not None and not a.clock > 0:
         parser.error("--clock must be a positive rate [Hz]")
+    if a.pace_source and not a.pace_on:
+        parser.error("--pace-source needs --pace-on")
     return PlayOptions(a.path, a.rate, a.loop, a.topics, a.start_offset,
-                       a.wait_for_subscribers, a.clock or 0.0)
+                       a.wait_for_subscribers, a.clock or 0.0, a.pace_on, a.pace_source,
+                       a.pace_timeout)
 
 
 def main(argv=None) -> int:
     """`lvs play PATH [--rate F] [--loop] [--topics ...] [--start-offset S]
-    [--wait-for-subscribers S] [--clock [HZ]] [--ros-args ...]`"""
+    [--wait-for-subscribers S] [--clock [HZ]] [--pace-on TOPIC [--pace-source ...]
+    [--pace-timeout S]] [--ros-args ...]`"""
     own, ros_args = _split_ros_args(argv)
     options = parse_args(own)
     try:
@@ -277,6 +391,8 @@ def main(argv=None) -> int:
     rc = 0
     try:
         node = BagPlayer(plan, options)
+        if options.pace_on:
+            node.subscribe_pace(max(options.wait_for_subscribers, options.pace_timeout))
         if options.wait_for_subscribers > 0:
             lonely = node.wait_for_subscribers(options.wait_for_subscribers)
             if lonely:
@@ -290,6 +406,9 @@ def main(argv=None) -> int:
         finally:
             node.wait_for_acks()
             print(f"lvs play: published {node.played} messages", flush=True)
+            if options.pace_on:
+                print(f"lvs play: paced on {options.pace_on}: {node.answered_in_time} of "
+                      f"{node.paced} frames answered within {options.pace_timeout:g} s", flush=True)
     except BagError as exc:
         print(f"lvs play: error: {exc}", file=sys.stderr)
         rc = 1

@@ -190,3 +190,23 @@ def test_without_clock_there_is_no_clock_publisher(ros_node, tmp_path):
     rc, out, err = finish(p)
     assert rc == 0, err
     assert clock_publishers == [0, 0, 0]
+
+
+def test_pace_options_are_checked_before_anything_plays(tmp_path):
+    """--pace-on needs frames with a header stamp: sensor_msgs images by default, or the named
+    --pace-source topics, which must be played; test/graph/test_replay.py plays paced."""
+    import pytest
+    from lvs_ros.bag.player import parse_args, prepare
+    with pytest.raises(SystemExit):
+        parse_args(["b", "--pace-source", "/x"])          # --pace-source without --pace-on
+    bag = ROSBAG2 / "talker"
+    topics = [t.name for t in BagReader(bag).info().topics]
+    with pytest.raises(BagError, match="no sensor_msgs/msg/Image topic"):
+        prepare(parse_args([str(bag), "--pace-on", "/answer"]))
+    with pytest.raises(BagError, match="is not played"):
+        prepare(parse_args([str(bag), "--topics", topics[0], "--pace-on", "/answer",
+                            "--pace-source", "/elsewhere"]))
+    with pytest.raises(BagError, match="has no header stamp"):      # std_msgs/String
+        prepare(parse_args([str(bag), "--pace-on", "/answer", "--pace-source", topics[0]]))
+    with pytest.raises(BagError, match="--pace-timeout"):
+        prepare(parse_args([str(bag), "--pace-on", "/answer", "--pace-timeout", "0"]))

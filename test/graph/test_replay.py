@@ -33,11 +33,14 @@ COMMAND = "/lvs/joint_velocity_command"
 STATUS = "/lvs/servo_status"
 BINOCULAR = "/lvs/binocular"
 SERVO_STATES = ("RUNNING", "CONVERGED")
-# Half speed: the nodes' clock (the bag's time from /clock) then advances at half the wall
-# rate, so the processing delay of the replayed pipeline counts half against the controller's
-# 0.15 s stale limit; a 200 Hz clock lags the bag's time by at most 5 ms of bag time.
-RATE = 0.5
+# Paced on the controller's command (`lvs play --pace-on`): after each stereo frame the player
+# waits for the command that answers it, and the bag's time on /clock stands still meanwhile,
+# so a loaded machine slows the replay instead of dropping frames or aging inputs past the
+# controller's stale limit (before the pacing, 13 of 72 steps were not regenerated at load 14).
+# A 200 Hz clock lags the bag's time by at most 5 ms of bag time.
+RATE = 1.0
 CLOCK_HZ = 200
+PACE_TIMEOUT = 10.0      # [s] of wall time for one frame's answer
 # [s] of bag played before the first compared frame: joint_states for j3, and the frames of
 # the recording's paused start, which let the DDS matching of the replayed pipeline settle
 LEAD_IN = 1.5
@@ -50,7 +53,8 @@ LEAD_IN = 1.5
 # the same j3, up to ~8.5e-5 rad/s, 14 % of that limit, with a different one).
 ERROR_TOLERANCE = 1e-12
 TOLERANCE = 1e-9
-MIN_MATCHED = 0.9        # fraction of the recorded servo steps that must come again
+# Every recorded servo step whose two images are in the bag must come again: paced, the replay
+# loses no frame (it used to require 90 %, and at load 14 got 59 of 72 unpaced)
 TIMEOUT = 60.0
 
 
@@ -93,6 +97,16 @@ def recorded_servo_steps(bag) -> dict:
     return steps
 
 
+def stereo_pairs_in(bag) -> set:
+    """The header stamps [ns] the bag holds both a left and a right image of."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import Image
+    seen = {}
+    for m in BagReader(bag).messages(PLAYED[:2]):
+        seen.setdefault(m.topic, set()).add(_stamp(deserialize_message(m.data, Image).header))
+    return seen.get(PLAYED[0], set()) & seen.get(PLAYED[1], set())
+
+
 def _env():
     """The player imports the same lvs_ros as this test (source tree or install)."""
     env = os.environ.copy()
@@ -131,6 +145,9 @@ def test_replayed_images_regenerate_the_recorded_commands(launch_node, ros_node)
     from lvs_ros.core.urdf_model import share_dir
     from sensor_msgs.msg import JointState
     steps = recorded_servo_steps(BAG)
+    pairs = stereo_pairs_in(BAG)
+    unplayable = len([s for s in steps if s not in pairs])   # the recorder lost an image
+    steps = {s: v for s, v in steps.items() if s in pairs}
     assert len(steps) >= 30, f"the bag holds only {len(steps)} servo steps"
     info = BagReader(BAG).info()
     offset = max(0.0, (min(steps) - info.start_ns) / 1e9 - LEAD_IN)
@@ -172,10 +189,11 @@ def test_replayed_images_regenerate_the_recorded_commands(launch_node, ros_node)
     player = subprocess.Popen(
         [sys.executable, "-m", "lvs_ros.bag.player", str(BAG), "--topics", *PLAYED,
          "--clock", str(CLOCK_HZ), "--rate", str(RATE), "--start-offset", f"{offset:.3f}",
-         "--wait-for-subscribers", str(TIMEOUT)],
+         "--wait-for-subscribers", str(TIMEOUT), "--pace-on", COMMAND,
+         "--pace-timeout", str(PACE_TIMEOUT)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
     try:
-        spin_until(ros_node, lambda: player.poll() is not None, timeout=3 * TIMEOUT)
+        spin_until(ros_node, lambda: player.poll() is not None, timeout=10 * TIMEOUT)
         # the last frames are still in the pipeline when the player ends
         spin_until(ros_node, lambda: set(steps) <= set(regenerated()), timeout=5.0)
     finally:
@@ -210,8 +228,10 @@ def test_replayed_images_regenerate_the_recorded_commands(launch_node, ros_node)
             bad.append(f"  {stamp}: recorded {u_rec} ({st_rec.state_name}, j3 {st_rec.j3:.6f}), "
                        f"replayed {u} ({st.state_name}, j3 {st.j3:.6f}): |du| {du:.3g} rad/s "
                        f"(limit {tol:.3g}), |d(V - V_d)| {d_err:.3g} rad")
+    paced = [line for line in out.splitlines() if "paced on" in line]
     summary = (f"{agree}/{len(steps)} recorded servo steps regenerated and agreeing "
                f"({same_j3} with the same j3); max |du| {worst:.3g} rad/s, at most "
-               f"{use:.0%} of its limit")
+               f"{use:.0%} of its limit; {paced}")
     print(summary)
-    assert agree >= MIN_MATCHED * len(steps), summary + "\n" + "\n".join(bad)
+    summary += f"; {unplayable} recorded steps without both images in the bag left out"
+    assert agree == len(steps), summary + "\n" + "\n".join(bad)
