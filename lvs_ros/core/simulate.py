@@ -5,7 +5,8 @@ tip and the target, held still), the tip and target imaged by core.camera.projec
 controller sees measurements: truth + a camera-angle bias + joint offsets, and image points
 with optional Gaussian pixel noise and rounding to whole pixels. The command computed from
 frame k acts during frame k+1 (one frame of delay, as in the node graph), integrated over the
-frame period T, cut at the URDF's joint limits by core.joint_guard.limit_velocity.
+frame period T, cut short of the URDF's joint limits by core.joint_guard.limit_velocity with
+hoap1_bridge's margin and braking deceleration (SimConfig.joint_limit_margin).
 
 A run ends
   converged       the true image error is below converge_px in both images for converge_hold s;
@@ -34,7 +35,7 @@ from .baselines import Observation, TriangulationError
 from .binocular import binocular_from_image
 from .camera import Intrinsics, project
 from .control import ServoParams, lvs_j3_command
-from .joint_guard import limit_velocity
+from .joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN, limit_velocity
 from .kinematics import LegEyeModel, WorkspaceError
 from .lvs_table import LvsTable, TableError
 
@@ -64,6 +65,11 @@ class SimConfig:
     converge_px: float = 0.5                # [px], in both images
     converge_hold: float = 0.3              # [s]
     diverge_factor: float = 3.0             # 3-D error / initial 3-D error
+    # hoap1_bridge's joint guard (its joint_limit_margin [rad] and limit_deceleration
+    # [rad/s^2] defaults): the leg stops short of its position limits in the model as in the
+    # graph (a target within the margin of a limit is out of reach in both)
+    joint_limit_margin: float = DEFAULT_MARGIN
+    limit_deceleration: float = DEFAULT_DECELERATION
 
 
 @dataclasses.dataclass
@@ -211,11 +217,13 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         u_now = pending.pop(0)
         w_now = float(u_now[3]) if len(u_now) == 4 else 0.0
         u_now = u_now[:3]
+        guard = (cfg.joint_limit_margin, cfg.limit_deceleration)
         for _ in range(cfg.substeps):
-            j = j + dt * limit_velocity(j, u_now, lower, upper, dt)
+            j = j + dt * limit_velocity(j, u_now, lower, upper, dt, *guard)
             if w_now != 0.0:
-                j3 = j3 + dt * float(limit_velocity([j3], [w_now], [j3_lower], [j3_upper], dt)[0])
-    at_limit = [f"j{i}" for i in range(3) if j[i] <= lower[i] + 1e-6 or j[i] >= upper[i] - 1e-6]
+                j3 = j3 + dt * float(limit_velocity([j3], [w_now], [j3_lower], [j3_upper], dt, *guard)[0])
+    edge = cfg.joint_limit_margin + 1e-6
+    at_limit = [f"j{i}" for i in range(3) if j[i] <= lower[i] + edge or j[i] >= upper[i] - edge]
     detail = f"not converged within {cfg.time_limit:g} s (image error {e_px:.2f} px)"
     if at_limit:
         detail += f", {', '.join(at_limit)} at a joint limit"

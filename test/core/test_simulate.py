@@ -142,4 +142,8 @@ def test_joint_limits_hold_and_are_named_on_timeout(model, nominal):
     start, j3, target = nominal
     r = simulate.simulate(model, lambda obs: np.array([0.0, 0.0, 1.0]), start, j3, target, record=True)
     assert r.reason == "timeout" and "j2 at a joint limit" in r.detail
-    assert np.max(r.trajectory["joints"][:, 2]) <= model.leg_limits[2, 1] + 1e-12
+    # short of the limit by hoap1_bridge's joint_limit_margin, as the graph's leg stops
+    margin = simulate.SimConfig().joint_limit_margin
+    assert margin > 0
+    assert np.max(r.trajectory["joints"][:, 2]) <= model.leg_limits[2, 1] - margin + 1e-9
+    assert np.max(r.trajectory["joints"][:, 2]) >= model.leg_limits[2, 1] - margin - 1e-3
