@@ -6,6 +6,19 @@ import time
 from lvs_ros.process import executable  # noqa: F401  (the launcher's lookup, for the tests)
 
 
+def readable_messages(bag) -> int:
+    """Messages readable from a bag now (it may be cut, or still being written)."""
+    from lvs_ros.bag.format import BagError
+    from lvs_ros.bag.reader import BagReader
+    n = 0
+    try:
+        for _ in BagReader(bag).messages():
+            n += 1
+    except BagError:
+        pass
+    return n
+
+
 def spin_until(node, predicate, timeout: float, step: float = 0.02) -> bool:
     """Spin `node` until predicate() is true or `timeout` seconds pass."""
     deadline = time.monotonic() + timeout

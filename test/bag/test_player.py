@@ -12,7 +12,7 @@ import lvs_ros
 from lvs_ros.bag.format import BagError
 from lvs_ros.bag.reader import BagReader
 from lvs_ros.bag.writer import BagWriter
-from ros_helpers import spin_until
+from ros_helpers import readable_messages, spin_until
 
 ROSBAG2 = pathlib.Path(__file__).resolve().parents[3] / "shared" / "testdata" / "rosbag2"
 SUB_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -94,12 +94,7 @@ def test_a_cut_copy_plays_its_readable_part_then_fails_clearly(ros_node, tmp_pat
         (bag / f.name).write_bytes(f.read_bytes())
     data = (bag / "cdr_test_0.mcap").read_bytes()
     (bag / "cdr_test_0.mcap").write_bytes(data[:len(data) // 2])
-    readable = 0
-    try:
-        for _ in BagReader(bag).messages():
-            readable += 1
-    except BagError:
-        pass
+    readable = readable_messages(bag)
     assert 0 < readable < 7
     got = []
     ros_node.create_subscription(BasicTypes, "/test_topic", got.append, SUB_QOS)

@@ -17,7 +17,7 @@ from rosbags.typesys import Stores, get_typestore
 import lvs_ros
 from lvs_ros.bag.format import BagError, type_description_hash
 from lvs_ros.bag.reader import BagReader, reindex
-from ros_helpers import spin_until
+from ros_helpers import readable_messages, spin_until
 
 N = 20
 CHATTER = "/lvs_bag_test/chatter"
@@ -29,17 +29,6 @@ def _env():
     here = str(pathlib.Path(lvs_ros.__file__).resolve().parents[1])
     env["PYTHONPATH"] = here + os.pathsep + env.get("PYTHONPATH", "")
     return env
-
-
-def _readable(bag) -> int:
-    """Messages readable from the bag right now (it may still be being written)."""
-    n = 0
-    try:
-        for _ in BagReader(bag).messages():
-            n += 1
-    except BagError:
-        pass
-    return n
 
 
 def _record_some(ros_node, bag, *extra):
@@ -59,7 +48,7 @@ def _record_some(ros_node, bag, *extra):
         chatter.publish(String(data=f"msg {i}"))
         joints.publish(JointState(name=["j0", "j1"], position=[float(i), -1.0],
                                   velocity=[0.5, 0.25], effort=[1.0, 2.0]))
-    assert spin_until(ros_node, lambda: _readable(bag) >= 2 * N, timeout=30), _stop(p)
+    assert spin_until(ros_node, lambda: readable_messages(bag) >= 2 * N, timeout=30), _stop(p)
     return p
 
 
