@@ -267,11 +267,13 @@ class GraphSession:
                         stall_timeout, "the first frame after the reset")
         if before_start is not None:
             before_start()
-        self.pause(False)
+        # The frame current before the unpause; every later frame, command and true tip is
+        # followed from here, also while the unpause request is in flight (the graph runs on
+        # meanwhile: reading the state after the request came back was 1-2 frames late at times)
         unpause_ns = _ns(self.features.header.stamp)
         period_ns = int(round(1e9 / self.rate_hz))
         e_at = {unpause_ns: image_error_px(self.features)}    # stamp -> tracked error [px]
-        e_mm0 = float(np.linalg.norm(self.tip - target) * 1000.0)
+        tip_at = {self.tip_stamp_ns: self.tip.copy()}         # stamp -> true tip [m]
 
         # The run's origin t0 is the frame the servo first answered running: the frame current at
         # the unpause may still have been answered paused (the controller can take it before the
@@ -325,8 +327,10 @@ class GraphSession:
             record["last_state"] = msg.state_name
 
         def tip(msg):
-            if _ns(msg.header.stamp) > unpause_ns:
-                record["trajectory"].append([_ns(msg.header.stamp), msg.point.x, msg.point.y, msg.point.z])
+            stamp_ns = _ns(msg.header.stamp)
+            if stamp_ns > unpause_ns:
+                tip_at[stamp_ns] = np.array([msg.point.x, msg.point.y, msg.point.z])
+                record["trajectory"].append([stamp_ns, msg.point.x, msg.point.y, msg.point.z])
 
         joints = {j.name: j for j in model.robot.joints.values() if j.movable}
         limits = {"velocity": 0.0, "command": 0.0, "violations": 0}
@@ -355,6 +359,7 @@ class GraphSession:
         self.on_frame, self.on_state, self.on_tip = frame, state, tip
         self.on_joints, self.on_command = true_joints, command
         try:
+            self.pause(False)
             while True:
                 self.executor.spin_once(timeout_sec=0.05)
                 b = record["below_since"]
@@ -373,6 +378,8 @@ class GraphSession:
         self.pause(True)
         t0 = start["t0"] if start["t0"] is not None else unpause_ns
         e_px0 = e_at.get(t0, e_at[unpause_ns])
+        tip0 = tip_at.get(t0, tip_at[min(tip_at)])    # the true tip of frame t0
+        e_mm0 = float(np.linalg.norm(tip0 - target) * 1000.0)
         trajectory = [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in record["trajectory"] if stamp > t0]
         converged = record["converged_at"] is not None
         return RunResult(
