@@ -113,9 +113,13 @@ def kill_and_measure(rig: Rig, name: str) -> dict:
         # monitor saw the still leg depends on the machine's load (it did once at load 15), not
         # on the graph: only reported. The stop itself is judged on the bridge's simulated time.
         out["respawned_before_stop_seen"] = rig.graph.respawns.get(name, 0) > respawns
-        out["stop_after_last_good_s"] = round(rig.frame_stamp - rig.last_good_image, 4)
-        out["stop_after_last_command_s"] = round(rig.frame_stamp - rig.last_new_command, 4)
-        out["stop_after_kill_s"] = round(rig.frame_stamp - killed_at, 4)
+        # the stamp of the true joint state that shows the still leg, not the newest reported
+        # joint_states: the two are separate topics, and a busy monitor took the next frame's
+        # reported state first once (0.1333 s measured for a stop at 0.1 s)
+        stopped_at = _s(rig.watch.last_truth.header.stamp)
+        out["stop_after_last_good_s"] = round(stopped_at - rig.last_good_image, 4)
+        out["stop_after_last_command_s"] = round(stopped_at - rig.last_new_command, 4)
+        out["stop_after_kill_s"] = round(stopped_at - killed_at, 4)
     rig.spin(lambda: rig.graph.respawns.get(name, 0) > respawns, 60.0, f"{name} respawned")
     t0 = time.monotonic()
     rig.spin(lambda: rig.status is not None and rig.status.state_name == "CONVERGED" and
