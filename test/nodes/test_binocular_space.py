@@ -1,6 +1,7 @@
 """binocular_space alone: synthetic features, CameraInfo and joint states in, V out; malformed
 inputs of every kind over the topics: the node survives, says so, and flags the points invalid."""
 import math
+import re
 
 import pytest
 
@@ -245,7 +246,9 @@ def test_features_with_bad_stamps_are_dropped(rig):
         assert key not in rig.states
     assert valid(rig.states[first])
     # one warning per topic per 5 s: the first rejection is the one said, the rest counted
-    assert "lvs/features: message rejected (1 so far): stamp is 29.9" in rig.proc.log()
+    # 30 s less the delivery delay, printed to the millisecond: 30.000 when it was under 0.5 ms
+    assert re.search(r"lvs/features: message rejected \(1 so far\): stamp is (29\.9\d\d|30\.000) s in the "
+                     r"future", rig.proc.log()), rig.proc.log()
 
 
 def test_stale_camera_angles_make_the_points_invalid(rig):
