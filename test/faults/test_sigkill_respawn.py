@@ -114,8 +114,8 @@ def kill_and_measure(rig: Rig, name: str) -> dict:
         # on the graph: only reported. The stop itself is judged on the bridge's simulated time.
         out["respawned_before_stop_seen"] = rig.graph.respawns.get(name, 0) > respawns
         # the stamp of the true joint state that shows the still leg, not the newest reported
-        # joint_states: the two are separate topics, and a busy monitor took the next frame's
-        # reported state first once (0.1333 s measured for a stop at 0.1 s)
+        # joint_states (a separate topic). Busy fresh clones measured 0.1333 s here twice, once
+        # with each stamp; the cause is not known (docs/results.md)
         stopped_at = _s(rig.watch.last_truth.header.stamp)
         out["stop_after_last_good_s"] = round(stopped_at - rig.last_good_image, 4)
         out["stop_after_last_command_s"] = round(stopped_at - rig.last_new_command, 4)
