@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import struct
 import sys
 import time
 
@@ -39,6 +40,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 
 from lvs_ros.bag.format import SERIALIZATION_FORMAT, BagError, is_infinite_time, split_type
 from lvs_ros.bag.reader import BagReader, TopicInfo
+from lvs_ros.nodes.common import stamp_to_ns
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 PLAYBACK_DEPTH = 10       # rosbag2's default_history(): keep_last(rmw default depth)
@@ -218,14 +220,13 @@ class BagPlayer(Node):
         if "header" not in getattr(cls, "_fields_and_field_types", {}):
             raise BagError(f"--pace-on {topic}: {type_name} has no header stamp")
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(cls, topic, lambda m: self.answers.add(_stamp_ns(m.header.stamp)), qos)
+        self.create_subscription(cls, topic, lambda m: self.answers.add(stamp_to_ns(m.header.stamp)), qos)
 
     def _paced(self, topic: str, data: bytes) -> int | None:
         """The frame stamp [ns] to wait for once `data` went out on `topic`, else None."""
         if topic not in self.plan.pace_sources:
             return None
-        from rclpy.serialization import deserialize_message
-        stamp = _stamp_ns(deserialize_message(data, self.plan.classes[topic]).header.stamp)
+        stamp = header_stamp_ns(data)
         seen = self._frames.setdefault(stamp, set())
         seen.add(topic)
         if len(seen) < len(self.plan.pace_sources):
@@ -330,8 +331,15 @@ class BagPlayer(Node):
                 pass
 
 
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+def header_stamp_ns(data: bytes) -> int:
+    """The header stamp [ns] of a CDR-serialized message whose first field is a std_msgs/Header
+    (checked in prepare()), read from its first bytes: a frame's stamp without deserializing
+    its images. After the 4-byte encapsulation header (byte 1: 0 big, 1 little endian) come
+    builtin_interfaces/Time's int32 sec and uint32 nanosec."""
+    if len(data) < 12 or data[1] not in (0, 1):
+        raise BagError(f"not a CDR message with a header ({len(data)} bytes)")
+    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def _split_ros_args(argv):
