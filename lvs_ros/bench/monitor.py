@@ -12,7 +12,8 @@ stamps. A command whose stamp is the stamp of a published frame answers that fra
 stamp is no frame's comes from the controller's watchdog. The camera's and the tracker's own
 frame counts (node_totals) are those of their first /diagnostics after the window.
 
-Window: after the first commands that answer frames (the graph is up), --warmup seconds, then
+Window: after the first frames seen at every stage, camera to command (the graph is up for the
+monitor: each of its readers has matched its writer), --warmup seconds, then
 --seconds of frames by their stamps, then --drain seconds to collect the answers still in
 flight. CPU of the graph's processes (--pids) and of the machine is read over the window.
 
@@ -97,7 +98,12 @@ class MessageTimes:
         s["states"][msg.state_name] = s["states"].get(msg.state_name, 0) + 1
 
     def answered(self) -> int:
-        return sum(1 for s in self.seen["command"] if s in self.seen["info"])
+        """Frames the monitor saw at every stage: CameraInfo, features, binocular state and the
+        command. The graph is up for the monitor only when each of its readers has matched its
+        writer; under load Fast DDS discovered blob_tracker's features writer 1.4 s after the
+        commands were flowing, and 35 of 70 frames of a window lacked their features."""
+        seen = self.seen
+        return sum(1 for s in seen["command"] if s in seen["info"] and s in seen["features"] and s in seen["binocular"])
 
 
 def summarise(rec: MessageTimes, t0_ns: int, t1_ns: int, rate_hz: float, mode: str = "pipeline") -> dict:
@@ -210,10 +216,11 @@ def main(argv=None) -> int:
 
         start = time.monotonic()
         if not spin_until(start + args.startup_timeout, ready):
-            awaited = "image pairs" if transport else "commands answering frames"
+            awaited = "image pairs" if transport else "frames seen at every stage"
             result["error"] = (f"no {awaited} within {args.startup_timeout:g} s "
                                f"(frames {len(rec.seen['info'])}, features {len(rec.seen['features'])}, "
-                               f"commands {len(rec.seen['command'])}, answering frames {rec.answered()})")
+                               f"binocular {len(rec.seen['binocular'])}, commands {len(rec.seen['command'])}, "
+                               f"at every stage {rec.answered()})")
         else:
             result["startup_s"] = time.monotonic() - start
             spin_until(time.monotonic() + args.warmup)
