@@ -57,6 +57,7 @@ class LimitWatch:
         self.over_velocity = []        # (topic, joint, v)
         self.max_speed_ratio = 0.0
         self.last_truth = None
+        self.truth_speeds = []         # (stamp [s], max |v| of j0..j2 [rad/s]) of every true state
         for topic in (common.JOINT_STATES, JOINTS_TRUTH):
             node.create_subscription(JointState, topic, lambda m, t=topic: self.on_joints(t, m),
                                      common.STREAM_QOS)
@@ -80,6 +81,8 @@ class LimitWatch:
                     self.over_velocity.append((topic, joint, v))
         if topic == self.truth_topic:
             self.last_truth = msg
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            self.truth_speeds.append((stamp, float(self.speeds().max())))
 
     def speeds(self) -> np.ndarray | None:
         """|velocity| of j0..j2 in the newest true joint_states [rad/s]."""

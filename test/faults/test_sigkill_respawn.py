@@ -1,6 +1,7 @@
 """SIGKILL of each node in turn mid-run, in a graph whose entries say respawn: true: the leg
-stops (its true joint velocities fall to zero) within 0.1 s (issue 11) of the image that the
-last command answering a new frame was computed from (the last good input), the node is started again by the launcher's supervision
+stops (its true joint velocities fall to zero, and stay there) within 0.1 s (issue 11) of the
+image that the last command answering a new frame was computed from (the last good input), the
+node is started again by the launcher's supervision
 (Graph.supervise), and the servo resumes and converges. The stop time is measured on the
 bridge's own stamps: simulated time in lockstep (asserted), wall time with --realtime (only
 reported: it depends on the machine's load). Measured values are printed (pytest -s)."""
@@ -21,6 +22,7 @@ STOP_BUDGET = 0.1       # [s] from the last good image to a still leg (config/ho
                         # command_timeout 0.09 runs from that image's time in lockstep)
 RESPAWN_DELAY = 3.0     # [s] wall before the launcher starts the node again
 LOCKSTEP_TIMEOUT = 0.2  # [s] wall a frame waits for its command (missed frames step quickly)
+STILL_FRAMES = 3        # true states after the first still one before the stop is judged
 
 
 def _s(stamp) -> float:
@@ -48,9 +50,8 @@ class Rig:
         self.watch = LimitWatch(self.node)
         self.status = None
         self.frame_stamp = None          # newest bridge frame [s]
-        self.last_new_command = None     # bridge time [s] at the last command answering a new frame
-        self.last_good_image = None      # the stamp [s] of the image that command answers
-        self.last_source = None
+        self.good = []                   # (image stamp, bridge time [s] at arrival) of every
+        self.last_source = None          # command answering a new frame with a non-zero velocity
         self.fatal = []
         self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
         self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.STREAM_QOS)
@@ -67,8 +68,7 @@ class Rig:
         source = _s(msg.header.stamp)
         if source != self.last_source and any(abs(v) > 0 for v in msg.velocity):
             self.last_source = source
-            self.last_new_command = self.frame_stamp
-            self.last_good_image = source
+            self.good.append((source, self.frame_stamp))
 
     def spin(self, predicate, timeout, what):
         end = time.monotonic() + timeout
@@ -100,26 +100,36 @@ class Rig:
 
 def kill_and_measure(rig: Rig, name: str) -> dict:
     rig.reset()
+    first_good = len(rig.good)
     rig.spin(rig.moving, 90.0, "the leg moving")
     proc = next(p for p in rig.graph.procs if p.name == name)
     respawns = rig.graph.respawns.get(name, 0)
     os.kill(proc.proc.pid, signal.SIGKILL)
-    killed_at = rig.frame_stamp
+    killed = len(rig.watch.truth_speeds) - 1     # the true state that showed the leg moving
+    killed_at = rig.watch.truth_speeds[killed][0]
     out = {"node": name}
     if name != "hoap1_bridge":
         rig.spin(lambda: rig.watch.speeds() is not None and rig.watch.speeds().max() < STOPPED,
                  60.0, "the leg to stop")
+        # Then STILL_FRAMES more true states: the stop is the first still state after the last
+        # one that moved, and the last good image the newest one a command answered before it.
+        # Judged on the first still state alone, a monitor could see it before a command still
+        # in its queue (one executor, several topics; busy fresh clones measured 0.1333 s).
+        seen = len(rig.watch.truth_speeds)
+        rig.spin(lambda: len(rig.watch.truth_speeds) >= seen + STILL_FRAMES, 60.0, "the leg to stay still")
         # Whether the launcher restarted the node (RESPAWN_DELAY of wall time) before this
         # monitor saw the still leg depends on the machine's load (it did once at load 15), not
         # on the graph: only reported. The stop itself is judged on the bridge's simulated time.
         out["respawned_before_stop_seen"] = rig.graph.respawns.get(name, 0) > respawns
-        # the stamp of the true joint state that shows the still leg, not the newest reported
-        # joint_states (a separate topic). Busy fresh clones measured 0.1333 s here twice, once
-        # with each stamp; the cause is not known (docs/results.md)
-        stopped_at = _s(rig.watch.last_truth.header.stamp)
-        out["stop_after_last_good_s"] = round(stopped_at - rig.last_good_image, 4)
-        out["stop_after_last_command_s"] = round(stopped_at - rig.last_new_command, 4)
+        after = rig.watch.truth_speeds[killed:]
+        last_moving = max(i for i, (_, v) in enumerate(after) if v >= STOPPED)
+        stopped_at = after[last_moving + 1][0]
+        image, arrival = max(g for g in rig.good[first_good:] if g[0] < stopped_at)
+        out["stop_after_last_good_s"] = round(stopped_at - image, 4)
+        out["stop_after_last_command_s"] = None if arrival is None else round(stopped_at - arrival, 4)
         out["stop_after_kill_s"] = round(stopped_at - killed_at, 4)
+        # a late command (for an image before the stop) may move a still leg again: reported
+        out["moved_again_after_a_stop"] = any(v < STOPPED for _, v in after[:last_moving])
     rig.spin(lambda: rig.graph.respawns.get(name, 0) > respawns, 60.0, f"{name} respawned")
     t0 = time.monotonic()
     rig.spin(lambda: rig.status is not None and rig.status.state_name == "CONVERGED" and
