@@ -337,18 +337,28 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
     if n <= 1:
         return np.zeros((0, 2))
-    depth = np.zeros(n - 1)
-    round_ = np.zeros(n - 1, dtype=bool)
-    for i in range(1, n):
-        x, y, w, h = stats[i, :4]
-        box = labels[y:y + h, x:x + w] == i
-        depth[i - 1] = dist[y:y + h, x:x + w][box].max()
-        vs, us = np.nonzero(box)
-        if len(us) < 3:
-            round_[i - 1] = True
-            continue
-        spread = np.linalg.eigvalsh(np.cov(np.vstack([us, vs])) + np.eye(2) / 12.0)  # + pixel size
-        round_[i - 1] = math.sqrt(spread[1] / spread[0]) <= RING_BEAD_MAX_ELONGATION
+    # per core, at once: its depth (largest distance) and its pixels' covariance (np.cov's,
+    # with N - 1) plus the pixel size 1/12, whose principal spreads give the elongation
+    us, vs = cv2.findNonZero(cores).reshape(-1, 2).T    # far cheaper than np.nonzero
+    lab = labels[vs, us]
+    d = dist[vs, us]
+    order = np.lexsort((d, lab))                          # by core, then by distance
+    ends = np.append(np.flatnonzero(np.diff(lab[order])), len(order) - 1)
+    depth = np.zeros(n)
+    depth[lab[order[ends]]] = d[order[ends]]              # the last of each core: its largest
+    count = np.bincount(lab, minlength=n)[1:].astype(float)
+    def total(x):
+        return np.bincount(lab, weights=x, minlength=n)[1:]
+    mu, mv = total(us) / count, total(vs) / count
+    ddof = np.maximum(count - 1.0, 1.0)
+    cuu = (total(us * us.astype(float)) - count * mu * mu) / ddof + 1.0 / 12.0
+    cvv = (total(vs * vs.astype(float)) - count * mv * mv) / ddof + 1.0 / 12.0
+    cuv = (total(us * vs.astype(float)) - count * mu * mv) / ddof
+    half, root = 0.5 * (cuu + cvv), np.sqrt((0.5 * (cuu - cvv)) ** 2 + cuv ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        elongation = np.sqrt((half + root) / (half - root))
+    round_ = (count < 3) | (elongation <= RING_BEAD_MAX_ELONGATION)
+    depth = depth[1:]
     whole = (depth >= RING_BEAD_MIN_DEPTH * np.median(depth)) & round_
     return centroids[1:][whole]
 
