@@ -31,3 +31,6 @@ blob_tracker:
     # the full image when it was lost, touches the window's edge or changed area by over 2x.
     # Same image points as the full search (core.tracking.WindowTracker); false: full image
     window: true
+    # threads OpenCV may use here (cv2.setNumThreads); 0: one per core (OpenCV's default).
+    # One: on a 2-core machine shared with the graph's other nodes a pool only competes.
+    opencv_threads: 1

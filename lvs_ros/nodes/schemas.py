@@ -104,6 +104,10 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("window", "bool", True,
               "search each blob in a window about its last box (only the window converted to "
               "HSV), the full image when lost; false: always the full image"),
+    ParamSpec("opencv_threads", "int", 1,
+              "threads OpenCV may use in this node (cv2.setNumThreads); 0: OpenCV's default, one "
+              "per core. With the other nodes on 2 cores, a pool per process competes with them: "
+              "docs/bench.md", range=Range.ge(0)),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 
