@@ -213,7 +213,10 @@ def main(argv=None) -> int:
         nodes.append(BagRecorder(options))
         return nodes[-1]
     try:
-        rc = run(make, args=["lvs_record"] + ros_args)
+        # Always rclpy.spin: under LVS_EXECUTOR=events (rclpy 7.1.6's experimental
+        # EventsExecutor) the raw subscriptions this node creates as topics appear were never
+        # made (test_explore timed out after 90 s waiting for the recorder to subscribe).
+        rc = run(make, args=["lvs_record"] + ros_args, executor="single_threaded")
     except BagError as exc:
         print(f"lvs record: error: {exc}", file=sys.stderr)
         return 1

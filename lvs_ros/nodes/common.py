@@ -118,12 +118,13 @@ def spin(node, executor: str = "single_threaded") -> None:
         events.spin_once(timeout_sec=0.1)
 
 
-def run(node_class, args=None) -> int:
+def run(node_class, args=None, executor: str | None = None) -> int:
     """init, spin, and a clean exit on Ctrl-C or SIGTERM. A node whose configuration is bad
     (its constructor raises ValueError: a malformed table, a missing URDF, a device that does
-    not open) exits with status 1 and a one-line error instead of a traceback."""
+    not open) exits with status 1 and a one-line error instead of a traceback. executor: one
+    of EXECUTORS for this node whatever LVS_EXECUTOR says (None: executor_name())."""
     try:
-        executor = executor_name()
+        executor = executor or executor_name()
     except ValueError as exc:
         print(f"[{node_class.__name__}] error: {exc}", file=sys.stderr, flush=True)
         return 1
