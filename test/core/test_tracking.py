@@ -305,6 +305,53 @@ def test_ring_beads_cut_by_a_bar_drop_out():
         tracking.to_hsv(band), tracking.TARGET_HSV, beads=False)
 
 
+def _bead_centres_per_core(mask):
+    """bead_centres as it was written first, one core at a time (label mask, np.cov,
+    eigvalsh): the reference its vectorised form must equal."""
+    dist = cv2.distanceTransform((mask > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    top = float(dist.max())
+    if top <= 0:
+        return np.zeros((0, 2))
+    cores = (dist >= tracking.RING_BEAD_CORE * top).astype(np.uint8)
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
+    if n <= 1:
+        return np.zeros((0, 2))
+    depth, round_ = np.zeros(n - 1), np.zeros(n - 1, dtype=bool)
+    for i in range(1, n):
+        x, y, w, h = stats[i, :4]
+        box = labels[y:y + h, x:x + w] == i
+        depth[i - 1] = dist[y:y + h, x:x + w][box].max()
+        vs, us = np.nonzero(box)
+        if len(us) < 3:
+            round_[i - 1] = True
+            continue
+        spread = np.linalg.eigvalsh(np.cov(np.vstack([us, vs])) + np.eye(2) / 12.0)
+        round_[i - 1] = math.sqrt(spread[1] / spread[0]) <= tracking.RING_BEAD_MAX_ELONGATION
+    return centroids[1:][(depth >= tracking.RING_BEAD_MIN_DEPTH * np.median(depth)) & round_]
+
+
+def test_bead_centres_equal_the_per_core_reference_on_random_occluded_rings():
+    """Random rings of 8-19 beads (ellipses, bead radius 3-9 px), most with a bar painted over
+    them: the same whole beads, to the last bit, as the one-core-at-a-time reference."""
+    rng = np.random.default_rng(3)
+    kept = 0
+    for _ in range(300):
+        mask = np.zeros((200, 260), np.uint8)
+        cx, cy, r = rng.uniform(90, 170), rng.uniform(80, 120), rng.uniform(30, 70)
+        beads, radius, flat = int(rng.integers(8, 20)), rng.uniform(3, 9), rng.uniform(0.6, 1.0)
+        for k in range(beads):
+            a = 2 * math.pi * k / beads
+            cv2.circle(mask, (int(round(cx + r * math.cos(a))), int(round(cy + flat * r * math.sin(a)))),
+                       int(round(radius)), 255, -1)
+        if rng.random() < 0.7:
+            x0 = int(rng.integers(0, 260))
+            cv2.rectangle(mask, (x0, 0), (x0 + int(rng.integers(5, 40)), 200), 0, -1)
+        got, want = tracking.bead_centres(mask), _bead_centres_per_core(mask)
+        assert got.shape == want.shape and np.array_equal(got, want)
+        kept += len(got)
+    assert kept > 300 * 4      # the rings were found, not empty on both sides
+
+
 def test_window_tracker_follows_blobs_with_the_full_image_result():
     """A marker and a bead ring moving over a sequence: every frame's points from the window
     equal the full-image search within 0.05 px (in fact to rounding); the full image is
