@@ -65,8 +65,7 @@ class BlobTracker(Node):
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.target_model, self.tip_model, self.use_window = v.target_model, v.tip_model, v.window
         self.max_unmatched = v.max_unmatched
-        self.opencv_default_threads = cv2.getNumThreads()
-        cv2.setNumThreads(v.opencv_threads or self.opencv_default_threads)
+        cv2.setNumThreads(v.opencv_threads or cv2.getNumThreads())   # 0: OpenCV's own default
         self.thresholds = thresholds(v)
         self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
