@@ -5,7 +5,11 @@ and warned about (rate-limited), never an exception that ends the node. Once the
 camera angles and both CameraInfo, a feature message it cannot turn into V (bad features,
 bad or stale camera angles, a rejected CameraInfo) is answered with a BinocularState whose
 points are flagged invalid (NaN), so that the controller halts at once rather than acting on
-garbage; a feature message with a bad stamp is dropped (its stamp cannot head a state)."""
+garbage; a feature message with a bad stamp is dropped (its stamp cannot head a state).
+
+The camera angles paired with a feature message are those of the newest joint state stamped at
+or before the image (core.history): with the eyes moving (active gaze) the newest joint state
+can be a frame newer than the image, and V would mix two poses of the eyes."""
 from __future__ import annotations
 
 import math
@@ -17,6 +21,7 @@ from sensor_msgs.msg import CameraInfo, JointState
 
 from ..core.binocular import binocular_from_image, image_vector
 from ..core.camera import Intrinsics, stereo_focal
+from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
 from ..core.urdf_model import load_robot
 from . import common, parameters, schemas, validation
@@ -45,7 +50,8 @@ class BinocularSpace(Node):
         self.rejects = validation.RejectionLog(self.get_logger())
         self.intrinsics: dict[str, Intrinsics] = {}
         self.info_fault: dict[str, str] = {}
-        self.angles: np.ndarray | None = None
+        self.history = StampedHistory()        # (stamp [s], eq. 1 angles before any bias)
+        self.angles: np.ndarray | None = None  # the angles of the frame being converted
         self.angles_stamp = -math.inf          # [s] of the joint state the angles came from
         self.angles_fault = ""
         self.ready_once = False                # had camera angles and both CameraInfo
@@ -89,9 +95,16 @@ class BinocularSpace(Node):
         if not self.rejects.accept(common.JOINT_STATES, self.gates["joints"].admit(msg.header.stamp, self.now())):
             return      # old, out of order or from the future: keep the newer angles we have
         q = dict(zip(CAMERA_JOINTS, validation.joint_values(msg, self.camera_joints)))
-        self.angles = self.model.angles_from_joints(q) + self.bias     # eq. 1's alpha_L, alpha_R, alpha_D
-        self.angles_stamp = common.stamp_to_sec(msg.header.stamp)
+        # eq. 1's alpha_L, alpha_R, alpha_D (the StampGate above keeps the stamps increasing)
+        self.history.add(common.stamp_to_sec(msg.header.stamp), self.model.angles_from_joints(q))
         self.angles_fault = ""
+
+    def select_angles(self, stamp: float) -> None:
+        """The camera angles (with the bias) of the newest joint state at or before `stamp` [s]."""
+        found = self.history.at(stamp)
+        if found is not None:
+            self.angles_stamp, angles = found
+            self.angles = angles + self.bias
 
     def not_ready(self, now: float) -> str:
         """Why V cannot be computed now ('' when it can)."""
@@ -111,6 +124,7 @@ class BinocularSpace(Node):
         now = self.now()
         if not self.rejects.accept(common.FEATURES, self.gates["features"].admit(msg.header.stamp, now)):
             return
+        self.select_angles(common.stamp_to_sec(msg.header.stamp))
         check = validation.stereo_features(msg, self.image_sizes())
         if not check:
             self.rejects.accept(common.FEATURES, check)

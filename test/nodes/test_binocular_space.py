@@ -275,3 +275,55 @@ def test_before_any_good_input_nothing_is_published(ros_node, launch_node):
             f"{t}: message rejected" in log for t in ("stereo/left/camera_info", "joint_states", "lvs/features"))
     assert spin_until(ros_node, send, 30.0, step=0.1), proc.log()
     assert not r.states and proc.proc.poll() is None
+
+
+def test_features_are_paired_with_the_camera_angles_of_their_image(rig):
+    """Active gaze moves the eyes between frames: a feature message gets the angles of the
+    newest joint state stamped at or before its image, not those of a newer one. No race:
+    each stage waits until the node shows it has the joint state (its answers), and the
+    feature stamps only grow."""
+    from rclpy.duration import Duration
+    from sensor_msgs.msg import JointState
+    names = ["left_camera_pan", "right_camera_pan", "camera_tilt", "j3_hip_rotation"]
+    clock = rig.node.get_clock()
+
+    def joints(stamp, pans):
+        m = JointState(name=names, position=[*pans, 0.9, 0.0])
+        m.header.stamp = stamp.to_msg()
+        rig.pub["js"].publish(m)
+
+    def ms(t, k):
+        return t + Duration(nanoseconds=int(k * 1e6))
+    spin_until(rig.node, lambda: False, 0.6)             # every stamp below newer than the rig's
+    t_b = clock.now()
+    joints(t_b, (0.05, -0.03))                           # B: the eyes at (0.05, -0.03)
+    k = iter(range(1, 10**6))
+    msg = rig.answer_where(lambda: rig.features(stamp=ms(t_b, next(k) * 0.01).to_msg()),
+                           lambda m: m.tip_valid, timeout=10.0)
+    assert list(msg.camera_angles) == pytest.approx([0.05, -0.03, -0.9])
+    t = clock.now()
+    t_c = ms(t, 90)
+    joints(t_c, (0.25, 0.17))                            # C, 90 ms ahead: the eyes turned 0.2 rad
+    between = iter(range(1, 80))
+    answers = []
+
+    def before_c():
+        key = rig.features(stamp=ms(t, next(between)).to_msg())
+        if key in rig.states:
+            answers.append(rig.states[key])
+        return key
+    # features stamped between B and C while C arrives: all answered with B's angles
+    for _ in range(40):
+        before_c()
+        spin_until(rig.node, lambda: False, 0.02)
+    answers += [rig.states[key] for key in list(rig.states) if key > rig.key(ms(t, 0).to_msg())
+                and key < rig.key(t_c.to_msg())]
+    assert answers and all(list(m.camera_angles) == pytest.approx([0.05, -0.03, -0.9]) for m in answers)
+    # at or after C's stamp: C's angles
+    after = iter(range(0, 10**6))
+
+    def at_or_after_c():
+        stamp = ms(t_c, next(after) * 0.01)
+        return (clock.now() if clock.now() > stamp else stamp).to_msg()
+    rig.answer_where(lambda: rig.features(stamp=at_or_after_c()),
+                           lambda m: list(m.camera_angles) == pytest.approx([0.25, 0.17, -0.9]), timeout=10.0)
