@@ -28,6 +28,7 @@ setup(
             "binocular_space = lvs_ros.nodes.binocular_space:main",
             "lvs_controller = lvs_ros.nodes.lvs_controller:main",
             "hoap1_bridge = lvs_ros.nodes.hoap1_bridge:main",
+            "active_gaze = lvs_ros.nodes.active_gaze:main",
             "lvs = lvs_ros.cli.main:main",
         ],
     },

@@ -35,6 +35,9 @@ hoap1_bridge:
       # frames after frame k + d (uniform, seeded by lockstep_jitter_seed): a jittering loop delay
       lockstep_jitter_frames: 0
       lockstep_jitter_seed: 0
+      # lockstep: each frame also waits for the camera command (lvs/gaze_command) answering
+      # frame n - d; `lvs launch sim --gaze` and `lvs demo --gaze` set it with the active_gaze node
+      lockstep_await_gaze: false
       # lockstep: wall time [s] a frame waits for its command; then it is stepped as missed
       lockstep_timeout: 1.0
       # lockstep: at most this many simulated seconds per wall second (1: real time, for
@@ -59,3 +62,8 @@ hoap1_bridge:
       joint_name_map: [j0_hip_yaw, j1_hip_pitch, j2_knee_pitch, j3_hip_rotation]
       # the robot's joint_states topic (republished under our names on joint_states)
       robot_joint_states: robot/joint_states
+      # the camera joints' forward command controller (active gaze, lvs/gaze_command); empty:
+      # the cameras are not commanded (gaze commands are refused, said once)
+      gaze_controller: ""
+      # the robot's own names of the left pan, right pan and tilt camera joints
+      gaze_joint_name_map: [left_camera_pan, right_camera_pan, camera_tilt]

@@ -42,8 +42,20 @@ nodes:
 # `lvs launch sim --realtime` (ros2 launch lvs_ros sim.launch.py realtime:=true): the physics
 # follows the wall clock, every node its system clock, and the camera renders at its rate_hz.
 realtime:
+  active_gaze: {use_sim_time: false}
   hoap1_bridge: {pybullet.clock: realtime}
   stereo_camera: {use_sim_time: false, pybullet.trigger: timer}
   blob_tracker: {use_sim_time: false}
   binocular_space: {use_sim_time: false}
   lvs_controller: {use_sim_time: false}
+# `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze (issue
+# 12). active_gaze answers every feature message with camera joint velocities
+# (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards
+# them and, in lockstep, waits for them too.
+gaze:
+  nodes:
+    - executable: active_gaze
+      params: active_gaze.yaml
+      parameters: {use_sim_time: true}
+  parameters:
+    hoap1_bridge: {pybullet.lockstep_await_gaze: true}

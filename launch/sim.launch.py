@@ -1,8 +1,9 @@
-"""The simulated LVS graph on a full ROS 2 install: ros2 launch lvs_ros sim.launch.py [realtime:=true]
+"""The simulated LVS graph on a full ROS 2 install: ros2 launch lvs_ros sim.launch.py [realtime:=true] [gaze:=true]
 
 Reads the same graph description as `lvs launch sim` (config/sim_graph.yaml), so the two
 cannot drift apart: by default simulated time in lockstep (hoap1_bridge publishes /clock),
-with realtime:=true the graph's `realtime` overrides (wall clock). Any node that dies shuts
+with realtime:=true the graph's `realtime` overrides (wall clock), with gaze:=true its `gaze`
+nodes and parameters (active gaze). Any node that dies shuts
 the whole launch down, unless its entry says `respawn: true`: then it is started again after
 `respawn_delay` seconds (launch_ros's own respawn), as `lvs launch` does."""
 import os
@@ -24,13 +25,17 @@ def nodes(context):
     with open(os.path.join(config, "sim_graph.yaml")) as f:
         graph = yaml.safe_load(f)
     realtime = LaunchConfiguration("realtime").perform(context).lower() in ("true", "1", "yes")
+    gaze = LaunchConfiguration("gaze").perform(context).lower() in ("true", "1", "yes")
+    entries = graph["nodes"] + (graph.get("gaze", {}).get("nodes", []) if gaze else [])
     actions = []
-    for entry in graph["nodes"]:
+    for entry in entries:
         exe = entry["executable"]
         params = [os.path.join(config, entry["params"])] if entry.get("params") else []
-        # dotted ROS names (pybullet.clock) or nested mappings, flattened as lvs launch does
+        # dotted ROS names (pybullet.clock) or nested mappings, flattened as lvs launch does;
+        # the layers in lvs launch's order: the entry's, gaze's, realtime's
         overrides = merge_params(entry.get("parameters"),
-                                 graph.get("realtime", {}).get(exe) if realtime else None)
+                                 graph.get("gaze", {}).get("parameters", {}).get(exe) if gaze else None)
+        overrides = merge_params(overrides, graph.get("realtime", {}).get(exe) if realtime else None)
         if overrides:
             params.append(overrides)
         respawn = bool(entry.get("respawn", False))
@@ -55,5 +60,7 @@ def generate_launch_description():
             os.path.join(get_package_share_directory("lvs_ros"), "config", "fastdds_single_host.xml"))),
         DeclareLaunchArgument("realtime", default_value="false",
                               description="wall clock instead of the lockstep simulated clock"),
+        DeclareLaunchArgument("gaze", default_value="false",
+                              description="active gaze: the active_gaze node drives the cameras"),
         OpaqueFunction(function=nodes),
     ])

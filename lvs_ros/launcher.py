@@ -24,7 +24,8 @@ class LaunchError(RuntimeError):
 def load_graph(name: str) -> dict:
     """config/<name>_graph.yaml (or `name` itself if it is a path ending in .yaml): {"nodes":
     [{"executable", "params", "parameters", "remappings", "respawn", "respawn_delay"}, ...],
-    "realtime": {executable: {param: value}}}."""
+    "realtime": {executable: {param: value}}, "gaze": {"nodes": [...], "parameters":
+    {executable: {param: value}}}} (gaze: what active gaze adds; empty when the file has none)."""
     path = pathlib.Path(name) if name.endswith(".yaml") else share_dir() / "config" / f"{name}_graph.yaml"
     try:
         doc = yaml.safe_load(path.read_text())
@@ -37,13 +38,21 @@ def load_graph(name: str) -> dict:
     realtime = doc.get("realtime", {})
     if not isinstance(realtime, dict) or not all(isinstance(v, dict) for v in realtime.values()):
         raise LaunchError(f"{path}: `realtime` must map executables to parameter overrides")
-    for n in nodes:
+    gaze = doc.get("gaze", {"nodes": [], "parameters": {}})
+    if not isinstance(gaze, dict) or not isinstance(gaze.get("nodes", []), list) or \
+            not all(isinstance(n, dict) and "executable" in n for n in gaze.get("nodes", [])) or \
+            not isinstance(gaze.get("parameters", {}), dict) or \
+            not all(isinstance(v, dict) for v in gaze.get("parameters", {}).values()):
+        raise LaunchError(f"{path}: `gaze` must hold `nodes` (entries with an `executable`) and "
+                          f"`parameters` (executables to parameter overrides)")
+    gaze = {"nodes": gaze.get("nodes", []), "parameters": gaze.get("parameters", {})}
+    for n in nodes + gaze["nodes"]:
         delay = n.get("respawn_delay", 0.0)
         if not isinstance(n.get("respawn", False), bool) or isinstance(delay, bool) or \
                 not isinstance(delay, (int, float)) or not 0 <= delay < float("inf"):
             raise LaunchError(f"{path}: {n['executable']}: respawn must be true or false and "
                               f"respawn_delay a number of seconds >= 0")
-    return {"nodes": nodes, "realtime": realtime}
+    return {"nodes": nodes, "realtime": realtime, "gaze": gaze}
 
 
 NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
@@ -55,15 +64,20 @@ class Graph:
     (process.flat_params): {"hoap1_bridge": {"pybullet.clock": "realtime"}} or
     {"hoap1_bridge": {"pybullet": {"clock": "realtime"}}}. executor: the rclpy executor of
     every node (nodes.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
-    environment or rclpy.spin)."""
+    environment or rclpy.spin). gaze: with the graph file's `gaze` nodes and parameters (active
+    gaze, issue 12)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
-                 echo: bool = False, realtime: bool = False, executor: str | None = None):
+                 echo: bool = False, realtime: bool = False, executor: str | None = None,
+                 gaze: bool = False):
         graph = load_graph(name)
-        self.nodes = graph["nodes"]
+        if gaze and not graph["gaze"]["nodes"]:
+            raise LaunchError(f"graph {name!r} has no `gaze` section: no active gaze for it")
+        self.nodes = graph["nodes"] + (graph["gaze"]["nodes"] if gaze else [])
         self.log_dir = pathlib.Path(log_dir)
         self.overrides: dict[str, dict] = {}
-        for layer in ((graph["realtime"] if realtime else {}), overrides or {}):
+        for layer in ((graph["gaze"]["parameters"] if gaze else {}), (graph["realtime"] if realtime else {}),
+                      overrides or {}):
             for exe, params in layer.items():
                 self.overrides[exe] = merge_params(self.overrides.get(exe), params)
         self.echo = echo
@@ -128,10 +142,10 @@ class Graph:
 
 
 def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
-              executor: str | None = None) -> int:
+              executor: str | None = None, gaze: bool = False) -> int:
     """Run until Ctrl-C (exit 0) or until a node without `respawn: true` dies (all stopped,
     exit 1); a node with it is started again."""
-    graph = Graph(name, log_dir, overrides, realtime=realtime, executor=executor)
+    graph = Graph(name, log_dir, overrides, realtime=realtime, executor=executor, gaze=gaze)
     stop = {"signal": False}
 
     def on_signal(signum, frame):

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import time
 
+import pytest
 
 from ros_helpers import executable, spin_until
 
@@ -49,6 +50,32 @@ def test_graph_parameters_reach_the_command_line_as_dotted_names(tmp_path):
         return [args[i + 1] for i, a in enumerate(args) if a == "-p"]
     assert overrides("hoap1_bridge") == ["pybullet.clock:=realtime", "pybullet.real_time_factor:=0.0"]
     assert overrides("stereo_camera") == ["use_sim_time:=false", "pybullet.trigger:=joint_states"]
+
+
+def test_gaze_adds_its_node_and_the_bridge_wait_only_when_asked(tmp_path):
+    from lvs_ros.launcher import Graph, LaunchError
+
+    def p_args(graph, exe):
+        node = next(n for n in graph.nodes if n["executable"] == exe)
+        args = graph.command(node)
+        return [args[i + 1] for i, a in enumerate(args) if a == "-p"]
+    plain = Graph("sim", tmp_path)
+    assert "active_gaze" not in [n["executable"] for n in plain.nodes]
+    assert not any("lockstep_await_gaze" in a for a in p_args(plain, "hoap1_bridge"))
+    gaze = Graph("sim", tmp_path, gaze=True)
+    assert [n["executable"] for n in gaze.nodes][-1] == "active_gaze"
+    assert "pybullet.lockstep_await_gaze:=true" in p_args(gaze, "hoap1_bridge")
+    assert "use_sim_time:=true" in p_args(gaze, "active_gaze")
+    realtime = Graph("sim", tmp_path, realtime=True, gaze=True)
+    assert "use_sim_time:=false" in p_args(realtime, "active_gaze")
+    bare = tmp_path / "bare_graph.yaml"
+    bare.write_text("nodes:\n  - executable: hoap1_bridge\n")
+    with pytest.raises(LaunchError, match="no `gaze` section"):
+        Graph(str(bare), tmp_path, gaze=True)
+    bad = tmp_path / "bad_graph.yaml"
+    bad.write_text("nodes:\n  - executable: hoap1_bridge\ngaze: {nodes: [{params: x.yaml}]}\n")
+    with pytest.raises(LaunchError, match="`gaze` must hold"):
+        Graph(str(bad), tmp_path, gaze=True)
 
 
 def test_ctrl_c_stops_every_node_cleanly(tmp_path, ros_node):

@@ -1,9 +1,10 @@
 """`lvs launch GRAPH`: every node of config/GRAPH_graph.yaml as its own process.
 
-  lvs launch sim [--realtime] [--executor events] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+  lvs launch sim [--realtime] [--gaze] [--executor events] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
 (hoap1_bridge's pybullet.real_time_factor); --realtime runs it on the wall clock instead.
+--gaze adds the graph's active gaze (the active_gaze node drives the cameras; issue 12).
 --executor chooses the rclpy executor of every node (LVS_EXECUTOR in their environment;
 default: this environment's LVS_EXECUTOR, else single_threaded, rclpy.spin). -p takes the
 node's name, then the parameter's ROS name, dotted for a backend's parameter:
@@ -43,6 +44,8 @@ def main(argv=None) -> int:
     ap.add_argument("-p", "--param", action="append", help="NODE.PARAM:=VALUE override")
     ap.add_argument("--realtime", action="store_true",
                     help="wall clock instead of the lockstep simulated clock")
+    ap.add_argument("--gaze", action="store_true",
+                    help="active gaze: the active_gaze node keeps the tip and the target in both images")
     ap.add_argument("--executor", choices=EXECUTORS,
                     help="the rclpy executor of every node (events: rclpy's experimental "
                          "EventsExecutor, less CPU per callback; docs/bench.md)")
@@ -50,7 +53,7 @@ def main(argv=None) -> int:
     log_dir = pathlib.Path(args.log_dir or f"log/launch/{args.graph}-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
         return run_graph(args.graph, log_dir, parse_overrides(args.param), realtime=args.realtime,
-                         executor=args.executor)
+                         executor=args.executor, gaze=args.gaze)
     except LaunchError as exc:
         print(f"lvs launch: {exc}")
         return 2

@@ -18,6 +18,7 @@ RIGHT_INFO = "stereo/right/camera_info"
 FEATURES = "lvs/features"                 # lvs_interfaces/StereoFeatures
 BINOCULAR = "lvs/binocular"               # lvs_interfaces/BinocularState
 COMMAND = "lvs/joint_velocity_command"    # sensor_msgs/JointState, velocity of j0..j2
+GAZE_COMMAND = "lvs/gaze_command"          # sensor_msgs/JointState, velocity of the camera joints
 STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link

@@ -19,7 +19,15 @@ run without restarting the graph.
 A command may carry j3's velocity after j0..j2 (lvs_controller's j3_control); the guard cuts it
 at the URDF's limits as the others. In PyBullet j3 is velocity-driven while its command is not
 zero and held at its position otherwise (as before: a command without j3 leaves it held). The
-ros2_control backend still sends j0..j2 only."""
+ros2_control backend still sends j0..j2 only.
+
+Active gaze (issue 12; nodes/active_gaze.py): velocity commands of the camera joints (left pan,
+right pan, common tilt) on lvs/gaze_command get the same guard as the leg's (the URDF's velocity
+and position limits, command_timeout). In PyBullet the cameras stay position-held and the held
+position follows the guarded velocity; with pybullet.lockstep_await_gaze each lockstep frame
+also waits for the gaze command answering frame n - d, so a gaze run repeats frame for frame.
+ros2_control sends them to ros2_control.gaze_controller (none by default: then they are refused,
+said once, and the eyes hold still)."""
 from __future__ import annotations
 
 import time
@@ -33,7 +41,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
-from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
+from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot, urdf_path
 from ..sim.lockstep import Lockstep
 from . import common, parameters, schemas, validation
@@ -53,6 +61,7 @@ class Hoap1Bridge(Node):
         self.lockstep_timeout, self.real_time_factor = pb.lockstep_timeout, pb.real_time_factor
         self.offsets = np.array(pb.joint_offsets, dtype=float)
         self.robot_names = list(v.ros2_control.joint_name_map)
+        self.robot_gaze_names = list(v.ros2_control.gaze_joint_name_map)
         self.margin, self.deceleration = v.joint_limit_margin, v.limit_deceleration
         self.period = 1.0 / v.publish_rate_hz
 
@@ -66,6 +75,13 @@ class Hoap1Bridge(Node):
         step = 1.0 / self.physics_rate if self.backend == "pybullet" else self.period
         check_guard_params(self.limits, step, self.margin, self.deceleration)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)
+        # the cameras (active gaze): guarded as the leg, on their own command topic
+        self.gaze_names = list(CAMERA_JOINTS)
+        self.gaze_limits = JointLimits.from_robot(self.model.robot, self.gaze_names)
+        check_guard_params(self.gaze_limits, step, self.margin, self.deceleration)
+        self.gaze_guard = CommandGuard(len(self.gaze_names), self.timeout)
+        self.newest_gaze_ns = -1
+        self.gaze_refused_said = False
         self.newest_command_ns = -1     # stamp of the newest image a command answered
         self.pending: list = []         # lockstep jitter: (stamp, u) not yet in effect
         self.rejects = validation.RejectionLog(self.get_logger())
@@ -74,6 +90,8 @@ class Hoap1Bridge(Node):
         self.state_pub = self.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
         self.create_subscription(JointState, common.COMMAND, validation.guarded(
             self.on_command, self.rejects, common.COMMAND), common.STREAM_QOS)
+        self.create_subscription(JointState, common.GAZE_COMMAND, validation.guarded(
+            self.on_gaze, self.rejects, common.GAZE_COMMAND), common.STREAM_QOS)
         if self.backend == "pybullet":
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
@@ -86,7 +104,8 @@ class Hoap1Bridge(Node):
                 self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)),
                                          delay_frames=pb.lockstep_delay_frames,
                                          jitter_frames=pb.lockstep_jitter_frames,
-                                         jitter_seed=pb.lockstep_jitter_seed)
+                                         jitter_seed=pb.lockstep_jitter_seed,
+                                         sources=("gaze",) if pb.lockstep_await_gaze else ())
                 self.substeps = max(1, int(round(self.physics_rate / frame_rate)))
                 self.clock_pub = self.create_publisher(Clock, "/clock", common.STREAM_QOS)
                 self.answered_once = False
@@ -107,6 +126,8 @@ class Hoap1Bridge(Node):
         else:   # ros2_control
             rc = v.ros2_control
             self.cmd_pub = self.create_publisher(Float64MultiArray, f"{rc.controller}/commands", common.STREAM_QOS)
+            self.gaze_pub = self.create_publisher(Float64MultiArray, f"{rc.gaze_controller}/commands",
+                                                  common.STREAM_QOS) if rc.gaze_controller else None
             self.create_subscription(JointState, rc.robot_joint_states, validation.guarded(
                 self.on_robot_states, self.rejects, rc.robot_joint_states), common.STREAM_QOS)
             self.create_timer(self.period, self.on_ros2_control_timer)
@@ -154,6 +175,33 @@ class Hoap1Bridge(Node):
             if self.lockstep.ready() and self.paced():
                 self.step_frame(missed=False)
 
+    def on_gaze(self, msg: JointState) -> None:
+        """A camera velocity command (active gaze): guarded as a leg command, with the same
+        timing rules; in lockstep it answers its frame for pybullet.lockstep_await_gaze."""
+        check = validation.joint_command(msg, self.gaze_names)
+        u = validation.joint_values(msg, self.gaze_names, "velocity") \
+            if self.rejects.accept(common.GAZE_COMMAND, check) else np.zeros(len(self.gaze_names))
+        if self.backend == "ros2_control" and self.gaze_pub is None and np.any(u) and not self.gaze_refused_said:
+            self.gaze_refused_said = True
+            self.get_logger().warning("gaze commands came, but ros2_control.gaze_controller is empty: "
+                                      "the cameras are not commanded")
+        stamp = common.stamp_to_ns(msg.header.stamp)
+        if stamp == 0 or stamp > self.newest_gaze_ns or not np.any(u):
+            self.newest_gaze_ns = max(self.newest_gaze_ns, stamp)
+            received = self.now()
+            if self.lockstep is not None and stamp > 0:
+                due = stamp + max(0, self.lockstep.delay_frames - 1) * self.lockstep.period_ns
+                received = min(received, due * 1e-9)
+            self.gaze_guard.set(received, u)
+        if self.lockstep is not None and "gaze" in self.lockstep.sources and \
+                self.lockstep.answer_from("gaze", stamp) and self.lockstep.ready() and self.paced():
+            self.step_frame(missed=False)
+
+    def gaze_velocity(self, now: float, dt: float, q) -> np.ndarray:
+        """The camera joints' guarded velocities for the next dt [s] from positions q [rad]."""
+        return safe_velocity(np.asarray(q, dtype=float), self.gaze_guard.velocity(now), self.gaze_limits,
+                             dt, self.margin, self.deceleration)
+
     def safe_velocity(self, now: float, dt: float, leg_only: bool = False) -> np.ndarray:
         """The command for the next dt [s]: the newest one until command_timeout, within the
         URDF's velocity limits and braking before joint_limit_margin (zero where a joint
@@ -165,9 +213,14 @@ class Hoap1Bridge(Node):
         q = np.array([self.positions.get(n, np.nan) for n in self.all_leg])
         return safe_velocity(q, self.guard.velocity(now), self.limits, dt, self.margin, self.deceleration)
 
-    def step_physics(self, u) -> None:
-        """One physics step with u (j0..j2, j3) [rad/s]: j3 velocity-driven while its velocity
-        is not zero, held at its position from when it stopped otherwise."""
+    def step_physics(self, u, now: float, dt: float) -> None:
+        """One physics step of dt [s] with u (j0..j2, j3) [rad/s]: j3 velocity-driven while its
+        velocity is not zero, held at its position from when it stopped otherwise. The cameras'
+        held positions move by the guarded gaze command first."""
+        held = [self.physics.held_position(n) for n in self.gaze_names]
+        for name, q, v in zip(self.gaze_names, held, self.gaze_velocity(now, dt, held)):
+            if v:
+                self.physics.hold_at(name, q + v * dt)
         moving = u[3] != 0.0
         self.physics.drive(REDUNDANT_JOINT, velocity_driven=moving)
         self.physics.step(u if moving else u[:3])
@@ -188,6 +241,8 @@ class Hoap1Bridge(Node):
         self.physics.drive(REDUNDANT_JOINT, velocity_driven=False)     # j3 held again
         self.physics.reset(q0)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)   # no command of the previous run
+        self.gaze_guard = CommandGuard(len(self.gaze_names), self.timeout)
+        self.newest_gaze_ns = -1
         self.pending = []
         self.positions = self.physics.positions()
         return point
@@ -248,7 +303,7 @@ class Hoap1Bridge(Node):
         t0 = self.now()
         for i in range(self.substeps):
             self.positions = self.physics.positions()
-            self.step_physics(self.safe_velocity(t0 + i * dt, dt))
+            self.step_physics(self.safe_velocity(t0 + i * dt, dt), t0 + i * dt, dt)
         self.lockstep.advance(missed)
         if missed and self.lockstep.missed in (1, 10, 100) or missed and self.lockstep.missed % 1000 == 0:
             self.get_logger().warning(f"{self.lockstep.missed} frame(s) stepped without their command "
@@ -268,7 +323,7 @@ class Hoap1Bridge(Node):
         dt = 1.0 / self.physics_rate
         for _ in range(max(steps, 0)):
             self.positions = self.physics.positions()
-            self.step_physics(self.safe_velocity(now, dt))
+            self.step_physics(self.safe_velocity(now, dt), now, dt)
         self.sim_time += steps * dt if steps > 0 else 0.0
         if now - self.sim_time > 1.0:   # fell far behind (machine paused): do not catch up
             self.sim_time = now
@@ -296,6 +351,7 @@ class Hoap1Bridge(Node):
             self.positions = {}      # unknown positions: the guard holds the leg still
             return
         ours = dict(zip(self.robot_names, self.all_leg))
+        ours.update(zip(self.robot_gaze_names, self.gaze_names))
         self.positions = {ours.get(n, n): q for n, q in zip(msg.name, msg.position)}
         self.publish_states(self.positions, {})
 
@@ -305,6 +361,10 @@ class Hoap1Bridge(Node):
             return
         u = self.safe_velocity(self.now(), self.period, leg_only=True)
         self.cmd_pub.publish(Float64MultiArray(data=[float(v) for v in u]))
+        if self.gaze_pub is not None:   # zeros where a camera position is unknown (safe_velocity)
+            q = [self.positions.get(n, np.nan) for n in self.gaze_names]
+            u = self.gaze_velocity(self.now(), self.period, q)
+            self.gaze_pub.publish(Float64MultiArray(data=[float(v) for v in u]))
 
     def publish_states(self, positions: dict, velocities: dict, publisher=None,
                        with_offsets: bool = True, stamp=None) -> None:

@@ -1,4 +1,4 @@
-"""The parameter schemas of the five nodes: every parameter each node declares, with its type,
+"""The parameter schemas of the six nodes: every parameter each node declares, with its type,
 default, unit, description and allowed values (lvs_ros.nodes.parameters).
 
 Defaults are written once: here, or in the core where the core already holds them (the servo's
@@ -18,6 +18,7 @@ import math
 
 from ..core import tracking
 from ..core.control import ServoParams
+from ..core.gaze import GazeParams
 from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, NECK_JOINTS, OPTICAL_FRAMES, REDUNDANT_JOINT
 from .parameters import Check, ParamSpec, Range, Schema, specs_from_dataclass
@@ -229,6 +230,9 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
               "k + d (uniform, seeded): a loop delay that jitters", unit="frames",
               range=Range.ge(0)),
     ParamSpec("pybullet.lockstep_jitter_seed", "int", 0, "lockstep: seed of the jitter draws"),
+    ParamSpec("pybullet.lockstep_await_gaze", "bool", False,
+              "lockstep: each frame also waits for the camera command (lvs/gaze_command) answering "
+              "frame n - d: set when the active_gaze node runs, so that a gaze run repeats"),
     ParamSpec("pybullet.lockstep_timeout", "double", 1.0,
               "lockstep: wall time a frame waits for its command before it is stepped as a "
               "missed frame (holding the last command)", unit="s", range=POSITIVE),
@@ -260,6 +264,42 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
               "the robot's names of j0, j1, j2, j3", length=LEG_AND_J3, not_empty=True),
     ParamSpec("ros2_control.robot_joint_states", "string", "robot/joint_states",
               "the robot's joint_states topic", not_empty=True),
+    ParamSpec("ros2_control.gaze_controller", "string", "",
+              "forward command controller of the camera joints (active gaze: lvs/gaze_command); "
+              "empty: the cameras are not commanded"),
+    ParamSpec("ros2_control.gaze_joint_name_map", "string_array", CAMERA_JOINTS,
+              "the robot's names of the left pan, right pan and tilt camera joints",
+              length=len(CAMERA_JOINTS), not_empty=True),
 ])
 
-SCHEMAS = {s.node: s for s in (STEREO_CAMERA, BLOB_TRACKER, BINOCULAR_SPACE, LVS_CONTROLLER, HOAP1_BRIDGE)}
+ACTIVE_GAZE = Schema("active_gaze", [
+    ParamSpec("robot", "string", DEFAULT_ROBOT,
+              "URDF preset or .urdf path: the camera joints' limits and which way the tilt turns",
+              not_empty=True),
+    ParamSpec("active", "bool", True,
+              "drive the cameras; false: zero camera commands (still one per frame, so the "
+              "lockstep simulation keeps its pace): the cameras hold still (settable at runtime)",
+              dynamic=True),
+    *specs_from_dataclass(
+        GazeParams,
+        gain=dict(description="d(alpha)/dt = gain (alpha* - alpha), alpha* the camera angles "
+                              "fixating the midpoint of tip and target (core/gaze.py)", unit="1/s",
+                  range=POSITIVE, dynamic=True),
+        max_velocity=dict(description="largest camera joint velocity commanded (the vector scaled "
+                                      "as a whole); the bridge also cuts at the URDF's limits",
+                          unit="rad/s", range=POSITIVE, dynamic=True),
+        deadband=dict(description="no camera motion while every camera angle is this close to its "
+                                  "goal", unit="rad", range=NON_NEGATIVE, dynamic=True)),
+    ParamSpec("max_input_age", "double", 1.0,
+              "features and joint_states stamped longer ago than this (on this node's clock) get a "
+              "zero camera command", unit="s", range=POSITIVE),
+    ParamSpec("future_tolerance", "double", 0.1,
+              "stamps up to this far ahead of this node's clock are taken", unit="s",
+              range=NON_NEGATIVE),
+    ParamSpec("camera_joints", "string_array", CAMERA_JOINTS,
+              "joint_states and command names of the left pan, right pan and common tilt joints",
+              length=len(CAMERA_JOINTS), not_empty=True),
+])
+
+SCHEMAS = {s.node: s for s in (STEREO_CAMERA, BLOB_TRACKER, BINOCULAR_SPACE, LVS_CONTROLLER, HOAP1_BRIDGE,
+                               ACTIVE_GAZE)}

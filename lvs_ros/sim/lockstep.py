@@ -15,6 +15,10 @@ With `jitter_frames` J > 0 the loop's delay varies: the command answering frame 
 effect at frame k + d + j_k, j_k drawn uniformly from 0..J (seeded by jitter_seed, the run and
 k, so a run repeats), and each step uses the newest command in effect. The step still waits
 only for the answer to frame n - d, so the graph runs at the same pace.
+
+`sources` names more answers each step waits for besides the joint command (the active gaze
+node's camera command, "gaze"): the step from frame n waits until every one of them answered
+frame n - d, so that what each contributes comes into effect on the same frame in every run.
 """
 from __future__ import annotations
 
@@ -32,8 +36,10 @@ class Lockstep:
     missed: int = 0                 # frames stepped without their answer
     jitter_frames: int = 0          # J
     jitter_seed: int = 0
+    sources: tuple = ()             # more answers a step waits for (answer_from)
 
     def __post_init__(self):
+        self.newest_from = {name: -1 for name in self.sources}
         if self.period_ns <= 0:
             raise ValueError(f"lockstep period must be > 0 ns, got {self.period_ns}")
         if self.delay_frames < 0:
@@ -70,10 +76,19 @@ class Lockstep:
             return True
         return False
 
+    def answer_from(self, source: str, stamp_ns: int) -> bool:
+        """An answer of one of `sources` to the frame stamped stamp_ns came; True if it is that
+        source's newest. KeyError for a source this lockstep does not wait for."""
+        if stamp_ns > self.newest_from[source]:
+            self.newest_from[source] = stamp_ns
+            return True
+        return False
+
     def ready(self) -> bool:
-        """The next step's command is here."""
+        """The next step's command (and the answer of every one of `sources`) is here."""
         awaited = self.awaited_ns()
-        return awaited is None or self.newest_answer_ns >= awaited
+        return awaited is None or (self.newest_answer_ns >= awaited
+                                   and all(s >= awaited for s in self.newest_from.values()))
 
     def advance(self, missed: bool = False) -> int:
         """Step to the next frame; returns its stamp [ns]. missed: its answer never came."""

@@ -50,6 +50,17 @@ class RobotPhysics:
             self.velocity_joints.remove(joint)
             self.held[joint] = pb.getJointState(self.body, self.index[joint], physicsClientId=self.client)[0]
 
+    def hold_at(self, joint: str, q: float) -> None:
+        """Move the position a held joint holds to q [rad] (a position-driven joint: the
+        cameras under active gaze). ValueError for a joint that is velocity-driven."""
+        if joint in self.velocity_joints:
+            raise ValueError(f"{joint} is velocity-driven, it holds no position")
+        self.held[joint] = float(q)
+
+    def held_position(self, joint: str) -> float:
+        """The position [rad] a held joint is driven to."""
+        return self.held[joint]
+
     @property
     def joint_names(self) -> list[str]:
         return list(self.index)

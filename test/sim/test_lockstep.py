@@ -62,3 +62,18 @@ def test_jitter_draws_a_delay_between_d_and_d_plus_j_that_repeats():
     assert all(plain.effect_frame(plain.stamp_ns(k)) == k + 1 for k in range(50))
     with pytest.raises(ValueError):
         Lockstep(period_ns=T, jitter_frames=-1)
+
+
+def test_more_sources_each_step_waits_for_every_answer():
+    """Active gaze: the step waits for the camera command too, whichever comes first."""
+    ls = Lockstep(T, delay_frames=1, sources=("gaze",))
+    ls.advance()
+    assert ls.answer(0) and not ls.ready()                   # the joint command alone is not enough
+    assert ls.answer_from("gaze", 0) and ls.ready()
+    assert not ls.answer_from("gaze", 0)                     # not new
+    ls.advance()
+    assert ls.answer_from("gaze", T) and not ls.ready()      # now the other way round
+    assert ls.answer(T) and ls.ready()
+    with pytest.raises(KeyError):
+        ls.answer_from("elsewhere", T)
+    assert Lockstep(T, sources=()).newest_from == {}
