@@ -9,7 +9,12 @@ when every run's image error reached 0.5 px in both images and held it.
 --j3-goal DEG: the redundant axis under control (issue 12): lvs_controller commands j3; each
 run (the first default run, j3 = 0, unless --j3/--start/--target say otherwise) converges,
 then j3 moves to DEG (--j3-back: and back) while the tip holds; the tip's excursion during each
-motion is printed, with the same run in the in-process model."""
+motion is printed, with the same run in the in-process model.
+
+--gaze: active gaze (issue 12): the active_gaze node drives the cameras, and each run starts
+with them looking away, so that the tip or the target is outside the images (the start
+fixation of experiments/gaze.out_of_view_fixation, seed 0; the midpoint where none is found):
+the eyes bring both into view, then the servo converges."""
 from __future__ import annotations
 
 import argparse
@@ -35,6 +40,20 @@ def triple(text: str) -> tuple:
     return tuple(values)
 
 
+def gaze_start(model, spec):
+    """spec with the cameras starting away from the midpoint (--gaze), where a start with the
+    tip or the target outside the images is found."""
+    import dataclasses
+
+    import numpy as np
+
+    from ..core.simulate import default_intrinsics
+    from ..experiments.gaze import out_of_view_fixation
+    found = out_of_view_fixation(model, default_intrinsics(), spec.start_tip(model),
+                                 np.asarray(spec.target_xyz), np.random.default_rng(0), tries=1000)
+    return spec if found is None else dataclasses.replace(spec, fixate_xyz=tuple(map(float, found[0])))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="lvs demo", description=__doc__)
     ap.add_argument("--robot", default="hoap1")
@@ -58,6 +77,9 @@ def main(argv=None) -> int:
     ap.add_argument("--j3-max-velocity", type=float, default=0.5, help="--j3-goal: [rad/s]")
     ap.add_argument("--no-feed-forward", dest="feed_forward", action="store_false",
                     help="--j3-goal: without the (R' V + C') dj3/dt feed-forward (the comparison)")
+    ap.add_argument("--gaze", action="store_true",
+                    help="active gaze: start with the cameras looking away; the active_gaze node brings the "
+                         "tip and the target into both images")
     ap.add_argument("--realtime", action="store_true",
                     help="the wall-clock graph (lvs launch sim --realtime) instead of lockstep: "
                          "the outcome then depends on the machine's load")
@@ -87,6 +109,8 @@ def main(argv=None) -> int:
         return 2
     cam, joint = math.radians(args.camera_error), math.radians(args.joint_error)
     runs = [scenarios.with_errors(r, (cam, -cam, cam), (joint,) * 4) for r in runs]
+    if args.gaze:
+        runs = [gaze_start(model, r) for r in runs]
     bags = bag_paths(args.bag, len(runs)) if args.bag else None
     for b in bags or []:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):
@@ -107,7 +131,7 @@ def main(argv=None) -> int:
     cfg = DemoConfig(robot=args.robot, rate_hz=args.rate, seconds=args.seconds, hold=args.hold,
                      startup_timeout=args.startup_timeout, log_dir=args.log_dir,
                      progress=args.progress and sys.stdout.isatty(),
-                     realtime=args.realtime, overrides=overrides, j3=plan)
+                     realtime=args.realtime, overrides=overrides, j3=plan, gaze=args.gaze)
     try:
         results = run_demo(runs, model, cfg, bags)
     except RuntimeError as exc:
@@ -132,7 +156,7 @@ def main(argv=None) -> int:
                    "model_j3_runs": models,
                    "robot": args.robot, "camera_error_deg": args.camera_error,
                    "joint_error_deg": args.joint_error, "rate_hz": args.rate,
-                   "adaptive_gain": args.adaptive_gain, "parameters": overrides,
+                   "adaptive_gain": args.adaptive_gain, "parameters": overrides, "gaze": args.gaze,
                    "clock": "realtime" if args.realtime else "lockstep"})
     plot_trajectories(results, pathlib.Path(args.plot))
     print(f"wrote {args.summary} and {args.plot}")

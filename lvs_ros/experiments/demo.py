@@ -108,6 +108,7 @@ class DemoConfig:
     realtime: bool = False         # the wall-clock graph instead of lockstep
     overrides: dict = dataclasses.field(default_factory=dict)
     j3: "J3Plan | None" = None     # j3 under control: the goal sequence after convergence
+    gaze: bool = False             # active gaze: the graph's active_gaze node drives the cameras
 
 
 @dataclasses.dataclass(frozen=True)
@@ -248,15 +249,24 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
         overrides.setdefault("lvs_controller", {}).update(
             j3_control=True, j3_max_velocity=cfg.j3.max_velocity, feed_forward=cfg.j3.feed_forward)
     with GraphSession(cfg.log_dir, cfg.robot, cfg.rate_hz, overrides,
-                      startup_timeout=cfg.startup_timeout, realtime=cfg.realtime) as session:
+                      startup_timeout=cfg.startup_timeout, realtime=cfg.realtime, gaze=cfg.gaze) as session:
         publish_goal = j3_goal_publisher(session, cfg.startup_timeout) if cfg.j3 is not None else None
         for i, (spec, bag) in enumerate(zip(runs, bags)):
             print(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
-                  f"target {np.round(spec.target_xyz, 4).tolist()} m", file=out, flush=True)
+                  f"target {np.round(spec.target_xyz, 4).tolist()} m"
+                  + (f", cameras start on {np.round(spec.fixate_xyz, 4).tolist()} m" if spec.fixate_xyz else ""),
+                  file=out, flush=True)
             recording = BagRecording(pathlib.Path(bag), pathlib.Path(cfg.log_dir) / f"run{i + 1}",
                                      sim_time=not cfg.realtime) if bag is not None else None
 
             def recorder_ready():
+                if cfg.gaze:
+                    f = session.features
+                    unseen = [f"{name} in the {side} image" for name, found in
+                              (("tip", f.tip_found), ("target", f.target_found))
+                              for side, ok in zip(("left", "right"), found) if not ok]
+                    print(f"  at the start: {'not found: ' + ', '.join(unseen) if unseen else 'both found in both images'}",
+                          file=out, flush=True)
                 if recording is None:
                     return
                 session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,

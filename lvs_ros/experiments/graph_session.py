@@ -112,11 +112,13 @@ class GraphSession:
 
     def __init__(self, log_dir, robot: str = "hoap1", rate_hz: float = 30.0,
                  overrides: dict | None = None, startup_timeout: float = 60.0, realtime: bool = False,
-                 graph: str = "sim"):
+                 graph: str = "sim", gaze: bool = False):
         """realtime: the graph's wall-clock variant (its `realtime` overrides) instead of
         lockstep; the run's times are then wall-clock stamps. graph: a graph name
         (config/<graph>_graph.yaml) or a graph file's path. overrides: {executable: {name:
-        value}}, names dotted (pybullet.lockstep_delay_frames) or nested, as Graph takes them."""
+        value}}, names dotted (pybullet.lockstep_delay_frames) or nested, as Graph takes them.
+        gaze: with the graph's active gaze (the active_gaze node drives the cameras; its
+        parameters are settable as the other nodes', set_parameters("active_gaze", ...))."""
         import rclpy
         from rclpy.signals import SignalHandlerOptions
         from rclpy.executors import SingleThreadedExecutor
@@ -139,7 +141,10 @@ class GraphSession:
         self.rclpy = rclpy
         self.rate_hz = float(rate_hz)
         self.log_dir = pathlib.Path(log_dir)
-        self.graph = Graph(graph, self.log_dir, base, realtime=realtime).start()
+        if gaze:
+            base["active_gaze"] = merge_params({"robot": robot}, base.get("active_gaze"))
+        self.gaze = gaze
+        self.graph = Graph(graph, self.log_dir, base, realtime=realtime, gaze=gaze).start()
         self._sigterm = _stop_on_sigterm()
         self.context = rclpy.context.Context()
         # no rclpy signal handlers: Ctrl-C raises KeyboardInterrupt in the caller, and close()
@@ -170,7 +175,8 @@ class GraphSession:
         self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
         self.reset_client = n.create_client(Trigger, "/hoap1_bridge/reset")
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
-                              for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")}
+                              for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")
+                              + (("active_gaze",) if gaze else ())}
         try:
             self.wait_until(lambda: self.features is not None and self.status is not None
                             and self.tip is not None, startup_timeout, "the graph to come up")

@@ -29,13 +29,17 @@ class RunSpec:
     label: str = ""
     camera_bias: tuple = (0.0, 0.0, 0.0)    # added to the measured (alpha_L, alpha_R, alpha_D)
     joint_offsets: tuple = (0.0, 0.0, 0.0, 0.0)  # added to the reported j0..j3
+    fixate_xyz: tuple | None = None         # where the cameras look at the start; None: the midpoint
 
     def start_tip(self, model: LegEyeModel) -> np.ndarray:
         return model.tip_position(np.asarray(self.start), self.j3)
 
     def fixation_point(self, model: LegEyeModel) -> np.ndarray:
-        """Where the cameras look during the run: midway between the start tip and the target
-        (as the in-process model core.simulate does)."""
+        """Where the cameras look at the start (and, without active gaze, during the run):
+        fixate_xyz, by default midway between the start tip and the target (as the in-process
+        model core.simulate does)."""
+        if self.fixate_xyz is not None:
+            return np.asarray(self.fixate_xyz, dtype=float)
         return 0.5 * (self.start_tip(model) + np.asarray(self.target_xyz))
 
 
