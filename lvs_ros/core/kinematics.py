@@ -275,6 +275,14 @@ class LegEyeModel:
         q.update(zip(NECK_JOINTS, neck))
         return q
 
+    def camera_angle_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The camera joints' URDF position limits as eq. 1 angles (alpha_L, alpha_R, alpha_D)
+        [rad]: (lower, upper), the tilt's pair swapped where its joint turns the eyes down."""
+        joints = [self.robot.joint(n) for n in CAMERA_JOINTS]
+        ends = np.array([[j.lower for j in joints], [j.upper for j in joints]])
+        ends[:, 2] *= self.tilt_sign
+        return ends.min(axis=0), ends.max(axis=0)
+
     def angles_from_joints(self, q: dict[str, float]) -> np.ndarray:
         """(alpha_L, alpha_R, alpha_D) [rad] of eq. 1 from the camera joints' positions (names
         -> rad): the inverse of camera_angles."""

@@ -22,6 +22,12 @@ moves too (integrated like j0..j2, cut at its URDF limits), and the observation 
 new j3. J3Servo is the model of lvs_controller with j3_control on. With continue_after > 0 a
 converged run goes on that long after the hold was reached (on_converged is called once
 then, e.g. to set a new j3 goal); it still reports the first convergence.
+
+Active gaze (issue 12, `gaze=GazeParams(...)`): the camera angles move too, by core.gaze's law
+on the measured image points (a point is seen in an image when it projects inside it), with the
+same one frame of delay, cut short of the camera joints' URDF limits as hoap1_bridge cuts them.
+A point out of an image is then no end of the run: the servo holds the leg still (as the graph's
+HALTED_FEATURE_LOST) until both points are in both images again, and the start need not see them.
 """
 from __future__ import annotations
 
@@ -35,6 +41,7 @@ from .baselines import Observation, TriangulationError
 from .binocular import binocular_from_image
 from .camera import Intrinsics, project
 from .control import ServoParams, lvs_j3_command
+from .gaze import GazeParams, SeenPoint, gaze_goal, gaze_velocity
 from .joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN, limit_velocity
 from .kinematics import LegEyeModel, WorkspaceError
 from .lvs_table import LvsTable, TableError
@@ -102,6 +109,11 @@ def _images(poses, K, point):
     return uv, vis
 
 
+def _inside(u: float, v: float, K: Intrinsics) -> bool:
+    """A projection inside the image (as core.camera.project tests it)."""
+    return math.isfinite(u) and math.isfinite(v) and -0.5 <= u <= K.width - 0.5 and -0.5 <= v <= K.height - 0.5
+
+
 def _image_error(uv_tip, uv_target) -> float:
     return max(math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(uv_tip, uv_target))
 
@@ -110,12 +122,14 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
              j3: float, target, errors: Errors | None = None, config: SimConfig | None = None,
              intrinsics: Intrinsics | None = None, camera_angles=None, seed: int = 0,
              record: bool = False, neck=(0.0, 0.0), continue_after: float = 0.0,
-             on_converged: Callable[[float], None] | None = None) -> SimResult:
+             on_converged: Callable[[float], None] | None = None,
+             gaze: GazeParams | None = None) -> SimResult:
     """One closed-loop run from the true joints start_joints (j0..j2, with j3 held) toward the
     3-D target (base_link, m). command: Observation -> u [rad/s] (baselines.controller), or
     4 values: j0..j2 and j3 [rad/s] (J3Servo). camera_angles: the true camera angles
     (default: fixate the midpoint of start tip and target). continue_after [s]: run on that
-    long after convergence, calling on_converged(t) once when it is reached."""
+    long after convergence, calling on_converged(t) once when it is reached. gaze: the cameras
+    move by core.gaze's law (the module's docstring); camera_angles is then where they start."""
     errors = errors or Errors()
     cfg = config or SimConfig()
     K = intrinsics or default_intrinsics()
@@ -140,15 +154,21 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             return _Run(traj=traj).end("not_visible", f"cannot fixate the start-target midpoint: {exc}",
                                        math.nan, math.nan, 0.0, 0)
     true_angles = np.asarray(camera_angles, float)
-    q = model.camera_angles(*true_angles, neck=neck)
-    poses = {side: model.camera_pose(side, q) for side in ("left", "right")}
+
+    def look(angles):
+        q = model.camera_angles(*angles, neck=neck)
+        return {side: model.camera_pose(side, q) for side in ("left", "right")}
+    poses = look(true_angles)
     measured_angles = true_angles + bias
     uv_target, target_visible = _images(poses, K, target)
     uv_tip, tip_visible = _images(poses, K, tip)
     e_px0 = _image_error(uv_tip, uv_target) if target_visible and tip_visible else math.nan
     e_mm0 = 1000.0 * float(np.linalg.norm(tip - target))
     run = _Run(e_px0, e_mm0, traj)
-    if not (target_visible and tip_visible):
+    if gaze is not None:
+        gaze_lower, gaze_upper = model.camera_angle_limits()
+        pending_gaze = [np.zeros(3) for _ in range(cfg.delay_frames)]
+    elif not (target_visible and tip_visible):
         what = " and ".join(n for n, ok in (("target", target_visible), ("tip", tip_visible)) if not ok)
         return run.end("not_visible", f"{what} not in both images at the start", e_px0, e_mm0, 0.0, 0)
 
@@ -160,7 +180,13 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             out = np.round(out)
         return out - np.array([K.cx, K.cx, K.cy, K.cy])
 
-    I_target_clean = None if errors.pixel_noise > 0 else measure(uv_target)
+    def seen(uv):
+        """SeenPoint of a point's measured image coordinates (found where it projects inside)."""
+        found = tuple(bool(_inside(u, v, K)) for u, v in uv)
+        I = measure([(u, v) if ok else (K.cx, K.cy) for (u, v), ok in zip(uv, found)])
+        return SeenPoint(tuple(float(x) for x in I), found)
+
+    I_target_clean = None if errors.pixel_noise > 0 or gaze is not None else measure(uv_target)
     pending = [np.zeros(3) for _ in range(cfg.delay_frames)]
     n_frames = int(round(cfg.time_limit / T))
     below_since = None
@@ -169,13 +195,17 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         t = k * T
         if k > 0:
             tip = model.tip_position(j, j3)
+            if gaze is not None:
+                poses = look(true_angles)
+                measured_angles = true_angles + bias
+                uv_target, target_visible = _images(poses, K, target)
             uv_tip, tip_visible = _images(poses, K, tip)
             e_mm = 1000.0 * float(np.linalg.norm(tip - target))
-            if not tip_visible:
+            if not tip_visible and gaze is None:
                 side = "left" if not project(poses["left"], K, tip)[2] else "right"
                 return run.end("left_image", f"the tip left the {side} image at t = {t:.2f} s",
                                math.nan, e_mm, t, k)
-            e_px = _image_error(uv_tip, uv_target)
+            e_px = _image_error(uv_tip, uv_target) if tip_visible and target_visible else math.nan
         if record:
             for key, value in (("t", t), ("joints", j.copy()), ("tip", tip.copy()),
                                ("error_px", e_px), ("error_mm", e_mm), ("j3", j3)):
@@ -200,15 +230,23 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
                            f"initial {e_mm0:.1f} mm at t = {t:.2f} s", e_px, e_mm, t, k)
         if k == n_frames:
             break
-        obs = Observation(
-            I_tip=measure(uv_tip),
-            I_target=I_target_clean if I_target_clean is not None else measure(uv_target),
-            camera_angles=measured_angles, joints=j + offsets[:3], j3=j3 + offsets[3],
-            intrinsics=K, neck=tuple(neck))
-        try:
-            u = np.asarray(command(obs), dtype=float)
-        except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
-            return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
+        if gaze is not None:      # the eyes' command from this frame, in effect from the next
+            tip_seen, target_seen = seen(uv_tip), seen(uv_target)
+            goal, _ = gaze_goal(tip_seen, target_seen, measured_angles, K.fx, K.fy)
+            pending_gaze.append(gaze_velocity(measured_angles, goal, gaze, gaze_lower, gaze_upper))
+            w_gaze = pending_gaze.pop(0)
+        if gaze is not None and not (tip_visible and target_visible):
+            u = np.zeros(3)         # the servo halts (the graph's HALTED_FEATURE_LOST)
+        else:
+            obs = Observation(
+                I_tip=measure(uv_tip),
+                I_target=I_target_clean if I_target_clean is not None else measure(uv_target),
+                camera_angles=measured_angles, joints=j + offsets[:3], j3=j3 + offsets[3],
+                intrinsics=K, neck=tuple(neck))
+            try:
+                u = np.asarray(command(obs), dtype=float)
+            except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
+                return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
         if u.shape not in ((3,), (4,)) or not np.all(np.isfinite(u)):
             return run.end("command_error", f"t = {t:.2f} s: command not finite: {u}", e_px, e_mm, t, k)
         if record:
@@ -222,6 +260,9 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             j = j + dt * limit_velocity(j, u_now, lower, upper, dt, *guard)
             if w_now != 0.0:
                 j3 = j3 + dt * float(limit_velocity([j3], [w_now], [j3_lower], [j3_upper], dt, *guard)[0])
+            if gaze is not None:
+                true_angles = true_angles + dt * limit_velocity(true_angles, w_gaze, gaze_lower, gaze_upper,
+                                                                dt, *guard)
     edge = cfg.joint_limit_margin + 1e-6
     at_limit = [f"j{i}" for i in range(3) if j[i] <= lower[i] + edge or j[i] >= upper[i] - edge]
     detail = f"not converged within {cfg.time_limit:g} s (image error {e_px:.2f} px)"

@@ -17,6 +17,7 @@ conditions per pair, in one graph:
                  graph, which cannot start;
   no_gaze_mid    the cameras fixate the midpoint and hold still: the set-up of every other
                  graph run, for the effect of gaze on the final 3-D error.
+and the in-process model of the first (core.simulate with gaze), "model_gaze".
 """
 from __future__ import annotations
 
@@ -119,6 +120,18 @@ def gaze_pairs(model: LegEyeModel, n: int, seed: int, j3_deg: float, K: Intrinsi
     return out[:n]
 
 
+def model_run(model: LegEyeModel, spec: RunSpec, table, seconds: float = 10.0, gaze_on: bool = True):
+    """The in-process model (core.simulate) of one run: the cameras start fixating the run's
+    start fixation point and, with gaze_on, move by core.gaze's law (the defaults, as
+    config/active_gaze.yaml)."""
+    from ..core import baselines
+    from ..core.gaze import GazeParams
+    angles = model.fixation_angles(spec.fixation_point(model))
+    return simulate.simulate(model, baselines.controller("lvs", model, table), spec.start, spec.j3,
+                             spec.target_xyz, config=simulate.SimConfig(time_limit=seconds),
+                             camera_angles=angles, gaze=GazeParams() if gaze_on else None)
+
+
 def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitude: float = 0.06,
                             period: float = 3.0, frames: int = 180, timeout: float = 120.0) -> dict:
     """The leg held still (the servo paused) at spec's start, the target moving on a circle of
@@ -192,14 +205,25 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
 
 def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds: float = 10.0,
                    conditions=("gaze", "no_gaze", "no_gaze_mid")) -> dict:
+    from ..core.lvs_table import load_table
+    from ..core.urdf_model import share_dir
     from .graph_session import GraphSession
     model = LegEyeModel(load_robot("hoap1"))
+    table = load_table(share_dir() / "config" / "hoap1_lvs_table.yaml", model.robot.sha256)
     K = simulate.default_intrinsics()
     specs = gaze_pairs(model, n, seed, j3_deg, K)
     out.mkdir(parents=True, exist_ok=True)
-    rows = {c: [] for c in conditions}
+    rows = {"model_gaze": []}
+    rows.update({c: [] for c in conditions})
     t0 = time.monotonic()
-    with GraphSession(out / "logs", gaze=True) as session:
+    for i, (spec, seen) in enumerate(specs):     # the in-process model of the gaze condition
+        m = model_run(model, spec, table, seconds)
+        rows["model_gaze"].append({"pair": i, "converged": m.converged, "reason": m.reason,
+                                   "time_to_converge_s": m.time_to_converge_s,
+                                   "final_error_mm": m.final_error_mm, "final_error_px": m.final_error_px})
+    if not conditions:
+        specs = []
+    with GraphSession(out / "logs", gaze=True) if conditions else _NoSession() as session:
         for i, (spec, seen) in enumerate(specs):
             for cond in conditions:
                 run = spec if cond != "no_gaze_mid" else dataclasses.replace(spec, fixate_xyz=None)
@@ -231,7 +255,14 @@ def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds:
             "converged": len(ok), "runs": len(rs),
             "time_to_converge_s": _quartiles([r["time_to_converge_s"] for r in ok]),
             "final_error_mm": _quartiles([r["final_error_mm"] for r in ok]),
-            "limit_violations": sum(r["limit_violations"] for r in rs)}
+            "limit_violations": sum(r.get("limit_violations", 0) for r in rs)}
+    if rows.get("gaze"):     # the graph against its model, pair by pair
+        pairs = list(zip(rows["model_gaze"], rows["gaze"]))
+        d = [g["time_to_converge_s"] - m["time_to_converge_s"] for m, g in pairs if m["converged"] and g["converged"]]
+        summary["graph_vs_model"] = {"same_outcome": sum(m["converged"] == g["converged"] for m, g in pairs),
+                                     "pairs": len(pairs),
+                                     "ttc_graph_minus_model_s": _quartiles(d),
+                                     "ttc_within_0.5_s": sum(abs(x) <= 0.5 for x in d)}
     (out / "runs.json").write_text(json.dumps(rows, indent=1))
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
@@ -265,6 +296,16 @@ def eye_sweeps(out: pathlib.Path, amplitudes=(0.06, 0.10), frames: int = 180) ->
     return rows
 
 
+class _NoSession:
+    """The model alone (no graph conditions): nothing to start."""
+
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
 def _quartiles(values) -> list | None:
     v = [x for x in values if x is not None and math.isfinite(x)]
     return [round(float(q), 4) for q in np.percentile(v, [0, 25, 50, 75, 100])] if v else None
@@ -277,7 +318,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=21)
     ap.add_argument("--j3", type=float, default=30.0, help="j3 [deg]")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated time limit per run [s]")
-    ap.add_argument("--conditions", nargs="+", default=["gaze", "no_gaze", "no_gaze_mid"])
+    ap.add_argument("--conditions", nargs="*", default=["gaze", "no_gaze", "no_gaze_mid"],
+                    help="graph conditions (none: the in-process model only)")
     ap.add_argument("--out", default="out/gaze")
     ap.add_argument("--eyes", action="store_true", help="the still-tip V measurement instead")
     args = ap.parse_args(argv)

@@ -19,6 +19,7 @@ import atexit
 import dataclasses
 import math
 import pathlib
+import re
 import signal
 import threading
 import time
@@ -269,6 +270,11 @@ class GraphSession:
         result = self.call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
         if not result.success:
             raise RuntimeError(result.message)
+        # frames of the old pose still in flight can be stamped later than what this monitor has
+        # seen: the bridge says the stamp of the new pose's first frame
+        first = re.search(r"first frame stamped (\d+) ns", result.message)
+        if first is not None:
+            reset_after = max(reset_after, int(first.group(1)) - 1)
         self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
                         stall_timeout, "the first frame after the reset")
         if before_start is not None:

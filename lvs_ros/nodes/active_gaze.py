@@ -36,11 +36,7 @@ class ActiveGaze(Node):
         if len(set(self.camera_joints)) != 3:
             raise ValueError(f"camera_joints = {self.camera_joints}: 3 distinct joint names")
         self.model = LegEyeModel(load_robot(v.robot))     # a missing URDF stops the node here
-        # the camera joints' position limits as eq. 1 angles (the tilt's sign from the URDF)
-        joints = [self.model.robot.joint(n) for n in CAMERA_JOINTS]
-        ends = np.array([[j.lower for j in joints], [j.upper for j in joints]])
-        ends[:, 2] *= self.model.tilt_sign
-        self.lower, self.upper = ends.min(axis=0), ends.max(axis=0)
+        self.lower, self.upper = self.model.camera_angle_limits()    # eq. 1 angles
         self.max_age = v.max_input_age
         self.gates = {"joints": validation.StampGate(self.max_age, v.future_tolerance),
                       "features": validation.StampGate(self.max_age, v.future_tolerance),

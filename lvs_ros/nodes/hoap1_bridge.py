@@ -241,8 +241,9 @@ class Hoap1Bridge(Node):
         self.physics.drive(REDUNDANT_JOINT, velocity_driven=False)     # j3 held again
         self.physics.reset(q0)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)   # no command of the previous run
+        # newest_gaze_ns stays, as newest_command_ns: a camera command from before the reset
+        # (still in flight) must not move the eyes of the new run
         self.gaze_guard = CommandGuard(len(self.gaze_names), self.timeout)
-        self.newest_gaze_ns = -1
         self.pending = []
         self.positions = self.physics.positions()
         return point
@@ -259,8 +260,11 @@ class Hoap1Bridge(Node):
             self.wall_of_step = time.monotonic()
             self.publish_frame()
         response.success = True
+        # the stamp of the new run's first frame, exactly (lvs_ros.experiments.graph_session reads
+        # it: frames of the old pose may still be in flight with later stamps than it has seen)
         response.message = (f"reset to {np.round(np.degrees(self.start), 2).tolist()} deg, cameras "
-                            f"fixate {np.round(point, 4).tolist()} m, at t = {self.now():.3f} s")
+                            f"fixate {np.round(point, 4).tolist()} m, at t = {self.now():.3f} s "
+                            f"(first frame stamped {common.stamp_to_ns(self.stamp())} ns)")
         self.get_logger().info(response.message)
         return response
 

@@ -147,3 +147,34 @@ def test_joint_limits_hold_and_are_named_on_timeout(model, nominal):
     assert margin > 0
     assert np.max(r.trajectory["joints"][:, 2]) <= model.leg_limits[2, 1] - margin + 1e-9
     assert np.max(r.trajectory["joints"][:, 2]) >= model.leg_limits[2, 1] - margin - 1e-3
+
+
+def test_with_active_gaze_a_start_outside_the_images_converges_and_the_eyes_stay_in_limits(model, table, nominal):
+    """Active gaze in the model (issue 12): the cameras start looking away, the target outside
+    both images; without gaze the run cannot start, with it the eyes find the target, the servo
+    halts until both points are in both images and then converges. Cameras within their URDF
+    limits throughout."""
+    from lvs_ros.core.gaze import GazeParams
+    from lvs_ros.experiments.gaze import out_of_view_fixation
+    start, j3, target = nominal
+    found = out_of_view_fixation(model, simulate.default_intrinsics(), model.tip_position(start, j3), target,
+                                 np.random.default_rng(0), tries=1000)
+    assert found is not None
+    angles = model.fixation_angles(found[0])
+    law = baselines.controller("lvs", model, table)
+    still = simulate.simulate(model, law, start, j3, target, camera_angles=angles)
+    assert still.reason == "not_visible"
+    commands = []
+
+    def recording_law(obs):
+        commands.append(obs.camera_angles.copy())
+        return law(obs)
+    r = simulate.simulate(model, recording_law, start, j3, target, camera_angles=angles, gaze=GazeParams(),
+                          record=True)
+    assert r.converged, r.detail
+    assert r.final_error_px < 0.5 and r.final_error_mm < 1.0
+    assert len(commands) < r.frames              # frames without both points: no servo step
+    lower, upper = model.camera_angle_limits()
+    seen = np.array(commands)
+    assert np.all(seen >= lower - 1e-9) and np.all(seen <= upper + 1e-9)
+    assert np.abs(seen[-1] - angles).max() > 0.05  # the eyes did turn

@@ -1,6 +1,6 @@
 """Active gaze in the real graph (issue 12, part 2), on the lockstep sim clock: a run that starts
-with a point outside one image converges with the active_gaze node driving the cameras and
-does not without it; the eyes keep a moving target in both images while a still tip's V stays
+with a point outside the images converges with the active_gaze node driving the cameras (as in
+the in-process model of it) and does not without it; the eyes keep a moving target in both images while a still tip's V stays
 put (binocular space adds the camera angles to the image term)."""
 import dataclasses
 
@@ -9,7 +9,8 @@ import pytest
 
 from lvs_ros.core import simulate
 from lvs_ros.core.kinematics import LegEyeModel
-from lvs_ros.core.urdf_model import load_robot
+from lvs_ros.core.lvs_table import load_table
+from lvs_ros.core.urdf_model import load_robot, share_dir
 from lvs_ros.experiments import gaze, scenarios
 from lvs_ros.experiments.graph_session import GraphSession
 
@@ -51,6 +52,13 @@ def test_a_point_outside_one_image_at_the_start(session, model, active):
     if active:
         assert r.converged and r.final_error_mm < 2.0, r.summary()
         assert r.limit_violations == 0 and r.max_velocity_ratio <= 1.0 + 1e-6
+        # the in-process model of the same run (core.simulate with gaze): the same outcome, a
+        # time to converge within the tolerance of test_model_agreement (measured over 50
+        # such pairs: median +0.03 s, at most 0.27 s; docs/results.md)
+        table = load_table(share_dir() / "config" / "hoap1_lvs_table.yaml", model.robot.sha256)
+        m = gaze.model_run(model, spec, table, seconds=8.0)
+        assert m.converged, m.detail
+        assert r.time_to_converge_s == pytest.approx(m.time_to_converge_s, abs=0.5)
     else:
         assert not r.converged and r.final_state == "HALTED_FEATURE_LOST", r.summary()
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lvs_ros.core.urdf_model import load_robot
+from lvs_ros.nodes import common
 from ros_helpers import spin_until
 
 
@@ -151,51 +152,61 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
 
 def test_lockstep_waits_for_the_gaze_command_and_guards_the_cameras(ros_node, launch_node):
     """Active gaze: with pybullet.lockstep_await_gaze the bridge steps only once the camera
-    command answering the awaited frame came too (never without it: the wait is the bridge's,
-    not a race of ours); the cameras then move by the commanded velocity, scaled as a whole to
-    the URDF's velocity limits, and stop short of their position limits."""
+    command answering the awaited frame came too (while only the leg is answered, no frame comes
+    for far less than its lockstep_timeout: the wait is the bridge's, not a race of ours); the
+    cameras then move by the commanded velocity, scaled as a whole to the URDF's velocity
+    limits, and stop short of their position limits. Frames published before this test's
+    subscription matched are not needed: the answers go to the stamps it sees."""
     from sensor_msgs.msg import JointState
     robot = load_robot("hoap1")
     rate = 30.0
     T = 1.0 / rate
+    T_ns = int(round(1e9 / rate))
     cameras = ["left_camera_pan", "right_camera_pan", "camera_tilt"]
     states = []
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
     gaze_pub = ros_node.create_publisher(JointState, "lvs/gaze_command", 10)
     gaze = {"on": False, "u": [1.0, 0.0, -5.0]}      # tilt at 5 rad/s: 2.5 x its URDF limit
 
-    def on_state(msg):
-        states.append(msg)
-        cmd = JointState(name=["j0_hip_yaw", "j1_hip_pitch", "j2_knee_pitch"], velocity=[0.0, 0.0, 0.0])
-        cmd.header.stamp = msg.header.stamp
-        cmd_pub.publish(cmd)
+    def answer(stamp_ns, leg=True):
+        stamp = common.stamp_from_ns(stamp_ns)
+        if leg:
+            cmd = JointState(name=["j0_hip_yaw", "j1_hip_pitch", "j2_knee_pitch"], velocity=[0.0, 0.0, 0.0])
+            cmd.header.stamp = stamp
+            cmd_pub.publish(cmd)
         if gaze["on"]:
             g = JointState(name=cameras, velocity=gaze["u"])
-            g.header.stamp = msg.header.stamp
+            g.header.stamp = stamp
             gaze_pub.publish(g)
+
+    def on_state(msg):
+        states.append(msg)
+        answer(common.stamp_to_ns(msg.header.stamp))
     ros_node.create_subscription(JointState, "lvs/sim/joint_states", on_state, 50)
     proc = launch_node("hoap1_bridge", params={"pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
                                                "pybullet.real_time_factor": 0.0,
-                                               "pybullet.lockstep_timeout": 60.0,
+                                               "pybullet.lockstep_timeout": 20.0,
                                                "pybullet.lockstep_await_gaze": True})
-    assert spin_until(ros_node, lambda: len(states) >= 2, 60.0), proc.log()
-    spin_until(ros_node, lambda: len(states) > 2, 2.0)
-    assert len(states) == 2, "stepped without the gaze command"    # frames 0 and 1, then it waits
+    assert spin_until(ros_node, lambda: bool(states), 60.0), proc.log()
+    spin_until(ros_node, lambda: False, 2.0)         # frame 1 needs no answer: let it come
+    n = len(states)
+    spin_until(ros_node, lambda: False, 2.0)
+    assert len(states) == n, "stepped without the gaze command"
     gaze["on"] = True
-    g = JointState(name=cameras, velocity=gaze["u"])                # the answer to frame 0, late
-    g.header.stamp = states[0].header.stamp
-    gaze_pub.publish(g)
-    assert spin_until(ros_node, lambda: len(states) >= 60, 120.0), proc.log()
+    newest = common.stamp_to_ns(states[-1].header.stamp)
+    for stamp in (newest - T_ns, newest):             # the awaited frame's answer, late, and this one's
+        answer(stamp, leg=False)
+    assert spin_until(ros_node, lambda: len(states) >= n + 60, 120.0), proc.log()
+    run = states[n:]
 
     def q(msg, name):
         return msg.position[list(msg.name).index(name)]
     # scaled as a whole to the tilt's limit: (1, 0, -5) * 2/5 = (0.4, 0, -2) rad/s
-    vmax = robot.joint("camera_tilt").velocity
-    scale = vmax / 5.0
-    pan = [q(s, "left_camera_pan") for s in states]
-    tilt = [q(s, "camera_tilt") for s in states]
-    assert np.allclose(np.diff(pan[4:12]), 1.0 * scale * T, rtol=0.1), np.diff(pan[4:12])
-    assert all(abs(q(s, "right_camera_pan") - q(states[0], "right_camera_pan")) < 1e-3 for s in states)
+    scale = robot.joint("camera_tilt").velocity / 5.0
+    pan = [q(s, "left_camera_pan") for s in run]
+    tilt = [q(s, "camera_tilt") for s in run]
+    assert np.allclose(np.diff(pan[3:11]), 1.0 * scale * T, rtol=0.1), np.diff(pan[3:11])
+    assert all(abs(q(s, "right_camera_pan") - q(run[0], "right_camera_pan")) < 1e-3 for s in run)
     lower = robot.joint("camera_tilt").lower
     assert min(tilt) >= lower - 1e-3                                  # stopped at its limit, margin kept
     assert tilt[-1] == pytest.approx(lower + 0.02, abs=0.01)          # joint_limit_margin 0.02 rad
