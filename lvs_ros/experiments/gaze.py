@@ -204,7 +204,7 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
 
 
 def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds: float = 10.0,
-                   conditions=("gaze", "no_gaze", "no_gaze_mid")) -> dict:
+                   conditions=("gaze", "no_gaze", "no_gaze_mid"), overrides: dict | None = None) -> dict:
     from ..core.lvs_table import load_table
     from ..core.urdf_model import share_dir
     from .graph_session import GraphSession
@@ -223,7 +223,8 @@ def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds:
                                    "final_error_mm": m.final_error_mm, "final_error_px": m.final_error_px})
     if not conditions:
         specs = []
-    with GraphSession(out / "logs", gaze=True) if conditions else _NoSession() as session:
+    with GraphSession(out / "logs", gaze=True, overrides=overrides) if conditions else _NoSession() as session:
+        still = StillTargetWatch(session) if conditions else None
         for i, (spec, seen) in enumerate(specs):
             for cond in conditions:
                 run = spec if cond != "no_gaze_mid" else dataclasses.replace(spec, fixate_xyz=None)
@@ -234,14 +235,16 @@ def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds:
                     f = session.features
                     start["tip_found"], start["target_found"] = list(f.tip_found), list(f.target_found)
 
-                r = session.run(run, model, seconds=seconds, before_start=before_start)
+                still.start()
+                r = session.run(run, model, seconds=seconds, before_start=still.wrap(before_start))
                 row = {"pair": i, "converged": r.converged, "time_to_converge_s": r.time_to_converge_s,
                        "final_error_mm": r.final_error_mm, "final_error_px": r.final_error_px,
                        "initial_error_mm": r.initial_error_mm, "final_state": r.final_state,
                        "halts": r.halts, "limit_violations": r.limit_violations,
                        "max_velocity_ratio": r.max_velocity_ratio, "start_seen_model": seen,
                        "start_seen_graph": start, "fixate_xyz": None if run.fixate_xyz is None
-                       else list(run.fixate_xyz), "start_deg": r.start_deg, "target_xyz_m": r.target_xyz_m}
+                       else list(run.fixate_xyz), "start_deg": r.start_deg, "target_xyz_m": r.target_xyz_m,
+                       **still.result()}
                 rows[cond].append(row)
                 print(f"{cond:12s} pair {i:2d}: {'ok ' if r.converged else 'NO '} ttc "
                       f"{r.time_to_converge_s if r.time_to_converge_s is None else round(r.time_to_converge_s, 2)} "
@@ -296,6 +299,40 @@ def eye_sweeps(out: pathlib.Path, amplitudes=(0.06, 0.10), frames: int = 180) ->
     return rows
 
 
+class StillTargetWatch:
+    """During a run, the still target's V_d as binocular_space published it and the camera angles
+    it came with (from the first frame of the run on): how far the eyes swept and how much V_d
+    moved meanwhile [rad]."""
+
+    def __init__(self, session):
+        from lvs_interfaces.msg import BinocularState
+        from ..nodes import common
+        self.rows, self.on = [], False
+        session.node.create_subscription(BinocularState, common.BINOCULAR, self._state, common.STREAM_QOS)
+
+    def _state(self, msg):
+        if self.on and msg.target_valid:
+            self.rows.append((list(msg.target), list(msg.camera_angles)))
+
+    def start(self):
+        self.rows, self.on = [], False
+
+    def wrap(self, before_start):
+        def inner():
+            before_start()
+            self.rows, self.on = [], True
+        return inner
+
+    def result(self) -> dict:
+        self.on = False
+        if not self.rows:
+            return {"target_V_spread_rad": None, "eye_sweep_rad": None, "target_V_frames": 0}
+        V = np.array([v for v, _ in self.rows])
+        A = np.array([a for _, a in self.rows])
+        return {"target_V_spread_rad": (V.max(0) - V.min(0)).tolist(),
+                "eye_sweep_rad": (A.max(0) - A.min(0)).tolist(), "target_V_frames": len(V)}
+
+
 class _NoSession:
     """The model alone (no graph conditions): nothing to start."""
 
@@ -322,12 +359,14 @@ def main(argv=None) -> int:
                     help="graph conditions (none: the in-process model only)")
     ap.add_argument("--out", default="out/gaze")
     ap.add_argument("--eyes", action="store_true", help="the still-tip V measurement instead")
+    ap.add_argument("--exact-arctan", action="store_true", help="binocular_space exact_arctan: true")
     args = ap.parse_args(argv)
     if args.eyes:
         eye_sweeps(pathlib.Path(args.out))
         return 0
     summary = run_experiment(args.pairs, args.seed, args.j3, pathlib.Path(args.out), args.seconds,
-                             tuple(args.conditions))
+                             tuple(args.conditions),
+                             {"binocular_space": {"exact_arctan": True}} if args.exact_arctan else None)
     print(json.dumps(summary["conditions"], indent=1))
     return 0
 

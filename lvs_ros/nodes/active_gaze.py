@@ -50,13 +50,7 @@ class ActiveGaze(Node):
         self.state: GazeState | None = None
         self.answered = 0
         self.pub = self.create_publisher(JointState, common.GAZE_COMMAND, common.STREAM_QOS)
-        for side, topic in (("left", common.LEFT_INFO), ("right", common.RIGHT_INFO)):
-            self.create_subscription(CameraInfo, topic, validation.guarded(
-                lambda m, s=side: self.on_info(s, m), self.rejects, topic), common.CAMERA_INFO_QOS)
-        self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
-            self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
-        self.create_subscription(StereoFeatures, common.FEATURES, validation.guarded(
-            self.on_features, self.rejects, common.FEATURES), common.STREAM_QOS)
+        common.subscribe_image_inputs(self, self.rejects, self.on_info, self.on_joints, self.on_features)
         common.publish_counts(self, lambda: {"gaze_commands": self.answered})
         self.get_logger().info(f"gaze {'on' if v.active else 'off'}: gain {v.gain} 1/s, at most "
                                f"{v.max_velocity} rad/s, cameras {self.camera_joints}")
@@ -99,7 +93,8 @@ class ActiveGaze(Node):
         # No image bounds here (binocular_space checks them): a ring target's centre, fitted to
         # the part of the ring still in the image, may lie outside it, and is still where to look.
         check = validation.stereo_features(msg)
-        fresh = self.angles is not None and now - self.angles_stamp <= self.max_age
+        # the angles no older than max_input_age before the image (its own age: the StampGate's)
+        fresh = self.angles is not None and common.stamp_to_sec(msg.header.stamp) - self.angles_stamp <= self.max_age
         if self.rejects.accept(common.FEATURES, check) and len(self.intrinsics) == 2 and fresh:
             u = self.velocity(msg)
         out = JointState(name=self.camera_joints, velocity=[float(x) for x in u])

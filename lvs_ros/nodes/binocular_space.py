@@ -57,14 +57,7 @@ class BinocularSpace(Node):
         self.ready_once = False                # had camera angles and both CameraInfo
         self.published = self.invalid_published = 0
         self.pub = self.create_publisher(BinocularState, common.BINOCULAR, common.STREAM_QOS)
-        # the camera's own QoS for CameraInfo, so that a change there cannot silently cut it off
-        for side, topic in (("left", common.LEFT_INFO), ("right", common.RIGHT_INFO)):
-            self.create_subscription(CameraInfo, topic, validation.guarded(
-                lambda m, s=side: self.on_info(s, m), self.rejects, topic), common.CAMERA_INFO_QOS)
-        self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
-            self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
-        self.create_subscription(StereoFeatures, common.FEATURES, validation.guarded(
-            self.on_features, self.rejects, common.FEATURES), common.STREAM_QOS)
+        common.subscribe_image_inputs(self, self.rejects, self.on_info, self.on_joints, self.on_features)
 
     def apply_parameters(self, values, changed) -> None:
         """camera_angle_bias may change at run time (a new run of an experiment)."""
@@ -106,8 +99,10 @@ class BinocularSpace(Node):
             self.angles_stamp, angles = found
             self.angles = angles + self.bias
 
-    def not_ready(self, now: float) -> str:
-        """Why V cannot be computed now ('' when it can)."""
+    def not_ready(self, image_stamp: float) -> str:
+        """Why V of the image stamped image_stamp [s] cannot be computed ('' when it can). The
+        camera angles paired with it must not be older than max_input_age before it (the image's
+        own age is the features' StampGate's)."""
         for side in ("left", "right"):
             if side not in self.intrinsics:
                 return self.info_fault.get(side, f"no {side} CameraInfo yet")
@@ -115,9 +110,9 @@ class BinocularSpace(Node):
             return self.angles_fault
         if self.angles is None:
             return "no camera joint angles yet"
-        age = now - self.angles_stamp
+        age = image_stamp - self.angles_stamp
         if age > self.max_age:
-            return f"camera joint angles are {age:.3f} s old (limit {self.max_age:.3f} s)"
+            return f"camera joint angles are {age:.3f} s older than the image (limit {self.max_age:.3f} s)"
         return ""
 
     def on_features(self, msg: StereoFeatures) -> None:
@@ -130,7 +125,7 @@ class BinocularSpace(Node):
             self.rejects.accept(common.FEATURES, check)
             fault = f"features rejected: {check.reason}"
         else:
-            fault = self.not_ready(now)
+            fault = self.not_ready(common.stamp_to_sec(msg.header.stamp))
         if fault and not self.ready_once:
             self.get_logger().warn(f"waiting for good inputs: {fault}", throttle_duration_sec=5.0)
             return

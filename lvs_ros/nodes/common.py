@@ -43,6 +43,24 @@ CAMERA_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE)
 
 
+def subscribe_image_inputs(node, rejects, on_info, on_joints, on_features) -> None:
+    """The inputs of a node that turns image points into angles (binocular_space, active_gaze):
+    both CameraInfo with the camera's own QoS (so that a change there cannot silently cut them
+    off; on_info(side, msg)), joint_states and the features, each callback guarded
+    (validation.guarded: counted and warned, never an exception that ends the node)."""
+    from lvs_interfaces.msg import StereoFeatures
+    from sensor_msgs.msg import CameraInfo, JointState
+
+    from . import validation
+    for side, topic in (("left", LEFT_INFO), ("right", RIGHT_INFO)):
+        node.create_subscription(CameraInfo, topic, validation.guarded(
+            lambda m, s=side: on_info(s, m), rejects, topic), CAMERA_INFO_QOS)
+    node.create_subscription(JointState, JOINT_STATES, validation.guarded(on_joints, rejects, JOINT_STATES),
+                             STREAM_QOS)
+    node.create_subscription(StereoFeatures, FEATURES, validation.guarded(on_features, rejects, FEATURES),
+                             STREAM_QOS)
+
+
 def publish_all(node, messages) -> bool:
     """Publish (publisher, message) pairs; False if Ctrl-C shut the context down meanwhile
     (a frame rendering or tracking while the node stops: not an error)."""

@@ -164,16 +164,21 @@ class Hoap1Bridge(Node):
             self.pending.append((stamp, u))     # in effect from its jittered frame (step_frame)
         elif stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
             self.newest_command_ns = max(self.newest_command_ns, stamp)
-            received = self.now()
-            if self.lockstep is not None and stamp > 0:
-                due = stamp + max(0, self.lockstep.delay_frames - 1) * self.lockstep.period_ns
-                received = min(received, due * 1e-9)
-            self.guard.set(received, u)
+            self.guard.set(self.received_at(stamp), u)
         # Even a refused command answers its frame (the leg was stopped for it).
         if self.lockstep is not None and self.lockstep.answer(common.stamp_to_ns(msg.header.stamp)):
             self.answered_once = True
             if self.lockstep.ready() and self.paced():
                 self.step_frame(missed=False)
+
+    def received_at(self, stamp: int) -> float:
+        """When a command answering the image stamped `stamp` [ns] counts as received, for its
+        command_timeout [s]: in lockstep the frame it is due (on_command), else its arrival."""
+        received = self.now()
+        if self.lockstep is not None and stamp > 0:
+            due = stamp + max(0, self.lockstep.delay_frames - 1) * self.lockstep.period_ns
+            received = min(received, due * 1e-9)
+        return received
 
     def on_gaze(self, msg: JointState) -> None:
         """A camera velocity command (active gaze): guarded as a leg command, with the same
@@ -188,11 +193,7 @@ class Hoap1Bridge(Node):
         stamp = common.stamp_to_ns(msg.header.stamp)
         if stamp == 0 or stamp > self.newest_gaze_ns or not np.any(u):
             self.newest_gaze_ns = max(self.newest_gaze_ns, stamp)
-            received = self.now()
-            if self.lockstep is not None and stamp > 0:
-                due = stamp + max(0, self.lockstep.delay_frames - 1) * self.lockstep.period_ns
-                received = min(received, due * 1e-9)
-            self.gaze_guard.set(received, u)
+            self.gaze_guard.set(self.received_at(stamp), u)
         if self.lockstep is not None and "gaze" in self.lockstep.sources and \
                 self.lockstep.answer_from("gaze", stamp) and self.lockstep.ready() and self.paced():
             self.step_frame(missed=False)

@@ -112,16 +112,22 @@ BLOB_TRACKER = Schema("blob_tracker", [
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 
+def _input_age_specs(then: str) -> list[ParamSpec]:
+    """max_input_age and future_tolerance of a node that takes features and joint_states;
+    `then`: what happens to an input older than max_input_age."""
+    return [ParamSpec("max_input_age", "double", 1.0,
+                      f"features and joint_states stamped longer ago than this (on this node's clock) {then}",
+                      unit="s", range=POSITIVE),
+            ParamSpec("future_tolerance", "double", 0.1,
+                      "stamps up to this far ahead of this node's clock are taken", unit="s",
+                      range=NON_NEGATIVE)]
+
+
 BINOCULAR_SPACE = Schema("binocular_space", [
     ParamSpec("robot", "string", DEFAULT_ROBOT,
               "URDF preset or .urdf path: which way the camera joints turn the eyes (eq. 1's "
               "angles from joint positions)", not_empty=True),
-    ParamSpec("max_input_age", "double", 1.0,
-              "features and joint_states stamped longer ago than this (on this node's clock) are "
-              "refused; the servo's own stale limit is tighter", unit="s", range=POSITIVE),
-    ParamSpec("future_tolerance", "double", 0.1,
-              "stamps up to this far ahead of this node's clock are taken", unit="s",
-              range=NON_NEGATIVE),
+    *_input_age_specs("are refused; the servo's own stale limit is tighter"),
     ParamSpec("exact_arctan", "bool", False,
               "true: eq. 2 with arctan(X/f); false: the paper's small-angle X/f"),
     ParamSpec("camera_angle_bias", "double_array", (0.0, 0.0, 0.0),
@@ -290,12 +296,7 @@ ACTIVE_GAZE = Schema("active_gaze", [
                           unit="rad/s", range=POSITIVE, dynamic=True),
         deadband=dict(description="no camera motion while every camera angle is this close to its "
                                   "goal", unit="rad", range=NON_NEGATIVE, dynamic=True)),
-    ParamSpec("max_input_age", "double", 1.0,
-              "features and joint_states stamped longer ago than this (on this node's clock) get a "
-              "zero camera command", unit="s", range=POSITIVE),
-    ParamSpec("future_tolerance", "double", 0.1,
-              "stamps up to this far ahead of this node's clock are taken", unit="s",
-              range=NON_NEGATIVE),
+    *_input_age_specs("get a zero camera command"),
     ParamSpec("camera_joints", "string_array", CAMERA_JOINTS,
               "joint_states and command names of the left pan, right pan and common tilt joints",
               length=len(CAMERA_JOINTS), not_empty=True),

@@ -59,15 +59,18 @@ class Rig:
         return [self.commands[s] for s in sent if s in self.commands][-1]
 
 
+CENTRE = (CX, CX, CY, CY)
+
+
 @pytest.fixture
 def rig(ros_node, launch_node):
+    """The node, once it has shown that every input reached it (a command that moves: DDS
+    matches the four subscriptions in no set order)."""
     proc = launch_node("active_gaze")
     r = Rig(ros_node)
     r.proc = proc
+    assert spin_until(ros_node, lambda: any(r.answer((CX + 40, CX + 40, CY, CY), CENTRE).velocity), 30.0), proc.log()
     return r
-
-
-CENTRE = (CX, CX, CY, CY)
 
 
 def test_hand_computed_commands(rig):
