@@ -64,7 +64,7 @@ class Graph:
     (process.flat_params): {"hoap1_bridge": {"pybullet.clock": "realtime"}} or
     {"hoap1_bridge": {"pybullet": {"clock": "realtime"}}}. executor: the rclpy executor of
     every node (nodes.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
-    environment or rclpy.spin). gaze: with the graph file's `gaze` nodes and parameters (active
+    environment or the events executor). gaze: with the graph file's `gaze` nodes and parameters (active
     gaze, issue 12)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,

@@ -16,11 +16,12 @@ import time
 from typing import Callable, Iterable, Sequence
 
 # The rclpy executor of a node (nodes.common.spin), chosen by this environment variable, one
-# of EXECUTORS (unset or empty: the first). "events" is rclpy's experimental EventsExecutor
-# (C++ dispatch: about half the CPU per callback of the Python executor, docs/bench.md);
+# of EXECUTORS (unset or empty: the first). "events", the default since 2026-12-17 (issue 10,
+# docs/bench.md section 10), is rclpy's experimental EventsExecutor (C++ dispatch: about half
+# the CPU per callback of the Python executor); "single_threaded" is rclpy.spin.
 # `lvs launch --executor` sets it for every node of a graph.
 EXECUTOR_ENV = "LVS_EXECUTOR"
-EXECUTORS = ("single_threaded", "events")
+EXECUTORS = ("events", "single_threaded")
 
 # The Fast DDS XML profile every node process gets (config/, docs/bench.md "The shipped Fast DDS
 # profile"): fastdds_single_host.xml (shared memory with a segment that holds a 640x480 stereo

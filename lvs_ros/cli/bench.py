@@ -68,12 +68,13 @@ def lever_specs(args):
     ]
     def p(camera, transport, **kw):
         return PipelineSpec(W, H, rate, s, camera, transport, warmup=wu, **kw)
-    events = (("LVS_EXECUTOR", "events"),)
+    # the executor of every row is named: events is the default since 2026-12-17 (section 10)
+    events, spin = (("LVS_EXECUTOR", "events"),), (("LVS_EXECUTOR", "single_threaded"),)
     pipeline = [
-        ("rendered, Fast DDS defaults (the starting point)", p("render", "fastdds_defaults")),
-        ("rendered, SHM 16 MB + UDP (XML)", p("render", "shm16_udp")),
-        ("pre-rendered, Fast DDS defaults", p("synthetic", "fastdds_defaults")),
-        ("pre-rendered, SHM 16 MB + UDP (XML)", p("synthetic", "shm16_udp")),
+        ("rendered, Fast DDS defaults (the starting point)", p("render", "fastdds_defaults", extra_env=spin)),
+        ("rendered, SHM 16 MB + UDP (XML)", p("render", "shm16_udp", extra_env=spin)),
+        ("pre-rendered, Fast DDS defaults", p("synthetic", "fastdds_defaults", extra_env=spin)),
+        ("pre-rendered, SHM 16 MB + UDP (XML)", p("synthetic", "shm16_udp", extra_env=spin)),
         ("pre-rendered, SHM 16 MB + UDP (XML), events executor", p("synthetic", "shm16_udp", extra_env=events)),
         ("rendered, SHM 16 MB + UDP (XML), events executor", p("render", "shm16_udp", extra_env=events)),
     ]

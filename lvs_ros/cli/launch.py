@@ -1,12 +1,12 @@
 """`lvs launch GRAPH`: every node of config/GRAPH_graph.yaml as its own process.
 
-  lvs launch sim [--realtime] [--gaze] [--executor events] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+  lvs launch sim [--realtime] [--gaze] [--executor single_threaded] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
 (hoap1_bridge's pybullet.real_time_factor); --realtime runs it on the wall clock instead.
 --gaze adds the graph's active gaze (the active_gaze node drives the cameras; issue 12).
 --executor chooses the rclpy executor of every node (LVS_EXECUTOR in their environment;
-default: this environment's LVS_EXECUTOR, else single_threaded, rclpy.spin). -p takes the
+default: this environment's LVS_EXECUTOR, else events; single_threaded is rclpy.spin). -p takes the
 node's name, then the parameter's ROS name, dotted for a backend's parameter:
 -p hoap1_bridge.pybullet.real_time_factor:=0.0.
 """

@@ -30,14 +30,17 @@ def test_node_executable_starts_and_joins_the_graph(name, launch_node, ros_node)
     assert proc.stop() == 0   # Ctrl-C is a clean exit
 
 
-def test_executor_choice_events_runs_and_an_unknown_one_is_a_configuration_error(launch_node, ros_node):
-    proc = launch_node("blob_tracker", env={"LVS_EXECUTOR": "events"})
+def test_executor_choice_single_threaded_runs_and_an_unknown_one_is_a_configuration_error(launch_node, ros_node):
+    """events is the default (every other test runs it); rclpy.spin is the choice."""
+    from lvs_ros.process import EXECUTORS
+    assert EXECUTORS[0] == "events"
+    proc = launch_node("blob_tracker", env={"LVS_EXECUTOR": "single_threaded"})
     seen = spin_until(ros_node, lambda: "blob_tracker" in ros_node.get_node_names() or not proc.running(), 30.0)
     assert seen and proc.proc.poll() is None, proc.log()
     assert proc.stop() == 0
     bad = launch_node("binocular_space", env={"LVS_EXECUTOR": "multi"})
     assert bad.proc.wait(60) == 1
-    assert "LVS_EXECUTOR='multi': one of single_threaded, events" in bad.log()
+    assert "LVS_EXECUTOR='multi': one of events, single_threaded" in bad.log()
 
 
 def test_lvs_command_is_installed_and_answers():
