@@ -98,6 +98,39 @@ def test_ros2_control_backend_maps_names_limits_and_times_out(ros_node, launch_n
     assert list(commands[-1].data) == [0.0, 0.0, 0.0]
 
 
+def test_ros2_control_backend_sends_guarded_camera_commands_to_the_gaze_controller(ros_node, launch_node):
+    """Active gaze on a real robot: lvs/gaze_command goes to ros2_control.gaze_controller under
+    the robot's camera joint names' order, cut at the URDF's limits like the leg's (the right
+    pan at its upper limit may not go further), and zeros after the timeout."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    robot_names = ["R_HIP_Y", "R_HIP_P", "R_KNEE", "R_HIP_R"]
+    eye_names = ["EYE_L_PAN", "EYE_R_PAN", "EYE_TILT"]
+    pan_upper = load_robot("hoap1").joint("right_camera_pan").upper
+    commands = []
+    ros_node.create_subscription(Float64MultiArray, "eye_velocity_controller/commands", commands.append, 50)
+    robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
+    gaze_pub = ros_node.create_publisher(JointState, "lvs/gaze_command", 10)
+    proc = launch_node("hoap1_bridge", params={"backend": "ros2_control",
+                                               "ros2_control.joint_name_map": robot_names,
+                                               "ros2_control.gaze_controller": "eye_velocity_controller",
+                                               "ros2_control.gaze_joint_name_map": eye_names})
+    positions = [0.1, 0.5, 1.0, 0.2, 0.0, pan_upper, 0.4]
+
+    def robot_and_gaze(vel):
+        robot_pub.publish(JointState(name=robot_names + eye_names, position=positions))
+        gaze_pub.publish(JointState(name=["left_camera_pan", "right_camera_pan", "camera_tilt"], velocity=vel))
+        return bool(commands) and any(commands[-1].data)
+    assert spin_until(ros_node, lambda: robot_and_gaze([0.3, 0.5, -0.2]), 30.0), proc.log()
+    assert list(commands[-1].data) == pytest.approx([0.3, 0.0, -0.2])   # the right pan held at its limit
+
+    def robot_only():
+        robot_pub.publish(JointState(name=robot_names + eye_names, position=positions))
+        return False
+    spin_until(ros_node, robot_only, 0.6)                                 # past command_timeout
+    assert list(commands[-1].data) == [0.0, 0.0, 0.0]
+
+
 def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, launch_node):
     """The test answers every frame the bridge publishes with a stamped command, as the graph
     does: simulated time (/clock and the stamps) advances exactly one period per frame, the
