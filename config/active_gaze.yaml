@@ -11,7 +11,7 @@ active_gaze:
     active: true
     # d(alpha)/dt = gain (alpha* - alpha) [1/s]: alpha* fixates the midpoint of tip and target
     gain: 4.0
-    # the largest camera joint velocity commanded [rad/s] (URDF limit: 2.0)
+    # the largest camera joint velocity commanded [rad/s]; hoap1_bridge still cuts at the URDF's limits
     max_velocity: 1.0
     # no camera motion while every camera angle is this close to its goal [rad]
     deadband: 0.002

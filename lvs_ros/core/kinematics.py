@@ -275,6 +275,11 @@ class LegEyeModel:
         q.update(zip(NECK_JOINTS, neck))
         return q
 
+    def camera_joint_rates(self, d_alpha) -> np.ndarray:
+        """Velocities of the CAMERA_JOINTS [rad/s] for rates of eq. 1's (alpha_L, alpha_R,
+        alpha_D) [rad/s]: camera_angles is linear, the tilt's sign from the URDF."""
+        return np.asarray(d_alpha, dtype=float) * np.array([1.0, 1.0, self.tilt_sign])
+
     def camera_angle_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """The camera joints' URDF position limits as eq. 1 angles (alpha_L, alpha_R, alpha_D)
         [rad]: (lower, upper), the tilt's pair swapped where its joint turns the eyes down."""

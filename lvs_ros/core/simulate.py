@@ -101,17 +101,14 @@ class SimResult:
 
 def _images(poses, K, point):
     """(u, v) in both cameras and whether the point is visible in both."""
-    uv, vis = [], True
-    for side in ("left", "right"):
-        u, v, ok = project(poses[side], K, point)
-        uv.append((u, v))
-        vis = vis and ok
-    return uv, vis
+    uv, found = _images_each(poses, K, point)
+    return uv, all(found)
 
 
-def _inside(u: float, v: float, K: Intrinsics) -> bool:
-    """A projection inside the image (as core.camera.project tests it)."""
-    return math.isfinite(u) and math.isfinite(v) and -0.5 <= u <= K.width - 0.5 and -0.5 <= v <= K.height - 0.5
+def _images_each(poses, K, point):
+    """(u, v) in both cameras and, per camera (left, right), whether it is visible there."""
+    seen = [project(poses[side], K, point) for side in ("left", "right")]
+    return [(u, v) for u, v, _ in seen], tuple(ok for _, _, ok in seen)
 
 
 def _image_error(uv_tip, uv_target) -> float:
@@ -180,9 +177,9 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             out = np.round(out)
         return out - np.array([K.cx, K.cx, K.cy, K.cy])
 
-    def seen(uv):
+    def seen(point):
         """SeenPoint of a point's measured image coordinates (found where it projects inside)."""
-        found = tuple(bool(_inside(u, v, K)) for u, v in uv)
+        uv, found = _images_each(poses, K, point)
         I = measure([(u, v) if ok else (K.cx, K.cy) for (u, v), ok in zip(uv, found)])
         return SeenPoint(tuple(float(x) for x in I), found)
 
@@ -231,7 +228,7 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
         if k == n_frames:
             break
         if gaze is not None:      # the eyes' command from this frame, in effect from the next
-            tip_seen, target_seen = seen(uv_tip), seen(uv_target)
+            tip_seen, target_seen = seen(tip), seen(target)
             goal, _ = gaze_goal(tip_seen, target_seen, measured_angles, K.fx, K.fy)
             pending_gaze.append(gaze_velocity(measured_angles, goal, gaze, gaze_lower, gaze_upper))
             w_gaze = pending_gaze.pop(0)

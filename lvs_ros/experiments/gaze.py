@@ -22,6 +22,7 @@ and the in-process model of the first (core.simulate with gaze), "model_gaze".
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -32,7 +33,7 @@ import numpy as np
 
 from ..core import fit, simulate
 from ..core.camera import Intrinsics
-from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
+from ..core.kinematics import LegEyeModel
 from ..core.urdf_model import load_robot
 from .scenarios import RunSpec
 
@@ -50,11 +51,9 @@ def views(model: LegEyeModel, K: Intrinsics, fixations, points: dict, inside_px:
     (less 0.05 rad)."""
     F = np.atleast_2d(np.asarray(fixations, float))
     angles, ok = model.fixation_angles_batch(F)
-    q = {name: col for name, col in zip(CAMERA_JOINTS, (angles[:, 0], angles[:, 1], model.tilt_sign * angles[:, 2]))}
-    for name in CAMERA_JOINTS:
-        j = model.robot.joint(name)
-        with np.errstate(invalid="ignore"):
-            ok &= (q[name] >= j.lower + 0.05) & (q[name] <= j.upper - 0.05)
+    lower, upper = model.camera_angle_limits()
+    with np.errstate(invalid="ignore"):
+        ok &= np.all((angles >= lower + 0.05) & (angles <= upper - 0.05), axis=1)
     angles = np.where(ok[:, None], angles, 0.0)
     inside = {}
     for side in SIDES:
@@ -143,17 +142,8 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
     (lvs/target_position), so it moves between frames as the graph renders them."""
     from geometry_msgs.msg import PointStamped
     from lvs_interfaces.msg import BinocularState
-    from std_srvs.srv import Trigger
     from ..nodes import common
-    session.pause(True)
-    session.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in spec.target_xyz]})
-    session.set_parameters("hoap1_bridge", {
-        "pybullet.start_positions": [*map(float, spec.start), float(spec.j3)],
-        "pybullet.fixate_point": [float(v) for v in spec.fixation_point(model)],
-        "pybullet.joint_offsets": [0.0] * 4})
-    result = session.call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
-    if not result.success:
-        raise RuntimeError(result.message)
+    reset_after = session.reset_to(spec, model)
     pub = session.node.create_publisher(PointStamped, common.TARGET_POSITION, common.STREAM_QOS)
     target0 = np.asarray(spec.target_xyz, float)
     away = target0 - spec.start_tip(model)
@@ -166,6 +156,8 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
 
     def joints(msg):
         stamp = common.stamp_to_ns(msg.header.stamp)
+        if stamp <= reset_after:
+            return          # a frame of the old pose
         origin.setdefault("t0", stamp)
         phase = 2 * math.pi * (stamp - origin["t0"]) * 1e-9 / period
         p = target0 + amplitude * (math.sin(phase) * side + (1.0 - math.cos(phase)) * away)
@@ -223,7 +215,7 @@ def run_experiment(n: int, seed: int, j3_deg: float, out: pathlib.Path, seconds:
                                    "final_error_mm": m.final_error_mm, "final_error_px": m.final_error_px})
     if not conditions:
         specs = []
-    with GraphSession(out / "logs", gaze=True, overrides=overrides) if conditions else _NoSession() as session:
+    with GraphSession(out / "logs", gaze=True, overrides=overrides) if conditions else contextlib.nullcontext() as session:
         still = StillTargetWatch(session) if conditions else None
         for i, (spec, seen) in enumerate(specs):
             for cond in conditions:
@@ -331,16 +323,6 @@ class StillTargetWatch:
         A = np.array([a for _, a in self.rows])
         return {"target_V_spread_rad": (V.max(0) - V.min(0)).tolist(),
                 "eye_sweep_rad": (A.max(0) - A.min(0)).tolist(), "target_V_frames": len(V)}
-
-
-class _NoSession:
-    """The model alone (no graph conditions): nothing to start."""
-
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *exc):
-        return False
 
 
 def _quartiles(values) -> list | None:

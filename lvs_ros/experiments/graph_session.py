@@ -250,17 +250,12 @@ class GraphSession:
         from std_srvs.srv import SetBool
         self.call(self.pause_client, SetBool.Request(data=paused), "lvs_controller pause")
 
-    # ---------- one run ----------
-    def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,
-            converge_px: float = CONVERGE_PX, converge_hold: float = CONVERGE_HOLD,
-            stall_timeout: float = 60.0, before_start=None, progress=None) -> RunResult:
-        """One run; before_start() is called once the new pose is tracked, before unpausing
-        (e.g. to check that a recorder is ready)."""
+    def reset_to(self, spec: RunSpec, model) -> int:
+        """Pause the servo, set spec's target, camera bias, start pose, start fixation and joint
+        offsets, and reset the bridge; returns the newest stamp [ns] that is not of the new pose."""
         from std_srvs.srv import Trigger
-        wall0 = time.monotonic()
-        target = np.asarray(spec.target_xyz, float)
         self.pause(True)
-        self.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in target]})
+        self.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in spec.target_xyz]})
         self.set_parameters("binocular_space", {"camera_angle_bias": [float(v) for v in spec.camera_bias]})
         self.set_parameters("hoap1_bridge", {
             "pybullet.start_positions": [*map(float, spec.start), float(spec.j3)],
@@ -273,8 +268,17 @@ class GraphSession:
         # frames of the old pose still in flight can be stamped later than what this monitor has
         # seen: the bridge says the stamp of the new pose's first frame
         first = re.search(r"first frame stamped (\d+) ns", result.message)
-        if first is not None:
-            reset_after = max(reset_after, int(first.group(1)) - 1)
+        return reset_after if first is None else max(reset_after, int(first.group(1)) - 1)
+
+    # ---------- one run ----------
+    def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,
+            converge_px: float = CONVERGE_PX, converge_hold: float = CONVERGE_HOLD,
+            stall_timeout: float = 60.0, before_start=None, progress=None) -> RunResult:
+        """One run; before_start() is called once the new pose is tracked, before unpausing
+        (e.g. to check that a recorder is ready)."""
+        wall0 = time.monotonic()
+        target = np.asarray(spec.target_xyz, float)
+        reset_after = self.reset_to(spec, model)
         self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
                         stall_timeout, "the first frame after the reset")
         if before_start is not None:

@@ -18,6 +18,7 @@ from lvs_interfaces.msg import StereoFeatures
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
 
+from ..core.binocular import image_vector
 from ..core.camera import Intrinsics, stereo_focal
 from ..core.gaze import GazeParams, GazeState, SeenPoint, gaze_goal, gaze_velocity
 from ..core.history import StampedHistory
@@ -108,7 +109,7 @@ class ActiveGaze(Node):
         f, f_y = stereo_focal(L, R)
 
         def seen(uv, found):
-            return SeenPoint((uv[0] - L.cx, uv[1] - R.cx, uv[2] - L.cy, uv[3] - R.cy), tuple(found))
+            return SeenPoint(tuple(image_vector(*uv, L.cx, R.cx, L.cy, R.cy)), tuple(found))
 
         goal, state = gaze_goal(seen(msg.tip, msg.tip_found), seen(msg.target, msg.target_found),
                                 self.angles, f, f_y)
@@ -118,7 +119,7 @@ class ActiveGaze(Node):
         if not self.active:
             return np.zeros(3)
         d_alpha = gaze_velocity(self.angles, goal, self.params, self.lower, self.upper)
-        return d_alpha * np.array([1.0, 1.0, self.model.tilt_sign])    # eq. 1 angles -> joints
+        return self.model.camera_joint_rates(d_alpha)
 
 
 def main(args=None):
