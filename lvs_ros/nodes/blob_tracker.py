@@ -5,6 +5,9 @@ both the same stamp); each is binarised by colour and the image points taken fro
 blob (core.tracking, paper section 4.1): the tip marker's centre from the free part of its
 contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
 of beads (target_model ring). A few unmatched frames per side are kept for a partner.
+
+The images are subscribed raw and read in place (image_cdr): rclpy's conversion of a 640x480
+Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
 
@@ -13,20 +16,23 @@ import collections
 import cv2
 import numpy as np
 from lvs_interfaces.msg import StereoFeatures
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 
 from ..core import tracking
-from . import common, parameters, schemas
+from . import common, image_cdr, parameters, schemas
 
 ENCODINGS = ("rgb8", "bgr8")
 
 
-def image_error(msg: Image) -> str | None:
+def image_error(msg) -> str | None:
     """Why an Image cannot be tracked, or None: an encoding other than rgb8/bgr8, an empty
     image (0 rows or columns), a row step shorter than its pixels, or data whose length is
     not height x step (sensor_msgs/Image: the data holds exactly `height` rows of `step`
-    bytes; a longer buffer is as malformed as a shorter one)."""
+    bytes; a longer buffer is as malformed as a shorter one). msg: an Image or an
+    image_cdr.ImageView."""
     if msg.encoding not in ENCODINGS:
         return f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
     h, w, step = msg.height, msg.width, msg.step
@@ -40,7 +46,7 @@ def image_error(msg: Image) -> str | None:
     return None
 
 
-def image_array(msg: Image) -> np.ndarray:
+def image_array(msg) -> np.ndarray:
     """HxWx3 uint8 view of an rgb8/bgr8 sensor_msgs/Image (rows may be padded: step).
     Raises ValueError for an image image_error() rejects."""
     error = image_error(msg)
@@ -73,10 +79,9 @@ class BlobTracker(Node):
         self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
         common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected})
-        self.create_subscription(Image, common.LEFT_IMAGE, lambda m: self.on_image("left", m),
-                                 common.IMAGE_QOS)
-        self.create_subscription(Image, common.RIGHT_IMAGE, lambda m: self.on_image("right", m),
-                                 common.IMAGE_QOS)
+        for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
+            self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
+                                     common.IMAGE_QOS, raw=True)
         self.get_logger().info(f"thresholds: {self.thresholds}")
 
     # ---------- parameters ----------
@@ -93,8 +98,12 @@ class BlobTracker(Node):
         return {side: tracking.WindowTracker(finders, t["min_area"]) for side in ("left", "right")}
 
     # ---------- images ----------
-    def on_image(self, side: str, msg: Image) -> None:
-        error = image_error(msg)
+    def on_image(self, side: str, raw: bytes) -> None:
+        try:
+            msg = image_cdr.decode(raw)
+            error = image_error(msg)
+        except ValueError as exc:
+            error = str(exc)
         if error is not None:
             # counted, and logged at most every 5 s: a bad stream must neither end the node
             # nor flood the log
@@ -103,7 +112,7 @@ class BlobTracker(Node):
                                     f"rejected so far)", throttle_duration_sec=5.0)
             return
         other = "right" if side == "left" else "left"
-        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        key = (msg.stamp_sec, msg.stamp_nanosec)
         partner = self.pending[other].pop(key, None)
         if partner is None:
             mine = self.pending[side]
@@ -118,13 +127,14 @@ class BlobTracker(Node):
         left, right = (msg, partner) if side == "left" else (partner, msg)
         self.process(left, right)
 
-    def process(self, left: Image, right: Image) -> None:
+    def process(self, left: image_cdr.ImageView, right: image_cdr.ImageView) -> None:
         try:
             blobs = [self.track(left, "left"), self.track(right, "right")]
         except (ValueError, cv2.error) as exc:
             self.get_logger().error(f"stereo frame rejected: {exc}", throttle_duration_sec=5.0)
             return
-        out = StereoFeatures(header=left.header)
+        out = StereoFeatures(header=Header(stamp=Time(sec=left.stamp_sec, nanosec=left.stamp_nanosec),
+                                           frame_id=left.frame_id))
         for name in ("tip", "target"):
             bl, br = blobs[0][name], blobs[1][name]
             setattr(out, name, [bl.u, br.u, bl.v, br.v])
@@ -133,7 +143,7 @@ class BlobTracker(Node):
         if common.publish_all(self, [(self.pub, out)]):
             self.frames += 1
 
-    def track(self, msg: Image, side: str = "left") -> dict[str, tracking.Blob]:
+    def track(self, msg: image_cdr.ImageView, side: str = "left") -> dict[str, tracking.Blob]:
         t = self.thresholds
         image = image_array(msg)
         if self.use_window:

@@ -11,7 +11,6 @@ opencv.loop_video; schemas.STEREO_CAMERA).
 """
 from __future__ import annotations
 
-import array
 import math
 
 import cv2
@@ -24,7 +23,7 @@ from ..core.camera import Intrinsics
 from ..core.fit import region_centre
 from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
-from . import common, parameters, schemas, validation
+from . import common, image_cdr, parameters, schemas, validation
 
 
 
@@ -179,15 +178,13 @@ class StereoCamera(Node):
         K = self.intrinsics
         messages = []
         for side, rgb in images.items():
-            image = Image(height=K.height, width=K.width, encoding="rgb8", is_bigendian=0,
-                          step=3 * K.width)
-            image.header.stamp = stamp
-            image.header.frame_id = self.frame_ids[side]
-            image.data = array.array("B", np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
+            # the Image as its CDR bytes (image_cdr): one copy of the pixels, not three
+            image = image_cdr.encode(stamp.sec, stamp.nanosec, self.frame_ids[side], rgb, "rgb8")
             info = CameraInfo(height=K.height, width=K.width, distortion_model="plumb_bob",
                               d=[0.0] * 5, k=K.k, r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
                               p=K.p)
-            info.header = image.header
+            info.header.stamp = stamp
+            info.header.frame_id = self.frame_ids[side]
             image_pub, info_pub = self.pubs[side]
             messages += [(image_pub, image), (info_pub, info)]
         if common.publish_all(self, messages):
