@@ -104,8 +104,8 @@ def threshold(hsv: np.ndarray, ranges: Sequence[HsvRange]) -> np.ndarray:
 def largest_component(mask: np.ndarray):
     """(component mask, bounding box x, y, w, h) of the largest 8-connected component of a
     binary mask, or None when the mask is empty."""
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(
-        (mask > 0).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    binary = mask if mask.dtype == np.uint8 else (mask > 0).astype(np.uint8)   # non-zero: inside
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8, ltype=cv2.CV_32S)
     if n <= 1:  # label 0 is the background
         return None
     best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
@@ -277,7 +277,12 @@ def find_sphere_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float
     visible blob, and when the free contour spans less than min_free_arc [rad] (too little of
     the circle left to fit). area is the visible blob's: find_blob_hsv's, or its pixel count when the
     circle is used."""
-    found = largest_component(threshold(hsv, ranges))
+    return _sphere_blob(largest_component(threshold(hsv, ranges)), min_area, image, inner_tol, min_free_arc)
+
+
+def _sphere_blob(found, min_area: float, image: np.ndarray | None, inner_tol: float = SPHERE_INNER_TOL,
+                 min_free_arc: float = SPHERE_MIN_FREE_ARC) -> Blob:
+    """find_sphere_hsv's Blob of a largest_component result (None: no blob)."""
     if found is None:
         return Blob.not_found()
     component, (x, y, w, h) = found
@@ -468,7 +473,11 @@ def find_ring_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float =
     or too few beads, or beads False) the ellipse fitted to every pixel in the ranges. area is
     the pixel count."""
     mask = threshold(hsv, ranges)
-    points = cv2.findNonZero(mask)
+    return _ring_blob(mask, cv2.findNonZero(mask), min_area, beads)
+
+
+def _ring_blob(mask: np.ndarray, points, min_area: float = MIN_AREA, beads: bool = True) -> Blob:
+    """find_ring_hsv's Blob of a threshold mask and its cv2.findNonZero points (None: empty)."""
     if points is None or len(points) < max(min_area, 5):
         return Blob.not_found()
     centres = np.zeros((0, 2))
@@ -546,22 +555,19 @@ class WindowTracker:
             self.boxes[name] = None
 
     def _find(self, kind, hsv, ranges, image):
-        if kind == "sphere":
-            return find_sphere_hsv(hsv, ranges, self.min_area, image)
-        if kind == "blob":
-            return find_blob_hsv(hsv, ranges, self.min_area, image)
-        return find_ring_hsv(hsv, ranges, self.min_area)
-
-    @staticmethod
-    def _box(kind, hsv, ranges):
-        """Bounding box (x, y, w, h) of what the finder of `kind` uses: every pixel in the
-        ranges for a ring, the largest component otherwise; None when there is none."""
+        """The finder of `kind` (find_sphere_hsv, find_blob_hsv with the image, find_ring_hsv)
+        and the bounding box (x, y, w, h) of what it used, from one threshold: every pixel in
+        the ranges for a ring, the largest component otherwise; None when there is none."""
         mask = threshold(hsv, ranges)
         if kind == "ring":
             points = cv2.findNonZero(mask)
-            return None if points is None else cv2.boundingRect(points)
+            return _ring_blob(mask, points, self.min_area), \
+                (None if points is None else cv2.boundingRect(points))
         found = largest_component(mask)
-        return None if found is None else found[1]
+        box = None if found is None else found[1]
+        if kind == "sphere":
+            return _sphere_blob(found, self.min_area, image), box
+        return (Blob.not_found() if found is None else _component_blob(found, self.min_area, image)), box
 
     def track(self, image: np.ndarray, encoding: str = "rgb8") -> dict[str, Blob]:
         """name -> Blob in full-image pixel coordinates."""
@@ -579,9 +585,8 @@ class WindowTracker:
                 x1, y1 = min(x + w + mx, W), min(y + h + my, H)
                 window = image[y0:y1, x0:x1]
                 hsv = to_hsv(window, encoding)
-                found = self._find(kind, hsv, ranges, window)
-                inner = self._box(kind, hsv, ranges) if found.found else None
-                if inner is not None:
+                found, inner = self._find(kind, hsv, ranges, window)
+                if found.found and inner is not None:
                     bx, by, bw, bh = inner
                     # the window test: the colour's pixels clear of the window's edges (by
                     # the 5 px the refinement reads) where the window is not the image's edge
@@ -595,8 +600,8 @@ class WindowTracker:
                 self.full_searches += 1
                 if full_hsv is None:
                     full_hsv = to_hsv(image, encoding)
-                blob = self._find(kind, full_hsv, ranges, image)
-                self.boxes[name] = self._box(kind, full_hsv, ranges) if blob.found else None
+                blob, box = self._find(kind, full_hsv, ranges, image)
+                self.boxes[name] = box if blob.found else None
             self.areas[name] = blob.area
             out[name] = blob
         return out
