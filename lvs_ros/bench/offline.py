@@ -191,24 +191,43 @@ def still_scene_pose(model: LegEyeModel):
     return {**model.leg_angles(run.start, run.j3), **model.camera_angles(*angles)}, np.array(run.target_xyz)
 
 
-def track_image(image: np.ndarray):
-    """What blob_tracker does with one image (target_model ring): one HSV conversion, the tip
-    blob with sub-pixel coverage, the ring's fitted centre."""
-    hsv = tracking.to_hsv(image, "rgb8")
-    return (tracking.find_blob_hsv(hsv, tracking.TIP_HSV, tracking.MIN_AREA, image),
-            tracking.find_ring_hsv(hsv, tracking.TARGET_HSV, tracking.MIN_AREA))
+def tracker_finders() -> tuple[dict, float]:
+    """blob_tracker's finders and min_area as config/blob_tracker.yaml sets them (WindowTracker's
+    `finders`: name -> (HSV ranges, tip_model / target_model))."""
+    import yaml
+    p = yaml.safe_load((share_dir() / "config" / "blob_tracker.yaml").read_text())["blob_tracker"]["ros__parameters"]
+    def ranges(key):
+        return (tracking.HsvRange.from_lists(p[f"{key}_hsv_low"], p[f"{key}_hsv_high"]),)
+    return {"tip": (ranges("tip"), p["tip_model"]), "target": (ranges("target"), p["target_model"])}, \
+        float(p["min_area"])
+
+
+def track_image(image: np.ndarray, tracker: tracking.WindowTracker):
+    """What blob_tracker does with one image, with its configured finders (tracker_finders):
+    in the windows of a tracker that has found the features before (the node's default,
+    `window: true`); a new tracker searches the whole image (the first frame, a feature lost):
+    one HSV conversion of it, then each finder."""
+    return tuple(tracker.track(image, "rgb8").values())
 
 
 def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_repeat: int = 3,
            with_messages: bool = True) -> list[dict]:
     """Per stereo frame, at each image size: the TinyRenderer pair (stereo_camera's work), the
-    tracking of both images (blob_tracker's), and the message work of one image (building the
-    sensor_msgs/Image as stereo_camera does, CDR serialization and deserialization: what rclpy
-    does on each side of the transport, without the transport)."""
+    tracking of both images as blob_tracker does it (its finders, OpenCV threads and window
+    tracker from config/blob_tracker.yaml; and the whole-image search it falls back to), and
+    the message work of one image: the CDR bytes written and read in place as stereo_camera and
+    blob_tracker do (nodes.image_cdr), beside rclpy's way (the message built, serialized and
+    deserialized), without the transport."""
+    import cv2
+    import yaml
     from ..sim.scene import StereoScene
     from ..core.urdf_model import urdf_path
     model = LegEyeModel(load_robot(robot))
     q, target = still_scene_pose(model)
+    finders, min_area = tracker_finders()
+    config = yaml.safe_load((share_dir() / "config" / "blob_tracker.yaml").read_text())
+    threads = int(config["blob_tracker"]["ros__parameters"]["opencv_threads"]) or cv2.getNumThreads()
+    pool = cv2.getNumThreads()
     rows = []
     for w, h in sizes:
         K = Intrinsics.from_vertical_fov(w, h, 1.0)
@@ -216,27 +235,32 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
             scene.set_target(target)
             left, right = scene.render(q)
             render = timed(lambda: scene.render(q), 1, render_repeat)
-        blobs = track_image(left) + track_image(right)
+        windows = [tracking.WindowTracker(finders, min_area) for _ in range(2)]
+        blobs = track_image(left, windows[0]) + track_image(right, windows[1])   # locks the windows
         n = max(1, int(round(40 * (320 * 240) / (w * h))))
+
         def pair():
-            return (track_image(left), track_image(right))
-        row = {"width": w, "height": h, "pixels": w * h,
-               "render_pair": render,
-               "track_pair": timed(lambda: (track_image(left), track_image(right)), n, repeat),
-               "hsv_one": timed(lambda: tracking.to_hsv(left), n, repeat),
-               "found": [bool(b.found) for b in blobs],
-               "track_pair_cpu_s": cpu_per_call(pair, n * repeat)}
-        import cv2
-        threads = cv2.getNumThreads()
-        cv2.setNumThreads(1)
+            return (track_image(left, windows[0]), track_image(right, windows[1]))
+
+        def full_pair():
+            return tuple(track_image(im, tracking.WindowTracker(finders, min_area)) for im in (left, right))
+        searches = sum(t.full_searches for t in windows)
+        cv2.setNumThreads(threads)
         try:
-            row["track_pair_1thread_s"] = cpu_per_call(pair, n * repeat)
+            row = {"width": w, "height": h, "pixels": w * h, "opencv_threads": threads,
+                   "render_pair": render,
+                   "track_pair": timed(pair, n, repeat),
+                   "track_pair_full": timed(full_pair, n, repeat),
+                   "hsv_one": timed(lambda: tracking.to_hsv(left), n, repeat),
+                   "found": [bool(b.found) for b in blobs],
+                   "track_pair_cpu_s": cpu_per_call(pair, n * repeat)}
         finally:
-            cv2.setNumThreads(threads)
-        row["opencv_threads"] = threads
+            cv2.setNumThreads(pool)
+        row["full_searches_in_window_runs"] = sum(t.full_searches for t in windows) - searches
         if with_messages:
             from rclpy.serialization import deserialize_message, serialize_message
             from sensor_msgs.msg import Image
+            from ..nodes import image_cdr
 
             def build():
                 m = Image(height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w)
@@ -244,6 +268,8 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
                 return m
             msg = build()
             raw = serialize_message(msg)
+            row["encode_one"] = timed(lambda: image_cdr.encode(1, 2, "left_camera_optical", left), n, repeat)
+            row["decode_one"] = timed(lambda: np.frombuffer(image_cdr.decode(raw).data, np.uint8), n, repeat)
             row["build_one"] = timed(build, n, repeat)
             row["serialize_one"] = timed(lambda: serialize_message(msg), n, repeat)
             row["deserialize_one"] = timed(lambda: deserialize_message(raw, Image), n, repeat)

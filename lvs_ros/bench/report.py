@@ -180,17 +180,22 @@ def render_markdown(doc: dict) -> str:
     if doc.get("tracking_growth"):
         out += ["## Per-frame cost in one process as the image grows", "",
                 "Median (fastest-slowest repeat) [ms]. Render: both images with TinyRenderer. Track: "
-                "blob_tracker's work on both images (wall time; its CPU time with OpenCV's default "
-                "threads and wall = CPU with one thread beside it). Message: one image built, "
-                "CDR-serialized, deserialized.", "",
-                "| size | render pair | track pair (wall) | track pair CPU | track pair, 1 OpenCV thread "
-                "| HSV of one image | build one | serialize one | deserialize one | found |",
-                "|---|---|---|---|---|---|---|---|---|---|"]
+                "blob_tracker's work on both images as config/blob_tracker.yaml sets it up: in the "
+                "window tracker's windows (wall time, then its CPU time), and in the whole image (a "
+                "new tracker, as after a lost feature). Message: one image's CDR bytes written "
+                "(image_cdr.encode, stereo_camera) and read in place (image_cdr.decode, "
+                "blob_tracker); rclpy's way beside it: built, serialized, deserialized.", "",
+                "| size | render pair | track pair, window (wall) | track pair, window CPU | track pair, whole image "
+                "| HSV of one image | encode / decode one | build / serialize / deserialize one | found |",
+                "|---|---|---|---|---|---|---|---|---|"]
         for g in doc["tracking_growth"]:
-            msg = [(_ms(g[k], 3) if k in g else "-") for k in ("build_one", "serialize_one", "deserialize_one")]
-            cpu = [_f(g[k] * 1e3, "{:.2f}") if g.get(k) is not None else "-" for k in ("track_pair_cpu_s", "track_pair_1thread_s")]
+            def ms3(*keys):
+                return " / ".join(_ms(g[k], 3) if k in g else "-" for k in keys)
+            cpu = _f(g["track_pair_cpu_s"] * 1e3, "{:.2f}") if g.get("track_pair_cpu_s") is not None else "-"
+            full = _ms(g["track_pair_full"]) if "track_pair_full" in g else "-"
             out.append(f"| {g['width']}x{g['height']} | {_ms(g['render_pair'], 1)} | {_ms(g['track_pair'])} "
-                       f"| {cpu[0]} | {cpu[1]} | {_ms(g['hsv_one'], 3)} | " + " | ".join(msg) + f" | {sum(g['found'])}/4 |")
+                       f"| {cpu} | {full} | {_ms(g['hsv_one'], 3)} | {ms3('encode_one', 'decode_one')} "
+                       f"| {ms3('build_one', 'serialize_one', 'deserialize_one')} | {sum(g['found'])}/4 |")
         out.append("")
     if doc.get("control"):
         c = doc["control"]
@@ -261,7 +266,10 @@ def plot(doc: dict, directory: pathlib.Path, prefix: str = "bench_") -> list[str
         if tg:
             px = [g["pixels"] / 1e6 for g in tg]
             ax.plot(px, [g["render_pair"]["median_s"] * 1e3 for g in tg], "o-", label="render pair (in process)")
-            ax.plot(px, [g["track_pair"]["median_s"] * 1e3 for g in tg], "s-", label="track pair (in process)")
+            ax.plot(px, [g["track_pair"]["median_s"] * 1e3 for g in tg], "s-", label="track pair, window tracker (in process)")
+            if all("track_pair_full" in g for g in tg):
+                ax.plot(px, [g["track_pair_full"]["median_s"] * 1e3 for g in tg], "d--",
+                        label="track pair, whole image (in process)")
         for camera, marker in (("render", "^-"), ("synthetic", "v-")):
             g = [(g[0]["spec"], [frame_cpu_ms(r) for r in g]) for _, g in groups(pg) if g[0]["spec"]["camera"] == camera]
             if g:

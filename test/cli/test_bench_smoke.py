@@ -50,6 +50,9 @@ def test_quick_bench_writes_json_report_and_figures(tmp_path):
     assert doc["fit"]["fit_3dof"]["points"] > 0 and doc["fit"]["fit_4dof"]["nodes"] > 0
     [size] = doc["tracking_growth"]
     assert size["found"] == [True] * 4 and size["image_bytes"] > size["pixels"] * 3
+    # the still pair stays in the window tracker's windows: the timed runs never fell back
+    assert size["full_searches_in_window_runs"] == 0 and size["track_pair_full"]["median_s"] > 0
+    assert size["encode_one"]["median_s"] > 0 and size["decode_one"]["median_s"] > 0
 
     report = (out / "report.md").read_text()
     assert report.startswith("# lvs bench")
