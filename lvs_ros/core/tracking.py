@@ -259,7 +259,9 @@ def free_circle(points: np.ndarray, inner_tol: float = SPHERE_INNER_TOL,
         keep = new
         u, v, R = fit_circle(points[keep])
     angles = np.sort(np.arctan2(points[keep, 1] - v, points[keep, 0] - u))
-    gaps = np.diff(angles, append=angles[0] + 2.0 * math.pi)
+    gaps = np.empty_like(angles)           # np.diff(angles, append=angles[0] + 2 pi), cheaper
+    np.subtract(angles[1:], angles[:-1], out=gaps[:-1])
+    gaps[-1] = angles[0] + 2.0 * math.pi - angles[-1]
     return CircleFit(u, v, R, len(points), int(keep.sum()), float(2.0 * math.pi - gaps.max()))
 
 
@@ -324,6 +326,14 @@ RING_BEAD_MAX_ELONGATION = 1.6  # a core longer than this times its width holds 
                                 # did not split
 
 
+def _median(values: np.ndarray) -> float:
+    """np.median of a small 1-D array without NaN, the same float (the mean of the middle two
+    for an even count), at a twentieth of its cost on the ~16 values a ring gives."""
+    s = np.sort(values)
+    h = len(s) // 2
+    return float(s[h]) if len(s) % 2 else float((s[h - 1] + s[h]) / 2.0)
+
+
 def bead_centres(mask: np.ndarray) -> np.ndarray:
     """Centres (N x 2, u, v [px]) of the whole beads of a ring of touching beads: the mask's
     cores (distance to the background at least RING_BEAD_CORE of its maximum) split the beads
@@ -334,7 +344,8 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     shape, not area: beads nearer the camera are larger, and a core's area grows with the
     square of the difference between its depth and the threshold. Empty when there are no
     cores."""
-    dist = cv2.distanceTransform((mask > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    binary = mask if mask.dtype == np.uint8 else (mask > 0).astype(np.uint8)   # non-zero: inside
+    dist = cv2.distanceTransform(binary, cv2.DIST_L2, 5)
     top = float(dist.max())
     if top <= 0:
         return np.zeros((0, 2))
@@ -347,10 +358,8 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     us, vs = cv2.findNonZero(cores).reshape(-1, 2).T    # far cheaper than np.nonzero
     lab = labels[vs, us]
     d = dist[vs, us]
-    order = np.lexsort((d, lab))                          # by core, then by distance
-    ends = np.append(np.flatnonzero(np.diff(lab[order])), len(order) - 1)
     depth = np.zeros(n)
-    depth[lab[order[ends]]] = d[order[ends]]              # the last of each core: its largest
+    np.maximum.at(depth, lab, d)                          # each core's largest distance
     count = np.bincount(lab, minlength=n)[1:].astype(float)
     def total(x):
         return np.bincount(lab, weights=x, minlength=n)[1:]
@@ -364,7 +373,7 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
         elongation = np.sqrt((half + root) / (half - root))
     round_ = (count < 3) | (elongation <= RING_BEAD_MAX_ELONGATION)
     depth = depth[1:]
-    whole = (depth >= RING_BEAD_MIN_DEPTH * np.median(depth)) & round_
+    whole = (depth >= RING_BEAD_MIN_DEPTH * _median(depth)) & round_
     return centroids[1:][whole]
 
 
@@ -434,7 +443,7 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
         if len(dst) < 6:
             return None
         gaps = np.diff(np.concatenate([theta, theta[:1] + 2.0 * math.pi]))
-        n0 = int(round(2.0 * math.pi / float(np.median(gaps))))
+        n0 = int(round(2.0 * math.pi / _median(gaps)))
         best = None
         # Beads over less than 5/8 of the ring (a gap over 135 deg) leave the homography's
         # perspective terms free to trade against its centre: an affine map (no perspective
