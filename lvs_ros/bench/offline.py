@@ -216,7 +216,7 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
     tracking of both images as blob_tracker does it (its finders, OpenCV threads and window
     tracker from config/blob_tracker.yaml; and the whole-image search it falls back to), and
     the message work of one image: the CDR bytes written and read in place as stereo_camera and
-    blob_tracker do (nodes.image_cdr), beside rclpy's way (the message built, serialized and
+    blob_tracker do (nodes.cdr), beside rclpy's way (the message built, serialized and
     deserialized), without the transport."""
     import cv2
     import yaml
@@ -260,7 +260,7 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
         if with_messages:
             from rclpy.serialization import deserialize_message, serialize_message
             from sensor_msgs.msg import Image
-            from ..nodes import image_cdr
+            from ..nodes import cdr
 
             def build():
                 m = Image(height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w)
@@ -268,8 +268,8 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
                 return m
             msg = build()
             raw = serialize_message(msg)
-            row["encode_one"] = timed(lambda: image_cdr.encode(1, 2, "left_camera_optical", left), n, repeat)
-            row["decode_one"] = timed(lambda: np.frombuffer(image_cdr.decode(raw).data, np.uint8), n, repeat)
+            row["encode_one"] = timed(lambda: cdr.encode(1, 2, "left_camera_optical", left), n, repeat)
+            row["decode_one"] = timed(lambda: np.frombuffer(cdr.decode(raw).data, np.uint8), n, repeat)
             row["build_one"] = timed(build, n, repeat)
             row["serialize_one"] = timed(lambda: serialize_message(msg), n, repeat)
             row["deserialize_one"] = timed(lambda: deserialize_message(raw, Image), n, repeat)

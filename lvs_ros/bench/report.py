@@ -183,7 +183,7 @@ def render_markdown(doc: dict) -> str:
                 "blob_tracker's work on both images as config/blob_tracker.yaml sets it up: in the "
                 "window tracker's windows (wall time, then its CPU time), and in the whole image (a "
                 "new tracker, as after a lost feature). Message: one image's CDR bytes written "
-                "(image_cdr.encode, stereo_camera) and read in place (image_cdr.decode, "
+                "(cdr.encode, stereo_camera) and read in place (cdr.decode, "
                 "blob_tracker); rclpy's way beside it: built, serialized, deserialized.", "",
                 "| size | render pair | track pair, window (wall) | track pair, window CPU | track pair, whole image "
                 "| HSV of one image | encode / decode one | build / serialize / deserialize one | found |",

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from lvs_interfaces.msg import StereoFeatures
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, JointState
+from sensor_msgs.msg import JointState
 
 from ..core.binocular import image_vector
 from ..core.camera import Intrinsics, stereo_focal
@@ -63,15 +63,15 @@ class ActiveGaze(Node):
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def on_info(self, side: str, msg: CameraInfo) -> None:
+    def on_info(self, side: str, stamp, check, intrinsics: Intrinsics | None) -> None:
+        """One CameraInfo, read by common.CameraInfoReader (see binocular_space.on_info)."""
         topic = common.LEFT_INFO if side == "left" else common.RIGHT_INFO
-        check = validation.camera_info(msg)
         if not check:
             self.intrinsics.pop(side, None)      # this side's calibration is unknown: hold still
             self.rejects.accept(topic, check)
             return
-        if self.rejects.accept(topic, self.gates[side].admit(msg.header.stamp, self.now())):
-            self.intrinsics[side] = Intrinsics.from_k(msg.width, msg.height, msg.k)
+        if self.rejects.accept(topic, self.gates[side].admit(stamp, self.now())):
+            self.intrinsics[side] = intrinsics
 
     def on_joints(self, msg: JointState) -> None:
         check = validation.joint_state(msg, self.camera_joints, position=True)

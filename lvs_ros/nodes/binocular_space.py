@@ -17,7 +17,7 @@ import math
 import numpy as np
 from lvs_interfaces.msg import BinocularState, StereoFeatures
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, JointState
+from sensor_msgs.msg import JointState
 
 from ..core.binocular import binocular_from_image, image_vector
 from ..core.camera import Intrinsics, stereo_focal
@@ -66,17 +66,18 @@ class BinocularSpace(Node):
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def on_info(self, side: str, msg: CameraInfo) -> None:
+    def on_info(self, side: str, stamp, check, intrinsics: Intrinsics | None) -> None:
+        """One CameraInfo, read by common.CameraInfoReader: its stamp, its check and the
+        intrinsics of a good one."""
         topic = common.LEFT_INFO if side == "left" else common.RIGHT_INFO
-        check = validation.camera_info(msg)
         if not check:   # the camera says its calibration is garbage: V of this side is unknown
             self.intrinsics.pop(side, None)
             self.info_fault[side] = f"{side} CameraInfo rejected: {check.reason}"
             self.rejects.accept(topic, check)
             return
-        if not self.rejects.accept(topic, self.gates[side].admit(msg.header.stamp, self.now())):
+        if not self.rejects.accept(topic, self.gates[side].admit(stamp, self.now())):
             return      # out of order or from the future: keep the last good one
-        self.intrinsics[side] = Intrinsics.from_k(msg.width, msg.height, msg.k)
+        self.intrinsics[side] = intrinsics
         self.info_fault.pop(side, None)
 
     def on_joints(self, msg: JointState) -> None:

@@ -6,7 +6,7 @@ blob (core.tracking, paper section 4.1): the tip marker's centre from the free p
 contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
 of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 
-The images are subscribed raw and read in place (image_cdr): rclpy's conversion of a 640x480
+The images are subscribed raw and read in place (cdr): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from ..core import tracking
-from . import common, image_cdr, parameters, schemas
+from . import common, cdr, parameters, schemas
 
 ENCODINGS = ("rgb8", "bgr8")
 
@@ -32,7 +32,7 @@ def image_error(msg) -> str | None:
     image (0 rows or columns), a row step shorter than its pixels, or data whose length is
     not height x step (sensor_msgs/Image: the data holds exactly `height` rows of `step`
     bytes; a longer buffer is as malformed as a shorter one). msg: an Image or an
-    image_cdr.ImageView."""
+    cdr.ImageView."""
     if msg.encoding not in ENCODINGS:
         return f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
     h, w, step = msg.height, msg.width, msg.step
@@ -100,7 +100,7 @@ class BlobTracker(Node):
     # ---------- images ----------
     def on_image(self, side: str, raw: bytes) -> None:
         try:
-            msg = image_cdr.decode(raw)
+            msg = cdr.decode(raw)
             error = image_error(msg)
         except ValueError as exc:
             error = str(exc)
@@ -127,7 +127,7 @@ class BlobTracker(Node):
         left, right = (msg, partner) if side == "left" else (partner, msg)
         self.process(left, right)
 
-    def process(self, left: image_cdr.ImageView, right: image_cdr.ImageView) -> None:
+    def process(self, left: cdr.ImageView, right: cdr.ImageView) -> None:
         try:
             blobs = [self.track(left, "left"), self.track(right, "right")]
         except (ValueError, cv2.error) as exc:
@@ -143,7 +143,7 @@ class BlobTracker(Node):
         if common.publish_all(self, [(self.pub, out)]):
             self.frames += 1
 
-    def track(self, msg: image_cdr.ImageView, side: str = "left") -> dict[str, tracking.Blob]:
+    def track(self, msg: cdr.ImageView, side: str = "left") -> dict[str, tracking.Blob]:
         t = self.thresholds
         image = image_array(msg)
         if self.use_window:

@@ -43,18 +43,50 @@ CAMERA_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE)
 
 
+class CameraInfoReader:
+    """One camera's CameraInfo, subscribed raw: read(raw) gives (stamp, check, intrinsics) of a
+    message. Its stamp is read from the header of every message; the rest is deserialized,
+    checked (validation.camera_info) and turned into core.camera.Intrinsics only when its bytes
+    differ from the message before (the calibration of a running camera does not change), and
+    a check or intrinsics that are the same function of the same bytes are reused. At 60 Hz
+    per camera, rclpy's conversion and the check of every CameraInfo were a quarter of
+    binocular_space's CPU (py-spy, docs/bench.md section 11). ValueError for bytes that hold
+    no header (a guarded callback counts it as a rejected message)."""
+
+    def __init__(self):
+        self.body = None
+        self.result = None      # (check, intrinsics or None) of self.body
+
+    def read(self, raw):
+        from builtin_interfaces.msg import Time
+        from rclpy.serialization import deserialize_message
+        from sensor_msgs.msg import CameraInfo
+
+        from ..core.camera import Intrinsics
+        from . import cdr, validation
+        header = cdr.read_header(raw)
+        body = bytes(memoryview(raw)[header.end:])
+        if body != self.body:
+            msg = deserialize_message(raw, CameraInfo)
+            check = validation.camera_info(msg)
+            self.body, self.result = body, (check, Intrinsics.from_k(msg.width, msg.height, msg.k) if check else None)
+        return (Time(sec=header.stamp_sec, nanosec=header.stamp_nanosec), *self.result)
+
+
 def subscribe_image_inputs(node, rejects, on_info, on_joints, on_features) -> None:
     """The inputs of a node that turns image points into angles (binocular_space, active_gaze):
     both CameraInfo with the camera's own QoS (so that a change there cannot silently cut them
-    off; on_info(side, msg)), joint_states and the features, each callback guarded
-    (validation.guarded: counted and warned, never an exception that ends the node)."""
+    off), read raw by a CameraInfoReader per side (on_info(side, stamp, check, intrinsics)),
+    joint_states and the features, each callback guarded (validation.guarded: counted and
+    warned, never an exception that ends the node)."""
     from lvs_interfaces.msg import StereoFeatures
     from sensor_msgs.msg import CameraInfo, JointState
 
     from . import validation
     for side, topic in (("left", LEFT_INFO), ("right", RIGHT_INFO)):
+        reader = CameraInfoReader()
         node.create_subscription(CameraInfo, topic, validation.guarded(
-            lambda m, s=side: on_info(s, m), rejects, topic), CAMERA_INFO_QOS)
+            lambda raw, s=side, r=reader: on_info(s, *r.read(raw)), rejects, topic), CAMERA_INFO_QOS, raw=True)
     node.create_subscription(JointState, JOINT_STATES, validation.guarded(on_joints, rejects, JOINT_STATES),
                              STREAM_QOS)
     node.create_subscription(StereoFeatures, FEATURES, validation.guarded(on_features, rejects, FEATURES),

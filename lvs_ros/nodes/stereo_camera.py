@@ -23,7 +23,7 @@ from ..core.camera import Intrinsics
 from ..core.fit import region_centre
 from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
-from . import common, image_cdr, parameters, schemas, validation
+from . import common, cdr, parameters, schemas, validation
 
 
 
@@ -178,8 +178,8 @@ class StereoCamera(Node):
         K = self.intrinsics
         messages = []
         for side, rgb in images.items():
-            # the Image as its CDR bytes (image_cdr): one copy of the pixels, not three
-            image = image_cdr.encode(stamp.sec, stamp.nanosec, self.frame_ids[side], rgb, "rgb8")
+            # the Image as its CDR bytes (cdr): one copy of the pixels, not three
+            image = cdr.encode(stamp.sec, stamp.nanosec, self.frame_ids[side], rgb, "rgb8")
             info = CameraInfo(height=K.height, width=K.width, distortion_model="plumb_bob",
                               d=[0.0] * 5, k=K.k, r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
                               p=K.p)

@@ -1,4 +1,5 @@
-"""sensor_msgs/Image on the wire: its CDR bytes read and written without rclpy's conversion.
+"""ROS messages on the wire: the std_msgs/Header that begins a message, and sensor_msgs/Image
+whole, read from and written to their CDR bytes without rclpy's conversion.
 
 rclpy turns a received Image into a Python message in three copies of its pixels (CDR into the
 C struct, the struct into a bytes object, that into an array.array), and a published one in as
@@ -53,9 +54,9 @@ class _Reader:
     def __init__(self, raw):
         self.raw = memoryview(raw).cast("B")
         if len(self.raw) < _HEADER + 8:
-            raise ValueError(f"not a CDR Image: {len(self.raw)} bytes, shorter than a header")
+            raise ValueError(f"not a CDR message with a header: {len(self.raw)} bytes")
         if self.raw[0] != 0 or self.raw[1] not in _ENDIAN:
-            raise ValueError(f"not a CDR Image: encapsulation {bytes(self.raw[:2]).hex()} "
+            raise ValueError(f"not a CDR message: encapsulation {bytes(self.raw[:2]).hex()} "
                              f"(00 01 little or 00 00 big endian plain CDR)")
         self.prefix = _ENDIAN[self.raw[1]]
         self.at = _HEADER
@@ -65,7 +66,7 @@ class _Reader:
 
     def _need(self, n: int, what: str) -> None:
         if self.at + n > len(self.raw):
-            raise ValueError(f"truncated CDR Image: {what} needs {n} bytes at offset {self.at}, "
+            raise ValueError(f"truncated CDR message: {what} needs {n} bytes at offset {self.at}, "
                              f"{len(self.raw) - self.at} left of {len(self.raw)}")
 
     def number(self, fmt: str, what: str) -> int:
@@ -86,11 +87,36 @@ class _Reader:
     def string(self, what: str) -> str:
         chars = self.sequence(what)
         if len(chars) == 0 or chars[-1] != 0:
-            raise ValueError(f"malformed CDR Image: {what} is not NUL-terminated")
+            raise ValueError(f"malformed CDR message: {what} is not NUL-terminated")
         try:
             return bytes(chars[:-1]).decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise ValueError(f"malformed CDR Image: {what} is not UTF-8 ({exc})") from None
+            raise ValueError(f"malformed CDR message: {what} is not UTF-8 ({exc})") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class HeaderView:
+    """The std_msgs/Header at the start of a message, and the offset of the next field."""
+    stamp_sec: int
+    stamp_nanosec: int
+    frame_id: str
+    end: int
+
+
+def _header(r: _Reader) -> HeaderView:
+    sec = r.number("i", "header.stamp.sec")
+    nanosec = r.number("I", "header.stamp.nanosec")
+    frame_id = r.string("header.frame_id")
+    return HeaderView(sec, nanosec, frame_id, r.at)
+
+
+def read_header(raw) -> HeaderView:
+    """The Header of a message whose first field is a std_msgs/Header (CameraInfo, Image,
+    JointState, ...), read from its CDR bytes; `end` is where the rest of the message starts.
+    Two messages of the same content whose headers end at the same offset (modulo 8: the
+    alignment of the fields after it) have the same bytes after `end`, padding aside, which a
+    writer may leave as it was in memory. ValueError for bytes that cannot hold a header."""
+    return _header(_Reader(raw))
 
 
 def decode(raw) -> ImageView:
@@ -99,9 +125,7 @@ def decode(raw) -> ImageView:
     a string without its NUL, or more than 3 bytes after the data (CDR pads a message to 4
     bytes at most). Checks of the image itself (sizes against data) are the caller's."""
     r = _Reader(raw)
-    sec = r.number("i", "header.stamp.sec")
-    nanosec = r.number("I", "header.stamp.nanosec")
-    frame_id = r.string("header.frame_id")
+    h = _header(r)
     height = r.number("I", "height")
     width = r.number("I", "width")
     encoding = r.string("encoding")
@@ -109,8 +133,8 @@ def decode(raw) -> ImageView:
     step = r.number("I", "step")
     data = r.sequence("data")
     if len(r.raw) - r.at > 3:
-        raise ValueError(f"malformed CDR Image: {len(r.raw) - r.at} bytes after the data")
-    return ImageView(sec, nanosec, frame_id, height, width, encoding, is_bigendian, step, data)
+        raise ValueError(f"malformed CDR message: {len(r.raw) - r.at} bytes after the Image data")
+    return ImageView(h.stamp_sec, h.stamp_nanosec, h.frame_id, height, width, encoding, is_bigendian, step, data)
 
 
 def _string(s: str) -> tuple[bytes, bytes]:
