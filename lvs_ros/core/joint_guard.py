@@ -21,11 +21,11 @@ a pure function of the measured positions q [rad] and the newest command [rad/s]
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
 
-from .control import saturate
 
 DEFAULT_MARGIN = 0.02          # [rad] kept from every position limit (joint_limit_margin)
 DEFAULT_DECELERATION = 20.0    # [rad/s^2] the braking the guard relies on near a limit
@@ -53,6 +53,11 @@ class JointLimits:
                                  "finite range (the guard needs both limits)")
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"joint {name!r}: velocity limit {v} rad/s is not finite and > 0")
+
+    @functools.cached_property
+    def floats(self) -> tuple[list, list, list]:
+        """(lower, upper, velocity) as lists of Python floats (safe_velocity's per-step path)."""
+        return self.lower.tolist(), self.upper.tolist(), self.velocity.tolist()
 
     @classmethod
     def from_robot(cls, robot, names) -> "JointLimits":
@@ -115,10 +120,38 @@ def safe_velocity(q, u, limits: JointLimits, dt: float, margin: float = DEFAULT_
     q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
     if q.shape != (n,) or u.shape != (n,):
         raise ValueError(f"joint guard: {n} joints, got q of shape {q.shape} and u of shape {u.shape}")
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(u))):
+    qs, us = q.tolist(), u.tolist()
+    if not (all(map(math.isfinite, qs)) and all(map(math.isfinite, us))):
         return np.zeros(n)
-    u = saturate(u, limits.velocity)
-    return limit_velocity(q, u, limits.lower, limits.upper, dt, margin, deceleration)
+    return np.array(_saturated_limited(qs, us, limits, dt, margin, deceleration))
+
+
+def _braking_speed(room: float, dt: float, deceleration: float) -> float:
+    """braking_speed of one joint, on floats."""
+    room = max(room, 0.0)
+    step = room / dt
+    if math.isinf(deceleration):
+        return step
+    a = float(deceleration)
+    return min(step, -a * dt + math.sqrt((a * dt) ** 2 + 2 * a * room))
+
+
+def _saturated_limited(q: list, u: list, limits: JointLimits, dt: float, margin: float,
+                       deceleration: float) -> list:
+    """saturate(u, limits.velocity), then limit_velocity, for finite q and u: the same
+    operations in the same order on Python floats, so the same numbers (test_joint_guard
+    compares them), at a fraction of the array code's cost for the few joints of a leg or a
+    head 240 times a second."""
+    lower, upper, velocity = limits.floats
+    ratio = max(0.0, *(abs(x) / v for x, v in zip(u, velocity)))
+    if ratio > 1.0:
+        u = [x / ratio for x in u]
+    out = []
+    for qi, ui, lo, hi in zip(q, u, lower, upper):
+        up = _braking_speed(hi - margin - qi, dt, deceleration)
+        down = _braking_speed(qi - (lo + margin), dt, deceleration)
+        out.append(min(max(ui, -down), up))     # np.clip(u, -down, up)
+    return out
 
 
 class CommandGuard:

@@ -275,3 +275,26 @@ def test_pybullet_mixed_commands_with_the_frame_links_given_an_inertia(tmp_path)
 
 def test_defaults_are_sane():
     assert 0 < DEFAULT_MARGIN < 0.1 and DEFAULT_DECELERATION > 0
+
+
+def test_float_path_gives_the_array_code_numbers():
+    """safe_velocity works on Python floats (it runs 240 times a second for the leg and the
+    head); its numbers are those of the array code it replaced, saturate then limit_velocity,
+    bit for bit: random positions inside, near and beyond the limits, commands under and over
+    the velocity limits, finite and infinite deceleration, zero and non-zero margins."""
+    from lvs_ros.core.control import saturate
+    rng = np.random.default_rng(7)
+    for n in (1, 3, 4):
+        lower = rng.uniform(-2.0, 0.0, n)
+        limits = JointLimits(tuple(f"j{k}" for k in range(n)), lower, lower + rng.uniform(0.5, 3.0, n),
+                             rng.uniform(0.5, 6.0, n))
+        for _ in range(3000):
+            span = limits.upper - limits.lower
+            q = limits.lower + span * rng.uniform(-0.2, 1.2, n)
+            u = rng.normal(0.0, 4.0, n) * (rng.uniform() < 0.9)
+            dt = float(rng.choice([1 / 240, 1 / 100, 0.05]))
+            margin = float(rng.choice([0.0, 0.02, 0.1]))
+            decel = float(rng.choice([math.inf, 20.0, 3.0]))
+            reference = limit_velocity(q, saturate(u, limits.velocity), limits.lower, limits.upper,
+                                       dt, margin, decel)
+            assert np.array_equal(safe_velocity(q, u, limits, dt, margin, decel), reference)
