@@ -339,8 +339,13 @@ class Hoap1Bridge(Node):
         velocities = self.physics.velocities()
         stamp = self.stamp()
         self.publish_states(self.positions, velocities, stamp=stamp)
-        self.publish_states(self.positions, velocities, self.true_state_pub, with_offsets=False,
-                            stamp=stamp)
+        # The ground truth only for someone who listens (experiments, tests, a bag): at 100 Hz
+        # its two messages and the tip's kinematics were a fifth of this node's work.
+        if self.true_state_pub.get_subscription_count():
+            self.publish_states(self.positions, velocities, self.true_state_pub, with_offsets=False,
+                                stamp=stamp)
+        if not self.truth_pub.get_subscription_count():
+            return
         tip = self.model.tip_position([self.positions[n] for n in self.leg_names],
                                       self.positions[REDUNDANT_JOINT])
         truth = PointStamped()
