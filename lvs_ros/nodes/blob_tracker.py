@@ -6,7 +6,7 @@ blob (core.tracking, paper section 4.1): the tip marker's centre from the free p
 contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
 of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 
-The images are subscribed raw and read in place (cdr): rclpy's conversion of a 640x480
+The images are subscribed raw and read in place (nodes/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
@@ -31,7 +31,7 @@ def image_error(msg) -> str | None:
     """Why an Image cannot be tracked, or None: an encoding other than rgb8/bgr8, an empty
     image (0 rows or columns), a row step shorter than its pixels, or data whose length is
     not height x step (sensor_msgs/Image: the data holds exactly `height` rows of `step`
-    bytes; a longer buffer is as malformed as a shorter one). msg: an Image or an
+    bytes; a longer buffer is as malformed as a shorter one). msg: an Image or a
     cdr.ImageView."""
     if msg.encoding not in ENCODINGS:
         return f"unsupported encoding {msg.encoding!r} (supported: {', '.join(ENCODINGS)})"
