@@ -358,8 +358,9 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     us, vs = cv2.findNonZero(cores).reshape(-1, 2).T    # far cheaper than np.nonzero
     lab = labels[vs, us]
     d = dist[vs, us]
-    depth = np.zeros(n)
-    np.maximum.at(depth, lab, d)                          # each core's largest distance
+    depth = np.zeros(n, dtype=d.dtype)      # d's own dtype: np.maximum.at is 20x slower on a cast
+    np.maximum.at(depth, lab, d)            # each core's largest distance
+    depth = depth.astype(float)
     count = np.bincount(lab, minlength=n)[1:].astype(float)
     def total(x):
         return np.bincount(lab, weights=x, minlength=n)[1:]
