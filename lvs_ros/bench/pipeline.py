@@ -276,11 +276,17 @@ def quick_spec(width: int = QUICK["width"], height: int = QUICK["height"], rate_
     return PipelineSpec(int(width), int(height), float(rate_hz), float(seconds), camera, "default", warmup=warmup)
 
 
+# The monitor's stages, in the order a frame passes them (bench.monitor.summarise).
+STAGES = ("camera_out", "features_out", "binocular_out", "command_out", "command_received")
+
+
 def quick_summary(r: dict) -> dict:
     """A run_pipeline result as `lvs bench --quick --json` writes it: frames published and
     lost (published but not answered by a joint command), the image stamp to command latency
     [ms] (p50, p99; null if no frame was answered) and CPU [% of one core] per graph node (the
-    monitor's own under "run"), with the run's settings and outcome under "run"."""
+    monitor's own under "run"), with the run's settings and outcome under "run", and there the
+    latency of each stage (stages_ms: the camera's, tracker's, binocular_space's and
+    controller's publications, the command's arrival)."""
     ok = bool(r.get("ok"))
     lat = (r.get("latency_ms") or {}).get(r.get("headline"), {}) if ok else {}
     pct = dict(((r.get("cpu") or {}).get("process_pct") or {}))
@@ -295,6 +301,9 @@ def quick_summary(r: dict) -> dict:
            "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
     if not ok:
         run["error"] = str(r.get("error", ""))
+    else:   # where the latency goes: p50 / p99 [ms] from the image stamp to each publication
+        run["stages_ms"] = {stage: {"p50": num(v.get("p50")), "p99": num(v.get("p99"))}
+                            for stage in STAGES if (v := (r.get("latency_ms") or {}).get(stage))}
     return {"frames_published": int(r.get("published") or 0), "frames_lost": int(r.get("lost") or 0),
             "latency_ms": {"p50": num(lat.get("p50")), "p99": num(lat.get("p99"))},
             "cpu_percent": {name: num(v) for name, v in pct.items()},

@@ -27,6 +27,9 @@ def test_quick_json_writes_the_summary_of_one_run(tmp_path):
     run = doc["run"]
     assert run["ok"] and (run["width"], run["height"], run["rate_hz"], run["seconds"]) == (320, 240, 30.0, 3.0)
     assert run["camera"] == "synthetic" and run["transport"] == "default"
+    stages = run["stages_ms"]
+    assert list(stages) == ["camera_out", "features_out", "binocular_out", "command_out", "command_received"]
+    assert stages["command_received"] == doc["latency_ms"]      # the headline is the last stage
 
 
 def test_quick_summary_of_a_failed_run_says_so():
