@@ -55,7 +55,7 @@ class MessageTimes:
         self.seen = {k: {} for k in TOPIC_KEYS}   # key -> stamp_ns -> (source, received, callback) ns
         self.found = {}                            # stamp_ns -> tip and target found in both images
         self.status = {"n": 0, "finite_error": 0, "states": {}}
-        subs = [("info", CameraInfo, common.LEFT_INFO, common.STREAM_QOS),
+        subs = [("info", CameraInfo, common.LEFT_INFO, common.CAMERA_INFO_QOS),
                 ("features", StereoFeatures, common.FEATURES, common.STREAM_QOS),
                 ("binocular", BinocularState, common.BINOCULAR, common.STREAM_QOS),
                 ("command", JointState, common.COMMAND, common.STREAM_QOS)]
