@@ -138,8 +138,8 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
             q = [pos.get(n, math.nan) for n in names]
             if np.allclose(q, wanted["q"], atol=1e-6, rtol=0.0):
                 seen["pose_at"] = _ns(msg.header.stamp)
-        session.node.create_subscription(BinocularState, common.BINOCULAR, binocular, common.STREAM_QOS)
-        session.node.create_subscription(JointState, common.JOINT_STATES, joint_states, common.STREAM_QOS)
+        session.node.create_subscription(BinocularState, common.BINOCULAR, binocular, common.RECORD_QOS)
+        session.node.create_subscription(JointState, common.JOINT_STATES, joint_states, common.RECORD_QOS)
         session.pause(True)
         recording = BagRecording(out_bag, log_dir, topics=EXPLORE_TOPICS)
         wrote = ""

@@ -152,7 +152,7 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
     side /= np.linalg.norm(side)
     rows = {"t": [], "tip_found": [], "target_found": [], "tip_V": [], "camera_angles": [],
             "true_camera_angles": [], "target_xyz": []}
-    found_at, origin, truth = {}, {}, {}
+    found_at, origin, truth, stamps = {}, {}, {}, []
 
     def joints(msg):
         stamp = common.stamp_to_ns(msg.header.stamp)
@@ -173,7 +173,7 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
 
     def binocular(msg):
         stamp = common.stamp_to_ns(msg.header.stamp)
-        if "t0" not in origin or stamp <= origin["t0"] or stamp not in found_at:
+        if "t0" not in origin or "done" in origin or stamp <= origin["t0"] or stamp not in found_at:
             return
         rows["t"].append((stamp - origin["t0"]) * 1e-9)
         tip, target = found_at[stamp]
@@ -181,13 +181,18 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
         rows["target_found"].append(target)
         rows["tip_V"].append(list(msg.tip) if msg.tip_valid else [math.nan] * 3)
         rows["camera_angles"].append(list(msg.camera_angles))
-        rows["true_camera_angles"].append(truth.get(stamp, ([math.nan] * 3, None))[0])
-        rows["target_xyz"].append(truth.get(stamp, (None, [math.nan] * 3))[1])
+        stamps.append(stamp)
 
-    sub = session.node.create_subscription(BinocularState, common.BINOCULAR, binocular, common.STREAM_QOS)
+    sub = session.node.create_subscription(BinocularState, common.BINOCULAR, binocular, common.RECORD_QOS)
     session.on_joints, session.on_frame = joints, frame
     try:
         session.wait_until(lambda: len(rows["t"]) >= frames, timeout, f"{frames} frames with the target moving")
+        origin["done"] = True
+        # The truth of a frame may come after its BinocularState (two topics, one executor
+        # that is free to take them in either order): matched by stamp once both are in.
+        session.wait_until(lambda: all(s in truth for s in stamps), 10.0, "the true joint states of those frames")
+        rows["true_camera_angles"] = [truth[s][0] for s in stamps]
+        rows["target_xyz"] = [truth[s][1] for s in stamps]
     finally:
         session.on_joints = session.on_frame = None
         session.node.destroy_subscription(sub)
@@ -300,7 +305,7 @@ class StillTargetWatch:
         from lvs_interfaces.msg import BinocularState
         from ..nodes import common
         self.rows, self.on = [], False
-        session.node.create_subscription(BinocularState, common.BINOCULAR, self._state, common.STREAM_QOS)
+        session.node.create_subscription(BinocularState, common.BINOCULAR, self._state, common.RECORD_QOS)
 
     def _state(self, msg):
         if self.on and msg.target_valid:

@@ -166,13 +166,13 @@ class GraphSession:
         self.on_tip = None
         self.on_joints = None              # called with each true JointState during a run
         self.on_command = None
-        n.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
-        n.create_subscription(PointStamped, TIP_TRUTH, self._tip, common.STREAM_QOS)
-        n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.STREAM_QOS)
+        n.create_subscription(ServoStatus, common.STATUS, self._status, common.RECORD_QOS)
+        n.create_subscription(PointStamped, TIP_TRUTH, self._tip, common.RECORD_QOS)
+        n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.RECORD_QOS)
         n.create_subscription(JointState, JOINTS_TRUTH,
-                              lambda m: self.on_joints and self.on_joints(m), common.STREAM_QOS)
+                              lambda m: self.on_joints and self.on_joints(m), common.RECORD_QOS)
         n.create_subscription(JointState, common.COMMAND,
-                              lambda m: self.on_command and self.on_command(m), common.STREAM_QOS)
+                              lambda m: self.on_command and self.on_command(m), common.RECORD_QOS)
         self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
         self.reset_client = n.create_client(Trigger, "/hoap1_bridge/reset")
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")

@@ -33,6 +33,13 @@ IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
+# Readers that record what they watch (the experiments' GraphSession, the tests' monitors): a
+# deep reader queue, so that a monitor that falls behind a lockstep graph running as fast as
+# the machine allows (the graph does not wait for it) takes every sample late rather than
+# losing the oldest. A reliable reader matches the reliable writers above; the depth is the
+# reader's own.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE)
 # CameraInfo: the publisher (stereo_camera) and every subscriber (binocular_space, the bench's
 # monitor, the tests) use this one profile. Reliable and volatile like the images, so that any
 # reliable or best-effort reader matches it, but with the depth of the small streams: CameraInfo

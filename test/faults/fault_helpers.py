@@ -60,7 +60,7 @@ class LimitWatch:
         self.truth_speeds = []         # (stamp [s], max |v| of j0..j2 [rad/s]) of every true state
         for topic in (common.JOINT_STATES, JOINTS_TRUTH):
             node.create_subscription(JointState, topic, lambda m, t=topic: self.on_joints(t, m),
-                                     common.STREAM_QOS)
+                                     common.RECORD_QOS)
         self.truth_topic = JOINTS_TRUTH
 
     def on_joints(self, topic, msg):

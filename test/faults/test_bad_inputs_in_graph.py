@@ -47,9 +47,9 @@ class Rig:
         self.features = None
         self.status = []
         self.stamp = None       # newest frame stamp of the bridge
-        n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.STREAM_QOS)
-        n.create_subscription(ServoStatus, common.STATUS, self.status.append, common.STREAM_QOS)
-        n.create_subscription(JointState, common.JOINT_STATES, self._joints, common.STREAM_QOS)
+        n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.RECORD_QOS)
+        n.create_subscription(ServoStatus, common.STATUS, self.status.append, common.RECORD_QOS)
+        n.create_subscription(JointState, common.JOINT_STATES, self._joints, common.RECORD_QOS)
         self.pubs = {
             "sim_joints": n.create_publisher(JointState, "lvs/sim/joint_states", common.STREAM_QOS),
             "joints": n.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS),

@@ -53,9 +53,9 @@ class Rig:
         self.good = []                   # (image stamp, bridge time [s] at arrival) of every
         self.last_source = None          # command answering a new frame with a non-zero velocity
         self.fatal = []
-        self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.STREAM_QOS)
-        self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.STREAM_QOS)
-        self.node.create_subscription(JointState, common.COMMAND, self._command, common.STREAM_QOS)
+        self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.RECORD_QOS)
+        self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.RECORD_QOS)
+        self.node.create_subscription(JointState, common.COMMAND, self._command, common.RECORD_QOS)
         self.reset_client = self.node.create_client(Trigger, "/hoap1_bridge/reset")
 
     def _status(self, msg):
@@ -124,7 +124,10 @@ def kill_and_measure(rig: Rig, name: str) -> dict:
         after = rig.watch.truth_speeds[killed:]
         last_moving = max(i for i, (_, v) in enumerate(after) if v >= STOPPED)
         stopped_at = after[last_moving + 1][0]
-        image, arrival = max(g for g in rig.good[first_good:] if g[0] < stopped_at)
+        before = [g for g in rig.good[first_good:] if g[0] < stopped_at]
+        assert before, (f"no command with a velocity answered a frame before the stop at {stopped_at} "
+                        f"(after the reset: {rig.good[first_good:][:5]})")
+        image, arrival = max(before)
         out["stop_after_last_good_s"] = round(stopped_at - image, 4)
         out["stop_after_last_command_s"] = None if arrival is None else round(stopped_at - arrival, 4)
         out["stop_after_kill_s"] = round(stopped_at - killed_at, 4)

@@ -70,7 +70,8 @@ def test_eyes_keep_a_moving_target_in_view_and_a_still_tips_V_stays_put(session,
     assert all(all(f) for f in rows["target_found"]) and all(all(f) for f in rows["tip_found"])
     A, truth = np.array(rows["camera_angles"]), np.array(rows["true_camera_angles"])
     # each V was computed with the camera angles of its own image (not a newer joint state)
-    assert np.array_equal(A, truth)
+    differ = [(i, A[i].tolist(), truth[i].tolist()) for i in range(len(A)) if not np.array_equal(A[i], truth[i])]
+    assert not differ, f"{len(differ)} of {len(A)} frames: {differ[:5]}"
     sweep = A.max(axis=0) - A.min(axis=0)
     assert sweep.min() > np.radians(3.0), np.degrees(sweep)      # the eyes did move
     V = np.array(rows["tip_V"])
