@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
-import struct
 import sys
 import time
 
@@ -40,6 +39,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 
 from lvs_ros.bag.format import SERIALIZATION_FORMAT, BagError, is_infinite_time, split_type
 from lvs_ros.bag.reader import BagReader, TopicInfo
+from lvs_ros.nodes import cdr
 from lvs_ros.nodes.common import stamp_to_ns
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
@@ -333,13 +333,13 @@ class BagPlayer(Node):
 
 def header_stamp_ns(data: bytes) -> int:
     """The header stamp [ns] of a CDR-serialized message whose first field is a std_msgs/Header
-    (checked in prepare()), read from its first bytes: a frame's stamp without deserializing
-    its images. After the 4-byte encapsulation header (byte 1: 0 big, 1 little endian) come
-    builtin_interfaces/Time's int32 sec and uint32 nanosec."""
-    if len(data) < 12 or data[1] not in (0, 1):
-        raise BagError(f"not a CDR message with a header ({len(data)} bytes)")
-    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
+    (checked in prepare()), read from its first bytes (nodes.cdr.read_header): a frame's stamp
+    without deserializing its images."""
+    try:
+        header = cdr.read_header(data)
+    except ValueError as exc:
+        raise BagError(f"not a CDR message with a header ({len(data)} bytes: {exc})") from None
+    return header.stamp_sec * 1_000_000_000 + header.stamp_nanosec
 
 
 def _split_ros_args(argv):

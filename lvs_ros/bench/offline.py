@@ -191,11 +191,17 @@ def still_scene_pose(model: LegEyeModel):
     return {**model.leg_angles(run.start, run.j3), **model.camera_angles(*angles)}, np.array(run.target_xyz)
 
 
-def tracker_finders() -> tuple[dict, float]:
-    """blob_tracker's finders and min_area as config/blob_tracker.yaml sets them (WindowTracker's
-    `finders`: name -> (HSV ranges, tip_model / target_model))."""
+def tracker_parameters() -> dict:
+    """blob_tracker's parameters as config/blob_tracker.yaml sets them."""
     import yaml
-    p = yaml.safe_load((share_dir() / "config" / "blob_tracker.yaml").read_text())["blob_tracker"]["ros__parameters"]
+    return yaml.safe_load((share_dir() / "config" / "blob_tracker.yaml").read_text())["blob_tracker"]["ros__parameters"]
+
+
+def tracker_finders(p: dict | None = None) -> tuple[dict, float]:
+    """blob_tracker's finders and min_area from its parameters p (tracker_parameters() if None):
+    WindowTracker's `finders`, name -> (HSV ranges, tip_model / target_model)."""
+    p = tracker_parameters() if p is None else p
+
     def ranges(key):
         return (tracking.HsvRange.from_lists(p[f"{key}_hsv_low"], p[f"{key}_hsv_high"]),)
     return {"tip": (ranges("tip"), p["tip_model"]), "target": (ranges("target"), p["target_model"])}, \
@@ -219,14 +225,13 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
     blob_tracker do (nodes.cdr), beside rclpy's way (the message built, serialized and
     deserialized), without the transport."""
     import cv2
-    import yaml
     from ..sim.scene import StereoScene
     from ..core.urdf_model import urdf_path
     model = LegEyeModel(load_robot(robot))
     q, target = still_scene_pose(model)
-    finders, min_area = tracker_finders()
-    config = yaml.safe_load((share_dir() / "config" / "blob_tracker.yaml").read_text())
-    threads = int(config["blob_tracker"]["ros__parameters"]["opencv_threads"]) or cv2.getNumThreads()
+    params = tracker_parameters()
+    finders, min_area = tracker_finders(params)
+    threads = int(params["opencv_threads"]) or cv2.getNumThreads()
     pool = cv2.getNumThreads()
     rows = []
     for w, h in sizes:

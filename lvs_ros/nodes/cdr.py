@@ -42,10 +42,6 @@ class ImageView:
     step: int
     data: memoryview
 
-    @property
-    def stamp_ns(self) -> int:
-        return self.stamp_sec * 1_000_000_000 + self.stamp_nanosec
-
 
 class _Reader:
     """Bounds-checked reads of CDR fields; every failure is a ValueError that says which field

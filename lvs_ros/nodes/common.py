@@ -61,23 +61,26 @@ class CameraInfoReader:
     no header (a guarded callback counts it as a rejected message)."""
 
     def __init__(self):
-        self.body = None
-        self.result = None      # (check, intrinsics or None) of self.body
-
-    def read(self, raw):
         from builtin_interfaces.msg import Time
         from rclpy.serialization import deserialize_message
         from sensor_msgs.msg import CameraInfo
 
         from ..core.camera import Intrinsics
         from . import cdr, validation
-        header = cdr.read_header(raw)
+        self._time, self._header, self._intrinsics = Time, cdr.read_header, Intrinsics.from_k
+        self._deserialize = lambda raw: deserialize_message(raw, CameraInfo)
+        self._check = validation.camera_info
+        self.body = None
+        self.result = None      # (check, intrinsics or None) of self.body
+
+    def read(self, raw):
+        header = self._header(raw)
         body = bytes(memoryview(raw)[header.end:])
         if body != self.body:
-            msg = deserialize_message(raw, CameraInfo)
-            check = validation.camera_info(msg)
-            self.body, self.result = body, (check, Intrinsics.from_k(msg.width, msg.height, msg.k) if check else None)
-        return (Time(sec=header.stamp_sec, nanosec=header.stamp_nanosec), *self.result)
+            msg = self._deserialize(raw)
+            check = self._check(msg)
+            self.body, self.result = body, (check, self._intrinsics(msg.width, msg.height, msg.k) if check else None)
+        return (self._time(sec=header.stamp_sec, nanosec=header.stamp_nanosec), *self.result)
 
 
 def subscribe_image_inputs(node, rejects, on_info, on_joints, on_features) -> None:

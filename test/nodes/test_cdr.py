@@ -40,7 +40,6 @@ def test_round_trip_against_rclpy(frame_id, encoding, shape):
     assert (view.height, view.width, view.encoding, view.is_bigendian, view.step) == \
         (msg.height, msg.width, encoding, 0, msg.step)
     assert bytes(view.data) == pixels.tobytes()
-    assert view.stamp_ns == msg.header.stamp.sec * 10 ** 9 + 123456789
     ours = cdr.encode(msg.header.stamp.sec, 123456789, frame_id, pixels, encoding)
     assert len(ours) == len(reference)
     assert deserialize_message(ours, Image) == msg
