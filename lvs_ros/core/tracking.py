@@ -94,23 +94,28 @@ def to_hsv(image: np.ndarray, encoding: str = "rgb8") -> np.ndarray:
 
 def threshold(hsv: np.ndarray, ranges: Sequence[HsvRange]) -> np.ndarray:
     """uint8 mask (255 inside) of the pixels in any of the ranges."""
-    mask = np.zeros(hsv.shape[:2], dtype=np.uint8)
+    mask = None
     for r in ranges:
         for low, high in r.boxes():
-            mask |= cv2.inRange(hsv, np.array(low, np.uint8), np.array(high, np.uint8))
-    return mask
+            inside = cv2.inRange(hsv, np.array(low, np.uint8), np.array(high, np.uint8))
+            mask = inside if mask is None else cv2.bitwise_or(mask, inside, dst=mask)
+    return np.zeros(hsv.shape[:2], dtype=np.uint8) if mask is None else mask
 
 
 def largest_component(mask: np.ndarray):
     """(component mask, bounding box x, y, w, h) of the largest 8-connected component of a
-    binary mask, or None when the mask is empty."""
+    binary mask, or None when the mask is empty. The labels only (cv2.connectedComponents):
+    OpenCV's statistics of every component cost five times the labelling; the areas are a
+    bincount and the one box needed is the component's."""
     binary = mask if mask.dtype == np.uint8 else (mask > 0).astype(np.uint8)   # non-zero: inside
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8, ltype=cv2.CV_32S)
+    n, labels = cv2.connectedComponents(binary, connectivity=8, ltype=cv2.CV_32S)
     if n <= 1:  # label 0 is the background
         return None
-    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    x, y, w, h = (int(v) for v in stats[best, :4])
-    return labels == best, (x, y, w, h)
+    # one component (a marker alone in its window: the common case) needs no counting
+    best = 1 if n == 2 else int(np.argmax(np.bincount(labels[binary != 0], minlength=n)[1:])) + 1
+    component = labels == best
+    x, y, w, h = cv2.boundingRect(component.view(np.uint8))
+    return component, (x, y, w, h)
 
 
 def _moments_blob(weight: np.ndarray, origin) -> Blob:
@@ -196,18 +201,22 @@ def boundary_points(component: np.ndarray) -> np.ndarray:
     coordinates) of the pixel edges between a pixel inside and a 4-neighbour outside (the
     mask's border counts as outside). On a digitised disc these lie on the true circle to
     +-0.5 px without the inward bias of the boundary pixels' centres."""
-    m = np.pad(np.asarray(component, dtype=np.int8), 1)
-    v, u = np.nonzero(np.diff(m, axis=1))   # between padded columns u and u + 1
-    horizontal = np.column_stack([u - 0.5, v - 1.0])
-    v, u = np.nonzero(np.diff(m, axis=0))   # between padded rows v and v + 1
-    return np.concatenate([horizontal, np.column_stack([u - 1.0, v - 0.5])])
+    c = np.asarray(component)
+    m = np.zeros((c.shape[0] + 2, c.shape[1] + 2), dtype=np.int8)
+    m[1:-1, 1:-1] = c
+    v, u = np.nonzero(m[:, 1:] != m[:, :-1])   # between padded columns u and u + 1
+    v2, u2 = np.nonzero(m[1:, :] != m[:-1, :])   # between padded rows v and v + 1
+    points = np.empty((len(u) + len(u2), 2))
+    points[:len(u), 0], points[:len(u), 1] = u - 0.5, v - 1.0
+    points[len(u):, 0], points[len(u):, 1] = u2 - 1.0, v2 - 0.5
+    return points
 
 
 def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
     """Least-squares circle (u, v, radius) [px] through points (N x 2, N >= 3), the algebraic
     (Kasa) fit: minimises sum (|p - c|^2 - R^2)^2, linear in (c, R^2 - |c|^2)."""
     p = np.asarray(points, dtype=np.float64)
-    mean = p.mean(axis=0)
+    mean = p.sum(axis=0) / len(p)   # np.mean's sum and division, without its overhead
     q = p - mean   # centred for conditioning: the normal equations' (u, v) block decouples
     x, y = q[:, 0], q[:, 1]
     r = x * x + y * y
@@ -217,7 +226,7 @@ def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
         return math.nan, math.nan, math.nan
     bu, bv = 0.5 * (x @ r), 0.5 * (y @ r)
     cu, cv = (svv * bu - suv * bv) / det, (suu * bv - suv * bu) / det
-    r2 = cu * cu + cv * cv + r.mean()
+    r2 = cu * cu + cv * cv + r.sum() / len(r)
     return float(mean[0] + cu), float(mean[1] + cv), float(math.sqrt(max(r2, 0.0)))
 
 
@@ -240,6 +249,15 @@ class CircleFit:
     free_arc: float
 
 
+def _circular_gaps(angles: np.ndarray) -> np.ndarray:
+    """The steps between sorted angles [rad] round the circle, the last one back to the
+    first: np.diff(angles, append=angles[0] + 2 pi), the same floats, without its overhead."""
+    gaps = np.empty_like(angles)
+    np.subtract(angles[1:], angles[:-1], out=gaps[:-1])
+    gaps[-1] = angles[0] + 2.0 * math.pi - angles[-1]
+    return gaps
+
+
 def free_circle(points: np.ndarray, inner_tol: float = SPHERE_INNER_TOL,
                 iterations: int = 8) -> CircleFit | None:
     """The circle of a disc from its boundary points when an occluder in front of it has cut
@@ -258,10 +276,7 @@ def free_circle(points: np.ndarray, inner_tol: float = SPHERE_INNER_TOL,
             break
         keep = new
         u, v, R = fit_circle(points[keep])
-    angles = np.sort(np.arctan2(points[keep, 1] - v, points[keep, 0] - u))
-    gaps = np.empty_like(angles)           # np.diff(angles, append=angles[0] + 2 pi), cheaper
-    np.subtract(angles[1:], angles[:-1], out=gaps[:-1])
-    gaps[-1] = angles[0] + 2.0 * math.pi - angles[-1]
+    gaps = _circular_gaps(np.sort(np.arctan2(points[keep, 1] - v, points[keep, 0] - u)))
     return CircleFit(u, v, R, len(points), int(keep.sum()), float(2.0 * math.pi - gaps.max()))
 
 
@@ -350,11 +365,14 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     if top <= 0:
         return np.zeros((0, 2))
     cores = (dist >= RING_BEAD_CORE * top).astype(np.uint8)
-    n, labels, stats, centroids = cv2.connectedComponentsWithStats(cores, connectivity=8)
+    # the labels only: OpenCV's statistics cost five times the labelling, and the centroids
+    # (the pixels' mean, exact integer sums over the count, as OpenCV's) are computed below
+    n, labels = cv2.connectedComponents(cores, connectivity=8)
     if n <= 1:
         return np.zeros((0, 2))
-    # per core, at once: its depth (largest distance) and its pixels' covariance (np.cov's,
-    # with N - 1) plus the pixel size 1/12, whose principal spreads give the elongation
+    # per core, at once: its centroid, its depth (largest distance) and its pixels'
+    # covariance (np.cov's, with N - 1) plus the pixel size 1/12, whose principal spreads
+    # give the elongation
     us, vs = cv2.findNonZero(cores).reshape(-1, 2).T    # far cheaper than np.nonzero
     lab = labels[vs, us]
     d = dist[vs, us]
@@ -375,7 +393,7 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
     round_ = (count < 3) | (elongation <= RING_BEAD_MAX_ELONGATION)
     depth = depth[1:]
     whole = (depth >= RING_BEAD_MIN_DEPTH * _median(depth)) & round_
-    return centroids[1:][whole]
+    return np.column_stack([mu, mv])[whole]
 
 
 def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
@@ -431,7 +449,7 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
     rot = np.array([[math.cos(t), math.sin(t)], [-math.sin(t), math.cos(t)]])
     local = (c - (eu, ev)) @ rot.T / (0.5 * np.array([da, db]))
     theta = np.sort(np.arctan2(local[:, 1], local[:, 0]))
-    if np.diff(np.concatenate([theta, theta[:1] + 2.0 * math.pi])).max() > math.pi / 2.0:
+    if _circular_gaps(theta).max() > math.pi / 2.0:
         # An ellipse fitted to less than 3/4 of the ring is poorly determined and so are the
         # angles round it; a ring that faces the cameras, as the simulation's, is near a circle.
         cu, cv, _ = fit_circle(c)
@@ -443,7 +461,7 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
     for _ in range(max_outliers + 1):
         if len(dst) < 6:
             return None
-        gaps = np.diff(np.concatenate([theta, theta[:1] + 2.0 * math.pi]))
+        gaps = _circular_gaps(theta)
         n0 = int(round(2.0 * math.pi / _median(gaps)))
         best = None
         # Beads over less than 5/8 of the ring (a gap over 135 deg) leave the homography's
@@ -459,7 +477,7 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
             src = np.column_stack([np.cos(2.0 * math.pi * k / n), np.sin(2.0 * math.pi * k / n)])
             H = _affine(src, dst) if partial else _homography(src, dst)
             residual = np.linalg.norm(_apply(H, src) - dst, axis=1) * scale
-            rms = float(np.sqrt(np.mean(residual ** 2)))
+            rms = math.sqrt(float((residual ** 2).sum()) / len(residual))
             if best is None or rms < best[1]:
                 best = (H, rms, residual)
         if best is None:
@@ -547,7 +565,7 @@ class WindowTracker:
     find_blob_hsv with the image, find_ring_hsv). State is the last box per name; one
     WindowTracker per camera."""
 
-    def __init__(self, finders: dict, min_area: float = MIN_AREA, margin: float = 0.5,
+    def __init__(self, finders: dict, min_area: float = MIN_AREA, margin: float = 0.25,
                  pad: int = 12, max_area_change: float = 2.0):
         for name, (_, kind) in finders.items():
             if kind not in ("sphere", "blob", "ring"):

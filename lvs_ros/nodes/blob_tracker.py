@@ -73,12 +73,14 @@ class BlobTracker(Node):
         self.max_unmatched = v.max_unmatched
         cv2.setNumThreads(v.opencv_threads or cv2.getNumThreads())   # 0: OpenCV's own default
         self.thresholds = thresholds(v)
+        self.searches_before = 0   # full-image searches of the window trackers replaced
         self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
         self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
-        common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected})
+        common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected,
+                                             "full_image_searches": self.full_searches()})
         for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
             self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
                                      common.IMAGE_QOS, raw=True)
@@ -88,6 +90,7 @@ class BlobTracker(Node):
     def apply_parameters(self, values, changed) -> None:
         """New thresholds or min_area (validated by the schema): new window trackers."""
         self.thresholds = thresholds(values)
+        self.searches_before = self.full_searches()
         self.windows = self.make_windows()
         self.get_logger().info(f"thresholds: {self.thresholds}")
 
@@ -96,6 +99,11 @@ class BlobTracker(Node):
         t = self.thresholds
         finders = {"tip": (t["tip"], self.tip_model), "target": (t["target"], self.target_model)}
         return {side: tracking.WindowTracker(finders, t["min_area"]) for side in ("left", "right")}
+
+    def full_searches(self) -> int:
+        """Features searched in the whole image since the start: the first frame, a feature
+        lost, a window test failed (core.tracking.WindowTracker); each is a frame slower."""
+        return self.searches_before + sum(w.full_searches for w in self.windows.values())
 
     # ---------- images ----------
     def on_image(self, side: str, raw: bytes) -> None:
@@ -155,7 +163,8 @@ class BlobTracker(Node):
         return {"tip": tip(hsv, t["tip"], t["min_area"], image), "target": target}
 
     def destroy_node(self):
-        common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected")
+        common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected, "
+                                         f"{self.full_searches()} features searched in the whole image")
         return super().destroy_node()
 
 
