@@ -114,6 +114,7 @@ class PipelineSpec:
     probe_depth: int = 0                  # their depth; 0: common.IMAGE_QOS's
     robot: str = "hoap1"
     extra_env: tuple = ()            # (name, value) pairs, after the transport's
+    tracker: str = "track"           # track | frozen (bench.frozen_tracker: no tracking)
 
     @property
     def label(self) -> str:
@@ -123,6 +124,7 @@ class PipelineSpec:
                     + (f"-d{self.probe_depth}" if self.probe_depth else "")
         return (f"{self.width}x{self.height}@{self.rate_hz:g}Hz {self.camera} {self.transport}"
                 + (" transport-only" if self.mode == "transport" else "") + probe
+                + (" frozen-tracker" if self.tracker == "frozen" else "")
                 + "".join(f" {k}={v}" for k, v in self.extra_env))
 
     @property
@@ -147,22 +149,27 @@ def still_pose(robot: str = "hoap1") -> dict:
 class BenchGraph(Graph):
     """The sim graph on the wall clock (its `realtime` overrides: latency and loss are
     wall-clock quantities); with camera='synthetic' its stereo_camera process is
-    bench.synthetic_camera (same node name, parameter file and overrides)."""
+    bench.synthetic_camera, with tracker='frozen' its blob_tracker process is
+    bench.frozen_tracker (same node names, parameter files and overrides)."""
 
-    def __init__(self, log_dir, overrides, camera: str = "render", only=None):
+    def __init__(self, log_dir, overrides, camera: str = "render", only=None, tracker: str = "track"):
         super().__init__("sim", log_dir, overrides, realtime=True)
         if camera not in ("render", "synthetic"):
             raise ValueError(f"camera must be 'render' or 'synthetic', got {camera!r}")
-        self.camera = camera
+        if tracker not in ("track", "frozen"):
+            raise ValueError(f"tracker must be 'track' or 'frozen', got {tracker!r}")
+        self.camera, self.tracker = camera, tracker
         if only is not None:
             self.nodes = [n for n in self.nodes if n["executable"] in only]
 
     def command(self, node: dict) -> list[str]:
         args = super().command(node)
-        if self.camera == "synthetic" and node["executable"] == "stereo_camera":
+        module = {"stereo_camera": "synthetic_camera" if self.camera == "synthetic" else None,
+                  "blob_tracker": "frozen_tracker" if self.tracker == "frozen" else None}.get(node["executable"])
+        if module:
             # this process's lvs_ros (the other nodes run the install space's)
             code = (f"import sys; sys.path.insert(0, {_package_root()!r}); "
-                    "from lvs_ros.bench.synthetic_camera import main; sys.exit(main())")
+                    f"from lvs_ros.bench.{module} import main; sys.exit(main())")
             args = [sys.executable, "-c", code] + args[1:]
         return args
 
@@ -206,7 +213,7 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
     if spec.mode not in ("pipeline", "transport"):
         raise ValueError(f"mode must be 'pipeline' or 'transport', got {spec.mode!r}")
     only = ("hoap1_bridge", "stereo_camera") if spec.mode == "transport" else None
-    graph = BenchGraph(work / "logs", overrides, spec.camera, only)
+    graph = BenchGraph(work / "logs", overrides, spec.camera, only, spec.tracker)
     monitor_json = work / "monitor.json"
     monitor_json.unlink(missing_ok=True)
     started = time.monotonic()
@@ -269,11 +276,15 @@ QUICK = {"width": 640, "height": 480, "rate_hz": 60.0, "seconds": 20.0}
 
 
 def quick_spec(width: int = QUICK["width"], height: int = QUICK["height"], rate_hz: float = QUICK["rate_hz"],
-               seconds: float = QUICK["seconds"], warmup: float = 2.0, camera: str = "synthetic") -> PipelineSpec:
+               seconds: float = QUICK["seconds"], warmup: float = 2.0, camera: str = "synthetic",
+               tracker: str = "track") -> PipelineSpec:
     """The quick benchmark's one run: the real node graph with pre-rendered frames (camera
     'synthetic'; 'render' renders them) under the defaults a user gets (transport 'default':
-    no transport setting of the benchmark's own), measured for `seconds` [s] after `warmup` [s]."""
-    return PipelineSpec(int(width), int(height), float(rate_hz), float(seconds), camera, "default", warmup=warmup)
+    no transport setting of the benchmark's own), measured for `seconds` [s] after `warmup` [s].
+    tracker 'frozen': blob_tracker without the tracking (bench.frozen_tracker), the graph's
+    cost around it."""
+    return PipelineSpec(int(width), int(height), float(rate_hz), float(seconds), camera, "default",
+                        warmup=warmup, tracker=tracker)
 
 
 # The monitor's stages, in the order a frame passes them (bench.monitor.summarise).
@@ -296,7 +307,7 @@ def quick_summary(r: dict) -> dict:
     spec = r.get("spec", {})
     run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
            "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),
-           "transport": spec.get("transport"), "frames_expected": r.get("expected"),
+           "tracker": spec.get("tracker"), "transport": spec.get("transport"), "frames_expected": r.get("expected"),
            "frames_answered": r.get("commanded"), "latency_max_ms": num(lat.get("max")),
            "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
     if not ok:

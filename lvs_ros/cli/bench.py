@@ -25,7 +25,9 @@ smoke test's).
 the graph gets it, no transport setting of the benchmark's own) with pre-rendered 640x480
 frames at 60 Hz for 20 s, written to PATH as {"frames_published", "frames_lost", "latency_ms":
 {"p50", "p99"}, "cpu_percent": {node: value}} (and the run's settings under "run"); --width,
---height, --rate, --seconds, --warmup and --camera change the run."""
+--height, --rate, --seconds, --warmup and --camera change the run. --tracker frozen: blob_tracker
+tracks each camera's first image only and answers every later frame with those points
+(bench.frozen_tracker): what the graph costs around the tracking."""
 from __future__ import annotations
 
 import argparse
@@ -113,6 +115,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=None, help="--quick --json: camera rate [Hz] (default 60)")
     ap.add_argument("--camera", choices=("synthetic", "render"), default="synthetic",
                     help="--quick --json: pre-rendered frames (synthetic) or PyBullet rendering (render)")
+    ap.add_argument("--tracker", choices=("track", "frozen"), default="track",
+                    help="--quick --json: blob_tracker (track) or blob_tracker without the tracking (frozen)")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     args = ap.parse_args(argv)
@@ -223,7 +227,8 @@ def quick_json(args) -> int:
     def pick(v, key):
         return QUICK[key] if v is None else v
     spec = quick_spec(pick(args.width, "width"), pick(args.height, "height"), pick(args.rate, "rate_hz"),
-                      pick(args.seconds, "seconds"), 2.0 if args.warmup is None else args.warmup, args.camera)
+                      pick(args.seconds, "seconds"), 2.0 if args.warmup is None else args.warmup, args.camera,
+                      args.tracker)
     if spec.width <= 0 or spec.height <= 0 or spec.rate_hz <= 0 or spec.seconds <= 0:
         raise SystemExit(f"lvs bench: width, height, rate and seconds must be > 0 ({spec.label}, {spec.seconds} s)")
     print(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "

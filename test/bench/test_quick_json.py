@@ -26,7 +26,7 @@ def test_quick_json_writes_the_summary_of_one_run(tmp_path):
     assert all(isinstance(v, float) and v >= 0 for v in doc["cpu_percent"].values())
     run = doc["run"]
     assert run["ok"] and (run["width"], run["height"], run["rate_hz"], run["seconds"]) == (320, 240, 30.0, 3.0)
-    assert run["camera"] == "synthetic" and run["transport"] == "default"
+    assert run["camera"] == "synthetic" and run["transport"] == "default" and run["tracker"] == "track"
     stages = run["stages_ms"]
     assert list(stages) == ["camera_out", "features_out", "binocular_out", "command_out", "command_received"]
     assert stages["command_received"] == doc["latency_ms"]      # the headline is the last stage
@@ -42,3 +42,18 @@ def test_quick_summary_of_a_failed_run_says_so():
 def test_json_and_size_flags_need_quick_json(argv):
     with pytest.raises(SystemExit):
         bench.main(argv)
+
+
+def test_frozen_tracker_answers_every_frame_without_tracking(tmp_path):
+    """--tracker frozen (bench.frozen_tracker): the graph still answers the frames, with the
+    node that tracked only the first pair in blob_tracker's place (its log says so)."""
+    path = tmp_path / "frozen.json"
+    argv = ["--quick", "--json", str(path), "--out", str(tmp_path / "out"), "--tracker", "frozen",
+            "--width", "320", "--height", "240", "--rate", "30", "--seconds", "3", "--warmup", "1"]
+    assert bench.main(argv) == 0
+    doc = json.loads(path.read_text())
+    assert doc["run"]["ok"] and doc["run"]["tracker"] == "frozen"
+    assert doc["frames_published"] > 0 and doc["run"]["frames_answered"] > 0
+    assert set(doc["cpu_percent"]) == GRAPH_NODES
+    logs = list((tmp_path / "out").rglob("blob_tracker.log"))
+    assert logs and "frozen: tracking each camera's first image only" in logs[0].read_text()
