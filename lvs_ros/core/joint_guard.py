@@ -86,14 +86,10 @@ def braking_speed(room, dt: float, deceleration: float = math.inf) -> np.ndarray
     stays within the room and, braking at `deceleration` [rad/s^2] a dt per step from the step
     after, the joint stops within it. That distance is at most v dt + v^2 / (2 a) (the steps
     v dt, (v - a dt) dt, ... summed, bounded by their first term plus their integral), so
-    v = -a dt + sqrt((a dt)^2 + 2 a room), and never more than room / dt."""
-    room = np.maximum(np.asarray(room, dtype=float), 0.0)
-    step = room / dt
-    if math.isinf(deceleration):
-        return step
-    a = float(deceleration)
-    brake = -a * dt + np.sqrt((a * dt) ** 2 + 2 * a * room)
-    return np.minimum(step, brake)
+    v = -a dt + sqrt((a dt)^2 + 2 a room), and never more than room / dt. Any shape of room;
+    each value by _braking_speed, the one formula."""
+    room = np.asarray(room, dtype=float)
+    return np.array([_braking_speed(r, dt, deceleration) for r in room.ravel().tolist()]).reshape(room.shape)
 
 
 def limit_velocity(q, u, lower, upper, dt: float, margin: float = 0.0,
@@ -101,12 +97,14 @@ def limit_velocity(q, u, lower, upper, dt: float, margin: float = 0.0,
     """Velocities u [rad/s] for joints at q [rad], cut so that a step of dt [s] does not come
     closer than `margin` [rad] to a limit (nor, with a finite `deceleration` [rad/s^2], would
     braking from it): a joint within the margin (or beyond a limit) may only move back inside.
-    With the defaults, the step alone: q + u dt stays within [lower, upper]."""
-    q, u = np.asarray(q, float), np.asarray(u, float)
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    up = braking_speed(upper - margin - q, dt, deceleration)
-    down = braking_speed(q - (lower + margin), dt, deceleration)
-    return np.clip(u, -down, up)
+    With the defaults, the step alone: q + u dt stays within [lower, upper]. The arrays
+    broadcast; each joint by _limited, as the bridge's safe_velocity. NaN where q or u is not
+    finite (safe_velocity holds still there instead)."""
+    q, u, lower, upper = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (q, u, lower, upper)))
+    out = np.array(_limited(q.ravel().tolist(), u.ravel().tolist(), lower.ravel().tolist(),
+                            upper.ravel().tolist(), dt, margin, deceleration)).reshape(q.shape)
+    out[~(np.isfinite(q) & np.isfinite(u))] = np.nan
+    return out
 
 
 def safe_velocity(q, u, limits: JointLimits, dt: float, margin: float = DEFAULT_MARGIN,
@@ -127,7 +125,7 @@ def safe_velocity(q, u, limits: JointLimits, dt: float, margin: float = DEFAULT_
 
 
 def _braking_speed(room: float, dt: float, deceleration: float) -> float:
-    """braking_speed of one joint, on floats."""
+    """braking_speed of one joint, on floats: the formula itself."""
     room = max(room, 0.0)
     step = room / dt
     if math.isinf(deceleration):
@@ -136,22 +134,28 @@ def _braking_speed(room: float, dt: float, deceleration: float) -> float:
     return min(step, -a * dt + math.sqrt((a * dt) ** 2 + 2 * a * room))
 
 
-def _saturated_limited(q: list, u: list, limits: JointLimits, dt: float, margin: float,
-                       deceleration: float) -> list:
-    """saturate(u, limits.velocity), then limit_velocity, for finite q and u: the same
-    operations in the same order on Python floats, so the same numbers (test_joint_guard
-    compares them), at a fraction of the array code's cost for the few joints of a leg or a
-    head 240 times a second."""
-    lower, upper, velocity = limits.floats
-    ratio = max(0.0, *(abs(x) / v for x, v in zip(u, velocity)))
-    if ratio > 1.0:
-        u = [x / ratio for x in u]
+def _limited(q: list, u: list, lower: list, upper: list, dt: float, margin: float,
+             deceleration: float) -> list:
+    """limit_velocity on lists of floats: each joint's velocity clipped to the braking speeds
+    toward its upper and its lower limit."""
     out = []
     for qi, ui, lo, hi in zip(q, u, lower, upper):
         up = _braking_speed(hi - margin - qi, dt, deceleration)
         down = _braking_speed(qi - (lo + margin), dt, deceleration)
         out.append(min(max(ui, -down), up))     # np.clip(u, -down, up)
     return out
+
+
+def _saturated_limited(q: list, u: list, limits: JointLimits, dt: float, margin: float,
+                       deceleration: float) -> list:
+    """saturate(u, limits.velocity), then limit_velocity, for finite q and u, on Python
+    floats: at a fraction of array code's cost for the few joints of a leg or a head 240
+    times a second (test_joint_guard compares it with that array code, bit for bit)."""
+    lower, upper, velocity = limits.floats
+    ratio = max(0.0, *(abs(x) / v for x, v in zip(u, velocity)))
+    if ratio > 1.0:
+        u = [x / ratio for x in u]
+    return _limited(q, u, lower, upper, dt, margin, deceleration)
 
 
 class CommandGuard:

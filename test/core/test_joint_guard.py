@@ -277,11 +277,30 @@ def test_defaults_are_sane():
     assert 0 < DEFAULT_MARGIN < 0.1 and DEFAULT_DECELERATION > 0
 
 
+def _array_braking_speed(room, dt, deceleration):
+    """The braking speed as the array code computed it before the guard worked on floats
+    (the reference the one formula, joint_guard._braking_speed, must equal)."""
+    room = np.maximum(np.asarray(room, dtype=float), 0.0)
+    step = room / dt
+    if math.isinf(deceleration):
+        return step
+    a = float(deceleration)
+    return np.minimum(step, -a * dt + np.sqrt((a * dt) ** 2 + 2 * a * room))
+
+
+def _array_limit_velocity(q, u, lower, upper, dt, margin, deceleration):
+    q, u = np.asarray(q, float), np.asarray(u, float)
+    up = _array_braking_speed(np.asarray(upper, float) - margin - q, dt, deceleration)
+    down = _array_braking_speed(q - (np.asarray(lower, float) + margin), dt, deceleration)
+    return np.clip(u, -down, up)
+
+
 def test_float_path_gives_the_array_code_numbers():
-    """safe_velocity works on Python floats (it runs 240 times a second for the leg and the
-    head); its numbers are those of the array code it replaced, saturate then limit_velocity,
-    bit for bit: random positions inside, near and beyond the limits, commands under and over
-    the velocity limits, finite and infinite deceleration, zero and non-zero margins."""
+    """safe_velocity and limit_velocity (the bridge's and the in-process model's guard) work
+    on Python floats; their numbers are those of the array code they replaced (saturate, then
+    the clip to the braking speeds), bit for bit: random positions inside, near and beyond the
+    limits, commands under and over the velocity limits, finite and infinite deceleration,
+    zero and non-zero margins."""
     from lvs_ros.core.control import saturate
     rng = np.random.default_rng(7)
     for n in (1, 3, 4):
@@ -295,6 +314,16 @@ def test_float_path_gives_the_array_code_numbers():
             dt = float(rng.choice([1 / 240, 1 / 100, 0.05]))
             margin = float(rng.choice([0.0, 0.02, 0.1]))
             decel = float(rng.choice([math.inf, 20.0, 3.0]))
-            reference = limit_velocity(q, saturate(u, limits.velocity), limits.lower, limits.upper,
-                                       dt, margin, decel)
+            reference = _array_limit_velocity(q, saturate(u, limits.velocity), limits.lower, limits.upper,
+                                              dt, margin, decel)
             assert np.array_equal(safe_velocity(q, u, limits, dt, margin, decel), reference)
+            assert np.array_equal(limit_velocity(q, u, limits.lower, limits.upper, dt, margin, decel),
+                                  _array_limit_velocity(q, u, limits.lower, limits.upper, dt, margin, decel))
+
+
+def test_limit_velocity_does_not_pass_a_command_for_an_unknown_position():
+    """A joint whose position or command is not finite gets NaN from limit_velocity (the
+    model's guard: the failure shows), never its command unclipped; the others are cut as
+    usual."""
+    u = limit_velocity([math.nan, 0.99, 0.0], [2.0, 2.0, math.inf], [-1.0] * 3, [1.0] * 3, dt=0.01)
+    assert math.isnan(u[0]) and u[1] == pytest.approx(1.0) and math.isnan(u[2])
