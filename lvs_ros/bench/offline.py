@@ -201,11 +201,7 @@ def tracker_finders(p: dict | None = None) -> tuple[dict, float]:
     """blob_tracker's finders and min_area from its parameters p (tracker_parameters() if None):
     WindowTracker's `finders`, name -> (HSV ranges, tip_model / target_model)."""
     p = tracker_parameters() if p is None else p
-
-    def ranges(key):
-        return (tracking.HsvRange.from_lists(p[f"{key}_hsv_low"], p[f"{key}_hsv_high"]),)
-    return {"tip": (ranges("tip"), p["tip_model"]), "target": (ranges("target"), p["target_model"])}, \
-        float(p["min_area"])
+    return tracking.feature_finders(p.__getitem__), float(p["min_area"])
 
 
 def track_image(image: np.ndarray, tracker: tracking.WindowTracker):

@@ -550,6 +550,15 @@ def find_blobs(image: np.ndarray, ranges: dict[str, Sequence[HsvRange]],
             for name, r in ranges.items()}
 
 
+def feature_finders(param) -> dict:
+    """WindowTracker's finders for the tip marker and the target from blob_tracker's
+    parameters: param(name) gives the parameter `name` (tip_hsv_low, tip_hsv_high, tip_model,
+    and the same for target). name -> ((HsvRange,), kind)."""
+    def ranges(feature):
+        return (HsvRange.from_lists(param(f"{feature}_hsv_low"), param(f"{feature}_hsv_high")),)
+    return {feature: (ranges(feature), param(f"{feature}_model")) for feature in ("tip", "target")}
+
+
 class WindowTracker:
     """Tracking in a window (issue 10), as ViSP's dot trackers follow a blob: each named
     feature is searched in a region of interest about its last box (its pixels' bounding box

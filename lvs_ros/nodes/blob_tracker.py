@@ -59,9 +59,8 @@ def image_array(msg) -> np.ndarray:
 
 def thresholds(v) -> dict:
     """The tip and target HSV ranges and min_area from the node's parameter values."""
-    return {"tip": (tracking.HsvRange.from_lists(v.tip_hsv_low, v.tip_hsv_high),),
-            "target": (tracking.HsvRange.from_lists(v.target_hsv_low, v.target_hsv_high),),
-            "min_area": float(v.min_area)}
+    finders = tracking.feature_finders(lambda name: getattr(v, name))
+    return {"tip": finders["tip"][0], "target": finders["target"][0], "min_area": float(v.min_area)}
 
 
 class BlobTracker(Node):
