@@ -79,7 +79,21 @@ def image_error_px(features) -> float:
     return float(max(math.hypot(d[0], d[2]), math.hypot(d[1], d[3])))
 
 
+# The exception of a Ctrl-C or SIGTERM not yet seen by the session's loops. Python raises it
+# wherever the main thread is when the signal comes; inside a finalizer (rclpy's
+# Future.__del__, run by the garbage collector during spin_once) it is printed as "Exception
+# ignored in ..." and lost, and the session spun on for good (a fresh clone's test run,
+# 2026-12-18). The handlers also keep it here, and GraphSession._spin_once raises it again.
+_PENDING: list = []
+
+
+def _interrupted(signum, frame):
+    _PENDING[:] = [KeyboardInterrupt()]
+    raise KeyboardInterrupt
+
+
 def _terminated(signum, frame):
+    _PENDING[:] = [SystemExit(128 + signum)]
     raise SystemExit(128 + signum)
 
 
@@ -91,6 +105,16 @@ def _stop_on_sigterm():
             signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
         return None
     return signal.signal(signal.SIGTERM, _terminated)
+
+
+def _remember_sigint():
+    """Ctrl-C raises KeyboardInterrupt as Python's default handler does, and is remembered
+    (_PENDING) in case a finalizer swallows it. Only from the main thread and over Python's
+    default handler; returns the handler to restore, or None."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        return None
+    return signal.signal(signal.SIGINT, _interrupted)
 
 
 def refusal(exe: str, name: str, reason: str) -> str:
@@ -147,6 +171,7 @@ class GraphSession:
         self.gaze = gaze
         self.graph = Graph(graph, self.log_dir, base, realtime=realtime, gaze=gaze).start()
         self._sigterm = _stop_on_sigterm()
+        self._sigint = _remember_sigint()
         self.context = rclpy.context.Context()
         # no rclpy signal handlers: Ctrl-C raises KeyboardInterrupt in the caller, and close()
         # (by `with`, or at exit) stops the nodes, which run in process sessions of their own
@@ -208,10 +233,21 @@ class GraphSession:
             names = ", ".join(f"{p.name} (status {p.proc.returncode})" for p in dead)
             raise RuntimeError(f"node died: {names}\n" + "\n".join(self.graph.tail(p) for p in dead))
 
+    def _spin_once(self, timeout_sec: float) -> None:
+        """executor.spin_once; a Ctrl-C or SIGTERM that a finalizer swallowed meanwhile is
+        raised here (_PENDING)."""
+        try:
+            self.executor.spin_once(timeout_sec=timeout_sec)
+        except (KeyboardInterrupt, SystemExit):
+            _PENDING.clear()
+            raise
+        if _PENDING:
+            raise _PENDING.pop()
+
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
+            self._spin_once(min(0.01, max(0.0, end - time.monotonic())))
 
     def wait_until(self, predicate, timeout: float, what: str) -> None:
         """Spin the monitor node until predicate() is true; RuntimeError after `timeout` [s,
@@ -222,7 +258,7 @@ class GraphSession:
             if time.monotonic() > end:
                 raise RuntimeError(f"timed out after {timeout:g} s waiting for {what}")
             self.check_alive()
-            self.executor.spin_once(timeout_sec=0.02)
+            self._spin_once(0.02)
 
     def call(self, client, request, what: str, timeout: float = 30.0):
         """The response of a service call (client: one of the monitor node's clients), once
@@ -377,7 +413,7 @@ class GraphSession:
         try:
             self.pause(False)
             while True:
-                self.executor.spin_once(timeout_sec=0.05)
+                self._spin_once(0.05)
                 b = record["below_since"]
                 if b is not None and record["converged_at"] is not None and \
                         record["t"] - b >= converge_hold + hold - 1e-9:
@@ -427,6 +463,10 @@ class GraphSession:
             if self._sigterm is not None:
                 signal.signal(signal.SIGTERM, self._sigterm)
                 self._sigterm = None
+            if self._sigint is not None:
+                signal.signal(signal.SIGINT, self._sigint)
+                self._sigint = None
+            _PENDING.clear()
 
     def __enter__(self):
         return self

@@ -72,3 +72,34 @@ def test_a_declared_name_keeps_the_nodes_reason():
     assert refusal("hoap1_bridge", "pybullet.start_positions", "has 3 elements, needs 4") == \
         "pybullet.start_positions: has 3 elements, needs 4"
     assert refusal("some_other_node", "x", "why") == "x: why"
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")   # the swallowed one
+def test_a_ctrl_c_that_a_finalizer_swallows_is_raised_by_the_next_spin():
+    """Python raises KeyboardInterrupt wherever the main thread is when SIGINT comes; inside a
+    finalizer (rclpy's Future.__del__ during spin_once) it is printed as "Exception ignored"
+    and lost, and a session spun on (a fresh clone's run of the SIGINT test above timed out
+    so). The session's handler remembers it and its spin raises it after spin_once."""
+    import types
+    from lvs_ros.experiments import graph_session
+
+    class Victim:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(100_000):    # the handler runs here, inside the finalizer
+                pass
+
+    class Executor:
+        def spin_once(self, timeout_sec):
+            Victim()                     # collected at once: its __del__ runs in spin_once
+
+    session = types.SimpleNamespace(executor=Executor())
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        assert graph_session._remember_sigint() is signal.default_int_handler
+        with pytest.raises(KeyboardInterrupt):
+            graph_session.GraphSession._spin_once(session, 0.0)
+        assert not graph_session._PENDING
+    finally:
+        signal.signal(signal.SIGINT, old)
+        graph_session._PENDING.clear()

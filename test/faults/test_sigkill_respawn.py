@@ -49,6 +49,7 @@ class Rig:
         self.executor.add_node(self.node)
         self.watch = LimitWatch(self.node)
         self.status = None
+        self.states = []                 # every servo state seen, in order
         self.frame_stamp = None          # newest bridge frame [s]
         self.good = []                   # (image stamp, bridge time [s] at arrival) of every
         self.last_source = None          # command answering a new frame with a non-zero velocity
@@ -57,9 +58,6 @@ class Rig:
         self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.RECORD_QOS)
         self.node.create_subscription(JointState, common.COMMAND, self._command, common.RECORD_QOS)
         self.reset_client = self.node.create_client(Trigger, "/hoap1_bridge/reset")
-
-    def _status(self, msg):
-        self.status = msg
 
     def _joints(self, msg):
         self.frame_stamp = _s(msg.header.stamp)
@@ -70,14 +68,27 @@ class Rig:
             self.last_source = source
             self.good.append((source, self.frame_stamp))
 
-    def spin(self, predicate, timeout, what):
+    def _status(self, msg):
+        self.status = msg
+        self.states.append(msg.state_name)
+
+    def spin(self, predicate, timeout, what, explain=None):
         end = time.monotonic() + timeout
         while not predicate():
             _, fatal = self.graph.supervise()
             assert not fatal, [self.graph.tail(p) for p in fatal]
             assert time.monotonic() < end, f"timed out after {timeout} s waiting for {what} " \
-                                           f"(state {self.status.state_name if self.status else None})"
+                                           f"(state {self.status.state_name if self.status else None})" \
+                                           + (f"; {explain()}" if explain else "")
             self.executor.spin_once(timeout_sec=0.02)
+
+    def since(self, n_states: int, n_truth: int) -> str:
+        """What the monitor saw after the n_states-th status and n_truth-th true state: the
+        servo states in order (runs collapsed) and the largest true joint speed."""
+        runs = [s for i, s in enumerate(self.states[n_states:]) if i == 0 or s != self.states[n_states + i - 1]]
+        speeds = [v for _, v in self.watch.truth_speeds[n_truth:]]
+        return (f"{len(self.states) - n_states} statuses since the reset ({' -> '.join(runs) or 'none'}), "
+                f"{len(speeds)} true states, fastest {max(speeds, default=float('nan')):.3g} rad/s")
 
     def reset(self):
         from std_srvs.srv import Trigger
@@ -99,9 +110,10 @@ class Rig:
 
 
 def kill_and_measure(rig: Rig, name: str) -> dict:
+    marks = (len(rig.states), len(rig.watch.truth_speeds))
     rig.reset()
     first_good = len(rig.good)
-    rig.spin(rig.moving, 90.0, "the leg moving")
+    rig.spin(rig.moving, 90.0, "the leg moving", lambda: rig.since(*marks))
     proc = next(p for p in rig.graph.procs if p.name == name)
     respawns = rig.graph.respawns.get(name, 0)
     os.kill(proc.proc.pid, signal.SIGKILL)
