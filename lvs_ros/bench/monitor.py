@@ -106,6 +106,12 @@ class MessageTimes:
         return sum(1 for s in seen["command"] if s in seen["info"] and s in seen["features"] and s in seen["binocular"])
 
 
+# The stages of summarise()'s latency_ms that a frame passes, in order: the camera's CameraInfo,
+# the tracker's features, binocular_space's state, the controller's command (source
+# timestamps) and the command's arrival at the monitor.
+STAGES = ("camera_out", "features_out", "binocular_out", "command_out", "command_received")
+
+
 def summarise(rec: MessageTimes, t0_ns: int, t1_ns: int, rate_hz: float, mode: str = "pipeline") -> dict:
     """Counts and latencies of the frames stamped in [t0, t1). mode transport: the frames are
     answered when both images reached the monitor (there is no tracker)."""

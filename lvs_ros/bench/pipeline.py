@@ -27,6 +27,7 @@ import sys
 import time
 
 from ..launcher import Graph
+from .monitor import STAGES   # the monitor's stages, in the order a frame passes them
 
 # ---------- transports: Fast DDS settings, loopback / shared memory only ----------
 _XML_HEAD = '<?xml version="1.0" encoding="UTF-8" ?>\n' \
@@ -286,9 +287,6 @@ def quick_spec(width: int = QUICK["width"], height: int = QUICK["height"], rate_
     return PipelineSpec(int(width), int(height), float(rate_hz), float(seconds), camera, "default",
                         warmup=warmup, tracker=tracker)
 
-
-# The monitor's stages, in the order a frame passes them (bench.monitor.summarise).
-STAGES = ("camera_out", "features_out", "binocular_out", "command_out", "command_received")
 
 
 def quick_summary(r: dict) -> dict:

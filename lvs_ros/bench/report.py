@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 import pathlib
 
+from .monitor import STAGES
+
 NODES = ("stereo_camera", "blob_tracker", "binocular_space", "lvs_controller", "hoap1_bridge")
 SHORT = {"stereo_camera": "camera", "blob_tracker": "tracker", "binocular_space": "binocular",
          "lvs_controller": "controller", "hoap1_bridge": "bridge", "monitor": "monitor"}
@@ -95,9 +97,8 @@ def stage_row(runs: list[dict], first: str) -> str:
     if failed:
         return failed
     ok = [r for r in runs if r.get("ok")]
-    keys = ("camera_out", "features_out", "binocular_out", "command_out", "command_received")
     cells = [f"{agg([r['latency_ms'][k]['p50'] for r in ok])} / {agg([r['latency_ms'][k]['p99'] for r in ok])}"
-             for k in keys]
+             for k in STAGES]
     return (f"| {first} | " + " | ".join(cells)
             + f" | {agg([r['command_transport_ms']['p50'] for r in ok], '{:.2f}')} "
               f"| {agg([r['watchdog_commands'] for r in ok], '{:d}')} |")

@@ -97,24 +97,24 @@ def _terminated(signum, frame):
     raise SystemExit(128 + signum)
 
 
+def _take_over(signum, default, handler):
+    """Install handler for signum, only from the main thread and over Python's own `default`
+    action; returns the handler to restore, or None (left alone)."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signum) is not default:
+        return None
+    return signal.signal(signum, handler)
+
+
 def _stop_on_sigterm():
     """SIGTERM (kill, a CI timeout) raises SystemExit, so that the session's close() stops the
-    graph's nodes instead of leaving them running without their parent. Only from the main
-    thread and over Python's default action; returns the handler to restore, or None."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
-        return None
-    return signal.signal(signal.SIGTERM, _terminated)
+    graph's nodes instead of leaving them running without their parent."""
+    return _take_over(signal.SIGTERM, signal.SIG_DFL, _terminated)
 
 
 def _remember_sigint():
     """Ctrl-C raises KeyboardInterrupt as Python's default handler does, and is remembered
-    (_PENDING) in case a finalizer swallows it. Only from the main thread and over Python's
-    default handler; returns the handler to restore, or None."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        return None
-    return signal.signal(signal.SIGINT, _interrupted)
+    (_PENDING) in case a finalizer swallows it."""
+    return _take_over(signal.SIGINT, signal.default_int_handler, _interrupted)
 
 
 def refusal(exe: str, name: str, reason: str) -> str:

@@ -57,10 +57,10 @@ def image_array(msg) -> np.ndarray:
     return rows[:, :3 * w].reshape(h, w, 3)
 
 
-def thresholds(v) -> dict:
-    """The tip and target HSV ranges and min_area from the node's parameter values."""
-    finders = tracking.feature_finders(lambda name: getattr(v, name))
-    return {"tip": finders["tip"][0], "target": finders["target"][0], "min_area": float(v.min_area)}
+def finders(v) -> dict:
+    """The tip's and the target's finders (HSV ranges and model, core.tracking.feature_finders)
+    from the node's parameter values."""
+    return tracking.feature_finders(lambda name: getattr(v, name))
 
 
 class BlobTracker(Node):
@@ -68,10 +68,10 @@ class BlobTracker(Node):
         super().__init__("blob_tracker")
         self.parameters = parameters.declare(self, schemas.BLOB_TRACKER, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
-        self.target_model, self.tip_model, self.use_window = v.target_model, v.tip_model, v.window
+        self.use_window = v.window
         self.max_unmatched = v.max_unmatched
         cv2.setNumThreads(v.opencv_threads or cv2.getNumThreads())   # 0: OpenCV's own default
-        self.thresholds = thresholds(v)
+        self.finders, self.min_area = finders(v), float(v.min_area)
         self.searches_before = 0   # full-image searches of the window trackers replaced
         self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
@@ -83,21 +83,19 @@ class BlobTracker(Node):
         for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
             self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
                                      common.IMAGE_QOS, raw=True)
-        self.get_logger().info(f"thresholds: {self.thresholds}")
+        self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
     # ---------- parameters ----------
     def apply_parameters(self, values, changed) -> None:
         """New thresholds or min_area (validated by the schema): new window trackers."""
-        self.thresholds = thresholds(values)
+        self.finders, self.min_area = finders(values), float(values.min_area)
         self.searches_before = self.full_searches()
         self.windows = self.make_windows()
-        self.get_logger().info(f"thresholds: {self.thresholds}")
+        self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
     def make_windows(self) -> dict[str, tracking.WindowTracker]:
-        """One window tracker per camera for the current thresholds and models."""
-        t = self.thresholds
-        finders = {"tip": (t["tip"], self.tip_model), "target": (t["target"], self.target_model)}
-        return {side: tracking.WindowTracker(finders, t["min_area"]) for side in ("left", "right")}
+        """One window tracker per camera for the current finders."""
+        return {side: tracking.WindowTracker(self.finders, self.min_area) for side in ("left", "right")}
 
     def full_searches(self) -> int:
         """Features searched in the whole image since the start: the first frame, a feature
@@ -151,15 +149,10 @@ class BlobTracker(Node):
             self.frames += 1
 
     def track(self, msg: cdr.ImageView, side: str = "left") -> dict[str, tracking.Blob]:
-        t = self.thresholds
-        image = image_array(msg)
-        if self.use_window:
-            return self.windows[side].track(image, msg.encoding)
-        hsv = tracking.to_hsv(image, msg.encoding)
-        tip = tracking.find_sphere_hsv if self.tip_model == "sphere" else tracking.find_blob_hsv
-        target = tracking.find_blob_hsv(hsv, t["target"], t["min_area"], image) \
-            if self.target_model == "blob" else tracking.find_ring_hsv(hsv, t["target"], t["min_area"])
-        return {"tip": tip(hsv, t["tip"], t["min_area"], image), "target": target}
+        tracker = self.windows[side]
+        if not self.use_window:
+            tracker.reset()     # window: false: every feature searched in the whole image
+        return tracker.track(image_array(msg), msg.encoding)
 
     def destroy_node(self):
         common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected, "
