@@ -12,7 +12,7 @@ SOURCES := $(shell find lvs_ros lvs_interfaces config urdf launch resource -type
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: all venv build lint test demo clean
+.PHONY: all venv build lint test demo figures clean
 all: build
 
 venv: $(VENV_STAMP)
@@ -41,14 +41,28 @@ test: $(BUILD_STAMP)
 	$(MAKE) --no-print-directory lint
 	scripts/run_tests.sh
 
-# The offline fits of both presets (paper: the 3-DOF fit beside eq. 4-5 and its R(j3) table;
-# hoap1: the R(j3) table and its plots), a rebuild so that the graph uses the tables just
-# written, then the servo runs.
-demo: $(BUILD_STAMP)
+# The main job, its outputs under out/demo/ (the tracked tree stays as it is): the offline fits
+# of both presets (paper: the 3-DOF fit beside eq. 4-5 and its R(j3) table; hoap1: the R(j3)
+# table and its plots; the tables are the ones config/ ships, written again identically), a
+# rebuild so that the graph uses the tables just written, then the servo runs. A second
+# `make demo` with nothing changed is a no-op; `make -B demo` runs it again.
+# docs/figures/ is made by `make figures` and committed with the numbers it shows.
+DEMO_OUT := out/demo
+demo: $(DEMO_OUT)/summary.json
+$(DEMO_OUT)/summary.json: $(BUILD_STAMP)
+	mkdir -p $(DEMO_OUT)
+	source scripts/ros_env.sh && lvs fit --robot paper --plots $(DEMO_OUT) --json $(DEMO_OUT)/paper_fit_3dof.json \
+	  && lvs fit --robot hoap1 --no-3dof --plots $(DEMO_OUT)
+	$(MAKE) --no-print-directory build
+	source scripts/ros_env.sh && lvs demo --summary $@.tmp --plot $(DEMO_OUT)/demo_trajectories.png
+	mv $@.tmp $@
+
+# The committed figures of docs/ (the fits and the demo's trajectories), made from the current code.
+figures: $(BUILD_STAMP)
 	source scripts/ros_env.sh && lvs fit --robot paper --plots docs/figures --json docs/figures/paper_fit_3dof.json \
 	  && lvs fit --robot hoap1 --no-3dof --plots docs/figures
 	$(MAKE) --no-print-directory build
-	source scripts/ros_env.sh && lvs demo --summary out/demo/summary.json --plot docs/figures/demo_trajectories.png
+	source scripts/ros_env.sh && lvs demo --summary out/figures/summary.json --plot docs/figures/demo_trajectories.png
 
 clean:
 	rm -rf build install log

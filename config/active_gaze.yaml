@@ -1,4 +1,4 @@
-# active_gaze (issue 12, part 2): camera joint velocities that fixate the midpoint of the tip
+# active_gaze: camera joint velocities that fixate the midpoint of the tip
 # and the target (core/gaze.py), one lvs/gaze_command per feature message. Not in the default
 # graph: `lvs launch sim --gaze` and `lvs demo --gaze` add it (and hoap1_bridge's
 # pybullet.lockstep_await_gaze).

@@ -39,7 +39,7 @@ lvs_controller:
     # halts (HALTED_LIMIT): the table says nothing there. The in-process model applies the
     # same rule (core.baselines.lvs_command)
     j3_margin: 0.2
-    # true: lvs_controller commands j3 too (issue 12): dj3/dt = -gain (j3 - j3_goal), at
+    # true: lvs_controller commands j3 too: dj3/dt = -gain (j3 - j3_goal), at
     # most j3_max_velocity, sent with j0..j2 in lvs/joint_velocity_command; false: j3 is not
     # commanded (the paper's servo, j3 held by the bridge)
     j3_control: false

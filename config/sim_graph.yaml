@@ -48,8 +48,8 @@ realtime:
   blob_tracker: {use_sim_time: false}
   binocular_space: {use_sim_time: false}
   lvs_controller: {use_sim_time: false}
-# `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze (issue
-# 12). active_gaze answers every feature message with camera joint velocities
+# `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
+# active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards
 # them and, in lockstep, waits for them too.
 gaze:

@@ -63,9 +63,9 @@ class Graph:
     Parameters (the graph file's and the overrides) by dotted ROS names or nested mappings
     (process.flat_params): {"hoap1_bridge": {"pybullet.clock": "realtime"}} or
     {"hoap1_bridge": {"pybullet": {"clock": "realtime"}}}. executor: the rclpy executor of
-    every node (nodes.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
+    every node (ros.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
     environment or the events executor). gaze: with the graph file's `gaze` nodes and parameters (active
-    gaze, issue 12)."""
+    gaze)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
                  echo: bool = False, realtime: bool = False, executor: str | None = None,

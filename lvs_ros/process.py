@@ -15,9 +15,9 @@ import sys
 import time
 from typing import Callable, Iterable, Sequence
 
-# The rclpy executor of a node (nodes.common.spin), chosen by this environment variable, one
-# of EXECUTORS (unset or empty: the first). "events", the default since 2026-12-17 (issue 10,
-# docs/bench.md section 10), is rclpy's experimental EventsExecutor (C++ dispatch: about half
+# The rclpy executor of a node (ros.common.spin), chosen by this environment variable, one
+# of EXECUTORS (unset or empty: the first). "events", the default (docs/bench.md
+# section 10), is rclpy's experimental EventsExecutor (C++ dispatch: about half
 # the CPU per callback of the Python executor); "single_threaded" is rclpy.spin.
 # `lvs launch --executor` sets it for every node of a graph.
 EXECUTOR_ENV = "LVS_EXECUTOR"

@@ -11,7 +11,6 @@ import pytest
 from lvs_ros.process import Process, dds_environment, node_command
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 # The shipped Fast DDS profile (config/fastdds_single_host.xml) for the test's own nodes too,

@@ -30,12 +30,12 @@ def spin_until(node, predicate, timeout: float, step: float = 0.02) -> bool:
 
 
 class Counts:
-    """The counts nodes publish on /diagnostics (nodes.common.publish_counts), by node name:
+    """The counts nodes publish on /diagnostics (ros.common.publish_counts), by node name:
     counts.latest["stereo_camera"] == {"frames_published": 12}; counts.seen: messages taken."""
 
     def __init__(self, node):
         from diagnostic_msgs.msg import DiagnosticArray
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         self.latest: dict[str, dict[str, int]] = {}
         self.seen = 0
         node.create_subscription(DiagnosticArray, common.DIAGNOSTICS, self.add, common.STREAM_QOS)

@@ -39,8 +39,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 
 from lvs_ros.bag.format import SERIALIZATION_FORMAT, BagError, is_infinite_time, split_type
 from lvs_ros.bag.reader import BagReader, TopicInfo
-from lvs_ros.nodes import cdr
-from lvs_ros.nodes.common import stamp_to_ns
+from lvs_ros.ros import cdr
+from lvs_ros.ros.common import stamp_to_ns
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 PLAYBACK_DEPTH = 10       # rosbag2's default_history(): keep_last(rmw default depth)
@@ -333,7 +333,7 @@ class BagPlayer(Node):
 
 def header_stamp_ns(data: bytes) -> int:
     """The header stamp [ns] of a CDR-serialized message whose first field is a std_msgs/Header
-    (checked in prepare()), read from its first bytes (nodes.cdr.read_header): a frame's stamp
+    (checked in prepare()), read from its first bytes (ros.cdr.read_header): a frame's stamp
     without deserializing its images."""
     try:
         header = cdr.read_header(data)

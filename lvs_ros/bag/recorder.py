@@ -23,7 +23,7 @@ from lvs_ros.bag.format import (DURABILITY, HISTORY, LIVELINESS, RELIABILITY, Ba
                                 ns_to_time)
 from lvs_ros.bag.player import message_class
 from lvs_ros.bag.writer import COMPRESSION, DEFAULT_CHUNK_SIZE, BagWriter
-from lvs_ros.nodes.common import run
+from lvs_ros.ros.common import run
 
 RECORD_DEPTH = 100   # subscription queue; deeper than rosbag2's 10 since Python takes slower
 

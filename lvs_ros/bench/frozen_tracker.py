@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sys
 
-from ..nodes import common
+from ..ros import common
 from ..nodes.blob_tracker import BlobTracker
 
 

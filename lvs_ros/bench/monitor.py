@@ -33,7 +33,7 @@ import numpy as np
 from .procstat import CpuWindow
 
 TOPIC_KEYS = ("info", "image", "right_image", "features", "binocular", "command")
-# The nodes' own frame counts (their /diagnostics, nodes.common.publish_counts): node -> key.
+# The nodes' own frame counts (their /diagnostics, ros.common.publish_counts): node -> key.
 FRAME_COUNTS = {"stereo_camera": "frames_published", "blob_tracker": "frames_tracked"}
 
 
@@ -51,7 +51,7 @@ class MessageTimes:
     def __init__(self, node, probe_images: bool, image_qos=None):
         from lvs_interfaces.msg import BinocularState, ServoStatus, StereoFeatures
         from sensor_msgs.msg import CameraInfo, Image, JointState
-        from ..nodes import common
+        from ..ros import common
         self.seen = {k: {} for k in TOPIC_KEYS}   # key -> stamp_ns -> (source, received, callback) ns
         self.found = {}                            # stamp_ns -> tip and target found in both images
         self.status = {"n": 0, "finite_error": 0, "states": {}}
@@ -202,7 +202,7 @@ def main(argv=None) -> int:
     image_qos = None
     if args.image_reliability != "reliable" or args.image_depth > 0:
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from ..nodes import common
+        from ..ros import common
         image_qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST, depth=args.image_depth or common.IMAGE_QOS.depth,
             reliability=ReliabilityPolicy.BEST_EFFORT if args.image_reliability == "best_effort"
@@ -241,7 +241,7 @@ def main(argv=None) -> int:
             # the counting nodes' first diagnostics after the window: each count covers every
             # frame stamped in it (a node's timer and its frames share one thread); failing
             # those within three periods, the newest count each node sent
-            from ..nodes.common import DIAGNOSTICS_PERIOD
+            from ..ros.common import DIAGNOSTICS_PERIOD
             counting = [n for n in FRAME_COUNTS if n in pids]
             spin_until(time.monotonic() + 3 * DIAGNOSTICS_PERIOD, lambda: rec.node_totals(counting, t1) is not None)
             totals = rec.node_totals(counting, t1)

@@ -218,7 +218,7 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
     tracking of both images as blob_tracker does it (its finders, OpenCV threads and window
     tracker from config/blob_tracker.yaml; and the whole-image search it falls back to), and
     the message work of one image: the CDR bytes written and read in place as stereo_camera and
-    blob_tracker do (nodes.cdr), beside rclpy's way (the message built, serialized and
+    blob_tracker do (ros.cdr), beside rclpy's way (the message built, serialized and
     deserialized), without the transport."""
     import cv2
     from ..sim.scene import StereoScene
@@ -261,7 +261,7 @@ def growth(sizes=GROWTH_SIZES, robot: str = "hoap1", repeat: int = 5, render_rep
         if with_messages:
             from rclpy.serialization import deserialize_message, serialize_message
             from sensor_msgs.msg import Image
-            from ..nodes import cdr
+            from ..ros import cdr
 
             def build():
                 m = Image(height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w)

@@ -1,5 +1,5 @@
 """Soak: the simulated graph under `lvs launch sim` with the leg at rest on its target, for
-minutes; what leaks, what flaps, what exceeds a limit (issue 11, docs/reliability.md).
+minutes; what leaks, what flaps, what exceeds a limit (docs/reliability.md).
 
   python -m lvs_ros.bench.soak [--minutes 10] [--rate 30] [--realtime] [--j3-deg 0]
                                [--warmup 30] [--out soak.json] [--log-dir DIR]
@@ -113,7 +113,7 @@ class SoakCounters:
     def __init__(self, node, limits):
         from lvs_interfaces.msg import ServoStatus
         from sensor_msgs.msg import JointState
-        from ..nodes import common
+        from ..ros import common
         from ..nodes.hoap1_bridge import JOINTS_TRUTH
         self.limits = limits
         self.states: dict[str, int] = {}

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 
-from ..nodes import common
+from ..ros import common
 from ..nodes.stereo_camera import StereoCamera
 
 

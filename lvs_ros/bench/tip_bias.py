@@ -1,4 +1,4 @@
-"""Offline bias of the tracked tip and target image points, no ROS graph (issue 8).
+"""Offline bias of the tracked tip and target image points, no ROS graph.
 
 Renders the robot with lvs_ros.sim.scene.StereoScene at many poses, cameras fixating as the
 demo does (the midpoint of start and target), tracks the tip marker and the ring target in

@@ -70,7 +70,7 @@ def lever_specs(args):
     ]
     def p(camera, transport, **kw):
         return PipelineSpec(W, H, rate, s, camera, transport, warmup=wu, **kw)
-    # the executor of every row is named: events is the default since 2026-12-17 (section 10)
+    # the executor of every row is named: events is the default (docs/bench.md section 10)
     events, spin = (("LVS_EXECUTOR", "events"),), (("LVS_EXECUTOR", "single_threaded"),)
     pipeline = [
         ("rendered, Fast DDS defaults (the starting point)", p("render", "fastdds_defaults", extra_env=spin)),

@@ -6,12 +6,12 @@ depend on how busy the machine is. One line per run: final image error [px], fin
 [mm], time to converge [s of simulated time]; a JSON summary and 3-D trajectory plots. Exit 0
 when every run's image error reached 0.5 px in both images and held it.
 
---j3-goal DEG: the redundant axis under control (issue 12): lvs_controller commands j3; each
+--j3-goal DEG: the redundant axis under control: lvs_controller commands j3; each
 run (the first default run, j3 = 0, unless --j3/--start/--target say otherwise) converges,
 then j3 moves to DEG (--j3-back: and back) while the tip holds; the tip's excursion during each
 motion is printed, with the same run in the in-process model.
 
---gaze: active gaze (issue 12): the active_gaze node drives the cameras, and each run starts
+--gaze: active gaze: the active_gaze node drives the cameras, and each run starts
 with them looking away, so that the tip or the target is outside the images (the start
 fixation of experiments/gaze.out_of_view_fixation, seed 0; the midpoint where none is found):
 the eyes bring both into view, then the servo converges."""

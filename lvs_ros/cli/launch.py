@@ -4,7 +4,7 @@
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
 (hoap1_bridge's pybullet.real_time_factor); --realtime runs it on the wall clock instead.
---gaze adds the graph's active gaze (the active_gaze node drives the cameras; issue 12).
+--gaze adds the graph's active gaze (the active_gaze node drives the cameras).
 --executor chooses the rclpy executor of every node (LVS_EXECUTOR in their environment;
 default: this environment's LVS_EXECUTOR, else events; single_threaded is rclpy.spin). -p takes the
 node's name, then the parameter's ROS name, dotted for a backend's parameter:

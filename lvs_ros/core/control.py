@@ -3,7 +3,7 @@
 LinearVisualServo is the pipeline: it knows nothing of topics. Feed it the newest inputs with
 their timestamps at each control step; it returns the joint velocity command and a status.
 
-Beyond the paper (issue 12): the redundant axis j3 under control. A secondary task moves j3
+Beyond the paper: the redundant axis j3 under control. A secondary task moves j3
 toward a goal posture, rate-limited (j3_task_velocity), and the motion of j3 is compensated by
 the feed-forward that holds the tip still under the table's model j' = R(j3) V + C(j3) (eq. 4-5
 form): dj'/dt = (R'(j3) V + C'(j3)) dj3/dt (j3_feed_forward); docs/control.md."""
@@ -231,7 +231,7 @@ class ServoParams:
     gain_at_zero: float = 6.0                           # lambda(0) [1/s], docs/control.md
     gain_at_infinity: float = 5.0                       # lambda(inf) [1/s]
     slope_at_zero: float = 100.0                        # |dlambda/dx| at 0 [1/(s rad)]
-    j3_control: bool = False                            # command j3 too (issue 12)
+    j3_control: bool = False                            # command j3 too
     j3_goal: float = 0.0                                # [rad], the secondary task's posture
     j3_max_velocity: float = 0.5                        # [rad/s]
     feed_forward: bool = True                           # (R' V + C') dj3/dt on j0..j2

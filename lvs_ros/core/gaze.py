@@ -1,4 +1,4 @@
-"""Active gaze (issue 12, part 2): camera velocities that fixate the midpoint of the tip and
+"""Active gaze: camera velocities that fixate the midpoint of the tip and
 the target in binocular visual space, while the LVS loop servos the leg. No ROS import.
 
 The eyes are driven in the same space the servo works in. A point seen in both images has

@@ -17,13 +17,13 @@ A run ends
   not_visible     the tip or the target is not in both images at the start,
   timeout         time_limit passed first.
 
-j3 under control (issue 12): a command of four values is j0..j2 and j3's velocity; j3 then
+j3 under control: a command of four values is j0..j2 and j3's velocity; j3 then
 moves too (integrated like j0..j2, cut at its URDF limits), and the observation carries the
 new j3. J3Servo is the model of lvs_controller with j3_control on. With continue_after > 0 a
 converged run goes on that long after the hold was reached (on_converged is called once
 then, e.g. to set a new j3 goal); it still reports the first convergence.
 
-Active gaze (issue 12, `gaze=GazeParams(...)`): the camera angles move too, by core.gaze's law
+Active gaze (`gaze=GazeParams(...)`): the camera angles move too, by core.gaze's law
 on the measured image points (a point is seen in an image when it projects inside it), with the
 same one frame of delay, cut short of the camera joints' URDF limits as hoap1_bridge cuts them.
 A point out of an image is then no end of the run: the servo holds the leg still (as the graph's

@@ -309,8 +309,8 @@ def _sphere_blob(found, min_area: float, image: np.ndarray | None, inner_tol: fl
     fit = _component_circle(found, inner_tol)
     # Occluded: enough boundary inside the circle, enough of the circle free, and the visible
     # part within the circle (an occluder only takes pixels away). A marker too hidden for the
-    # circle falls back to the centroid, which stays biased (docs/tracking.md; issue 8: the
-    # graph sweep at j3 = 0 converged 53 mm off on such a sliver once).
+    # circle falls back to the centroid, which stays biased (docs/tracking.md: a
+    # graph sweep at j3 = 0 converged 53 mm off on such a sliver).
     if fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
             and fit.free_arc >= min_free_arc and math.pi * (fit.radius + inner_tol) ** 2 >= area:
         return Blob(True, fit.u, fit.v, area)
@@ -560,7 +560,7 @@ def feature_finders(param) -> dict:
 
 
 class WindowTracker:
-    """Tracking in a window (issue 10), as ViSP's dot trackers follow a blob: each named
+    """Tracking in a window, as ViSP's dot trackers follow a blob: each named
     feature is searched in a region of interest about its last box (its pixels' bounding box
     grown by `margin` x its size plus `pad` px on every side); only that window is converted
     to HSV. The full image is searched when the feature was lost (or never found), or when

@@ -1,4 +1,4 @@
-"""The graph sweep beside the in-process sweep over the same pairs (issue 8): per j3 and
+"""The graph sweep beside the in-process sweep over the same pairs: per j3 and
 condition the convergence of each, how often they agree, times to converge and final errors.
 
     python -m lvs_ros.experiments.compare --graph out/sweep_graph --model out/sweep_model \
@@ -6,8 +6,8 @@ condition the convergence of each, how often they agree, times to converge and f
 
 Each of --graph and --model is a directory of `lvs sweep` outputs (sweep.json), searched
 recursively; runs are paired by (j3, pair, condition). --within S: a run counts as converged
-only if its hold began within S seconds (issue 8: "within 3 s"; run the sweeps with a time
-limit of S plus the hold). Below the table: the graph's joint-limit record (largest velocity
+only if its hold began within S seconds (run the sweeps with a time limit of S plus the
+hold). Below the table: the graph's joint-limit record (largest velocity
 and command over the URDF limit, frames past a position limit) and every run where the two
 differ or the graph failed, with how much of the tip marker the target leaves in sight.
 """

@@ -5,7 +5,7 @@ the machine is) and each run is set up through the nodes (graph_session.py). One
 run: final image error [px], final 3-D error [mm], time to converge [s, simulated]; a JSON
 summary and 3-D trajectory plots (the paper's Figs. 12-14).
 
-j3 under control (issue 12, `lvs demo --j3-goal DEG`): lvs_controller runs with j3_control;
+j3 under control (`lvs demo --j3-goal DEG`): lvs_controller runs with j3_control;
 each run converges with the j3 goal at its start j3, then the goal is sent on lvs/j3_goal
 (and, with back, the start j3 again once j3 got there): the tip's excursion from the target
 during each j3 motion is reported, beside the same run in the in-process model."""
@@ -377,7 +377,7 @@ def j3_sweep_pairs(model: LegEyeModel, n: int, seed: int, goal: float):
 
 def j3_sweep(n: int = 20, seed: int = 12, goal_deg: float = 60.0, feed_forward: bool = True,
              graph_runs: int = 0, log_dir: str = "out/j3_sweep/logs", out=sys.stdout) -> dict:
-    """Convergence with j3 moving (issue 12): each pair starts at j3 = 0 with the j3 goal at
+    """Convergence with j3 moving: each pair starts at j3 = 0 with the j3 goal at
     goal_deg from the start, so j3 moves while the tip converges. A run succeeds when the tip
     converged (0.5 px held 0.3 s), j3 got within 0.5 deg of the goal and the tip is within
     0.5 px at the end (1 s after both). In-process model for all n; the graph for the first

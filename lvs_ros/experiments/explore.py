@@ -101,7 +101,7 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
     from std_srvs.srv import Trigger
     from ..core.lvs_table import load_table
     from ..core.urdf_model import share_dir
-    from ..nodes import common
+    from ..ros import common
     from .graph_session import GraphSession, _ns
 
     model = LegEyeModel(load_robot(cfg.robot))

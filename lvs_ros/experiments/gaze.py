@@ -1,4 +1,4 @@
-"""Active gaze in the graph (issue 12, part 2): runs that start with the tip or the target
+"""Active gaze in the graph: runs that start with the tip or the target
 outside one image, with and without the active_gaze node driving the cameras.
 
     python -m lvs_ros.experiments.gaze --pairs 50 --out out/gaze      # about 11 min
@@ -142,7 +142,7 @@ def still_tip_moving_target(session, model: LegEyeModel, spec: RunSpec, amplitud
     (lvs/target_position), so it moves between frames as the graph renders them."""
     from geometry_msgs.msg import PointStamped
     from lvs_interfaces.msg import BinocularState
-    from ..nodes import common
+    from ..ros import common
     reset_after = session.reset_to(spec, model)
     pub = session.node.create_publisher(PointStamped, common.TARGET_POSITION, common.STREAM_QOS)
     target0 = np.asarray(spec.target_xyz, float)
@@ -303,7 +303,7 @@ class StillTargetWatch:
 
     def __init__(self, session):
         from lvs_interfaces.msg import BinocularState
-        from ..nodes import common
+        from ..ros import common
         self.rows, self.on = [], False
         session.node.create_subscription(BinocularState, common.BINOCULAR, self._state, common.RECORD_QOS)
 

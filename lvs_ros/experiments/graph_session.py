@@ -82,8 +82,8 @@ def image_error_px(features) -> float:
 # The exception of a Ctrl-C or SIGTERM not yet seen by the session's loops. Python raises it
 # wherever the main thread is when the signal comes; inside a finalizer (rclpy's
 # Future.__del__, run by the garbage collector during spin_once) it is printed as "Exception
-# ignored in ..." and lost, and the session spun on for good (a fresh clone's test run,
-# 2026-12-18). The handlers also keep it here, and GraphSession._spin_once raises it again.
+# ignored in ..." and lost, and the session would spin on for good.
+# The handlers also keep it here, and GraphSession._spin_once raises it again.
 _PENDING: list = []
 
 
@@ -121,7 +121,7 @@ def refusal(exe: str, name: str, reason: str) -> str:
     """"<name>: <reason>" of a refused set_parameters; for a name the node's schema does not
     declare (rclpy refuses it before any callback of the node, as "Invalid access to undeclared
     parameter(s)"), with the schema's nearest name: an old un-namespaced name gets its new one."""
-    from ..nodes.schemas import SCHEMAS
+    from ..ros.schemas import SCHEMAS
     schema = SCHEMAS.get(exe)
     if schema is None or name in schema:
         return f"{name}: {reason}"
@@ -151,7 +151,7 @@ class GraphSession:
         from lvs_interfaces.msg import ServoStatus, StereoFeatures
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import SetBool, Trigger
-        from ..nodes import common
+        from ..ros import common
         from sensor_msgs.msg import JointState
         from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
         base = {

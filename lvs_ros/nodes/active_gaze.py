@@ -1,5 +1,5 @@
 """active_gaze: image points + CameraInfo + camera joint angles -> camera joint velocities that
-fixate the midpoint of the tip and the target (issue 12, part 2; the law is core/gaze.py).
+fixate the midpoint of the tip and the target (the law is core/gaze.py).
 
 One lvs/gaze_command (sensor_msgs/JointState: the camera joints' velocities) answers every
 feature message and carries its stamp, as lvs_controller's command does: hoap1_bridge guards it
@@ -24,7 +24,7 @@ from ..core.gaze import GazeParams, GazeState, SeenPoint, gaze_goal, gaze_veloci
 from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
 from ..core.urdf_model import load_robot
-from . import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation
 
 
 class ActiveGaze(Node):

@@ -1,6 +1,6 @@
 """binocular_space: image points + CameraInfo + camera joint angles -> V of tip and target (eq. 1-2).
 
-Every message is validated completely before use (nodes/validation.py); a bad one is counted
+Every message is validated completely before use (ros/validation.py); a bad one is counted
 and warned about (rate-limited), never an exception that ends the node. Once the node has had
 camera angles and both CameraInfo, a feature message it cannot turn into V (bad features,
 bad or stale camera angles, a rejected CameraInfo) is answered with a BinocularState whose
@@ -24,7 +24,7 @@ from ..core.camera import Intrinsics, stereo_focal
 from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
 from ..core.urdf_model import load_robot
-from . import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation
 
 NAN3 = [float("nan")] * 3
 

@@ -6,7 +6,7 @@ blob (core.tracking, paper section 4.1): the tip marker's centre from the free p
 contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
 of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 
-The images are subscribed raw and read in place (nodes/cdr.py): rclpy's conversion of a 640x480
+The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from ..core import tracking
-from . import common, cdr, parameters, schemas
+from ..ros import common, cdr, parameters, schemas
 
 ENCODINGS = ("rgb8", "bgr8")
 

@@ -21,7 +21,7 @@ at the URDF's limits as the others. In PyBullet j3 is velocity-driven while its 
 zero and held at its position otherwise (as before: a command without j3 leaves it held). The
 ros2_control backend still sends j0..j2 only.
 
-Active gaze (issue 12; nodes/active_gaze.py): velocity commands of the camera joints (left pan,
+Active gaze (nodes/active_gaze.py): velocity commands of the camera joints (left pan,
 right pan, common tilt) on lvs/gaze_command get the same guard as the leg's (the URDF's velocity
 and position limits, command_timeout). In PyBullet the cameras stay position-held and the held
 position follows the guarded velocity; with pybullet.lockstep_await_gaze each lockstep frame
@@ -44,7 +44,7 @@ from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, sa
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot, urdf_path
 from ..sim.lockstep import Lockstep
-from . import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation
 
 TIP_TRUTH = "lvs/sim/tip_position"       # geometry_msgs/PointStamped, simulation ground truth
 JOINTS_TRUTH = "lvs/sim/joint_states"     # sensor_msgs/JointState, true angles (no offsets)

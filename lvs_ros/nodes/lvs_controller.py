@@ -1,6 +1,6 @@
 """lvs_controller: u = -lambda R(j3) (V - V_d) at every new binocular state, and a servo status.
 
-With j3_control, j3 is commanded too (issue 12, docs/control.md): toward j3_goal (the topic
+With j3_control, j3 is commanded too (docs/control.md): toward j3_goal (the topic
 lvs/j3_goal, std_msgs/Float64 [rad], sets it), with the feed-forward (R' V + C') dj3/dt on
 j0..j2; its velocity goes in the same command message, after j0..j2."""
 from __future__ import annotations
@@ -18,7 +18,7 @@ from std_srvs.srv import SetBool
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
 from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
-from . import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation
 
 # [s] a stamp may be ahead of this node's clock: /clock and the data travel on separate topics,
 # so in the lockstep simulation an input can arrive a frame before the clock that covers it.

@@ -23,7 +23,7 @@ from ..core.camera import Intrinsics
 from ..core.fit import region_centre
 from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
-from . import common, cdr, parameters, schemas, validation
+from ..ros import common, cdr, parameters, schemas, validation
 
 
 

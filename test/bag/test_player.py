@@ -14,7 +14,7 @@ from lvs_ros.bag.reader import BagReader
 from lvs_ros.bag.writer import BagWriter
 from ros_helpers import readable_messages, spin_until
 
-ROSBAG2 = pathlib.Path(__file__).resolve().parents[3] / "shared" / "testdata" / "rosbag2"
+ROSBAG2 = pathlib.Path(__file__).resolve().parents[1] / "data" / "rosbag2"
 SUB_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 

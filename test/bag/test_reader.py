@@ -13,7 +13,7 @@ from lvs_ros.bag.format import BagError
 from lvs_ros.bag.reader import BagReader, reindex, reindex_main
 from lvs_ros.bag.writer import BagWriter
 
-ROSBAG2 = pathlib.Path(__file__).resolve().parents[3] / "shared" / "testdata" / "rosbag2"
+ROSBAG2 = pathlib.Path(__file__).resolve().parents[1] / "data" / "rosbag2"
 
 
 def _copy(name: str, dst: pathlib.Path) -> pathlib.Path:

@@ -91,7 +91,7 @@ def test_states_mirror_the_message_constants():
         assert getattr(ServoStatus, state.name) == int(state)
 
 
-# ---------- saturate() and the parameters' ranges (issue 11) ----------
+# ---------- saturate() and the parameters' ranges ----------
 
 @pytest.mark.parametrize("limit", [0.0, -1.0, -0.5, math.nan, math.inf, -math.inf])
 def test_saturate_refuses_a_bad_limit_naming_it(limit):
@@ -175,7 +175,7 @@ def test_default_and_integer_servo_params_are_accepted():
     assert p.gain == 4
 
 
-# ---------- the cheaper step (issue 10): the same numbers as the general path ----------
+# ---------- the cheaper step: the same numbers as the general path ----------
 def test_saturate_of_three_joints_is_the_array_computation_bit_for_bit():
     """The three-float path (limits as a number, list or tuple) against the array path
     (limits as an ndarray, not remembered): identical results, NaN/Inf included."""
@@ -222,7 +222,7 @@ def test_eq_2_is_eq_1_plus_the_image_term_bit_for_bit():
             assert np.array_equal(binocular_from_image(a, XL, XR, YL, YR, f=500.0, exact=exact, f_y=510.0), vectors)
 
 
-# ---------- j3 under control (issue 12) ----------
+# ---------- j3 under control ----------
 from lvs_ros.core.control import j3_feed_forward, j3_task_velocity, lvs_j3_command  # noqa: E402
 
 C_TABLE = LvsTable(j3=np.array([0.0, 1.0]), R=np.stack([R0, 2 * R0]),

@@ -1,4 +1,4 @@
-"""j3 under control (issue 12): the table's derivative and the in-process model's j3 motion."""
+"""j3 under control: the table's derivative and the in-process model's j3 motion."""
 import math
 
 import numpy as np

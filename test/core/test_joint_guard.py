@@ -213,7 +213,7 @@ def test_bad_guard_configuration_raises(n, timeout):
         CommandGuard(n, timeout)
 
 
-# ---------- the bridge's PyBullet loop (issue 11: -50 rad/s drove j0 to -1.252, j1 to -0.65) ----------
+# ---------- the bridge's PyBullet loop (-50 rad/s once drove j0 to -1.252, j1 to -0.65) ----------
 
 def physics_run(command, seconds=1.0, urdf=None, guard=True, frames_massless=True):
     """The bridge's loop; frames_massless as sim.physics does for the URDF's links without an

@@ -101,7 +101,7 @@ def _rz(a):
 
 
 def test_paper_preset_is_the_set_up_of_eq_4_5():
-    """Issue 9's set-up, in the paper's head frame H (x right along the baseline, y forward,
+    """The paper's set-up, in the paper's head frame H (x right along the baseline, y forward,
     z up, origin midway between the cameras): cameras at x = +-85 mm, the chain's base at
     S = (365, 125, -180) mm, tip = S + Rx(-j0) Rz(j1) [L1 ex + Rz(j2) L2 ex] with L1 = 450,
     L2 = 710 mm at j3 = 0; j3 about the first link's own axis."""

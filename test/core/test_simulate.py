@@ -150,7 +150,7 @@ def test_joint_limits_hold_and_are_named_on_timeout(model, nominal):
 
 
 def test_with_active_gaze_a_start_outside_the_images_converges_and_the_eyes_stay_in_limits(model, table, nominal):
-    """Active gaze in the model (issue 12): the cameras start looking away, the target outside
+    """Active gaze in the model: the cameras start looking away, the target outside
     both images; without gaze the run cannot start, with it the eyes find the target, the servo
     halts until both points are in both images and then converges. Cameras within their URDF
     limits throughout."""

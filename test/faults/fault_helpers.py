@@ -50,7 +50,7 @@ class LimitWatch:
 
     def __init__(self, node):
         from sensor_msgs.msg import JointState
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         from lvs_ros.nodes.hoap1_bridge import JOINTS_TRUTH
         self.messages = 0
         self.past_position = []        # (topic, joint, q)

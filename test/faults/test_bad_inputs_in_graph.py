@@ -31,7 +31,7 @@ class Rig:
         from geometry_msgs.msg import PointStamped
         from lvs_interfaces.msg import BinocularState, ServoStatus, StereoFeatures
         from sensor_msgs.msg import JointState
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         overrides, self.target = moving_overrides()
         self.graph = Graph(write_graph(tmp / "graph.yaml"), tmp / "logs", overrides).start()
         self.rclpy = rclpy
@@ -115,7 +115,7 @@ ALL = [*LEG_JOINTS, REDUNDANT_JOINT]
 
 def joints(position=(0.1, 0.6, 1.4, 0.5), names=ALL, velocity=None, future_s=0.0):
     from sensor_msgs.msg import JointState
-    from lvs_ros.nodes.common import stamp_from_ns
+    from lvs_ros.ros.common import stamp_from_ns
 
     def make(stamp):
         m = JointState(name=list(names), position=[float(v) for v in position],
@@ -151,7 +151,7 @@ def command(velocity, names=LEG_JOINTS):
 
 def binocular(future_s, tip=(0.16, 0.01, 0.96), target=(0.08, 0.01, 0.9)):
     from lvs_interfaces.msg import BinocularState
-    from lvs_ros.nodes.common import stamp_from_ns
+    from lvs_ros.ros.common import stamp_from_ns
 
     def make(stamp):
         m = BinocularState(tip=list(tip), target=list(target), tip_valid=True, target_valid=True)
@@ -174,12 +174,12 @@ CASES = {
     "target_inf": ("target", point((INF, -INF, 0.0))),
     "target_huge": ("target", point((1e300, 1e300, -1e300))),
     "target_other_frame": ("target", point((0.1, 0.0, -0.1), frame="map")),
-    # lvs_controller's joint_states (issue 11 item 1 and its variants)
+    # lvs_controller's joint_states with names but no positions, and its variants
     "controller_joints_j3_without_position": ("joints", joints((), names=(REDUNDANT_JOINT,))),
     "controller_joints_j3_nan": ("joints", joints((NAN,), names=(REDUNDANT_JOINT,))),
     "controller_joints_short": ("joints", joints((0.1,), names=ALL)),
     "controller_joints_future": ("joints", joints((0.1, 0.6, 1.4, 0.5), future_s=30.0)),
-    # lvs_controller's binocular states stamped 30 s ahead (issue 11 item 4), and NaN
+    # lvs_controller's binocular states stamped 30 s ahead, and NaN
     "binocular_future": ("binocular", binocular(30.0)),
     "binocular_nan": ("binocular", binocular(0.0, tip=(NAN, 0.0, 1.0))),
     # the bridge's commands, in the running graph

@@ -1,5 +1,5 @@
 """SIGKILL of each node in turn mid-run, in a graph whose entries say respawn: true: the leg
-stops (its true joint velocities fall to zero, and stay there) within 0.1 s (issue 11) of the
+stops (its true joint velocities fall to zero, and stay there) within 0.1 s of the
 image that the last command answering a new frame was computed from (the last good input), the
 node is started again by the launcher's supervision
 (Graph.supervise), and the servo resumes and converges. The stop time is measured on the
@@ -36,7 +36,7 @@ class Rig:
         from lvs_interfaces.msg import ServoStatus
         from sensor_msgs.msg import JointState
         from std_srvs.srv import Trigger
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         overrides, _ = moving_overrides()
         overrides["hoap1_bridge"]["pybullet.lockstep_timeout"] = LOCKSTEP_TIMEOUT
         path = write_graph(tmp / "graph.yaml", respawn={n: RESPAWN_DELAY for n in NODES})

@@ -1,4 +1,4 @@
-"""Active gaze in the real graph (issue 12, part 2), on the lockstep sim clock: a run that starts
+"""Active gaze in the real graph, on the lockstep sim clock: a run that starts
 with a point outside the images converges with the active_gaze node driving the cameras (as in
 the in-process model of it) and does not without it; the eyes keep a moving target in both images while a still tip's V stays
 put (binocular space adds the camera angles to the image term)."""

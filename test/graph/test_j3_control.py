@@ -1,4 +1,4 @@
-"""j3 under control over topics (issue 12): lvs_controller with j3_control, the goal sent on
+"""j3 under control over topics: lvs_controller with j3_control, the goal sent on
 lvs/j3_goal once the tip converged; j3 follows it to 60 deg and back while the tip holds."""
 import math
 

@@ -13,7 +13,7 @@ from lvs_ros.core.urdf_model import load_robot, share_dir
 from lvs_ros.experiments.graph_session import GraphSession
 from lvs_ros.experiments.scenarios import RunSpec
 
-TIME_LIMIT = 3.0        # [s] simulated, as the graph sweep of issue 8
+TIME_LIMIT = 3.0        # [s] simulated, as the graph sweep (docs/sweep.md)
 # [s]: the graph's criterion is on the tracked image points, the model's on exact projections,
 # and the last approach to 0.5 px is slow (time constant up to 1 / (lambda mu_min) = 0.8 s):
 # a bias of 0.1-0.2 px there moves the crossing by 0.2-0.3 s; measured up to 0.43 s (docs/control.md)

@@ -11,7 +11,7 @@ from lvs_ros.launcher import Graph
 from ros_helpers import executable, spin_until
 
 # Bounds stated for the default runs (docs/demo.md gives the measured values): converged in
-# image space, and within 1.5 mm in 3-D (issue 8), in at most 3 s of simulated time.
+# image space, and within 1.5 mm in 3-D, in at most 3 s of simulated time.
 MAX_ERROR_PX = 0.5
 MAX_ERROR_MM = 1.5
 MAX_TIME_S = 3.0

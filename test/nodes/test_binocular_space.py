@@ -69,7 +69,7 @@ def test_camera_bias_and_lost_target(ros_node, launch_node):
     assert not msg.target_valid and all(math.isnan(v) for v in msg.target)
 
 
-# ---------- malformed inputs over the topics (issue 11) ----------
+# ---------- malformed inputs over the topics ----------
 
 GOOD_TIP = [169.5, 149.5, 129.5, 139.5]
 
@@ -182,7 +182,7 @@ def rig(ros_node, launch_node):
 
 
 @pytest.mark.parametrize("bad_joints", [
-    dict(position=[]),                                   # issue 11 item 1: names but no positions
+    dict(position=[]),                                   # names but no positions
     dict(position=[0.05, -0.03]),                        # shorter than the names
     dict(position=[0.05, -0.03, 0.9, 0.0, 1.0]),         # longer than the names
     dict(position=[float("nan"), -0.03, 0.9, 0.0]),
@@ -235,7 +235,7 @@ def test_a_bad_camera_info_makes_the_points_invalid_until_a_good_one(rig, bad_in
 
 def test_features_with_bad_stamps_are_dropped(rig):
     from builtin_interfaces.msg import Time
-    future = rig.features(ahead=30.0)                    # issue 11 item 4: 30 s ahead
+    future = rig.features(ahead=30.0)                    # 30 s ahead
     old = rig.features(ahead=-5.0)                       # older than max_input_age
     first = rig.features()
     out_of_order = rig.features(ahead=-0.2)              # older than the one before it

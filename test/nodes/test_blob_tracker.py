@@ -42,7 +42,7 @@ class Rig:
     def __init__(self, node):
         from lvs_interfaces.msg import StereoFeatures
         from sensor_msgs.msg import Image
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         self.node = node
         self.left = node.create_publisher(Image, common.LEFT_IMAGE, common.IMAGE_QOS)
         self.right = node.create_publisher(Image, common.RIGHT_IMAGE, common.IMAGE_QOS)
@@ -189,7 +189,7 @@ def test_bad_thresholds_exit_nonzero(ros_node, launch_node):
 
 
 def test_image_geometry_is_checked():
-    """image_error names every malformed geometry (issue 11): empty, short step, data shorter
+    """image_error names every malformed geometry: empty, short step, data shorter
     or longer than height x step; image_array raises ValueError, never cv2.error."""
     from lvs_ros.nodes.blob_tracker import image_array, image_error
     good = image_msg(disc_image([(60.0, 50.0, 5.0, YELLOW)]), _time(), "l", pad=2)
@@ -218,7 +218,7 @@ def _time():
 
 
 def test_malformed_images_are_rejected_without_a_crash(rig):
-    """0 x 0 rgb8 images (blob_tracker died of a cv2.error, issue 11), data longer or shorter
+    """0 x 0 rgb8 images (blob_tracker died of a cv2.error), data longer or shorter
     than height x step, a short step: each rejected with one clear error line, counted, at
     most one line per 5 s, and the tracker goes on with the next good pair."""
     counts = Counts(rig.node)

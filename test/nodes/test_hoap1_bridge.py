@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lvs_ros.core.urdf_model import load_robot
-from lvs_ros.nodes import common
+from lvs_ros.ros import common
 from ros_helpers import spin_until
 
 

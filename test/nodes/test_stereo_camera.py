@@ -23,7 +23,7 @@ class Frames:
 
     def __init__(self, node):
         from sensor_msgs.msg import CameraInfo, Image
-        from lvs_ros.nodes import common
+        from lvs_ros.ros import common
         self.by_stamp = {}
         self.count = 0
         for key, kind, topic in (("left", Image, common.LEFT_IMAGE), ("right", Image, common.RIGHT_IMAGE),
@@ -69,7 +69,7 @@ def pose(model, offset=(0.08, -0.06, 0.05)):
 
 def joint_state_publisher(node, q):
     from sensor_msgs.msg import JointState
-    from lvs_ros.nodes import common
+    from lvs_ros.ros import common
     pub = node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
     msg = JointState(name=list(q), position=[float(v) for v in q.values()])
     return lambda: pub.publish(msg)
@@ -144,7 +144,7 @@ def test_pybullet_target_from_parameter_topic_and_runtime_parameter(ros_node, la
     from geometry_msgs.msg import PointStamped
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
-    from lvs_ros.nodes import common
+    from lvs_ros.ros import common
     model = LegEyeModel(RobotModel.from_file(urdf_path("hoap1")))
     K = Intrinsics.from_vertical_fov(W, H, VFOV)
     q, tip = pose(model, offset=(0.0, 0.0, 0.0))

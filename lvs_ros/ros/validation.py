@@ -1,4 +1,4 @@
-"""Checks of every message the nodes take, before any of it is used (issue 11).
+"""Checks of every message the nodes take, before any of it is used.
 
 One validator per message type; each returns a Check: `ok` and a one-line `reason`. They read
 the message's fields only (a rosidl message, or any object with the same attributes), never

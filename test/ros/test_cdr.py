@@ -6,7 +6,7 @@ import struct
 import numpy as np
 import pytest
 
-from lvs_ros.nodes import cdr
+from lvs_ros.ros import cdr
 
 
 def _message(pixels, encoding, frame_id, sec=7, nanosec=123456789):

@@ -42,10 +42,9 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE)
 # CameraInfo: the publisher (stereo_camera) and every subscriber (binocular_space, the bench's
 # monitor, the tests) use this one profile. Reliable and volatile like the images, so that any
-# reliable or best-effort reader matches it, but with the depth of the small streams: CameraInfo
-# was published with IMAGE_QOS (depth 2) while the monitor read it with STREAM_QOS (depth 10), and
-# a reliable writer keeping only 2 samples drops those a busy reader has not acknowledged yet
-# (docs/bench.md section 2: the monitor saw 1653 of 1800). One CameraInfo is under 1 KB.
+# reliable or best-effort reader matches it, but with the depth of the small streams: a reliable
+# writer keeping only 2 samples drops those a busy reader has not acknowledged yet (docs/bench.md
+# section 2). One CameraInfo is under 1 KB.
 CAMERA_INFO_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE)
 

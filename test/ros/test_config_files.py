@@ -1,4 +1,4 @@
-"""Every node parameter file in config/ against its node's schema (lvs_ros.nodes.schemas):
+"""Every node parameter file in config/ against its node's schema (lvs_ros.ros.schemas):
 only declared names, values the node accepts at start-up, every key documented by a comment;
 and the per-node parameters of config/sim_graph.yaml."""
 import pathlib
@@ -6,8 +6,8 @@ import pathlib
 import pytest
 import yaml
 
-from lvs_ros.nodes.parameters import BUILTIN, ParameterError, check_yaml
-from lvs_ros.nodes.schemas import SCHEMAS
+from lvs_ros.ros.parameters import BUILTIN, ParameterError, check_yaml
+from lvs_ros.ros.schemas import SCHEMAS
 from lvs_ros.process import flat_params
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / "config"

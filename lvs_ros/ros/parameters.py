@@ -525,7 +525,7 @@ def parameter_overrides(node) -> dict[str, Any]:
     overrides = getattr(node, "_parameter_overrides", None)
     if overrides is None:
         raise RuntimeError("this rclpy keeps no Node._parameter_overrides: update "
-                           "lvs_ros.nodes.parameters.parameter_overrides")
+                           "lvs_ros.ros.parameters.parameter_overrides")
     return {name: p.value for name, p in overrides.items()}
 
 

@@ -27,7 +27,7 @@ def test_camera_info_publishers_and_subscribers_match_and_binocular_space_uses_i
     from rclpy.event_handler import SubscriptionEventCallbacks
     from sensor_msgs.msg import CameraInfo, JointState
     from lvs_interfaces.msg import BinocularState, StereoFeatures
-    from lvs_ros.nodes import common
+    from lvs_ros.ros import common
 
     incompatible = []
     infos = {"left": [], "right": []}

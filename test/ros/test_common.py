@@ -1,4 +1,4 @@
-"""nodes.common.CameraInfoReader: a raw CameraInfo's stamp from every message, its check and
+"""ros.common.CameraInfoReader: a raw CameraInfo's stamp from every message, its check and
 intrinsics computed again only when its bytes change."""
 import math
 import struct
@@ -16,7 +16,7 @@ def _raw(sec, fx=500.0, frame_id="left_camera_optical"):
 
 
 def test_reader_follows_every_stamp_and_every_change(monkeypatch):
-    from lvs_ros.nodes import common, validation
+    from lvs_ros.ros import common, validation
     calls = []
     check = validation.camera_info
     monkeypatch.setattr(validation, "camera_info", lambda m: calls.append(m) or check(m))
@@ -37,6 +37,6 @@ def test_reader_follows_every_stamp_and_every_change(monkeypatch):
 
 
 def test_reader_refuses_bytes_without_a_header():
-    from lvs_ros.nodes import common
+    from lvs_ros.ros import common
     with pytest.raises(ValueError):
         common.CameraInfoReader().read(_raw(1)[:14])

@@ -1,4 +1,4 @@
-"""nodes/validation.py: every malformed variant of every message the nodes take (pure: message
+"""ros/validation.py: every malformed variant of every message the nodes take (pure: message
 objects, no processes, no rclpy)."""
 import math
 import sys
@@ -11,7 +11,7 @@ from geometry_msgs.msg import PointStamped
 from lvs_interfaces.msg import BinocularState, StereoFeatures
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from lvs_ros.nodes import validation as v
+from lvs_ros.ros import validation as v
 
 NAN, INF = float("nan"), float("inf")
 CAM = ["left_camera_pan", "right_camera_pan", "camera_tilt"]
@@ -24,7 +24,7 @@ def ns(**kw):
 
 def test_the_module_needs_no_rclpy():
     import subprocess
-    code = ("import sys; import lvs_ros.nodes.validation; "
+    code = ("import sys; import lvs_ros.ros.validation; "
             "sys.exit(1 if any(m == 'rclpy' or m.startswith('rclpy.') for m in sys.modules) else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
@@ -52,7 +52,7 @@ def test_good_joint_states_pass():
 
 
 @pytest.mark.parametrize("msg, word", [
-    (js(position=()), "position has 0 values for 4 names"),          # issue 11 item 1
+    (js(position=()), "position has 0 values for 4 names"),
     (js(position=(0.1, 0.2)), "position has 2 values"),
     (js(position=(0.1, 0.2, 0.3, 0.4, 0.5)), "position has 5 values"),
     (js(velocity=(0.0, 0.0)), "velocity has 2 values"),
@@ -132,7 +132,7 @@ def test_stamp_seconds():
     (t(0), False, "old"),                    # never stamped
     (t(100, 40_000_000), True, ""),          # 40 ms ahead: within the tolerance
     (t(100, 60_000_000), False, "future"),
-    (t(130), False, "future"),               # issue 11 item 4: 30 s ahead
+    (t(130), False, "future"),               # 30 s ahead
     (NAN, False, "finite"),
     (INF, False, "finite"),
     (ns(sec=100, nanosec=2_000_000_000), False, "malformed"),
@@ -197,14 +197,14 @@ def test_good_images_pass():
 
 
 @pytest.mark.parametrize("msg, kw, word", [
-    (img(w=0, h=0, step=0, data=b""), {}, "empty image"),            # issue 11 item 2
+    (img(w=0, h=0, step=0, data=b""), {}, "empty image"),
     (img(w=0, h=3, step=0, data=b""), {}, "empty image"),
     (img(w=4, h=0, data=b""), {}, "empty image"),
     (img(step=11), {}, "step 11 < width 4 x 3"),
     (img(step=0, data=b""), {}, "step 0"),
     (img(data=bytes(35)), {}, "data is short"),
     (img(data=b""), {}, "data is short"),
-    (img(data=bytes(37)), {}, "data is long"),                       # issue 11 item 7
+    (img(data=bytes(37)), {}, "data is long"),
     (img(step=16, data=bytes(36)), {}, "data is short"),             # padding forgotten
     (img(enc="rgb9"), {}, "unknown encoding"),
     (img(enc=""), {}, "unknown encoding"),

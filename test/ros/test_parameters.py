@@ -1,4 +1,4 @@
-"""lvs_ros.nodes.parameters: schemas -> descriptors, start-up and run-time validation, unknown
+"""lvs_ros.ros.parameters: schemas -> descriptors, start-up and run-time validation, unknown
 names, the YAML checker and the values object, on in-process rclpy nodes (no node process)."""
 import dataclasses
 import math
@@ -7,8 +7,8 @@ import textwrap
 import pytest
 
 from lvs_ros.core.control import ServoParams
-from lvs_ros.nodes import parameters as P
-from lvs_ros.nodes.schemas import BLOB_TRACKER, HOAP1_BRIDGE, LVS_CONTROLLER, SCHEMAS, STEREO_CAMERA
+from lvs_ros.ros import parameters as P
+from lvs_ros.ros.schemas import BLOB_TRACKER, HOAP1_BRIDGE, LVS_CONTROLLER, SCHEMAS, STEREO_CAMERA
 
 
 @pytest.fixture(scope="module")

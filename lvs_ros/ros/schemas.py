@@ -1,5 +1,5 @@
 """The parameter schemas of the six nodes: every parameter each node declares, with its type,
-default, unit, description and allowed values (lvs_ros.nodes.parameters).
+default, unit, description and allowed values (lvs_ros.ros.parameters).
 
 Defaults are written once: here, or in the core where the core already holds them (the servo's
 in core.control.ServoParams, the HSV thresholds in core.tracking, joint and frame names in
