@@ -11,6 +11,17 @@ hoap1_bridge:
     # image the last command answers). 0.09: the leg is still within 0.1 s of the last good
     # image, the physics step (1/240 s) included
     command_timeout: 0.09
+    # the one node whose leg commands (lvs/joint_velocity_command) are executed. A writer that
+    # is not it, or a second writer (a second lvs_controller), or a second publisher of
+    # joint_states (a second hoap1_bridge) holds the leg (zero commands) with a named reason on
+    # /diagnostics while it lasts. 'any': every writer's commands are executed, for a teleop
+    # tool. UNSAFE: anyone on the ROS domain then drives the leg
+    command_source: lvs_controller
+    # the same for the camera commands (lvs/gaze_command) of active gaze; 'any' is UNSAFE
+    gaze_command_source: active_gaze
+    # a command stamped more than this [s] ahead of the bridge's clock is refused (counted and
+    # on /diagnostics); 0.1: the controller's own tolerance for its inputs
+    command_future_tolerance: 0.1
     # every command is cut so that no joint comes closer than this [rad] to a URDF position
     # limit (MoveIt Servo's joint_limit_margin); commands are also scaled to the URDF's
     # velocity limits, whatever the controller sends

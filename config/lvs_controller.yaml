@@ -52,6 +52,14 @@ lvs_controller:
     # j3_control: add the feed-forward (R'(j3) V + C'(j3)) dj3/dt (derivatives of the table's
     # interpolation) to the j0..j2 command so the tip holds still while j3 moves
     feed_forward: true
+    # a servo that makes no progress stops (HALTED_NO_PROGRESS, latched until a new target or
+    # ~/pause): over progress_frames frames of running (90 = 3 s at 30 Hz) the error must
+    # fall below progress_ratio x its value at their start, and the command saturated at
+    # max_velocity must not reverse direction oscillation_reversals times in them (a table
+    # whose R does not fit the robot). progress_frames 0: no such rule
+    progress_frames: 90
+    progress_ratio: 0.95
+    oscillation_reversals: 4
     # start with zero commands (state WAITING) until the service ~/pause (std_srvs/SetBool)
     # is called with data: false; data: true pauses again
     start_paused: false

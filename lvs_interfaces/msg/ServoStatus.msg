@@ -8,6 +8,9 @@ uint8 HALTED_FEATURE_LOST=3  # tip or target not seen in both images: zero comma
 uint8 HALTED_STALE_INPUT=4   # newest input older than the stale timeout: zero command
 uint8 HALTED_NOT_FINITE=5    # NaN or Inf in an input: zero command
 uint8 HALTED_LIMIT=6         # j3 outside the fitted table's range: zero command
+uint8 HALTED_NO_PROGRESS=7   # the error does not fall, or the saturated command oscillates: zero command
+uint8 HALTED_ESTOP=8         # the emergency stop (lvs/estop) is pressed: zero command
+uint8 HALTED_COMMAND_CONFLICT=9  # another writer of the leg's commands, or a second bridge: zero command
 uint8 state
 
 string state_name            # the constant's name, for humans and logs

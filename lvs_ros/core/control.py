@@ -27,6 +27,9 @@ class ServoState(enum.IntEnum):
     HALTED_STALE_INPUT = 4
     HALTED_NOT_FINITE = 5
     HALTED_LIMIT = 6
+    HALTED_NO_PROGRESS = 7
+    HALTED_ESTOP = 8
+    HALTED_COMMAND_CONFLICT = 9
 
     @property
     def halted(self) -> bool:
@@ -182,7 +185,10 @@ def check_servo_params(params) -> None:
              ("stale_frames", ">= 1", lambda v: v >= 1), ("converge_hold", ">= 0", lambda v: v >= 0),
              ("j3_margin", ">= 0", lambda v: v >= 0), ("gain_at_infinity", "> 0", lambda v: v > 0),
              ("gain_at_zero", "> 0", lambda v: v > 0), ("slope_at_zero", ">= 0", lambda v: v >= 0),
-             ("j3_goal", "[rad]", lambda v: True), ("j3_max_velocity", "> 0", lambda v: v > 0))
+             ("j3_goal", "[rad]", lambda v: True), ("j3_max_velocity", "> 0", lambda v: v > 0),
+             ("progress_frames", ">= 0", lambda v: v >= 0),
+             ("progress_ratio", "in (0, 1]", lambda v: 0 < v <= 1),
+             ("oscillation_reversals", ">= 1", lambda v: v >= 1))
     for name, text, ok in rules:
         value = getattr(params, name, None)
         if value is None:
@@ -206,6 +212,8 @@ class ServoInputs:
     j3: float | None = None             # [rad]
     j3_stamp: float = -math.inf
     rejected: str = ""                  # why the newest binocular state was refused ("" if it was not)
+    conflict: str = ""                  # another writer of the commands, a second bridge ... ("" if none)
+    estop: bool = False                 # the emergency stop is pressed
 
 
 @dataclasses.dataclass
@@ -235,6 +243,9 @@ class ServoParams:
     j3_goal: float = 0.0                                # [rad], the secondary task's posture
     j3_max_velocity: float = 0.5                        # [rad/s]
     feed_forward: bool = True                           # (R' V + C') dj3/dt on j0..j2
+    progress_frames: int = 90                           # frames; 0: no progress rule
+    progress_ratio: float = 0.95                        # the error must fall below this x its value
+    oscillation_reversals: int = 4                      # saturated reversals within progress_frames
 
     def gain_for(self, error_norm: float) -> float:
         """lambda [1/s] for an error |V - V_d| [rad]: constant, or ViSP's adaptive form."""
@@ -244,6 +255,45 @@ class ServoParams:
 
     def __post_init__(self):
         check_servo_params(self)
+
+
+class ProgressMonitor:
+    """The rule of a servo that makes no progress: over the last `frames` frames of running
+    (each a new image), the error |V - V_d| must fall below `ratio` x its value at the window's
+    start, and a command saturated at its limit must not reverse direction (u . u_prev < 0)
+    `reversals` times. A run that breaks it has a model that does not fit the robot (a table
+    whose R is far off, a sign error): it will not converge however long it runs. check()
+    returns the reason ("" while the run progresses); the window restarts with reset(), below
+    the convergence threshold and whenever the servo is not running (restart())."""
+
+    def __init__(self, frames: int, ratio: float, reversals: int):
+        self.frames, self.ratio, self.reversals = int(frames), float(ratio), int(reversals)
+        self.restart()
+
+    def restart(self) -> None:
+        self._norms: list[float] = []
+        self._reversed: list[bool] = []
+        self._last_u: np.ndarray | None = None
+
+    def check(self, norm: float, command: np.ndarray, saturated: bool) -> str:
+        """One new frame of running with error norm [rad] and command [rad/s]."""
+        if self.frames <= 0:
+            return ""
+        u = np.asarray(command, dtype=float)
+        rev = bool(saturated and self._last_u is not None and float(u @ self._last_u) < 0.0)
+        self._last_u = u if saturated else None
+        self._norms = (self._norms + [float(norm)])[-(self.frames + 1):]
+        self._reversed = (self._reversed + [rev])[-self.frames:]
+        n = sum(self._reversed)
+        if n >= self.reversals:
+            return (f"the saturated command reversed {n} times in {len(self._reversed)} frames "
+                    f"(at most {self.reversals - 1}): the table does not fit the robot")
+        if len(self._norms) > self.frames:
+            start, best = self._norms[0], min(self._norms[1:])
+            if best > self.ratio * start:
+                return (f"the error did not fall in {self.frames} frames: {best:.4f} rad at best, "
+                        f"{start:.4f} rad at the start (it must fall below {self.ratio:g} x that)")
+        return ""
 
 
 class LinearVisualServo:
@@ -260,6 +310,10 @@ class LinearVisualServo:
         self.paused = False     # zero commands (WAITING) until unpaused, inputs still checked
         self._R_cache = None    # (table, j3, margin, R) of the last table lookup
         self.j3_goal = self.clip_j3_goal(params.j3_goal)
+        self.progress = ProgressMonitor(params.progress_frames, params.progress_ratio,
+                                        params.oscillation_reversals)
+        self._progress_stamp = -math.inf    # the newest frame the progress rule took
+        self._no_progress: tuple | None = None   # (reason, V_d) of a no-progress halt: latched
 
     def clip_j3_goal(self, j3_goal: float) -> float:
         """A j3 goal [rad] within the table's j3 range (beyond it the servo would halt,
@@ -275,8 +329,10 @@ class LinearVisualServo:
         return self.j3_goal
 
     def reset(self) -> None:
-        """Forget the convergence hold (a new run)."""
+        """Forget the convergence hold and a no-progress halt (a new run)."""
         self._below_since = None
+        self.progress.restart()
+        self._no_progress = None
 
     def _table_R(self, j3: float, margin: float) -> np.ndarray:
         """R(j3) of eq. 7-9 (LvsTable.interpolate), remembered for the last j3: the redundant
@@ -303,9 +359,14 @@ class LinearVisualServo:
         def halt(state, detail, error=nan3, keep_hold=False):
             if not keep_hold:
                 self._below_since = None
+            self.progress.restart()
             norm = float(np.linalg.norm(error)) if np.all(np.isfinite(error)) else float("nan")
             return ServoOutput(zero, state, error, norm, j3, detail)
 
+        if inp.estop:
+            return halt(ServoState.HALTED_ESTOP, "emergency stop (lvs/estop)")
+        if inp.conflict:
+            return halt(ServoState.HALTED_COMMAND_CONFLICT, inp.conflict)
         if inp.rejected:
             return halt(ServoState.HALTED_NOT_FINITE, f"binocular state refused: {inp.rejected}")
         if inp.V is None or inp.V_d is None or inp.j3 is None:
@@ -333,6 +394,11 @@ class LinearVisualServo:
         norm = math.sqrt(error.dot(error))  # = np.linalg.norm(error), bit for bit
         if self.paused:
             return halt(ServoState.WAITING, "paused (call ~/pause with data: false)", error)
+        if self._no_progress is not None:
+            reason, goal = self._no_progress
+            if np.linalg.norm(np.asarray(inp.V_d, float) - goal) <= p.converge_threshold:
+                return halt(ServoState.HALTED_NO_PROGRESS, reason, error)
+            self._no_progress = None        # a new target: a new run
         j3_command = 0.0
         if p.j3_control:
             command, j3_command = lvs_j3_command(self.table, inp.V, inp.V_d, j3, self.j3_goal,
@@ -347,4 +413,13 @@ class LinearVisualServo:
         else:
             self._below_since = None
             state = ServoState.RUNNING
+        if norm < p.converge_threshold:
+            self.progress.restart()
+        elif inp.visual_stamp > self._progress_stamp:     # a new frame (not a watchdog step)
+            self._progress_stamp = inp.visual_stamp
+            saturated = bool(np.max(np.abs(command) / np.asarray(p.max_velocity, float)) >= 1.0 - 1e-9)
+            reason = self.progress.check(norm, command, saturated)
+            if reason:
+                self._no_progress = (reason, np.array(inp.V_d, dtype=float))
+                return halt(ServoState.HALTED_NO_PROGRESS, reason, error)
         return ServoOutput(command, state, error, norm, j3, j3_command=j3_command)

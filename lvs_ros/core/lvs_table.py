@@ -175,3 +175,37 @@ def load_table(path, urdf_sha256: str | None = None, bag_sha256: str | None = No
              "joints", "j3", "R", "C"}
     return LvsTable(j3=j3, R=R, C=C, joints=joints, urdf_sha256=sha, robot=str(doc.get("robot", "")),
                     meta={k: v for k, v in doc.items() if k not in known}, bag_sha256=bag)
+
+
+# A table predicts the joint motion j' = R V over the robot's visual space. Over the extent of V
+# that the leg's tip spans within its joint limits, the shipped tables predict at most 15.8
+# times a joint's URDF range (hoap1 table; 13.4 the paper's); a table that predicts more than
+# PLAUSIBLE_SPAN times it (an R a hundred times too large) does not describe this robot.
+PLAUSIBLE_SPAN = 100.0
+PLAUSIBILITY_GRID = 9       # samples per joint over its URDF range
+
+
+def implausible(table: LvsTable, model, factor: float = PLAUSIBLE_SPAN) -> str:
+    """Why the table's R is implausible for the robot of `model` (a core.kinematics.LegEyeModel),
+    "" if it is not: at each j3 of the table, sum_k |R_ik| (extent of V_k) over the tip's
+    reachable visual space (its joints on a grid within their URDF limits, the cameras fixating
+    the tip) must stay within factor x the URDF range of joint i."""
+    import itertools
+
+    from .fit import binocular_of_points
+    limits = np.asarray(model.leg_limits, dtype=float)
+    span = limits[:, 1] - limits[:, 0]
+    grid = np.array(list(itertools.product(*[np.linspace(lo, hi, PLAUSIBILITY_GRID) for lo, hi in limits])))
+    for j3, R in zip(table.j3, table.R):
+        V = binocular_of_points(model, model.tip_positions(grid, float(j3)))
+        V = V[np.all(np.isfinite(V), axis=1)]
+        if len(V) == 0:
+            continue
+        predicted = np.abs(R) @ (V.max(axis=0) - V.min(axis=0))
+        ratio = predicted / span
+        i = int(np.argmax(ratio))
+        if ratio[i] > factor:
+            return (f"R at j3 = {j3:.3f} rad predicts {predicted[i]:.1f} rad of {table.joints[i]} over the "
+                    f"robot's visual space, {ratio[i]:.0f} x its URDF range of {span[i]:.2f} rad (at most "
+                    f"{factor:g} x): the table does not describe this robot")
+    return ""

@@ -27,9 +27,24 @@ and position limits, command_timeout). In PyBullet the cameras stay position-hel
 position follows the guarded velocity; with pybullet.lockstep_await_gaze each lockstep frame
 also waits for the gaze command answering frame n - d, so a gaze run repeats frame for frame.
 ros2_control sends them to ros2_control.gaze_controller (none by default: then they are refused,
-said once, and the eyes hold still)."""
+said once, and the eyes hold still).
+
+Who may move the leg. Commands are executed from one writer: the node named by command_source
+(gaze_command_source for the cameras). The bridge watches the publishers of the command topics
+and of joint_states (graph introspection, ros/writers.py; at every command and every 0.1 s):
+a writer that is not the source, a second writer (a second lvs_controller), or a second
+publisher of joint_states (a second hoap1_bridge) holds the leg and the cameras (zero
+velocity) with the reason named on /diagnostics for as long as it lasts. command_source: any
+executes every writer's commands (a teleop tool; unsafe). A command stamped more than
+command_future_tolerance ahead of the bridge's clock is refused. The emergency stop lvs/estop
+(std_msgs/Bool, transient-local) zeroes every command from the moment it is true until it is
+false again AND ~/reset is called. With the ros2_control backend the bridge starts disarmed and
+sends the robot nothing until ~/enable (std_srvs/SetBool) is called with data: true.
+/diagnostics: the state, commands taken and refused by reason, steps the guard cut at a
+limit, and the command source, once a second."""
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -37,14 +52,15 @@ from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
+from diagnostic_msgs.msg import DiagnosticStatus
+from std_msgs.msg import Bool, Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
 
 from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import load_robot, urdf_path
 from ..sim.lockstep import Lockstep
-from ..ros import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation, writers
 
 TIP_TRUTH = "lvs/sim/tip_position"       # geometry_msgs/PointStamped, simulation ground truth
 JOINTS_TRUTH = "lvs/sim/joint_states"     # sensor_msgs/JointState, true angles (no offsets)
@@ -85,6 +101,21 @@ class Hoap1Bridge(Node):
         self.newest_command_ns = -1     # stamp of the newest image a command answered
         self.pending: list = []         # lockstep jitter: (stamp, u) not yet in effect
         self.rejects = validation.RejectionLog(self.get_logger())
+        self.future_tolerance = v.command_future_tolerance
+        self.counts = {"commands_taken": 0, "refused_malformed": 0, "refused_future_stamp": 0,
+                       "refused_conflict": 0, "refused_estop": 0, "refused_disarmed": 0,
+                       "gaze_commands_taken": 0, "limit_cut_steps": 0, "conflicts": 0}
+        self.estop = False              # lvs/estop is true
+        self.estop_latched = False      # pressed since the last ~/reset
+        self.armed = self.backend == "pybullet"     # ros2_control: disarmed until ~/enable
+        source = {k: None if x == writers.ANY else writers.qualified(x)
+                  for k, x in (("leg", v.command_source), ("gaze", v.gaze_command_source))}
+        self.command_source = v.command_source
+        self.writers = writers.WriterWatch(self, [
+            writers.Rule(common.COMMAND, source["leg"], single=source["leg"] is not None),
+            writers.Rule(common.GAZE_COMMAND, source["gaze"], single=source["gaze"] is not None),
+            writers.Rule(common.JOINT_STATES, self.get_fully_qualified_name())])
+        self.conflict = ""
         self.positions: dict[str, float] = {}
         self.lockstep: Lockstep | None = None
         self.state_pub = self.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
@@ -92,6 +123,10 @@ class Hoap1Bridge(Node):
             self.on_command, self.rejects, common.COMMAND), common.STREAM_QOS)
         self.create_subscription(JointState, common.GAZE_COMMAND, validation.guarded(
             self.on_gaze, self.rejects, common.GAZE_COMMAND), common.STREAM_QOS)
+        self.create_subscription(Bool, common.ESTOP, validation.guarded(
+            self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
+        self.create_timer(0.1, self.check_writers)
+        common.publish_counts(self, lambda: self.counts, status=self.diagnostic_status)
         if self.backend == "pybullet":
             from ..sim.physics import RobotPhysics
             self.physics = RobotPhysics(str(urdf_path(robot)), 1.0 / self.physics_rate, self.leg_names,
@@ -130,7 +165,11 @@ class Hoap1Bridge(Node):
                                                   common.STREAM_QOS) if rc.gaze_controller else None
             self.create_subscription(JointState, rc.robot_joint_states, validation.guarded(
                 self.on_robot_states, self.rejects, rc.robot_joint_states), common.STREAM_QOS)
+            self.create_service(Trigger, "~/reset", self.on_clear)
+            self.create_service(SetBool, "~/enable", self.on_enable)
             self.create_timer(self.period, self.on_ros2_control_timer)
+            self.get_logger().info("ros2_control: disarmed, nothing is sent to the robot until "
+                                   "~/enable is called with data: true")
 
     def now(self) -> float:
         """The bridge's time [s]: simulated in lockstep, the node's clock otherwise."""
@@ -143,11 +182,106 @@ class Hoap1Bridge(Node):
             return self.get_clock().now().to_msg()
         return common.stamp_from_ns(self.lockstep.stamp_ns())
 
+    # ---------- who may move the leg ----------
+    def hold_reason(self) -> str:
+        """Why no command is executed now ("" when they are)."""
+        if self.estop_latched:
+            return "emergency stop" + ("" if self.estop else " released: call ~/reset")
+        if self.conflict:
+            return self.conflict
+        if not self.armed:
+            return "disarmed: call ~/enable with data: true"
+        return ""
+
+    def check_writers(self) -> str:
+        """The writers of the command topics and joint_states (ros/writers.py); a conflict
+        holds the leg (safe_velocity) while it lasts, said when it starts and ends."""
+        reason = self.writers.check()
+        if reason != self.conflict:
+            if reason:
+                self.counts["conflicts"] += 1
+                self.get_logger().error(f"holding the leg: {reason}")
+            else:
+                self.get_logger().info(f"writer conflict over ({self.conflict}): commands are executed again")
+            self.conflict = reason
+        return reason
+
+    def on_estop(self, msg: Bool) -> None:
+        pressed = bool(msg.data)
+        if pressed and not self.estop_latched:
+            self.get_logger().error("emergency stop: every command zeroed until it is released and "
+                                    "~/reset is called")
+        elif not pressed and self.estop:
+            self.get_logger().warning("emergency stop released: call ~/reset to take commands again")
+        self.estop = pressed
+        self.estop_latched = self.estop_latched or pressed
+
+    def clear_latches(self) -> str:
+        """~/reset: the e-stop latch (if it is released) and every latched stamp from beyond
+        the bridge's clock; returns why not ("" when cleared)."""
+        if self.estop:
+            return "the emergency stop is still pressed (publish false on lvs/estop first)"
+        self.estop_latched = False
+        now_ns = int(round(self.now() * 1e9))
+        self.newest_command_ns = min(self.newest_command_ns, now_ns)
+        self.newest_gaze_ns = min(self.newest_gaze_ns, now_ns)
+        return ""
+
+    def on_clear(self, request, response):
+        """ros2_control's ~/reset: clear_latches() only (the robot is not moved)."""
+        reason = self.clear_latches()
+        response.success = not reason
+        response.message = f"reset refused: {reason}" if reason else "reset: latches cleared"
+        self.get_logger().info(response.message)
+        return response
+
+    def on_enable(self, request, response):
+        self.armed = bool(request.data)
+        self.guard = CommandGuard(len(self.all_leg), self.timeout)     # no command from before
+        self.gaze_guard = CommandGuard(len(self.gaze_names), self.timeout)
+        response.success, response.message = True, "armed" if self.armed else "disarmed"
+        self.get_logger().warning(f"{response.message} by request")
+        return response
+
+    def diagnostic_status(self):
+        reason = self.hold_reason()
+        level = DiagnosticStatus.OK if not reason else \
+            DiagnosticStatus.WARN if reason.startswith("disarmed") else DiagnosticStatus.ERROR
+        return level, f"holding the leg: {reason}" if reason else "executing commands", {
+            "state": "holding" if reason else "running", "hold_reason": reason,
+            "command_source": self.command_source,
+            "gaze_command_source": self.parameters.values.gaze_command_source}
+
+    def refuse(self, msg, topic: str, kind: str) -> str:
+        """The kind of refusal of a command ("" if none): its stamp from the future, or no
+        command executed now (hold_reason); counted, and said (rate-limited) with the reason."""
+        check = validation.stamp_age(msg.header.stamp, self.now(), math.inf, self.future_tolerance)
+        if not check:
+            self.counts["refused_future_stamp"] += 1
+            self.rejects.accept(topic, check)
+            return "future_stamp"
+        if self.check_writers():
+            self.counts["refused_conflict"] += 1
+            return "conflict"
+        reason = self.hold_reason()
+        if reason:
+            key = "refused_estop" if self.estop_latched else "refused_disarmed"
+            self.counts[key] += 1
+            return key
+        self.counts[kind] += 1
+        return ""
+
     def on_command(self, msg: JointState) -> None:
         names = self.all_leg if REDUNDANT_JOINT in msg.name else self.leg_names
         check = validation.joint_command(msg, names)
-        u = validation.joint_values(msg, names, "velocity") \
-            if self.rejects.accept(common.COMMAND, check) else np.zeros(len(names))  # malformed: stop
+        ok = self.rejects.accept(common.COMMAND, check)
+        if not ok:
+            self.counts["refused_malformed"] += 1
+        refused = self.refuse(msg, common.COMMAND, "commands_taken") if ok else ""
+        if refused == "future_stamp":
+            return      # its stamp is neither taken nor an answer of the lockstep
+        u = validation.joint_values(msg, names, "velocity") if ok and not refused \
+            else np.zeros(len(names))  # malformed or refused: stop
         if len(u) < len(self.all_leg):
             u = np.append(u, 0.0)    # no j3 velocity: j3 is held
         # Only a command that answers a newer image (or carries no stamp, as a teleop tool's)
@@ -184,8 +318,12 @@ class Hoap1Bridge(Node):
         """A camera velocity command (active gaze): guarded as a leg command, with the same
         timing rules; in lockstep it answers its frame for pybullet.lockstep_await_gaze."""
         check = validation.joint_command(msg, self.gaze_names)
-        u = validation.joint_values(msg, self.gaze_names, "velocity") \
-            if self.rejects.accept(common.GAZE_COMMAND, check) else np.zeros(len(self.gaze_names))
+        ok = self.rejects.accept(common.GAZE_COMMAND, check)
+        refused = self.refuse(msg, common.GAZE_COMMAND, "gaze_commands_taken") if ok else ""
+        if refused == "future_stamp":
+            return
+        u = validation.joint_values(msg, self.gaze_names, "velocity") if ok and not refused \
+            else np.zeros(len(self.gaze_names))
         if self.backend == "ros2_control" and self.gaze_pub is None and np.any(u) and not self.gaze_refused_said:
             self.gaze_refused_said = True
             self.get_logger().warning("gaze commands came, but ros2_control.gaze_controller is empty: "
@@ -199,20 +337,27 @@ class Hoap1Bridge(Node):
             self.step_frame(missed=False)
 
     def gaze_velocity(self, now: float, dt: float, q) -> np.ndarray:
-        """The camera joints' guarded velocities for the next dt [s] from positions q [rad]."""
+        """The camera joints' guarded velocities for the next dt [s] from positions q [rad]
+        (zero while the bridge holds: hold_reason)."""
+        if self.hold_reason():
+            return np.zeros(len(self.gaze_names))
         return safe_velocity(np.asarray(q, dtype=float), self.gaze_guard.velocity(now), self.gaze_limits,
                              dt, self.margin, self.deceleration)
 
     def safe_velocity(self, now: float, dt: float, leg_only: bool = False) -> np.ndarray:
         """The command for the next dt [s]: the newest one until command_timeout, within the
         URDF's velocity limits and braking before joint_limit_margin (zero where a joint
-        position is unknown); j0..j2 and j3, or j0..j2 only (leg_only: ros2_control)."""
-        if leg_only:
-            q = np.array([self.positions.get(n, np.nan) for n in self.leg_names])
-            return safe_velocity(q, self.guard.velocity(now)[:3], self.leg_limits, dt, self.margin,
-                                 self.deceleration)
-        q = np.array([self.positions.get(n, np.nan) for n in self.all_leg])
-        return safe_velocity(q, self.guard.velocity(now), self.limits, dt, self.margin, self.deceleration)
+        position is unknown); j0..j2 and j3, or j0..j2 only (leg_only: ros2_control). Zero
+        while the bridge holds (hold_reason)."""
+        names, limits = (self.leg_names, self.leg_limits) if leg_only else (self.all_leg, self.limits)
+        if self.hold_reason():
+            return np.zeros(len(names))
+        wanted = self.guard.velocity(now)[:len(names)]
+        q = np.array([self.positions.get(n, np.nan) for n in names])
+        u = safe_velocity(q, wanted, limits, dt, self.margin, self.deceleration)
+        if not np.array_equal(u, wanted):
+            self.counts["limit_cut_steps"] += 1
+        return u
 
     def step_physics(self, u, now: float, dt: float) -> None:
         """One physics step of dt [s] with u (j0..j2, j3) [rad/s]: j3 velocity-driven while its
@@ -250,6 +395,11 @@ class Hoap1Bridge(Node):
         return point
 
     def on_reset(self, request, response):
+        reason = self.clear_latches()
+        if reason:
+            response.success, response.message = False, f"reset refused: {reason}"
+            self.get_logger().error(response.message)
+            return response
         try:
             point = self.reset_robot()
         except (ValueError, WorkspaceError) as exc:
@@ -366,6 +516,8 @@ class Hoap1Bridge(Node):
         self.publish_states(self.positions, {})
 
     def on_ros2_control_timer(self) -> None:
+        if not self.armed:
+            return      # disarmed: nothing is sent
         if not all(n in self.positions for n in self.leg_names):
             self.get_logger().warn("no robot joint_states yet: not commanding", throttle_duration_sec=5.0)
             return

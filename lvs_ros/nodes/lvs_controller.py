@@ -2,7 +2,14 @@
 
 With j3_control, j3 is commanded too (docs/control.md): toward j3_goal (the topic
 lvs/j3_goal, std_msgs/Float64 [rad], sets it), with the feed-forward (R' V + C') dj3/dt on
-j0..j2; its velocity goes in the same command message, after j0..j2."""
+j0..j2; its velocity goes in the same command message, after j0..j2.
+
+A table whose R is implausible for the robot (core.lvs_table.implausible) stops the node at
+start. The servo halts (zero commands, a reason in servo_status) while the emergency stop
+lvs/estop is pressed (HALTED_ESTOP), while another node writes the commands or the status, or a
+second node publishes joint_states (a second hoap1_bridge: HALTED_COMMAND_CONFLICT, graph
+introspection, ros/writers.py), and when the run makes no progress (HALTED_NO_PROGRESS,
+core.control.ProgressMonitor)."""
 from __future__ import annotations
 
 import math
@@ -12,13 +19,14 @@ from lvs_interfaces.msg import BinocularState, ServoStatus
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Bool, Float64
 from std_srvs.srv import SetBool
 
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
-from ..core.lvs_table import load_table
+from ..core.kinematics import LegEyeModel
+from ..core.lvs_table import TableError, implausible, load_table
 from ..core.urdf_model import load_robot, share_dir
-from ..ros import common, parameters, schemas, validation
+from ..ros import common, parameters, schemas, validation, writers
 
 # [s] a stamp may be ahead of this node's clock: /clock and the data travel on separate topics,
 # so in the lockstep simulation an input can arrive a frame before the clock that covers it.
@@ -38,6 +46,9 @@ class LvsController(Node):
         path = v.table or str(share_dir() / "config" / f"{v.robot}_lvs_table.yaml")
         robot = load_robot(v.robot)
         table = load_table(path, urdf_sha256=robot.sha256)  # a bad table stops the node here
+        reason = implausible(table, LegEyeModel(robot))
+        if reason:
+            raise TableError(f"{path}: {reason}")
         j3_limit = robot.joint(self.j3_name).velocity
         if params.j3_max_velocity > j3_limit:
             raise ValueError(f"j3_max_velocity = {params.j3_max_velocity} rad/s exceeds the URDF's velocity "
@@ -62,6 +73,12 @@ class LvsController(Node):
         self.create_service(SetBool, "~/pause", self.on_pause)
         self.create_subscription(Float64, J3_GOAL, validation.guarded(
             self.on_j3_goal, self.rejects, J3_GOAL), GOAL_QOS)
+        self.create_subscription(Bool, common.ESTOP, validation.guarded(
+            self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
+        me = self.get_fully_qualified_name()
+        self.writers = writers.WriterWatch(self, [writers.Rule(common.COMMAND, me),
+                                                  writers.Rule(common.STATUS, me),
+                                                  writers.Rule(common.JOINT_STATES, None)])
         self.period = 1.0 / v.watchdog_rate_hz
         self.create_timer(self.period, self.on_watchdog)
         lo, hi = table.j3_range
@@ -107,6 +124,9 @@ class LvsController(Node):
                                   "clipped to the table's range)")
                                + ("" if self.servo.params.j3_control else " (j3_control is off: not used)"))
 
+    def on_estop(self, msg: Bool) -> None:
+        self.inputs.estop = bool(msg.data)
+
     def on_pause(self, request, response):
         self.servo.paused = bool(request.data)
         if self.servo.paused:
@@ -129,6 +149,7 @@ class LvsController(Node):
         commands with frames); a watchdog step answers no new frame and keeps that stamp."""
         now = self.now()
         self.last_step = now
+        self.inputs.conflict = self.writers.check()
         out = self.servo.step(now, self.inputs)
         if self.servo.params.j3_control:
             cmd = JointState(name=self.joint_names + [self.j3_name],

@@ -6,7 +6,7 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..process import EXECUTOR_ENV, EXECUTORS
 
@@ -22,6 +22,7 @@ GAZE_COMMAND = "lvs/gaze_command"          # sensor_msgs/JointState, velocity of
 STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
+ESTOP = "lvs/estop"                       # std_msgs/Bool: true stops the leg (latched)
 DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
 DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
@@ -33,6 +34,10 @@ IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
+# The emergency stop: reliable and transient-local (a node that starts late, or restarts, gets
+# the newest state at once), the newest only.
+ESTOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Readers that record what they watch (the experiments' GraphSession, the tests' monitors): a
 # deep reader queue, so that a monitor that falls behind a lockstep graph running as fast as
 # the machine allows (the graph does not wait for it) takes every sample late rather than
@@ -115,19 +120,22 @@ def publish_all(node, messages) -> bool:
     return True
 
 
-def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None):
     """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
     named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
     decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
-    bench's monitor read instead of the node's log. Returns the timer."""
+    bench's monitor read instead of the node's log. status() (optional) gives the status's
+    (level, message, {key: text}) as well: a node's state beside its counts. Returns the timer."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
     name = f"{node.get_name()}: counts"
 
     def tick():
-        msg = DiagnosticArray(status=[DiagnosticStatus(
-            level=DiagnosticStatus.OK, name=name, message="",
-            values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])])
+        level, message, extra = status() if status is not None else (DiagnosticStatus.OK, "", {})
+        values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
+        values += [KeyValue(key=k, value=str(int(v))) for k, v in counts().items()]
+        msg = DiagnosticArray(status=[DiagnosticStatus(level=bytes([level]) if isinstance(level, int) else level,
+                                                       name=name, message=message, values=values)])
         msg.header.stamp = node.get_clock().now().to_msg()
         publish_all(node, [(pub, msg)])
     return node.create_timer(period, tick)

@@ -175,6 +175,15 @@ SERVO = specs_from_dataclass(
                          range=POSITIVE),
     feed_forward=dict(description="j3_control: add (R'(j3) V + C'(j3)) dj3/dt to the j0..j2 command, "
                                   "holding the tip still while j3 moves; false: the plain law"),
+    progress_frames=dict(description="HALTED_NO_PROGRESS when, over this many frames of running, the "
+                                     "error never falls below progress_ratio x its value at their "
+                                     "start, or the saturated command reverses oscillation_reversals "
+                                     "times; 0: no such rule", unit="frames", range=NON_NEGATIVE),
+    progress_ratio=dict(description="the fraction of its value progress_frames ago the error must "
+                                    "fall below", range=Range(0.0, 1.0, False, True)),
+    oscillation_reversals=dict(description="saturated commands reversing direction this many times "
+                                           "within progress_frames halt the servo (HALTED_NO_PROGRESS)",
+                               range=Range.ge(1)),
 )
 
 
@@ -210,6 +219,18 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
               "ros2_control.*)", choices=("pybullet", "ros2_control")),
     ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path: joint names and limits",
               not_empty=True),
+    ParamSpec("command_source", "string", "lvs_controller",
+              "the one node whose leg commands (lvs/joint_velocity_command) are executed; another "
+              "writer, or a second one, holds the leg with a named reason while it lasts. 'any': "
+              "every writer's commands are executed (a teleop tool; UNSAFE: anyone on the domain "
+              "then drives the leg)", not_empty=True),
+    ParamSpec("gaze_command_source", "string", "active_gaze",
+              "the one node whose camera commands (lvs/gaze_command) are executed, as "
+              "command_source; 'any': every writer's (UNSAFE)", not_empty=True),
+    ParamSpec("command_future_tolerance", "double", 0.1,
+              "a command stamped further than this ahead of the bridge's clock is refused "
+              "(counted, on /diagnostics): a stamp from the future would stand for every later "
+              "command", unit="s", range=NON_NEGATIVE),
     ParamSpec("command_timeout", "double", 0.09,
               "zero velocity when no command came for this long (lockstep: since the image the "
               "last command answers)", unit="s", range=POSITIVE),

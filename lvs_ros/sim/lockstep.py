@@ -99,7 +99,12 @@ class Lockstep:
     def restart(self) -> int:
         """A new run one period after the current frame (a reset of the robot); returns the
         stamp of its frame 0 [ns]. Time never runs backwards, and answers to frames from
-        before the reset (still in flight) cannot stand for a frame of the new run."""
+        before the reset (still in flight) cannot stand for a frame of the new run; an answer
+        stamped later than the new start is forgotten."""
         self.start_ns = self.stamp_ns() + self.period_ns
         self.frame = 0
+        # an answer latched from beyond the new start (a command stamped in the future) would
+        # stand for every frame of the new run: cleared
+        self.newest_answer_ns = min(self.newest_answer_ns, self.start_ns - 1)
+        self.newest_from = {k: min(v, self.start_ns - 1) for k, v in self.newest_from.items()}
         return self.start_ns

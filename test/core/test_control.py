@@ -286,3 +286,52 @@ def test_j3_goal_is_clipped_to_the_table_and_saturation_scales_j3_alike():
 def test_bad_j3_params_are_refused(name, value):
     with pytest.raises(ValueError, match=name):
         ServoParams(**{name: value})
+
+
+def _run(servo_, n, V_of_k, V_d=(0.21, 0.08, 0.95)):
+    out = None
+    for k in range(n):
+        t = 10.0 + k / 30.0
+        out = servo_.step(t, inputs(t, V=np.array(V_of_k(k)), V_d=np.array(V_d)))
+        if out.state.halted:
+            return k, out
+    return n, out
+
+
+def test_an_error_that_does_not_fall_halts_with_a_reason_and_stays_halted_until_a_new_target():
+    s = servo(progress_frames=30)
+    k, out = _run(s, 200, lambda k: (0.2, 0.1, 0.9))      # the leg does not move: constant error
+    assert out.state == ServoState.HALTED_NO_PROGRESS and k == 30
+    assert "did not fall in 30 frames" in out.detail and not np.any(out.command)
+    t = 20.0
+    assert s.step(t, inputs(t)).state == ServoState.HALTED_NO_PROGRESS          # latched
+    assert s.step(t + 0.1, inputs(t + 0.1, V_d=np.array([0.3, 0.1, 0.9]))).state == ServoState.RUNNING
+
+
+def test_a_falling_error_and_a_new_target_mid_run_do_not_halt():
+    s = servo(progress_frames=30)
+    start, goal = np.array([0.2, 0.1, 0.9]), np.array([0.21, 0.08, 0.95])
+    k, out = _run(s, 300, lambda k: goal + (start - goal) * 0.97 ** k, V_d=goal)
+    assert k == 300 and not out.state.halted
+    # the target jumps: the error grows, then falls again
+    k, out = _run(s, 120, lambda k: goal + (start - goal) * 3 * 0.97 ** k, V_d=goal)
+    assert not out.state.halted, out.detail
+
+
+def test_a_saturated_command_that_reverses_halts():
+    s = servo(progress_frames=30, max_velocity=(0.1, 0.1, 0.1))
+    k, out = _run(s, 30, lambda k: (0.2 + 0.1 * (-1) ** k, 0.1, 0.9))
+    assert out.state == ServoState.HALTED_NO_PROGRESS and "reversed 4 times" in out.detail and k == 4
+
+
+def test_progress_frames_zero_is_no_rule():
+    k, out = _run(servo(progress_frames=0), 200, lambda k: (0.2, 0.1, 0.9))
+    assert k == 200 and out.state == ServoState.RUNNING
+
+
+def test_estop_and_conflict_halt_with_their_reason():
+    s = servo()
+    assert s.step(10.0, inputs(10.0, estop=True)).state == ServoState.HALTED_ESTOP
+    out = s.step(10.0, inputs(10.0, conflict="second writer /x on lvs/joint_velocity_command"))
+    assert out.state == ServoState.HALTED_COMMAND_CONFLICT and "/x" in out.detail
+    assert not np.any(out.command)
