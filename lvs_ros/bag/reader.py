@@ -335,6 +335,28 @@ class McapFile:
                     count += 1
                     yield rec
 
+    def verify(self) -> tuple[int, int]:
+        """Read every record of the file in file order, decompressing every chunk and checking
+        its CRC: (messages, chunks) read; BagError naming the first corrupt chunk (its byte
+        offset) or where the readable part ends."""
+        comps: set = set()
+        chunks = 0
+        count = 0
+        with open(self.path, "rb") as f:      # the chunk count, from the records' headers
+            f.seek(MAGIC_SIZE)
+            while True:
+                head = f.read(9)
+                if len(head) < 9:
+                    break
+                opcode, length = struct.unpack("<BQ", head)
+                if opcode in (Opcode.FOOTER, Opcode.DATA_END):
+                    break
+                chunks += opcode == Opcode.CHUNK
+                f.seek(length, 1)
+        for rec in self._records({}, comps):
+            count += isinstance(rec, Message)
+        return count, chunks
+
     def repair(self) -> tuple[int, str | None]:
         """Rewrite a file that was not closed properly as a finished MCAP file holding its
         readable messages (the original is kept as <name>.orig); (messages kept, problem)."""
@@ -573,6 +595,15 @@ class BagReader:
                                  msg.publish_time, msg.sequence)
 
     # -- reindex
+
+    def verify(self) -> tuple[int, int]:
+        """McapFile.verify of every file: (messages, chunks) in all; BagError at the first
+        corrupt chunk."""
+        messages = chunks = 0
+        for f in self.files:
+            m, c = f.verify()
+            messages, chunks = messages + m, chunks + c
+        return messages, chunks
 
     def computed_metadata(self) -> dict:
         """rosbag2_bagfile_information (version 9) computed from the files."""

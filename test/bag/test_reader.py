@@ -176,3 +176,28 @@ def test_info_of_an_unsupported_storage(tmp_path, capsys):
                                              "storage_identifier: sqlite3"))
     assert bag_info.main([str(bag)]) == 1
     assert "storage 'sqlite3' is not supported" in capsys.readouterr().err
+
+
+def test_info_reads_every_chunk_and_names_the_first_corrupt_one(tmp_path, capsys):
+    """64 corrupted bytes inside a chunk: the summary still reads, `lvs bag info` does not call
+    the bag fine (exit 1, the chunk's byte offset named); --summary-only reads the summary."""
+    import shutil
+    import struct
+    bag = tmp_path / "talker"
+    shutil.copytree(ROSBAG2 / "talker", bag)
+    mcap = next(bag.glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    offset = 8
+    while data[offset] != 0x06:        # the first chunk record
+        offset += 9 + struct.unpack_from("<Q", data, offset + 1)[0]
+    length = struct.unpack_from("<Q", data, offset + 1)[0]
+    middle = offset + 9 + length // 2
+    data[middle:middle + 64] = bytes(b ^ 0xFF for b in data[middle:middle + 64])
+    mcap.write_bytes(bytes(data))
+    assert bag_info.main([str(bag), "--summary-only"]) == 0
+    capsys.readouterr()
+    assert bag_info.main([str(bag)]) == 1
+    err = capsys.readouterr().err
+    assert f"chunk at byte {offset} is corrupt" in err, err
+    assert bag_info.main([str(ROSBAG2 / "talker")]) == 0
+    assert "CRCs match" in capsys.readouterr().out

@@ -9,6 +9,19 @@ from lvs_ros.core.urdf_model import load_robot
 from lvs_ros.ros import common
 from ros_helpers import spin_until
 
+# The commands come from the test's own node, not from lvs_controller: as a teleop tool's.
+TELEOP = {"command_source": "any", "gaze_command_source": "any"}
+
+
+def enable(ros_node, proc, data=True):
+    """~/enable of the ros2_control backend (it starts disarmed)."""
+    from std_srvs.srv import SetBool
+    client = ros_node.create_client(SetBool, "hoap1_bridge/enable")
+    assert spin_until(ros_node, client.service_is_ready, 30.0), proc.log()
+    future = client.call_async(SetBool.Request(data=data))
+    assert spin_until(ros_node, future.done, 10.0), proc.log()
+    return future.result()
+
 
 def test_stops_at_the_urdf_joint_limit_and_after_the_command_timeout(ros_node, launch_node):
     from sensor_msgs.msg import JointState
@@ -16,7 +29,7 @@ def test_stops_at_the_urdf_joint_limit_and_after_the_command_timeout(ros_node, l
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"pybullet.start_positions": [1.0, 0.6, 1.4, 0.0],
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "pybullet.start_positions": [1.0, 0.6, 1.4, 0.0],
                                                "pybullet.clock": "realtime"})
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     names = list(states[-1].name)
@@ -49,7 +62,7 @@ def test_non_finite_commands_are_refused(ros_node, launch_node):
     states = []
     ros_node.create_subscription(JointState, "joint_states", states.append, 50)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"pybullet": {"clock": "realtime"}})   # nested: as a parameter file
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "pybullet": {"clock": "realtime"}})   # nested: as a parameter file
     assert spin_until(ros_node, lambda: bool(states), 30.0), proc.log()
     before = np.array(states[-1].position)
 
@@ -75,9 +88,10 @@ def test_ros2_control_backend_maps_names_limits_and_times_out(ros_node, launch_n
     ros_node.create_subscription(JointState, "joint_states", ours.append, 50)
     robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
-    proc = launch_node("hoap1_bridge", params={"backend": "ros2_control",
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "backend": "ros2_control",
                                                "ros2_control.joint_name_map": robot_names})
     positions = [0.1, upper, 1.0, 0.2]      # j1 sits at its upper limit
+    enable(ros_node, proc)
 
     def robot_and_command(vel):
         robot_pub.publish(JointState(name=robot_names, position=positions))
@@ -111,11 +125,12 @@ def test_ros2_control_backend_sends_guarded_camera_commands_to_the_gaze_controll
     ros_node.create_subscription(Float64MultiArray, "eye_velocity_controller/commands", commands.append, 50)
     robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
     gaze_pub = ros_node.create_publisher(JointState, "lvs/gaze_command", 10)
-    proc = launch_node("hoap1_bridge", params={"backend": "ros2_control",
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "backend": "ros2_control",
                                                "ros2_control.joint_name_map": robot_names,
                                                "ros2_control.gaze_controller": "eye_velocity_controller",
                                                "ros2_control.gaze_joint_name_map": eye_names})
     positions = [0.1, 0.5, 1.0, 0.2, 0.0, pan_upper, 0.4]
+    enable(ros_node, proc)
 
     def robot_and_gaze(vel):
         robot_pub.publish(JointState(name=robot_names + eye_names, position=positions))
@@ -154,7 +169,7 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     ros_node.create_subscription(JointState, "joint_states", on_state, 50)
     ros_node.create_subscription(Clock, "/clock", clocks.append, 50)
     reset = ros_node.create_client(Trigger, "hoap1_bridge/reset")
-    proc = launch_node("hoap1_bridge", params={"pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
                                                "pybullet.real_time_factor": 0.0,
                                                "pybullet.lockstep_timeout": 30.0,
                                                "pybullet.start_positions": [0.0, 0.6, 1.4, 0.0]})
@@ -216,7 +231,7 @@ def test_lockstep_waits_for_the_gaze_command_and_guards_the_cameras(ros_node, la
         states.append(msg)
         answer(common.stamp_to_ns(msg.header.stamp))
     ros_node.create_subscription(JointState, "lvs/sim/joint_states", on_state, 50)
-    proc = launch_node("hoap1_bridge", params={"pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
                                                "pybullet.real_time_factor": 0.0,
                                                "pybullet.lockstep_timeout": 20.0,
                                                "pybullet.lockstep_await_gaze": True})
