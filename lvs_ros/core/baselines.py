@@ -28,7 +28,7 @@ import numpy as np
 
 from .binocular import binocular_from_image
 from .camera import Intrinsics
-from .control import ServoParams, lvs_control_law, saturate
+from .control import NoProgress, ProgressMonitor, ServoParams, lvs_control_law, saturate
 from .kinematics import LEG_JOINTS, LegEyeModel, WorkspaceError
 from .lvs_table import LvsTable
 
@@ -184,6 +184,33 @@ def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
     return saturate(lvs_control_law(R, V, V_d, gain), max_velocity)
 
 
+class LvsModel:
+    """lvs_command with lvs_controller's no-progress rule (core.control.ProgressMonitor with
+    ServoParams' defaults): NoProgress where the controller halts with HALTED_NO_PROGRESS. One
+    per run (it remembers the run's frames)."""
+
+    def __init__(self, table: LvsTable, gain: float, max_velocity=MAX_VELOCITY, gain_for=None,
+                 params: ServoParams | None = None):
+        self.table, self.gain, self.max_velocity, self.gain_for = table, gain, max_velocity, gain_for
+        self.params = params or ServoParams(max_velocity=tuple(np.broadcast_to(max_velocity, 3)))
+        self.progress = ProgressMonitor.of(self.params)
+
+    def __call__(self, obs: Observation) -> np.ndarray:
+        u = lvs_command(self.table, obs, self.gain, self.max_velocity, gain_for=self.gain_for)
+        check_progress(self.progress, obs, u, self.params)
+        return u
+
+
+def check_progress(progress: ProgressMonitor, obs: Observation, u, params: ServoParams) -> None:
+    """The no-progress rule on one frame of the in-process model: NoProgress with the reason."""
+    K = obs.intrinsics
+    error = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy) - \
+        binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
+    reason = progress.step(error, u, params)
+    if reason:
+        raise NoProgress(reason)
+
+
 def controller(method: str, model: LegEyeModel, table: LvsTable | None = None,
                gain: float | None = None, max_velocity=MAX_VELOCITY, adaptive: bool = False):
     """obs -> u for one of METHODS, with its default gain unless given; adaptive: LVS with
@@ -195,7 +222,7 @@ def controller(method: str, model: LegEyeModel, table: LvsTable | None = None,
         if table is None:
             raise ValueError("LVS needs the R(j3) table")
         gain_for = ServoParams(adaptive=True).gain_for if adaptive else None
-        return lambda obs: lvs_command(table, obs, gain, max_velocity, gain_for=gain_for)
+        return LvsModel(table, gain, max_velocity, gain_for)
     if method == "ibvs":
         return lambda obs: ibvs_command(model, obs, gain, max_velocity)
     return lambda obs: pbvs_command(model, obs, gain, max_velocity)

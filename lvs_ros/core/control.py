@@ -257,6 +257,10 @@ class ServoParams:
         check_servo_params(self)
 
 
+class NoProgress(ValueError):
+    """The in-process model's form of HALTED_NO_PROGRESS (core.simulate ends the run)."""
+
+
 class ProgressMonitor:
     """The rule of a servo that makes no progress: over the last `frames` frames of running
     (each a new image), the error |V - V_d| must fall below `ratio` x its value at the window's
@@ -274,6 +278,22 @@ class ProgressMonitor:
         self._norms: list[float] = []
         self._reversed: list[bool] = []
         self._last_u: np.ndarray | None = None
+
+    def step(self, error, command, params: "ServoParams") -> str:
+        """The servo's use of check() for one new frame: error V - V_d [rad], command [rad/s]
+        after saturation at params.max_velocity; below params.converge_threshold the window
+        restarts. LinearVisualServo and the in-process model (core.baselines) both call it."""
+        norm = float(np.linalg.norm(error))
+        if norm < params.converge_threshold:
+            self.restart()
+            return ""
+        u = np.asarray(command, dtype=float)[:3]
+        saturated = bool(np.max(np.abs(u) / np.asarray(params.max_velocity, float)) >= 1.0 - 1e-9)
+        return self.check(norm, u, saturated)
+
+    @classmethod
+    def of(cls, params: "ServoParams") -> "ProgressMonitor":
+        return cls(params.progress_frames, params.progress_ratio, params.oscillation_reversals)
 
     def check(self, norm: float, command: np.ndarray, saturated: bool) -> str:
         """One new frame of running with error norm [rad] and command [rad/s]."""
@@ -310,8 +330,7 @@ class LinearVisualServo:
         self.paused = False     # zero commands (WAITING) until unpaused, inputs still checked
         self._R_cache = None    # (table, j3, margin, R) of the last table lookup
         self.j3_goal = self.clip_j3_goal(params.j3_goal)
-        self.progress = ProgressMonitor(params.progress_frames, params.progress_ratio,
-                                        params.oscillation_reversals)
+        self.progress = ProgressMonitor.of(params)
         self._progress_stamp = -math.inf    # the newest frame the progress rule took
         self._no_progress: tuple | None = None   # (reason, V_d) of a no-progress halt: latched
 
@@ -413,12 +432,9 @@ class LinearVisualServo:
         else:
             self._below_since = None
             state = ServoState.RUNNING
-        if norm < p.converge_threshold:
-            self.progress.restart()
-        elif inp.visual_stamp > self._progress_stamp:     # a new frame (not a watchdog step)
+        if inp.visual_stamp > self._progress_stamp:     # a new frame (not a watchdog step)
             self._progress_stamp = inp.visual_stamp
-            saturated = bool(np.max(np.abs(command) / np.asarray(p.max_velocity, float)) >= 1.0 - 1e-9)
-            reason = self.progress.check(norm, command, saturated)
+            reason = self.progress.step(error, command, p)
             if reason:
                 self._no_progress = (reason, np.array(inp.V_d, dtype=float))
                 return halt(ServoState.HALTED_NO_PROGRESS, reason, error)

@@ -14,6 +14,8 @@ A run ends
   left_image      the tip leaves an image,
   diverged        the 3-D error exceeds diverge_factor x its initial value,
   command_error   the method cannot compute a command (or it is not finite),
+  no_progress     LVS: the error does not fall or the saturated command oscillates
+                  (lvs_controller's HALTED_NO_PROGRESS, core.control.ProgressMonitor),
   not_visible     the tip or the target is not in both images at the start,
   timeout         time_limit passed first.
 
@@ -37,10 +39,10 @@ from typing import Callable
 
 import numpy as np
 
-from .baselines import Observation, TriangulationError
+from .baselines import Observation, TriangulationError, check_progress
 from .binocular import binocular_from_image
 from .camera import Intrinsics, project
-from .control import ServoParams, lvs_j3_command
+from .control import NoProgress, ProgressMonitor, ServoParams, lvs_j3_command
 from .gaze import GazeParams, SeenPoint, gaze_goal, gaze_velocity
 from .joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN, limit_velocity
 from .kinematics import LegEyeModel, WorkspaceError
@@ -142,6 +144,8 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     j3 = float(j3)
     j3_lower, j3_upper = model.j3_limits
     converged_at = None     # (t_conv, t_hold) once the hold was reached with continue_after
+    restart = getattr(getattr(command, "progress", None), "restart", lambda: None)
+    restart()               # the no-progress rule's window (LvsModel, J3Servo): a new run
 
     tip = model.tip_position(j, j3)
     if camera_angles is None:
@@ -234,6 +238,7 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
             w_gaze = pending_gaze.pop(0)
         if gaze is not None and not (tip_visible and target_visible):
             u = np.zeros(3)         # the servo halts (the graph's HALTED_FEATURE_LOST)
+            restart()
         else:
             obs = Observation(
                 I_tip=measure(uv_tip),
@@ -242,6 +247,8 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
                 intrinsics=K, neck=tuple(neck))
             try:
                 u = np.asarray(command(obs), dtype=float)
+            except NoProgress as exc:
+                return run.end("no_progress", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
             except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
                 return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
         if u.shape not in ((3,), (4,)) or not np.all(np.isfinite(u)):
@@ -280,6 +287,7 @@ class J3Servo:
     def __init__(self, table: LvsTable, params: ServoParams, goal: float | None = None):
         self.table, self.params = table, params
         self.goal = params.j3_goal if goal is None else goal
+        self.progress = ProgressMonitor.of(params)
 
     @property
     def goal(self) -> float:
@@ -297,6 +305,7 @@ class J3Servo:
         norm = float(np.linalg.norm(np.asarray(V) - np.asarray(V_d)))
         u, w = lvs_j3_command(self.table, V, V_d, float(obs.j3), self.goal, self.params.gain_for(norm),
                               self.params)
+        check_progress(self.progress, obs, u, self.params)
         return np.array([*u, w])
 
 

@@ -70,3 +70,21 @@ def test_unreadable_and_non_yaml_files(tmp_path):
         load_table(write(tmp_path, None, text="R: [1, 2\n"))
     with pytest.raises(TableError, match="mapping at the top level"):
         load_table(write(tmp_path, None, text="- 1\n- 2\n"))
+
+
+def test_the_shipped_tables_are_plausible_and_r_times_1000_is_not():
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.lvs_table import PLAUSIBLE_SPAN, implausible
+    from lvs_ros.core.urdf_model import load_robot, share_dir
+    model = LegEyeModel(load_robot("hoap1"))
+    for name in ("hoap1_lvs_table.yaml", "paper_lvs_table.yaml"):
+        t = load_table(share_dir() / "config" / name)
+        assert implausible(t, model) == "", name
+        big = copy.deepcopy(t)
+        big.R = t.R * 1000
+        reason = implausible(big, model)
+        assert "does not describe this robot" in reason and f"at most {PLAUSIBLE_SPAN:g} x" in reason
+        one = copy.deepcopy(t)
+        one.R = t.R.copy()
+        one.R[-1] *= 1000             # R(j3) at one j3 only, as the reproduction's
+        assert implausible(one, model)

@@ -77,3 +77,17 @@ def test_more_sources_each_step_waits_for_every_answer():
     with pytest.raises(KeyError):
         ls.answer_from("elsewhere", T)
     assert Lockstep(T, sources=()).newest_from == {}
+
+
+def test_restart_forgets_an_answer_latched_from_the_future():
+    """An answer stamped far ahead (2e9 s) would make every later frame ready: restart() drops it."""
+    ls = Lockstep(T, delay_frames=1, sources=("gaze",))
+    ls.advance()
+    assert ls.answer(2 * 10**18) and ls.answer_from("gaze", 2 * 10**18)
+    ls.advance()
+    assert ls.ready()                                   # the latch stands for this frame
+    start = ls.restart()
+    ls.advance()
+    assert ls.newest_answer_ns < start and not ls.ready()
+    assert ls.answer(start) and not ls.ready()          # the gaze latch went too
+    assert ls.answer_from("gaze", start) and ls.ready()
