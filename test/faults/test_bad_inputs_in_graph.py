@@ -4,7 +4,12 @@ lvs/target_position, the controller's joint_states and binocular states from the
 commands to the bridge with NaN, a wrong length, 100 and -50 rad/s. After each case every node
 is alive and new frames keep coming; over the whole module no joint moves faster than its
 URDF velocity limit or stands past a position limit (the bridge's joint_states and
-lvs/sim/joint_states), and the servo converges once the inputs are good again."""
+lvs/sim/joint_states), and the servo converges once the inputs are good again.
+
+The injector is a second writer of what it injects: each case's publisher lives for that case
+only, and the bridge runs with command_source: any (a teleop tool's setting), so that the bad
+commands reach its guard; a second joint_states writer holds the leg while it lasts (test_
+command_safety.py tests those rules)."""
 from __future__ import annotations
 
 import math
@@ -33,6 +38,7 @@ class Rig:
         from sensor_msgs.msg import JointState
         from lvs_ros.ros import common
         overrides, self.target = moving_overrides()
+        overrides["hoap1_bridge"]["command_source"] = "any"
         self.graph = Graph(write_graph(tmp / "graph.yaml"), tmp / "logs", overrides).start()
         self.rclpy = rclpy
         self.ctx = rclpy.context.Context()
@@ -50,13 +56,14 @@ class Rig:
         n.create_subscription(StereoFeatures, common.FEATURES, self._features, common.RECORD_QOS)
         n.create_subscription(ServoStatus, common.STATUS, self.status.append, common.RECORD_QOS)
         n.create_subscription(JointState, common.JOINT_STATES, self._joints, common.RECORD_QOS)
-        self.pubs = {
-            "sim_joints": n.create_publisher(JointState, "lvs/sim/joint_states", common.STREAM_QOS),
-            "joints": n.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS),
-            "target": n.create_publisher(PointStamped, common.TARGET_POSITION, common.STREAM_QOS),
-            "binocular": n.create_publisher(BinocularState, common.BINOCULAR, common.STREAM_QOS),
-            "command": n.create_publisher(JointState, common.COMMAND, common.STREAM_QOS),
+        self.topics = {     # a case's publisher is created for it (inject)
+            "sim_joints": (JointState, "lvs/sim/joint_states"),
+            "joints": (JointState, common.JOINT_STATES),
+            "target": (PointStamped, common.TARGET_POSITION),
+            "binocular": (BinocularState, common.BINOCULAR),
+            "command": (JointState, common.COMMAND),
         }
+        self.qos = common.STREAM_QOS
         self.wait(lambda: self.features is not None and self.stamp is not None, 90.0, "the graph")
 
     def _features(self, msg):
@@ -77,13 +84,22 @@ class Rig:
             self.executor.spin_once(timeout_sec=0.02)
 
     def inject(self, topic, make, seconds=INJECT_S, period=0.01):
-        """Publish make(newest frame stamp) every `period` s for `seconds` of wall time."""
+        """Publish make(newest frame stamp) every `period` s for `seconds` of wall time, from a
+        publisher of this case's own (matched first), destroyed at the end."""
+        pub = self.node.create_publisher(*self.topics[topic], self.qos)
+        self.wait(lambda: pub.get_subscription_count() > 0, 30.0, f"a subscriber of {topic}")
+        try:
+            self._inject(pub, make, seconds, period)
+        finally:
+            self.node.destroy_publisher(pub)
+
+    def _inject(self, pub, make, seconds, period):
         end = time.monotonic() + seconds
         nxt = 0.0
         while time.monotonic() < end:
             if time.monotonic() >= nxt:
                 msg = make(self.stamp)
-                self.pubs[topic].publish(msg)
+                pub.publish(msg)
                 nxt = time.monotonic() + period
             self.executor.spin_once(timeout_sec=period / 2)
 
