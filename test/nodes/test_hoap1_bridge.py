@@ -259,3 +259,39 @@ def test_lockstep_waits_for_the_gaze_command_and_guards_the_cameras(ros_node, la
     assert min(tilt) >= lower - 1e-3                                  # stopped at its limit, margin kept
     assert tilt[-1] == pytest.approx(lower + 0.02, abs=0.01)          # joint_limit_margin 0.02 rad
     assert proc.running()
+
+
+def test_ros2_control_starts_disarmed_and_sends_nothing_until_enabled(ros_node, launch_node):
+    """Launching never moves a real leg: with robot joint_states and commands coming, the
+    bridge sends the controller nothing and says "disarmed" on /diagnostics until ~/enable
+    (data: true); then the guarded command goes out; data: false stops the sending again."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    robot_names = ["R_HIP_Y", "R_HIP_P", "R_KNEE", "R_HIP_R"]
+    commands, diags = [], []
+    ros_node.create_subscription(Float64MultiArray, "leg_velocity_controller/commands", commands.append, 50)
+    ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 50)
+    robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
+    cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
+    proc = launch_node("hoap1_bridge", params={**TELEOP, "backend": "ros2_control",
+                                               "ros2_control.joint_name_map": robot_names})
+
+    def feed():
+        robot_pub.publish(JointState(name=robot_names, position=[0.1, 0.5, 1.0, 0.2]))
+        cmd_pub.publish(JointState(name=["j0_hip_yaw", "j1_hip_pitch", "j2_knee_pitch"], velocity=[0.3, 0.0, 0.0]))
+        return False
+
+    def bridge_says(word):
+        return any(s.name.startswith("hoap1_bridge") and word in s.message for d in diags for s in d.status)
+    assert spin_until(ros_node, lambda: feed() or bridge_says("disarmed"), 30.0), proc.log()
+    spin_until(ros_node, feed, 1.5)
+    assert commands == [], "sent to the robot while disarmed"
+    assert enable(ros_node, proc).message == "armed"
+    assert spin_until(ros_node, lambda: feed() or (bool(commands) and commands[-1].data[0] > 0), 10.0), proc.log()
+    assert list(commands[-1].data) == pytest.approx([0.3, 0.0, 0.0])
+    enable(ros_node, proc, data=False)
+    spin_until(ros_node, feed, 0.3)
+    n = len(commands)
+    spin_until(ros_node, feed, 1.0)
+    assert len(commands) == n, "sent to the robot after it was disarmed"
