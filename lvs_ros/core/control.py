@@ -17,6 +17,11 @@ import numpy as np
 
 from .lvs_table import LvsTable, TableError
 
+# how the bridge's hold reasons (ServoInputs.bridge_hold) of the e-stop and of a disarmed
+# robot begin (ros/common.py names them for the nodes)
+HOLD_ESTOP = "emergency stop"
+HOLD_DISARMED = "disarmed"
+
 
 class ServoState(enum.IntEnum):
     """Mirrors the constants of lvs_interfaces/msg/ServoStatus."""
@@ -214,6 +219,7 @@ class ServoInputs:
     rejected: str = ""                  # why the newest binocular state was refused ("" if it was not)
     conflict: str = ""                  # another writer of the commands, a second bridge ... ("" if none)
     estop: bool = False                 # the emergency stop is pressed
+    bridge_hold: str = ""               # why the bridge holds the leg ("" if it does not)
 
 
 @dataclasses.dataclass
@@ -382,10 +388,18 @@ class LinearVisualServo:
             norm = float(np.linalg.norm(error)) if np.all(np.isfinite(error)) else float("nan")
             return ServoOutput(zero, state, error, norm, j3, detail)
 
-        if inp.estop:
-            return halt(ServoState.HALTED_ESTOP, "emergency stop (lvs/estop)")
+        hold = inp.bridge_hold
+        if inp.estop or hold or inp.conflict:
+            # the leg is held by someone else: a new run once it is free again
+            self._no_progress = None
+        if inp.estop or hold.startswith(HOLD_ESTOP):
+            return halt(ServoState.HALTED_ESTOP, "emergency stop (lvs/estop)" + (f"; bridge: {hold}" if hold else ""))
         if inp.conflict:
             return halt(ServoState.HALTED_COMMAND_CONFLICT, inp.conflict)
+        if hold.startswith(HOLD_DISARMED):
+            return halt(ServoState.WAITING, f"bridge: {hold}")
+        if hold:
+            return halt(ServoState.HALTED_COMMAND_CONFLICT, f"bridge holds the leg: {hold}")
         if inp.rejected:
             return halt(ServoState.HALTED_NOT_FINITE, f"binocular state refused: {inp.rejected}")
         if inp.V is None or inp.V_d is None or inp.j3 is None:

@@ -41,7 +41,8 @@ command_future_tolerance ahead of the bridge's clock is refused. The emergency s
 false again AND ~/reset is called. With the ros2_control backend the bridge starts disarmed and
 sends the robot nothing until ~/enable (std_srvs/SetBool) is called with data: true.
 /diagnostics: the state, commands taken and refused by reason, steps the guard cut at a
-limit, and the command source, once a second."""
+limit, and the command source, once a second; lvs/bridge_hold (std_msgs/String, latched): why
+the leg is held ("" when it is not), at every change."""
 from __future__ import annotations
 
 import math
@@ -53,7 +54,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from diagnostic_msgs.msg import DiagnosticStatus
-from std_msgs.msg import Bool, Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
 from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
@@ -125,6 +126,8 @@ class Hoap1Bridge(Node):
             self.on_gaze, self.rejects, common.GAZE_COMMAND), common.STREAM_QOS)
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
+        self.hold_pub = self.create_publisher(String, common.BRIDGE_HOLD, common.ESTOP_QOS)
+        self.announced: str | None = None
         self.create_timer(0.1, self.check_writers)
         common.publish_counts(self, lambda: self.counts, status=self.diagnostic_status)
         if self.backend == "pybullet":
@@ -186,12 +189,20 @@ class Hoap1Bridge(Node):
     def hold_reason(self) -> str:
         """Why no command is executed now ("" when they are)."""
         if self.estop_latched:
-            return "emergency stop" + ("" if self.estop else " released: call ~/reset")
+            return common.HOLD_ESTOP + ("" if self.estop else " released: call ~/reset")
         if self.conflict:
             return self.conflict
         if not self.armed:
-            return "disarmed: call ~/enable with data: true"
+            return f"{common.HOLD_DISARMED}: call ~/enable with data: true"
         return ""
+
+    def announce_hold(self) -> None:
+        """lvs/bridge_hold (latched) when hold_reason changed: lvs_controller halts with it,
+        so that a leg the bridge holds is not the servo's lack of progress."""
+        reason = self.hold_reason()
+        if reason != self.announced:
+            self.announced = reason
+            common.publish_all(self, [(self.hold_pub, String(data=reason))])
 
     def check_writers(self) -> str:
         """The writers of the command topics and joint_states (ros/writers.py); a conflict
@@ -204,6 +215,7 @@ class Hoap1Bridge(Node):
             else:
                 self.get_logger().info(f"writer conflict over ({self.conflict}): commands are executed again")
             self.conflict = reason
+        self.announce_hold()
         return reason
 
     def on_estop(self, msg: Bool) -> None:
@@ -215,6 +227,7 @@ class Hoap1Bridge(Node):
             self.get_logger().warning("emergency stop released: call ~/reset to take commands again")
         self.estop = pressed
         self.estop_latched = self.estop_latched or pressed
+        self.announce_hold()
 
     def clear_latches(self) -> str:
         """~/reset: the e-stop latch (if it is released) and every latched stamp from beyond
@@ -225,6 +238,7 @@ class Hoap1Bridge(Node):
         now_ns = int(round(self.now() * 1e9))
         self.newest_command_ns = min(self.newest_command_ns, now_ns)
         self.newest_gaze_ns = min(self.newest_gaze_ns, now_ns)
+        self.announce_hold()
         return ""
 
     def on_clear(self, request, response):
@@ -239,6 +253,7 @@ class Hoap1Bridge(Node):
         self.armed = bool(request.data)
         self.guard = CommandGuard(len(self.all_leg), self.timeout)     # no command from before
         self.gaze_guard = CommandGuard(len(self.gaze_names), self.timeout)
+        self.announce_hold()
         response.success, response.message = True, "armed" if self.armed else "disarmed"
         self.get_logger().warning(f"{response.message} by request")
         return response

@@ -6,7 +6,9 @@ j0..j2; its velocity goes in the same command message, after j0..j2.
 
 A table whose R is implausible for the robot (core.lvs_table.implausible) stops the node at
 start. The servo halts (zero commands, a reason in servo_status) while the emergency stop
-lvs/estop is pressed (HALTED_ESTOP), while another node writes the commands or the status, or a
+lvs/estop is pressed or hoap1_bridge holds the leg for it (HALTED_ESTOP), while hoap1_bridge
+holds the leg for another reason (lvs/bridge_hold: HALTED_COMMAND_CONFLICT; WAITING while a
+ros2_control bridge is disarmed), while another node writes the commands or the status, or a
 second node publishes joint_states (a second hoap1_bridge: HALTED_COMMAND_CONFLICT, graph
 introspection, ros/writers.py), and when the run makes no progress (HALTED_NO_PROGRESS,
 core.control.ProgressMonitor)."""
@@ -19,7 +21,7 @@ from lvs_interfaces.msg import BinocularState, ServoStatus
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import SetBool
 
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
@@ -75,6 +77,8 @@ class LvsController(Node):
             self.on_j3_goal, self.rejects, J3_GOAL), GOAL_QOS)
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
+        self.create_subscription(String, common.BRIDGE_HOLD, validation.guarded(
+            self.on_bridge_hold, self.rejects, common.BRIDGE_HOLD), common.ESTOP_QOS)
         me = self.get_fully_qualified_name()
         self.writers = writers.WriterWatch(self, [writers.Rule(common.COMMAND, me),
                                                   writers.Rule(common.STATUS, me),
@@ -126,6 +130,9 @@ class LvsController(Node):
 
     def on_estop(self, msg: Bool) -> None:
         self.inputs.estop = bool(msg.data)
+
+    def on_bridge_hold(self, msg: String) -> None:
+        self.inputs.bridge_hold = msg.data
 
     def on_pause(self, request, response):
         self.servo.paused = bool(request.data)

@@ -8,6 +8,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..core.control import HOLD_DISARMED, HOLD_ESTOP  # noqa: F401 - the bridge's hold reasons begin so
 from ..process import EXECUTOR_ENV, EXECUTORS
 
 # Default topic names, relative so that a namespace or a remap moves them.
@@ -23,6 +24,7 @@ STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
 ESTOP = "lvs/estop"                       # std_msgs/Bool: true stops the leg (latched)
+BRIDGE_HOLD = "lvs/bridge_hold"           # std_msgs/String: why hoap1_bridge holds the leg ("": it does not)
 DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
 DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
@@ -34,7 +36,7 @@ IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
-# The emergency stop: reliable and transient-local (a node that starts late, or restarts, gets
+# The emergency stop (and the bridge's hold): reliable and transient-local (a node that starts late, or restarts, gets
 # the newest state at once), the newest only.
 ESTOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -335,3 +335,15 @@ def test_estop_and_conflict_halt_with_their_reason():
     out = s.step(10.0, inputs(10.0, conflict="second writer /x on lvs/joint_velocity_command"))
     assert out.state == ServoState.HALTED_COMMAND_CONFLICT and "/x" in out.detail
     assert not np.any(out.command)
+
+
+def test_a_leg_the_bridge_holds_is_named_and_ends_a_no_progress_latch():
+    s = servo(progress_frames=30)
+    k, out = _run(s, 100, lambda k: (0.2, 0.1, 0.9))
+    assert out.state == ServoState.HALTED_NO_PROGRESS
+    out = s.step(20.0, inputs(20.0, bridge_hold="second writer /x on /joint_states"))
+    assert out.state == ServoState.HALTED_COMMAND_CONFLICT and "bridge holds the leg: second writer /x" in out.detail
+    assert s.step(20.1, inputs(20.1)).state == ServoState.RUNNING     # a new run once it is free
+    held = s.step(20.2, inputs(20.2, bridge_hold="emergency stop released: call ~/reset"))
+    assert held.state == ServoState.HALTED_ESTOP and "~/reset" in held.detail
+    assert s.step(20.3, inputs(20.3, bridge_hold="disarmed: call ~/enable")).state == ServoState.WAITING

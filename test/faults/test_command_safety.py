@@ -216,7 +216,8 @@ def test_a_second_controller_or_bridge_is_named_and_the_leg_held(rig, exe):
 
 def test_the_emergency_stop_holds_until_released_and_reset(rig):
     """lvs/estop true: every command zeroed (the servo HALTED_ESTOP); false: still held (the
-    bridge waits for ~/reset, which is refused while the stop is pressed); ~/reset: the servo
+    bridge waits for ~/reset, which is refused while the stop is pressed, and says so on
+    lvs/bridge_hold: the servo stays HALTED_ESTOP with that detail); ~/reset: the servo
     converges on a new target."""
     from std_srvs.srv import Trigger
     client = rig.node.create_client(Trigger, "/hoap1_bridge/reset")
@@ -242,7 +243,8 @@ def test_the_emergency_stop_holds_until_released_and_reset(rig):
     assert abs(rig.j0() - q0) < 1e-4
     rig.estop_pub.publish(rig.Bool(data=False))
     rig.wait(lambda: "released" in rig.bridge().get("hold_reason", ""), 30.0, "the release")
-    rig.wait(lambda: rig.last() not in ("HALTED_ESTOP", None), 30.0, "the servo past HALTED_ESTOP")
+    rig.wait(lambda: "~/reset" in rig.status[-1].detail, 30.0, "the servo told of the reset needed")
+    assert rig.last() == "HALTED_ESTOP"
     rig.spin(1.0)
     assert abs(rig.j0() - q0) < 1e-4, "released but not reset: the leg must stay still"
     done = reset()
