@@ -127,3 +127,31 @@ def relay(*args) -> subprocess.Popen:
 
 RELAYED = {"blob_tracker": {"stereo/left/image_raw": "lvs/relayed/left/image_raw",
                             "stereo/right/image_raw": "lvs/relayed/right/image_raw"}}
+
+
+class GraphRig:
+    """The simulated graph of a test module (its own graph file, `overrides`) and a test node
+    of its own in a context of its own, spun by `executor`; dead() lists the nodes that died,
+    close() stops everything."""
+
+    def __init__(self, tmp, overrides: dict, node_name: str):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from lvs_ros.launcher import Graph
+        self.tmp = tmp
+        self.graph = Graph(write_graph(tmp / "graph.yaml"), tmp / "logs", overrides).start()
+        self.rclpy = rclpy
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node(node_name, context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def dead(self):
+        return [f"{p.name} (status {p.proc.returncode}):\n{self.graph.tail(p)}" for p in self.graph.dead()]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.ctx)
+        self.graph.stop()

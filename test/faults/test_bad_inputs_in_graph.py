@@ -17,9 +17,8 @@ import time
 
 import pytest
 
-from faults.fault_helpers import NODES, LimitWatch, moving_overrides, write_graph
+from faults.fault_helpers import NODES, GraphRig, LimitWatch, moving_overrides
 from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
-from lvs_ros.launcher import Graph
 
 MARK = "fault_injection"      # frame_id of every injected message: the watch skips them
 INJECT_S = 1.5                # [s] wall, each case
@@ -29,23 +28,15 @@ def _stamp_ns(stamp) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class Rig:
+class Rig(GraphRig):
     def __init__(self, tmp):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from geometry_msgs.msg import PointStamped
         from lvs_interfaces.msg import BinocularState, ServoStatus, StereoFeatures
         from sensor_msgs.msg import JointState
         from lvs_ros.ros import common
         overrides, self.target = moving_overrides()
         overrides["hoap1_bridge"]["command_source"] = "any"
-        self.graph = Graph(write_graph(tmp / "graph.yaml"), tmp / "logs", overrides).start()
-        self.rclpy = rclpy
-        self.ctx = rclpy.context.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("fault_injector", context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
+        super().__init__(tmp, overrides, "fault_injector")
         n = self.node
         self.watch = LimitWatch(n)
         self.watch_on = self.watch.on_joints
@@ -72,9 +63,6 @@ class Rig:
     def _joints(self, msg):
         if msg.header.frame_id != MARK:
             self.stamp = msg.header.stamp
-
-    def dead(self):
-        return [f"{p.name} (status {p.proc.returncode}):\n{self.graph.tail(p)}" for p in self.graph.dead()]
 
     def wait(self, predicate, timeout, what):
         end = time.monotonic() + timeout
@@ -110,12 +98,6 @@ class Rig:
         def ok():
             return now + 3 * 33_000_000 < _stamp_ns(self.features.header.stamp) < now + 10_000_000_000
         self.wait(ok, timeout, "new frames after the injection")
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.shutdown(context=self.ctx)
-        self.graph.stop()
 
 
 @pytest.fixture(scope="module")

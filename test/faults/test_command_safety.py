@@ -11,9 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from faults.fault_helpers import LimitWatch, at_rest_overrides, write_graph
+from faults.fault_helpers import GraphRig, LimitWatch, at_rest_overrides
 from lvs_ros.core.kinematics import LEG_JOINTS
-from lvs_ros.launcher import Graph
 from lvs_ros.ros import common
 
 J0 = LEG_JOINTS[0]
@@ -25,25 +24,16 @@ FOLLOW_TOLERANCE = 0.01     # [rad]
 SIM_SECONDS = 1e8           # stamps beyond this are not the lockstep graph's (a realtime bridge's)
 
 
-class Rig:
+class Rig(GraphRig):
     def __init__(self, tmp):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PointStamped
         from lvs_interfaces.msg import ServoStatus
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
         from lvs_ros.nodes.hoap1_bridge import JOINTS_TRUTH
         overrides, self.target = at_rest_overrides()
-        self.tmp = tmp
-        self.graph = Graph(write_graph(tmp / "graph.yaml"), tmp / "logs", overrides).start()
-        self.rclpy = rclpy
-        self.ctx = rclpy.context.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("safety_monitor", context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
+        super().__init__(tmp, overrides, "safety_monitor")
         n = self.node
         self.watch = LimitWatch(n)
         self.status = []
@@ -76,9 +66,6 @@ class Rig:
 
     def last(self):
         return self.status[-1].state_name if self.status else None
-
-    def dead(self):
-        return [f"{p.name} (status {p.proc.returncode}):\n{self.graph.tail(p)}" for p in self.graph.dead()]
 
     def spin(self, seconds):
         end = time.monotonic() + seconds
@@ -118,12 +105,6 @@ class Rig:
         if stamp is not None:
             m.header.stamp = stamp
         return m
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.shutdown(context=self.ctx)
-        self.graph.stop()
 
 
 @pytest.fixture(scope="module")
