@@ -126,18 +126,21 @@ def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None
     """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
     named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
     decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
-    bench's monitor read instead of the node's log. status() (optional) gives the status's
-    (level, message, {key: text}) as well: a node's state beside its counts. Returns the timer."""
+    bench's monitor read instead of the node's log. With status() (level, message,
+    {key: text}), a second status "<node name>: state" carries the node's state beside its
+    counts. Returns the timer."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
-    name = f"{node.get_name()}: counts"
+    name = node.get_name()
 
     def tick():
-        level, message, extra = status() if status is not None else (DiagnosticStatus.OK, "", {})
-        values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
-        values += [KeyValue(key=k, value=str(int(v))) for k, v in counts().items()]
-        msg = DiagnosticArray(status=[DiagnosticStatus(level=bytes([level]) if isinstance(level, int) else level,
-                                                       name=name, message=message, values=values)])
+        statuses = [DiagnosticStatus(level=DiagnosticStatus.OK, name=f"{name}: counts", message="",
+                                     values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])]
+        if status is not None:
+            level, message, values = status()
+            statuses.append(DiagnosticStatus(level=level, name=f"{name}: state", message=message,
+                                             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+        msg = DiagnosticArray(status=statuses)
         msg.header.stamp = node.get_clock().now().to_msg()
         publish_all(node, [(pub, msg)])
     return node.create_timer(period, tick)

@@ -37,7 +37,7 @@ class Rig(GraphRig):
         n = self.node
         self.watch = LimitWatch(n)
         self.status = []
-        self.diagnostics = {}        # node name -> newest DiagnosticStatus
+        self.diagnostics = {}        # status name -> newest DiagnosticStatus
         self.truth = None            # newest lvs/sim/joint_states of the lockstep bridge
         self.stamp = None            # its stamp
         n.create_subscription(ServoStatus, common.STATUS, self.status.append, common.RECORD_QOS)
@@ -51,15 +51,20 @@ class Rig(GraphRig):
 
     def _diag(self, msg):
         for s in msg.status:
-            self.diagnostics[s.name.split(":")[0]] = s
+            self.diagnostics[s.name] = s
 
     def _truth(self, msg):
         if msg.header.stamp.sec < SIM_SECONDS:
             self.truth, self.stamp = msg, msg.header.stamp
 
     def bridge(self) -> dict:
-        s = self.diagnostics.get("hoap1_bridge")
-        return {} if s is None else {"message": s.message, **{kv.key: kv.value for kv in s.values}}
+        """hoap1_bridge's newest counts and state on /diagnostics, as one dict."""
+        out = {}
+        for part in ("counts", "state"):
+            s = self.diagnostics.get(f"hoap1_bridge: {part}")
+            if s is not None:
+                out.update({kv.key: kv.value for kv in s.values}, **({"message": s.message} if part == "state" else {}))
+        return out
 
     def j0(self) -> float:
         return float(self.truth.position[list(self.truth.name).index(J0)])
