@@ -272,9 +272,10 @@ class ProgressMonitor:
     (each a new image), the error |V - V_d| must fall below `ratio` x its value at the window's
     start, and a command saturated at its limit must not reverse direction (u . u_prev < 0)
     `reversals` times. A run that breaks it has a model that does not fit the robot (a table
-    whose R is far off, a sign error): it will not converge however long it runs. check()
-    returns the reason ("" while the run progresses); the window restarts with reset(), below
-    the convergence threshold and whenever the servo is not running (restart())."""
+    whose R is far off, a sign error, a gain far too high): it will not converge however long
+    it runs. check() returns the reason ("" while the run progresses); restart() starts the
+    window afresh (the servo calls it below the convergence threshold and whenever it is not
+    running)."""
 
     def __init__(self, frames: int, ratio: float, reversals: int):
         self.frames, self.ratio, self.reversals = int(frames), float(ratio), int(reversals)
@@ -313,7 +314,7 @@ class ProgressMonitor:
         n = sum(self._reversed)
         if n >= self.reversals:
             return (f"the saturated command reversed {n} times in {len(self._reversed)} frames "
-                    f"(at most {self.reversals - 1}): the table does not fit the robot")
+                    f"(at most {self.reversals - 1}): the table or the gain does not fit the robot")
         if len(self._norms) > self.frames:
             start, best = self._norms[0], min(self._norms[1:])
             if best > self.ratio * start:

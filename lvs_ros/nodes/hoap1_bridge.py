@@ -49,11 +49,11 @@ import math
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from diagnostic_msgs.msg import DiagnosticStatus
 from std_msgs.msg import Bool, Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 
@@ -126,7 +126,7 @@ class Hoap1Bridge(Node):
             self.on_gaze, self.rejects, common.GAZE_COMMAND), common.STREAM_QOS)
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
-        self.hold_pub = self.create_publisher(String, common.BRIDGE_HOLD, common.ESTOP_QOS)
+        self.hold_pub = self.create_publisher(String, common.BRIDGE_HOLD, common.LATCHED_QOS)
         self.announced: str | None = None
         self.create_timer(0.1, self.check_writers)
         common.publish_counts(self, lambda: self.counts, status=self.diagnostic_status)

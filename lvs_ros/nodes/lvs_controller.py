@@ -78,7 +78,7 @@ class LvsController(Node):
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
         self.create_subscription(String, common.BRIDGE_HOLD, validation.guarded(
-            self.on_bridge_hold, self.rejects, common.BRIDGE_HOLD), common.ESTOP_QOS)
+            self.on_bridge_hold, self.rejects, common.BRIDGE_HOLD), common.LATCHED_QOS)
         me = self.get_fully_qualified_name()
         self.writers = writers.WriterWatch(self, [writers.Rule(common.COMMAND, me),
                                                   writers.Rule(common.STATUS, me),

@@ -36,10 +36,11 @@ IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
-# The emergency stop (and the bridge's hold): reliable and transient-local (a node that starts late, or restarts, gets
-# the newest state at once), the newest only.
-ESTOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A state that must not be missed (the emergency stop, the bridge's hold): reliable and
+# transient-local (a node that starts late, or restarts, gets the newest at once), the newest only.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+ESTOP_QOS = LATCHED_QOS
 # Readers that record what they watch (the experiments' GraphSession, the tests' monitors): a
 # deep reader queue, so that a monitor that falls behind a lockstep graph running as fast as
 # the machine allows (the graph does not wait for it) takes every sample late rather than
