@@ -12,6 +12,15 @@ them, to sub-pixel.
 Rendering is PyBullet's software TinyRenderer (no display, deterministic), with a light from
 behind each camera and a high ambient term so that the marker and the target keep saturated,
 near-uniform colours for HSV thresholding.
+
+A SceneDressing (sim/dressing.py) adds a photograph on a wall behind the workspace, a floor,
+decoys and other light; its defaults are today's white scene. The offline use, without ROS:
+
+    with StereoScene(urdf_path("hoap1"), K, dressing=SceneDressing(
+            background="skimage:astronaut", distractors="default")) as scene:
+        left, right = scene.render(q, t=0.5)      # t [s]: sim time (decoy motion, light drift)
+    effects = camera_effects.CameraEffects("realistic", seed=1)
+    left = effects.apply(left, "left", 0.5)
 """
 from __future__ import annotations
 
@@ -21,12 +30,18 @@ import pathlib
 import sys
 import tempfile
 
+import cv2
 import numpy as np
 import pybullet as p
 
 from ..core.camera import Intrinsics
+from ..core.fit import reach, region_centre
 from ..core.kinematics import BASE_LINK, OPTICAL_FRAMES, TIP_LINK, LegEyeModel
 from ..core.urdf_model import RobotModel
+from .dressing import (Distractor, DressingError, Lighting, SceneDressing, distractor_preset,
+                       head_frame, load_image, parse_distractors)
+
+__all__ = ["StereoScene", "SceneDressing", "Distractor", "Lighting", "DressingError"]
 
 TARGET_RGBA = (1.0, 0.0, 0.0, 1.0)  # the paper's red object
 # OpenGL camera (x right, y up, z backward) from the REP 103 optical frame (x right, y down,
@@ -107,6 +122,12 @@ def ring_bead_positions(radius: float, beads: int = RING_BEADS) -> list[tuple[fl
     return [(float(radius * np.cos(a)), float(radius * np.sin(a)), 0.0) for a in angles]
 
 
+def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation matrix."""
+    from scipy.spatial.transform import Rotation
+    return tuple(float(v) for v in Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat())
+
+
 def quaternion_z_to(direction) -> tuple[float, float, float, float]:
     """(x, y, z, w) of the shortest rotation that takes +z to `direction`."""
     d = np.asarray(direction, dtype=float)
@@ -130,16 +151,30 @@ class StereoScene:
     visible, and the ring's centroid stays at the point when the marker is inside: a red
     sphere at the point would hide the marker (or be hidden by it) as the servo converges.
     target_radius is the ring's radius (<= 0: twice the tip marker's radius).
-    target_shape 'sphere' is a red sphere of target_radius (<= 0: the marker's radius)."""
+    target_shape 'sphere' is a red sphere of target_radius (<= 0: the marker's radius).
+
+    dressing: a SceneDressing (background wall, floor, decoys, lighting; None: today's white
+    scene with the light of `ambient` and `diffuse`). A bad image or decoy value raises
+    DressingError (a ValueError) naming it."""
 
     def __init__(self, urdf_path, intrinsics: Intrinsics, target_radius: float = 0.0,
                  near: float = 0.01, far: float = 10.0,
-                 ambient: float = 0.65, diffuse: float = 0.35, target_shape: str = "ring"):
+                 ambient: float = 0.65, diffuse: float = 0.35, target_shape: str = "ring",
+                 dressing: SceneDressing | None = None):
         self.urdf_path = pathlib.Path(urdf_path)
         self.model = LegEyeModel(RobotModel.from_file(self.urdf_path))
         self.intrinsics = intrinsics
         self.near, self.far = float(near), float(far)
-        self.ambient, self.diffuse = float(ambient), float(diffuse)
+        if dressing is None:
+            dressing = SceneDressing(lighting=Lighting(ambient=float(ambient), diffuse=float(diffuse)))
+        self.dressing = dressing
+        self.lighting = dressing.lighting
+        self.time = 0.0
+        self.decoys: list[tuple[Distractor, int]] = []   # (object, body)
+        self.textures: dict[str, int] = {}               # "background"/"floor" -> body
+        self._tmp = tempfile.TemporaryDirectory(prefix="lvs_scene_")
+        self.target_position = None
+        self.q: dict[str, float] = {}
         self._projection = projection_matrix(intrinsics, self.near, self.far, TINY_RENDERER_SHIFT)
         self.client = p.connect(p.DIRECT)
         if self.client < 0:
@@ -183,11 +218,14 @@ class StereoScene:
                                             baseVisualShapeIndex=shape,
                                             basePosition=(0.0, 0.0, -100.0),
                                             physicsClientId=self.client)
+            if dressing.background:
+                self._add_wall(dressing.background, dressing.background_distance)
+            if dressing.floor:
+                self._add_floor(dressing.floor)
+            self.set_distractors(dressing.distractors)
         except Exception:
             self.close()
             raise
-        self.target_position = None
-        self.q: dict[str, float] = {}
         # (link index, visual index within the link, URDF colour) of every robot visual
         self._visuals = []
         count: dict[int, int] = {}
@@ -258,13 +296,113 @@ class StereoScene:
             p.resetBasePositionAndOrientation(self.target, (0.0, 0.0, -100.0), (0, 0, 0, 1),
                                               physicsClientId=self.client)
             return
-        orientation = (0.0, 0.0, 0.0, 1.0)
-        if self.target_shape == "ring":
-            eyes = np.mean([self.camera_pose(side)[:3, 3] for side in OPTICAL_FRAMES], axis=0)
-            if np.linalg.norm(eyes - self.target_position) > 1e-9:
-                orientation = quaternion_z_to(eyes - self.target_position)
+        orientation = self._facing(self.target_position) if self.target_shape == "ring" else (0, 0, 0, 1)
         p.resetBasePositionAndOrientation(self.target, self.target_position.tolist(), orientation,
                                           physicsClientId=self.client)
+
+    # ---------- dressing ----------
+    def _textured_quad(self, value: str, centre, R: np.ndarray, need_w: float, need_h: float) -> int:
+        """A rectangle textured with the image `value`, centred at `centre` with its image
+        right / down / away-from-the-viewer along R's columns, at least need_w x need_h [m]
+        half-extents and the image's aspect ratio; returns its body."""
+        image = load_image(value)
+        h, w = image.shape[:2]
+        scale = max(need_w / w, need_h / h)
+        hw, hh = scale * w, scale * h
+        folder = pathlib.Path(self._tmp.name)
+        index = len(list(folder.iterdir()))
+        png, obj = folder / f"texture{index}.png", folder / f"quad{index}.obj"
+        cv2.imwrite(str(png), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        # corners (right, down) with OpenGL texture coordinates (v = 1 at the image's top);
+        # both windings, so that either side renders
+        obj.write_text("".join(f"v {x * hw:.6f} {y * hh:.6f} 0\n" for x, y in
+                               ((-1, -1), (1, -1), (1, 1), (-1, 1)))
+                       + "vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nvn 0 0 -1\n"
+                       + "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
+                       + "f 3/3/1 2/2/1 1/1/1\nf 4/4/1 3/3/1 1/1/1\n")
+        with _captured_stdout() as output:
+            shape = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=(1, 1, 1, 1),
+                                        physicsClientId=self.client)
+            texture = p.loadTexture(str(png), physicsClientId=self.client)
+        if shape < 0 or texture < 0:
+            raise DressingError(f"PyBullet cannot use the image {value!r}: {''.join(output).strip()}")
+        body = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=shape,
+                                 basePosition=np.asarray(centre, dtype=float).tolist(),
+                                 baseOrientation=_quaternion(R), physicsClientId=self.client)
+        p.changeVisualShape(body, -1, textureUniqueId=texture, rgbaColor=(1, 1, 1, 1),
+                            physicsClientId=self.client)
+        return body
+
+    def _view_half_extents(self, distance: float, margin: float = 2.0) -> tuple[float, float]:
+        """Half width and height [m] of a camera's view at `distance`, times `margin`."""
+        K = self.intrinsics
+        return (margin * distance * (K.width / 2.0) / K.fx, margin * distance * (K.height / 2.0) / K.fy)
+
+    def _add_wall(self, value: str, distance: float) -> None:
+        """The background photo on a wall facing the cameras at the fixation of the region
+        centre, `distance` [m] from the eyes' midpoint along their mean optical axis."""
+        frame = head_frame(self.model, region_centre(self.model))
+        centre = frame[:3, 3] + distance * frame[:3, 2]
+        self.textures["background"] = self._textured_quad(
+            value, centre, frame[:3, :3], *self._view_half_extents(distance))
+
+    def _add_floor(self, value: str) -> None:
+        """A horizontal floor 2 cm below all the leg can reach, under the region centre; the
+        image's top is away from the robot (+x)."""
+        hip = self.model.spherical_to_cartesian(0.0, 0.0, 0.0)
+        centre = region_centre(self.model)
+        centre[2] = hip[2] - reach(self.model) - 0.02
+        R = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+        self.textures["floor"] = self._textured_quad(value, centre, R, 1.0, 1.0)
+
+    def resolve_distractors(self, value) -> tuple[Distractor, ...]:
+        """The Distractor objects of a value (dressing.parse_distractors; presets for this
+        robot's marker and target sizes)."""
+        return parse_distractors(value, lambda name: distractor_preset(
+            name, self.model, self.marker_radius, self.target_radius))
+
+    def set_distractors(self, value) -> None:
+        """Replace the decoys (a value of resolve_distractors); at run time too."""
+        objects = self.resolve_distractors(value)
+        for _, body in self.decoys:
+            p.removeBody(body, physicsClientId=self.client)
+        self.decoys = [(d, self._decoy_body(d)) for d in objects]
+        self._place_decoys()
+
+    def _decoy_body(self, d: Distractor) -> int:
+        c = self.client
+        if d.shape == "sphere":
+            shape = p.createVisualShape(p.GEOM_SPHERE, radius=d.size, rgbaColor=d.rgba, physicsClientId=c)
+        elif d.shape == "box":
+            shape = p.createVisualShape(p.GEOM_BOX, halfExtents=[d.size / 2.0] * 3, rgbaColor=d.rgba,
+                                        physicsClientId=c)
+        elif d.shape == "patch":
+            shape = p.createVisualShape(p.GEOM_CYLINDER, radius=d.size, length=0.05 * d.size,
+                                        rgbaColor=d.rgba, physicsClientId=c)
+        else:   # ring: beads as the target ring's
+            positions = ring_bead_positions(d.size)
+            shape = p.createVisualShapeArray(
+                shapeTypes=[p.GEOM_SPHERE] * len(positions),
+                radii=[RING_BEAD_FRACTION * self.marker_radius] * len(positions),
+                visualFramePositions=positions, rgbaColors=[d.rgba] * len(positions),
+                physicsClientId=c)
+        return p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=shape,
+                                 basePosition=list(d.xyz), physicsClientId=c)
+
+    def _place_decoys(self) -> None:
+        """Each decoy where its motion puts it at self.time; rings and patches face the eyes."""
+        for d, body in self.decoys:
+            position = d.position(self.time)
+            orientation = self._facing(position) if d.shape in ("ring", "patch") else (0, 0, 0, 1)
+            p.resetBasePositionAndOrientation(body, position.tolist(), orientation,
+                                              physicsClientId=self.client)
+
+    def _facing(self, position) -> tuple[float, float, float, float]:
+        """Orientation whose z axis points from `position` to the eyes' midpoint."""
+        eyes = np.mean([self.camera_pose(side)[:3, 3] for side in OPTICAL_FRAMES], axis=0)
+        if np.linalg.norm(eyes - position) > 1e-9:
+            return quaternion_z_to(eyes - position)
+        return (0.0, 0.0, 0.0, 1.0)
 
     # ---------- rendering ----------
     def camera_pose(self, side: str, q: dict[str, float] | None = None) -> np.ndarray:
@@ -278,25 +416,31 @@ class StereoScene:
             raise ValueError(f"side must be one of {sorted(OPTICAL_FRAMES)}, got {side!r}")
         T = self.camera_pose(side)
         K = self.intrinsics
-        # The light comes from behind the camera, so every surface it sees is lit.
-        light = (-T[:3, 2]).tolist()
+        # By default the light comes from behind the camera, so every surface it sees is lit.
         _, _, rgba, _, _ = p.getCameraImage(
             K.width, K.height, viewMatrix=view_matrix(T), projectionMatrix=self._projection,
-            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
-            lightDirection=light, lightColor=(1.0, 1.0, 1.0), shadow=0,
-            lightAmbientCoeff=self.ambient, lightDiffuseCoeff=self.diffuse,
-            lightSpecularCoeff=0.0, physicsClientId=self.client)
+            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, shadow=0,
+            physicsClientId=self.client, **self.lighting.at(self.time, T[:3, 2]))
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(K.height, K.width, 4)
         return np.ascontiguousarray(rgba[:, :, :3])
 
-    def render(self, q: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(left_rgb, right_rgb), HxWx3 uint8, after posing the robot with q (names -> rad)."""
+    def render(self, q: dict[str, float] | None = None,
+               t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(left_rgb, right_rgb), HxWx3 uint8, after posing the robot with q (names -> rad)
+        and, for t [s] (sim time: the frame's stamp), the moving decoys and the light drift."""
         if q is not None:
             self.set_joint_positions(q)
+        if t is not None:
+            self.time = float(t)
+        if q is not None or t is not None:
             self._place_target()
+            self._place_decoys()
         return self.render_camera("left"), self.render_camera("right")
 
     def close(self) -> None:
+        if getattr(self, "_tmp", None) is not None:
+            self._tmp.cleanup()
+            self._tmp = None
         if getattr(self, "client", -1) >= 0:
             try:
                 p.disconnect(physicsClientId=self.client)
