@@ -6,8 +6,8 @@ no ROS.
     effects = CameraEffects("realistic", seed=1)
     noisy = effects.apply(rgb, "left", t)    # t [s]: the frame's sim time
 
-apply is a pure function of (image, side, t, seed): the noise is drawn from a generator seeded
-with (seed, side, t in microseconds), so the same frame gives the same image in every run, and
+apply is a pure function of (image, side, t, seed): the noise is drawn from OpenCV's generator
+seeded with (seed, side, t in microseconds), so the same frame gives the same image in every run, and
 the two eyes (and two frames) get independent noise. The order is the light's: the lens blurs,
 the gains scale, the sensor adds noise and quantises to 8 bits, the camera compresses.
 
@@ -162,10 +162,15 @@ class CameraEffects:
             x = cv2.filter2D(x, -1, self._kernel, borderType=cv2.BORDER_REFLECT)
         x *= self.gains(side, t).astype(np.float32)
         if c.read_noise > 0 or c.shot_noise > 0:
-            rng = np.random.default_rng([self.seed, index, int(round(float(t) * 1e6)) & (2 ** 63 - 1)])
-            sigma = np.sqrt(np.float32(c.read_noise ** 2) + np.float32(c.shot_noise) * np.maximum(x, 0.0))
-            x += rng.standard_normal(x.shape, dtype=np.float32) * sigma
-        out = np.clip(np.rint(x), 0, 255).astype(np.uint8)
+            np.maximum(x, 0.0, out=x)
+            sigma = cv2.sqrt(x * np.float32(c.shot_noise) + np.float32(c.read_noise ** 2))
+            # OpenCV's generator (several times numpy's speed), seeded per frame and eye
+            cv2.setRNGSeed(_frame_seed(self.seed, index, t))
+            noise = np.empty((x.size, 1), np.float32)     # one channel: randn fills every element
+            cv2.randn(noise, 0.0, 1.0)
+            x += noise.reshape(x.shape) * sigma
+        np.clip(x, 0.0, 255.0, out=x)
+        out = (x + np.float32(0.5)).astype(np.uint8)     # rounded to the nearest DN
         if c.jpeg_quality > 0:
             ok, data = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
                                     [cv2.IMWRITE_JPEG_QUALITY, int(c.jpeg_quality)])
@@ -173,6 +178,12 @@ class CameraEffects:
                 raise EffectsError("cv2.imencode failed to JPEG-encode the image")
             out = cv2.cvtColor(cv2.imdecode(data, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
         return out
+
+
+def _frame_seed(seed: int, index: int, t: float) -> int:
+    """A 31-bit seed of (seed, eye, t in microseconds)."""
+    mixed = np.random.SeedSequence([seed, index, int(round(float(t) * 1e6)) & (2 ** 63 - 1)])
+    return int(mixed.generate_state(1)[0] & 0x7FFFFFFF)
 
 
 def _side(side: str) -> str:

@@ -225,7 +225,7 @@ def parse_distractors(value, preset=None) -> tuple[Distractor, ...]:
 # Where the `default` decoys sit: (normalised image x, y of the cyclopean view at the fixation
 # of the region centre, range from the eyes' midpoint as a multiple of the centre's).
 DEFAULT_LAYOUT = (("ball", (-0.4, -0.4), 1.35),
-                  ("ring", (0.35, -0.42), 1.35),
+                  ("ring", (0.45, -0.3), 1.35),
                   ("patch", (-0.45, 0.3), 1.35))
 
 
