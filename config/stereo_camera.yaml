@@ -38,6 +38,42 @@ stereo_camera:
       target_shape: ring
       # ring or sphere radius [m]; 0: twice (ring) or once (sphere) the tip marker's radius
       target_radius: 0.0
+      # the scene besides the robot and the target (docs/scenes.md); these defaults are the
+      # white world, the results in docs/ were measured with.
+      # photo on a wall behind the workspace: an image file (anything OpenCV reads) or
+      # skimage:NAME (a photo scikit-image ships: skimage:astronaut, coffee, chelsea, rocket);
+      # empty: none
+      background: ""
+      # the wall's distance [m] from the eyes' midpoint along their mean optical axis at the
+      # fixation of Table 2's region centre; it faces the cameras there and fills both views
+      background_distance: 0.8
+      # texture of a horizontal floor below all the leg can reach (image file or
+      # skimage:NAME); empty: none
+      floor: ""
+      # decoys: none | default (a yellow ball of the tip marker's size, a red bead ring and a
+      # red patch of the target's, in both views, outside Table 2's region) | a YAML file or an
+      # inline YAML list of {shape: sphere|ring|box|patch, rgba, size [m], xyz [m] base_link,
+      # motion: {axis, amplitude [m], period [s]}}; settable at runtime (replaces the decoys)
+      distractors: none
+      light:
+        # direction towards the light in base_link; all zero: from behind each camera
+        direction: [0.0, 0.0, 0.0]
+        # light colour (r, g, b), 0..1
+        color: [1.0, 1.0, 1.0]
+        # ambient coefficient (high: the marker and the target keep saturated colours)
+        ambient: 0.65
+        # diffuse coefficient
+        diffuse: 0.35
+        # specular coefficient
+        specular: 0.0
+        # slow sinusoid over sim time: [direction turn about base_link z [rad], intensity
+        # [fraction], period [s]]; all zero: none
+        drift: [0.0, 0.0, 0.0]
+      # what a real camera adds to each image, per eye: none | realistic (docs/scenes.md) | a
+      # YAML file of camera_effects.EffectsConfig fields
+      camera_effects: none
+      # seed of the camera effects (the same seed and stamps: the same images)
+      camera_effects_seed: 0
     opencv:
       # a device index ("0") or a video file path per camera
       left_device: "0"

@@ -8,6 +8,10 @@ real rig, which needs its calibrated K (and undistorted images) for sub-pixel wo
 parameters only one backend reads are under its name (pybullet.trigger, pybullet.target_xyz,
 pybullet.target_shape, pybullet.target_radius; opencv.left_device, opencv.right_device,
 opencv.loop_video; schemas.STEREO_CAMERA).
+
+The pybullet scene may be dressed (pybullet.background, .floor, .distractors, .light.*) and its
+images passed through a camera model (pybullet.camera_effects): docs/scenes.md. Decoy motion,
+light drift and the effects' noise follow the frame's stamp, so a lockstep run repeats.
 """
 from __future__ import annotations
 
@@ -53,13 +57,16 @@ class StereoCamera(Node):
                       self.create_publisher(CameraInfo, common.RIGHT_INFO, common.CAMERA_INFO_QOS)),
         }
         common.publish_counts(self, lambda: {"frames_published": self.frames_published})
+        self.effects = None
         if self.backend == "pybullet":
+            from ..sim.camera_effects import CameraEffects
             from ..sim.scene import StereoScene
             pb = v.pybullet
             try:
                 self.scene = StereoScene(urdf_path(v.robot), self.intrinsics, pb.target_radius,
-                                         target_shape=pb.target_shape)
+                                         target_shape=pb.target_shape, dressing=scene_dressing(pb))
                 self.scene.set_target(self.target_or_centre(pb.target_xyz))
+                self.effects = CameraEffects(pb.camera_effects, pb.camera_effects_seed)
             except (UrdfError, RuntimeError, ValueError) as exc:
                 self.close()
                 raise ValueError(f"pybullet backend: {exc}") from None
@@ -74,7 +81,9 @@ class StereoCamera(Node):
                 f"pybullet {v.robot}: {v.width}x{v.height} px, vertical fov "
                 f"{math.degrees(v.vertical_fov):.1f} deg, {timing}, target "
                 f"{np.round(self.scene.target_position, 4).tolist()} m ({pb.target_shape} of radius "
-                f"{self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
+                f"{self.scene.target_radius:g} m); background {pb.background or 'white'!r}, "
+                f"distractors {pb.distractors!r}, camera effects {pb.camera_effects!r}; waiting for "
+                f"{common.JOINT_STATES}")
         else:   # opencv
             for side, device in devices.items():
                 self.captures[side] = self.open_capture(side, device)
@@ -88,8 +97,19 @@ class StereoCamera(Node):
         return [float(x) for x in xyz] if any(xyz) else region_centre(self.scene.model).tolist()
 
     def apply_parameters(self, values, changed) -> None:
-        if "pybullet.target_xyz" in changed and self.scene is not None:
+        if self.scene is None:
+            return
+        if "pybullet.target_xyz" in changed:
             self.scene.set_target(self.target_or_centre(values.pybullet.target_xyz))
+        if "pybullet.distractors" in changed:
+            self.scene.set_distractors(values.pybullet.distractors)
+
+    def render(self, stamp) -> dict[str, np.ndarray]:
+        """Both images of the scene at the current joints and the sim time of `stamp`, through
+        the camera effects."""
+        t = common.stamp_to_ns(stamp) * 1e-9
+        images = dict(zip(("left", "right"), self.scene.render(self.q, t=t)))
+        return {side: self.effects.apply(rgb, side, t) for side, rgb in images.items()}
 
     def on_joints(self, msg: JointState) -> None:
         check = validation.joint_state(msg, position=True)
@@ -104,7 +124,7 @@ class StereoCamera(Node):
             stamp = common.stamp_to_ns(msg.header.stamp)
             if stamp > self.rendered_ns:
                 self.rendered_ns = stamp
-                self.publish(msg.header.stamp, dict(zip(("left", "right"), self.scene.render(self.q))))
+                self.publish(msg.header.stamp, self.render(msg.header.stamp))
 
     def on_target(self, msg: PointStamped) -> None:
         # an empty frame_id is taken as base_link (the only frame the scene knows)
@@ -116,8 +136,7 @@ class StereoCamera(Node):
         if self.q is None:
             return
         stamp = self.get_clock().now().to_msg()
-        left, right = self.scene.render(self.q)
-        self.publish(stamp, {"left": left, "right": right})
+        self.publish(stamp, self.render(stamp))
 
     # ---------- opencv ----------
     def open_capture(self, side: str, device: str) -> cv2.VideoCapture:
@@ -200,6 +219,17 @@ class StereoCamera(Node):
         common.closing_logger(self).info(f"{self.frames_published} stereo frames published")
         self.close()
         return super().destroy_node()
+
+
+def scene_dressing(pb):
+    """The SceneDressing of the pybullet.* parameter values."""
+    from ..sim.dressing import Lighting, SceneDressing
+    light = pb.light
+    return SceneDressing(background=pb.background, background_distance=pb.background_distance,
+                         floor=pb.floor, distractors=pb.distractors,
+                         lighting=Lighting(direction=tuple(light.direction), color=tuple(light.color),
+                                           ambient=light.ambient, diffuse=light.diffuse,
+                                           specular=light.specular, drift=tuple(light.drift)))
 
 
 def main(args=None):

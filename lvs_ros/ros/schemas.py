@@ -32,6 +32,17 @@ HSV_TEXT = "OpenCV HSV (h 0..179, s 0..255, v 0..255)"
 LEG_AND_J3 = len(LEG_JOINTS) + 1
 
 
+def _distractors(value):
+    # the form and every object's fields; a preset's objects depend on the robot (made later)
+    from ..sim.dressing import parse_distractors
+    parse_distractors(value, preset=lambda name: ())
+
+
+def _camera_effects(value):
+    from ..sim.camera_effects import parse_effects
+    parse_effects(value)
+
+
 def _hsv_pair(low, high):
     tracking.HsvRange.from_lists(low, high)   # raises ValueError: s and v need low <= high
 
@@ -71,6 +82,47 @@ STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("pybullet.target_radius", "double", 0.0,
               "ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip marker's "
               "radius", unit="m", range=NON_NEGATIVE),
+    # the scene besides the robot and the target (sim/dressing.py, sim/camera_effects.py,
+    # docs/scenes.md); the defaults are the white world of a plain render
+    ParamSpec("pybullet.background", "string", "",
+              "photo on a wall behind the workspace: an image file (anything OpenCV reads) or "
+              "skimage:NAME (a photo scikit-image ships, e.g. skimage:astronaut); empty: the "
+              "white world"),
+    ParamSpec("pybullet.background_distance", "double", 0.8,
+              "the wall's distance from the eyes' midpoint along their mean optical axis at the "
+              "fixation of Table 2's region centre (it faces the cameras there)", unit="m",
+              range=Range.closed(0.05, 50.0)),
+    ParamSpec("pybullet.floor", "string", "",
+              "texture of a horizontal floor below all the leg can reach: an image file or "
+              "skimage:NAME; empty: none"),
+    ParamSpec("pybullet.distractors", "string", "none",
+              "decoy objects: a preset (none | default: a yellow ball of the tip marker's size, "
+              "a red bead ring and a red patch of the target's, in view, outside the region), a "
+              "YAML file or inline YAML list of {shape, rgba, size, xyz, motion}; settable at "
+              "runtime (replaces the decoys)", not_empty=True, dynamic=True),
+    ParamSpec("pybullet.light.direction", "double_array", (0.0, 0.0, 0.0),
+              "direction towards the light in base_link; all zero: from behind each camera",
+              length=3),
+    ParamSpec("pybullet.light.color", "double_array", (1.0, 1.0, 1.0), "light colour (r, g, b)",
+              length=3, range=Range.closed(0.0, 1.0)),
+    ParamSpec("pybullet.light.ambient", "double", 0.65, "ambient coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.diffuse", "double", 0.35, "diffuse coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.specular", "double", 0.0, "specular coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.drift", "double_array", (0.0, 0.0, 0.0),
+              "slow sinusoid over sim time: (amplitude of the direction's turn about base_link z "
+              "[rad], amplitude of the intensity [fraction of ambient and diffuse], period [s]); "
+              "all zero: none", element_ranges=(Range.closed(0.0, math.pi), Range.closed(0.0, 1.0),
+                                                NON_NEGATIVE)),
+    ParamSpec("pybullet.camera_effects", "string", "none",
+              "what a real camera adds to each rendered image, per eye: none | realistic (noise, "
+              "defocus, exposure and white-balance drift, MJPEG; docs/scenes.md) | a YAML file "
+              "of camera_effects.EffectsConfig fields", not_empty=True),
+    ParamSpec("pybullet.camera_effects_seed", "int", 0,
+              "seed of the camera effects' noise and per-eye gains (the same seed: the same images)",
+              range=Range.ge(0)),
     ParamSpec("opencv.left_device", "string", "0",
               "left camera, a device index ('0') or a video file path", not_empty=True,
               int_as_string=True),
@@ -78,7 +130,7 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "right camera, a device index ('1') or a video file path", not_empty=True,
               int_as_string=True),
     ParamSpec("opencv.loop_video", "bool", True, "restart video files at their end (false: stop)"),
-])
+], checks=[Check(("pybullet.distractors",), _distractors), Check(("pybullet.camera_effects",), _camera_effects)])
 
 BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_hsv_low", "int_array", tracking.TIP_HSV[0].low,

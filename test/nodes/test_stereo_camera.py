@@ -250,3 +250,80 @@ def test_unknown_robot_exits_nonzero(ros_node, launch_node):
     proc = launch_node("stereo_camera", params={"robot": "no_such_robot"})
     assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
     assert proc.proc.returncode != 0 and "no_such_robot" in proc.log()
+
+
+def test_pybullet_scene_parameters_reach_the_rendering(ros_node, launch_node):
+    """A photo wall, the default decoys, other light and the realistic camera effects: each
+    published image is, bit for bit, the offline StereoScene + CameraEffects of the same
+    options at the frame's stamp; decoys set again at runtime appear."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from sensor_msgs.msg import JointState
+    from lvs_ros.core.fit import region_centre
+    from lvs_ros.ros import common
+    from lvs_ros.sim.camera_effects import CameraEffects
+    from lvs_ros.sim.dressing import Lighting, SceneDressing
+    from lvs_ros.sim.scene import StereoScene
+    model = LegEyeModel(RobotModel.from_file(urdf_path("hoap1")))
+    K = Intrinsics.from_vertical_fov(W, H, VFOV)
+    q, _ = pose(model, offset=(0.0, 0.0, 0.0))
+    frames = Frames(ros_node)
+    proc = launch_node("stereo_camera", params={
+        "robot": "hoap1", "width": W, "height": H, "vertical_fov": VFOV,
+        "pybullet": {"trigger": "joint_states", "background": "skimage:coffee", "background_distance": 0.7,
+                     "distractors": "default", "camera_effects": "realistic", "camera_effects_seed": 5,
+                     "light": {"ambient": 0.6, "diffuse": 0.4, "drift": [0.1, 0.1, 8.0]}}})
+    pub = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
+
+    def tick():
+        msg = JointState(name=list(q), position=[float(v) for v in q.values()])
+        msg.header.stamp = ros_node.get_clock().now().to_msg()
+        pub.publish(msg)
+    frame = wait_frame(ros_node, frames, lambda f: True, tick)
+    t = common.stamp_to_ns(frame["left"].header.stamp) * 1e-9
+    dressing = SceneDressing(background="skimage:coffee", background_distance=0.7, distractors="default",
+                             lighting=Lighting(ambient=0.6, diffuse=0.4, drift=(0.1, 0.1, 8.0)))
+    effects = CameraEffects("realistic", seed=5)
+    with StereoScene(urdf_path("hoap1"), K, dressing=dressing) as scene:
+        scene.set_target(region_centre(model))
+        expected = scene.render(q, t=t)
+        for side, image in zip(("left", "right"), expected):
+            assert np.array_equal(rgb(frame[side]), effects.apply(image, side, t)), side
+        plain = scene.render(q, t=t)[0]
+    assert not np.array_equal(rgb(frame["left"]), plain)      # the effects did change it
+    # decoys set again at runtime: only one, a yellow ball at a point in view
+    ball = (np.mean([model.camera_pose(s, q)[:3, 3] for s in ("left", "right")], axis=0)
+            + 0.25 * model.camera_pose("left", q)[:3, 2]).tolist()
+    client = ros_node.create_client(SetParameters, "/stereo_camera/set_parameters")
+    assert client.wait_for_service(timeout_sec=20.0)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(
+        name="pybullet.distractors", value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING,
+            string_value=f"[{{shape: sphere, rgba: [1, 1, 0, 1], size: 0.02, xyz: {ball}}}]"))]))
+    assert spin_until(ros_node, future.done, 20.0)
+    assert future.result().results[0].successful
+    def yellow_at_ball(f):
+        for side in ("left", "right"):
+            u, v, _ = project(model.camera_pose(side, q), K, ball)
+            mask = tracking.threshold(tracking.to_hsv(rgb(f[side])), tracking.TIP_HSV)
+            if not mask[int(round(v)) - 1:int(round(v)) + 2, int(round(u)) - 1:int(round(u)) + 2].all():
+                return False
+        return True
+    assert not yellow_at_ball(frame)
+    wait_frame(ros_node, frames, yellow_at_ball, tick)
+    # a malformed value is refused at runtime, with the reason
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(
+        name="pybullet.distractors", value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING, string_value="[{shape: cone}]"))]))
+    assert spin_until(ros_node, future.done, 20.0)
+    result = future.result().results[0]
+    assert not result.successful and "cone" in result.reason
+    assert proc.stop() == 0
+
+
+@pytest.mark.parametrize("params, named", [({"pybullet.background": "skimage:nosuchphoto"}, "nosuchphoto"),
+                                           ({"pybullet.camera_effects": "grainy"}, "grainy")])
+def test_bad_scene_value_exits_nonzero_naming_it(ros_node, launch_node, params, named):
+    proc = launch_node("stereo_camera", params=params)
+    assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
+    assert proc.proc.returncode != 0 and named in proc.log(), proc.log()
