@@ -1,11 +1,14 @@
 """The simulated LVS graph on a full ROS 2 install: ros2 launch lvs_ros sim.launch.py [realtime:=true] [gaze:=true]
+[background:=PATH|skimage:NAME] [distractors:=PRESET|FILE] [camera_effects:=PRESET|FILE]
 
 Reads the same graph description as `lvs launch sim` (config/sim_graph.yaml), so the two
 cannot drift apart: by default simulated time in lockstep (hoap1_bridge publishes /clock),
 with realtime:=true the graph's `realtime` overrides (wall clock), with gaze:=true its `gaze`
 nodes and parameters (active gaze). Any node that dies shuts
 the whole launch down, unless its entry says `respawn: true`: then it is started again after
-`respawn_delay` seconds (launch_ros's own respawn), as `lvs launch` does."""
+`respawn_delay` seconds (launch_ros's own respawn), as `lvs launch` does. background,
+distractors and camera_effects set stereo_camera's pybullet.background, .distractors and
+.camera_effects (docs/scenes.md), as lvs launch's --background, --distractors, --camera-effects."""
 import os
 
 import yaml
@@ -20,6 +23,12 @@ from launch_ros.actions import Node
 from lvs_ros.process import merge_params
 
 
+# stereo_camera's scene parameters as launch arguments (empty: the config file's value)
+SCENE = {"background": "photo behind the workspace: an image file or skimage:NAME",
+         "distractors": "decoys: none | default | a YAML file",
+         "camera_effects": "camera effects: none | realistic | a YAML file"}
+
+
 def nodes(context):
     config = os.path.join(get_package_share_directory("lvs_ros"), "config")
     with open(os.path.join(config, "sim_graph.yaml")) as f:
@@ -27,6 +36,8 @@ def nodes(context):
     realtime = LaunchConfiguration("realtime").perform(context).lower() in ("true", "1", "yes")
     gaze = LaunchConfiguration("gaze").perform(context).lower() in ("true", "1", "yes")
     entries = graph["nodes"] + (graph.get("gaze", {}).get("nodes", []) if gaze else [])
+    scene = {f"pybullet.{name}": LaunchConfiguration(name).perform(context) for name in SCENE}
+    scene = {k: v for k, v in scene.items() if v}
     actions = []
     for entry in entries:
         exe = entry["executable"]
@@ -36,6 +47,8 @@ def nodes(context):
         overrides = merge_params(entry.get("parameters"),
                                  graph.get("gaze", {}).get("parameters", {}).get(exe) if gaze else None)
         overrides = merge_params(overrides, graph.get("realtime", {}).get(exe) if realtime else None)
+        if exe == "stereo_camera" and scene:
+            overrides = merge_params(overrides, scene)
         if overrides:
             params.append(overrides)
         respawn = bool(entry.get("respawn", False))
@@ -62,5 +75,6 @@ def generate_launch_description():
                               description="wall clock instead of the lockstep simulated clock"),
         DeclareLaunchArgument("gaze", default_value="false",
                               description="active gaze: the active_gaze node drives the cameras"),
+        *(DeclareLaunchArgument(name, default_value="", description=text) for name, text in SCENE.items()),
         OpaqueFunction(function=nodes),
     ])

@@ -116,6 +116,7 @@ class PipelineSpec:
     robot: str = "hoap1"
     extra_env: tuple = ()            # (name, value) pairs, after the transport's
     tracker: str = "track"           # track | frozen (bench.frozen_tracker: no tracking)
+    scene: tuple = ()                # (stereo_camera parameter, value) pairs: cli.scene_args
 
     @property
     def label(self) -> str:
@@ -126,6 +127,7 @@ class PipelineSpec:
         return (f"{self.width}x{self.height}@{self.rate_hz:g}Hz {self.camera} {self.transport}"
                 + (" transport-only" if self.mode == "transport" else "") + probe
                 + (" frozen-tracker" if self.tracker == "frozen" else "")
+                + "".join(f" {k.rpartition('.')[2]}={v}" for k, v in self.scene)
                 + "".join(f" {k}={v}" for k, v in self.extra_env))
 
     @property
@@ -208,7 +210,8 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
         "hoap1_bridge": {"robot": spec.robot, "pybullet.start_positions": pose["pybullet.start_positions"],
                          "pybullet.fixate_point": pose["pybullet.fixate_point"]},
         "stereo_camera": {"robot": spec.robot, "width": spec.width, "height": spec.height,
-                          "rate_hz": float(spec.rate_hz), "pybullet.target_xyz": pose["pybullet.target_xyz"]},
+                          "rate_hz": float(spec.rate_hz), "pybullet.target_xyz": pose["pybullet.target_xyz"],
+                          **dict(spec.scene)},
         "lvs_controller": {"robot": spec.robot, "start_paused": True},
     }
     if spec.mode not in ("pipeline", "transport"):

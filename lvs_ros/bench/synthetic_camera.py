@@ -27,8 +27,7 @@ class SyntheticCamera(StereoCamera):
         if self.q is None:
             return
         if self.frame is None:
-            left, right = self.scene.render(self.q)
-            self.frame = {"left": left, "right": right}
+            self.frame = self.render(self.get_clock().now().to_msg())
             self.get_logger().info("rendered once: publishing this stereo pair from now on")
         self.publish(self.get_clock().now().to_msg(), self.frame)
 

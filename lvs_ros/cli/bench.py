@@ -27,15 +27,21 @@ frames at 60 Hz for 20 s, written to PATH as {"frames_published", "frames_lost",
 {"p50", "p99"}, "cpu_percent": {node: value}} (and the run's settings under "run"); --width,
 --height, --rate, --seconds, --warmup and --camera change the run. --tracker frozen: blob_tracker
 tracks each camera's first image only and answers every later frame with those points
-(bench.frozen_tracker): what the graph costs around the tracking."""
+(bench.frozen_tracker): what the graph costs around the tracking.
+
+--background, --distractors, --camera-effects (cli.scene_args, docs/scenes.md): the scene every
+pipeline run's stereo_camera renders (a synthetic camera renders it once, effects included)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import shlex
 import sys
 import time
+
+from . import scene_args
 
 SECTIONS = ("pipeline", "levers", "growth", "control", "fit")
 
@@ -119,7 +125,9 @@ def main(argv=None) -> int:
                     help="--quick --json: blob_tracker (track) or blob_tracker without the tracking (frozen)")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
+    scene_args.add_arguments(ap)
     args = ap.parse_args(argv)
+    args.scene = tuple(scene_args.stereo_parameters(args, ap).items())
     if args.rerender:
         from ..bench import report
         out = pathlib.Path(args.out)
@@ -161,7 +169,7 @@ def main(argv=None) -> int:
 
     def run(spec, lever=None, repeat=0):
         nonlocal failures
-        r = run_pipeline(spec, work)
+        r = run_pipeline(dataclasses.replace(spec, scene=args.scene), work)
         if lever:
             r["lever"] = lever
         r["repeat"] = repeat
@@ -233,7 +241,7 @@ def quick_json(args) -> int:
         raise SystemExit(f"lvs bench: width, height, rate and seconds must be > 0 ({spec.label}, {spec.seconds} s)")
     print(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "
           f"{procstat.loadavg()}, {spec.label} for {spec.seconds:g} s", flush=True)
-    result = run_pipeline(spec, pathlib.Path(args.out) / "runs")
+    result = run_pipeline(dataclasses.replace(spec, scene=args.scene), pathlib.Path(args.out) / "runs")
     print("  " + one_line(result), flush=True)
     summary = quick_summary(result)
     path = pathlib.Path(args.json)

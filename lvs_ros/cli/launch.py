@@ -1,6 +1,7 @@
 """`lvs launch GRAPH`: every node of config/GRAPH_graph.yaml as its own process.
 
   lvs launch sim [--realtime] [--gaze] [--executor single_threaded] [--log-dir DIR] [-p NODE.PARAM:=VALUE ...]
+                 [--background PATH|skimage:NAME] [--distractors PRESET|FILE] [--camera-effects PRESET|FILE]
 
 By default the simulated graph runs on simulated time in lockstep at real-time speed
 (hoap1_bridge's pybullet.real_time_factor); --realtime runs it on the wall clock instead.
@@ -20,6 +21,7 @@ import yaml
 
 from ..launcher import LaunchError, run_graph
 from ..process import EXECUTORS
+from . import scene_args
 
 
 def parse_overrides(items) -> dict[str, dict]:
@@ -49,10 +51,12 @@ def main(argv=None) -> int:
     ap.add_argument("--executor", choices=EXECUTORS,
                     help="the rclpy executor of every node (events: rclpy's experimental "
                          "EventsExecutor, less CPU per callback; docs/bench.md)")
+    scene_args.add_arguments(ap)
     args = ap.parse_args(argv)
+    overrides = scene_args.add_to_overrides(parse_overrides(args.param), args, ap)
     log_dir = pathlib.Path(args.log_dir or f"log/launch/{args.graph}-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
-        return run_graph(args.graph, log_dir, parse_overrides(args.param), realtime=args.realtime,
+        return run_graph(args.graph, log_dir, overrides, realtime=args.realtime,
                          executor=args.executor, gaze=args.gaze)
     except LaunchError as exc:
         print(f"lvs launch: {exc}")

@@ -24,6 +24,7 @@ import argparse
 import sys
 
 from ..core import baselines
+from . import scene_args
 from ..core.visibility import MIN_VISIBLE
 from ..experiments.sweep import (DEFAULT_J3_DEG, DEFAULT_MAGNITUDES_DEG, QUICK_MAGNITUDES_DEG, conditions,
                                  parse_pair_slice, run_sweep)
@@ -72,11 +73,15 @@ def main(argv=None) -> int:
     ap.add_argument("--by-pair", action="store_true",
                     help="run pair 0 at every j3, then pair 1, ...: a sweep stopped early (its "
                          "runs.jsonl) covers every j3 alike")
+    scene_args.add_arguments(ap)
     args = ap.parse_args(argv)
     if args.pairs < 1 or args.jobs < 1:
         ap.error("--pairs and --jobs must be at least 1")
     if not 0.0 <= args.min_visible <= 1.0:
         ap.error(f"--min-visible must be within 0..1, got {args.min_visible:g}")
+    args.stereo_scene = scene_args.stereo_parameters(args, ap)
+    if args.stereo_scene and not args.graph:
+        ap.error("--background, --distractors and --camera-effects render a scene: they go with --graph")
     if args.graph:
         args.methods, args.jobs = ["lvs"], 1
     if args.conditions:

@@ -404,9 +404,11 @@ def run_sweep(args, command: str) -> int:
     session = None
     if args.graph:
         from ..experiments.graph_session import GraphSession
-        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
-            "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
-                               "adaptive_gain": bool(args.adaptive_gain)}})
+        overrides = {"lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
+                                        "adaptive_gain": bool(args.adaptive_gain)}}
+        if getattr(args, "stereo_scene", None):    # the scene options (cli.scene_args)
+            overrides["stereo_camera"] = dict(args.stereo_scene)
+        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=overrides)
         results = (_graph_rows(session, model, t, conds, args.time_limit) for t in tasks)
         pool = None
     elif args.jobs == 1:
