@@ -224,9 +224,10 @@ def parse_distractors(value, preset=None) -> tuple[Distractor, ...]:
 
 # Where the `default` decoys sit: (normalised image x, y of the cyclopean view at the fixation
 # of the region centre, range from the eyes' midpoint as a multiple of the centre's).
-DEFAULT_LAYOUT = (("ball", (-0.4, -0.4), 1.35),
-                  ("ring", (0.45, -0.3), 1.35),
-                  ("patch", (-0.45, 0.3), 1.35))
+# Checked in both views at the fixations of lvs demo's three runs too (test_dressing.py).
+DEFAULT_LAYOUT = (("ball", (-0.32, -0.25), 1.35),
+                  ("ring", (0.42, -0.32), 1.35),
+                  ("patch", (-0.3, 0.05), 1.35))
 
 
 def distractor_preset(name: str, model, marker_radius: float, target_radius: float) -> tuple[Distractor, ...]:

@@ -314,11 +314,11 @@ class StereoScene:
         png, obj = folder / f"texture{index}.png", folder / f"quad{index}.obj"
         cv2.imwrite(str(png), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
         # corners (right, down) with OpenGL texture coordinates (v = 1 at the image's top);
-        # both windings, so that either side renders
+        # the two triangles wound to face a viewer on the -z side (TinyRenderer culls the
+        # other side)
         obj.write_text("".join(f"v {x * hw:.6f} {y * hh:.6f} 0\n" for x, y in
                                ((-1, -1), (1, -1), (1, 1), (-1, 1)))
                        + "vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nvn 0 0 -1\n"
-                       + "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
                        + "f 3/3/1 2/2/1 1/1/1\nf 4/4/1 3/3/1 1/1/1\n")
         with _captured_stdout() as output:
             shape = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=(1, 1, 1, 1),

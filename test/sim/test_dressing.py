@@ -1,6 +1,8 @@
 """Scene dressing: the photo wall is rendered (textured, upright, with the parallax of its
 distance, hidden by the leg), decoys are where core.camera.project puts them and move with sim
 time, the light's parameters reach the renderer, and the defaults are today's image."""
+import itertools
+
 import cv2
 import numpy as np
 import pybullet as p
@@ -10,6 +12,7 @@ from lvs_ros.core import tracking
 from lvs_ros.core.camera import Intrinsics, project
 from lvs_ros.core.fit import region_centre, spherical_region
 from lvs_ros.core.urdf_model import urdf_path
+from lvs_ros.experiments.scenarios import default_runs
 from lvs_ros.sim.dressing import (Distractor, DressingError, Lighting, Motion, SceneDressing,
                                   head_frame, load_image, parse_distractors)
 from lvs_ros.sim.scene import StereoScene, sphere_image_centre, view_matrix
@@ -130,14 +133,14 @@ def test_wall_parallax_is_that_of_its_distance(image_file, distance):
 
 
 def test_default_decoys_are_in_both_views_and_away_from_the_region():
+    """At the fixation of the region centre and at those of lvs demo's three runs."""
     with scene_with(distractors="default") as s:
         m = s.model
         reg = spherical_region(m)
         region = np.array([m.spherical_to_cartesian(r, np.radians(a), np.radians(b))
                            for r in np.linspace(*reg["r"], 11) for a in np.linspace(*reg["phi_deg"], 15)
                            for b in np.linspace(*reg["psi_deg"], 12)])
-        q = pose(s)
-        s.render(q)
+        fixations = [region_centre(m)] + [run.fixation_point(m) for run in default_runs(m)]
         shapes = [d.shape for d, _ in s.decoys]
         assert shapes == ["sphere", "ring", "patch"]
         ball = s.decoys[0][0]
@@ -145,9 +148,10 @@ def test_default_decoys_are_in_both_views_and_away_from_the_region():
         assert all(d.size == s.target_radius for d, _ in s.decoys[1:])
         for d, _ in s.decoys:
             assert np.min(np.linalg.norm(region - d.position(), axis=1)) > 0.05, d
-            for side in SIDES:
-                u, v, visible = project(s.camera_pose(side, q), K, d.position())
-                depth = np.linalg.solve(s.camera_pose(side, q), np.append(d.position(), 1.0))[2]
+            for side, point in itertools.product(SIDES, fixations):
+                T = m.camera_pose(side, m.camera_angles(*m.fixation_angles(point)))
+                u, v, visible = project(T, K, d.position())
+                depth = np.linalg.solve(T, np.append(d.position(), 1.0))[2]
                 margin = K.fx * (d.size + 0.01) / depth    # the object's image radius and more
                 assert visible and margin < u < K.width - margin and margin < v < K.height - margin, (d, side, u, v)
 
@@ -229,3 +233,18 @@ def test_bad_values_are_clear_errors(tmp_path):
         parse_distractors(str(bad))
     with pytest.raises(DressingError, match="background_distance"):
         SceneDressing(background_distance=0.0)
+
+
+def test_floor_texture_is_rendered_below_the_leg(image_file):
+    """A floor alone: where today's image is white, the floor's colours (both halves of the
+    photo) are seen, and the leg hides it as it hides the wall."""
+    with StereoScene(urdf_path("hoap1"), K) as plain, scene_with(floor=image_file()) as s:
+        plain.set_target(region_centre(plain.model))
+        for white, image in zip(plain.render(pose(plain)), s.render(pose(s))):
+            background = np.all(white == 255, axis=2)
+            colours = image[background].astype(int)
+            green = np.all(np.abs(colours - [40, 160, 90]) < 30, axis=1).mean()
+            orange = np.all(np.abs(colours - [200, 60, 30]) < 30, axis=1).mean()
+            assert green > 0.1 and orange > 0.1 and green + orange > 0.9, (green, orange)
+            robot = cv2.erode((~background).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+            assert np.array_equal(image[robot], white[robot])
