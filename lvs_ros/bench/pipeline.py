@@ -308,7 +308,8 @@ def quick_summary(r: dict) -> dict:
     spec = r.get("spec", {})
     run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
            "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),
-           "tracker": spec.get("tracker"), "transport": spec.get("transport"), "frames_expected": r.get("expected"),
+           "tracker": spec.get("tracker"), "transport": spec.get("transport"),
+           "scene": dict(spec.get("scene") or ()), "frames_expected": r.get("expected"),
            "frames_answered": r.get("commanded"), "latency_max_ms": num(lat.get("max")),
            "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
     if not ok:

@@ -321,9 +321,12 @@ class StereoScene:
                        + "vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nvn 0 0 -1\n"
                        + "f 3/3/1 2/2/1 1/1/1\nf 4/4/1 3/3/1 1/1/1\n")
         with _captured_stdout() as output:
-            shape = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=(1, 1, 1, 1),
-                                        physicsClientId=self.client)
-            texture = p.loadTexture(str(png), physicsClientId=self.client)
+            try:
+                shape = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=(1, 1, 1, 1),
+                                            physicsClientId=self.client)
+                texture = p.loadTexture(str(png), physicsClientId=self.client)
+            except p.error:
+                shape = texture = -1
         if shape < 0 or texture < 0:
             raise DressingError(f"PyBullet cannot use the image {value!r}: {''.join(output).strip()}")
         body = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=shape,

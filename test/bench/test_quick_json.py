@@ -57,3 +57,19 @@ def test_frozen_tracker_answers_every_frame_without_tracking(tmp_path):
     assert set(doc["cpu_percent"]) == GRAPH_NODES
     logs = list((tmp_path / "out").rglob("blob_tracker.log"))
     assert logs and "frozen: tracking each camera's first image only" in logs[0].read_text()
+
+
+def test_scene_options_reach_the_benchmarks_camera(tmp_path):
+    """--background, --distractors, --camera-effects: the run's stereo_camera renders that
+    scene (its log names it) and the summary records it."""
+    path = tmp_path / "scene.json"
+    argv = ["--quick", "--json", str(path), "--out", str(tmp_path / "out"), "--background", "skimage:coffee",
+            "--distractors", "default", "--camera-effects", "realistic",
+            "--width", "160", "--height", "120", "--rate", "15", "--seconds", "2", "--warmup", "1"]
+    bench.main(argv)      # the outcome of the run is the tracker's: not asserted
+    doc = json.loads(path.read_text())
+    assert doc["run"]["scene"] == {"pybullet.background": "skimage:coffee", "pybullet.distractors": "default",
+                                   "pybullet.camera_effects": "realistic"}
+    logs = list((tmp_path / "out").rglob("stereo_camera.log"))
+    assert logs and "background 'skimage:coffee', distractors 'default', camera effects 'realistic'" \
+        in logs[0].read_text()
