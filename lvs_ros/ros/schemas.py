@@ -91,7 +91,7 @@ STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("pybullet.background_distance", "double", 0.8,
               "the wall's distance from the eyes' midpoint along their mean optical axis at the "
               "fixation of Table 2's region centre (it faces the cameras there)", unit="m",
-              range=Range.closed(0.05, 50.0)),
+              range=Range.closed(0.05, 5.0)),
     ParamSpec("pybullet.floor", "string", "",
               "texture of a horizontal floor below all the leg can reach: an image file or "
               "skimage:NAME; empty: none"),

@@ -344,6 +344,9 @@ class StereoScene:
     def _add_wall(self, value: str, distance: float) -> None:
         """The background photo on a wall facing the cameras at the fixation of the region
         centre, `distance` [m] from the eyes' midpoint along their mean optical axis."""
+        if distance * 1.5 >= self.far:   # at vertical_fov 1 rad the corners of the view are 1.34 times as far
+            raise DressingError(f"background_distance {distance} m: the wall must be within "
+                                f"{self.far / 1.5:.2f} m (the renderer's far plane is {self.far} m)")
         frame = head_frame(self.model, region_centre(self.model))
         centre = frame[:3, 3] + distance * frame[:3, 2]
         self.textures["background"] = self._textured_quad(

@@ -233,6 +233,9 @@ def test_bad_values_are_clear_errors(tmp_path):
         parse_distractors(str(bad))
     with pytest.raises(DressingError, match="background_distance"):
         SceneDressing(background_distance=0.0)
+    with pytest.raises(DressingError, match="far plane"):
+        StereoScene(urdf_path("hoap1"), K, dressing=SceneDressing(background="skimage:coffee",
+                                                                  background_distance=7.0))
 
 
 def test_floor_texture_is_rendered_below_the_leg(image_file):
