@@ -223,11 +223,23 @@ def parse_distractors(value, preset=None) -> tuple[Distractor, ...]:
 
 
 # Where the `default` decoys sit: (normalised image x, y of the cyclopean view at the fixation
-# of the region centre, range from the eyes' midpoint as a multiple of the centre's).
+# of the region centre, range from the eyes' midpoint as a multiple of the centre's, the
+# smallest: a decoy nearer than CLEARANCE x its size to the region goes farther along its ray).
 # Checked in both views at the fixations of lvs demo's three runs too (test_dressing.py).
 DEFAULT_LAYOUT = (("ball", (-0.32, -0.25), 1.35),
                   ("ring", (0.42, -0.32), 1.35),
                   ("patch", (-0.3, 0.05), 1.35))
+CLEARANCE = 1.5
+
+
+def region_points(model, counts=(11, 15, 12)) -> np.ndarray:
+    """(n, 3) [m] base_link points sampling Table 2's region of `model` (core.fit.spherical_region)
+    on a grid of counts over r, phi, psi."""
+    from ..core.fit import spherical_region
+    region = spherical_region(model)
+    axes = [np.linspace(*region[k], n) for k, n in zip(("r", "phi_deg", "psi_deg"), counts)]
+    return np.array([model.spherical_to_cartesian(r, np.radians(a), np.radians(b))
+                     for r in axes[0] for a in axes[1] for b in axes[2]])
 
 
 def distractor_preset(name: str, model, marker_radius: float, target_radius: float) -> tuple[Distractor, ...]:
@@ -240,13 +252,17 @@ def distractor_preset(name: str, model, marker_radius: float, target_radius: flo
     centre = region_centre(model)
     frame = head_frame(model, centre)
     depth = float(np.linalg.norm(centre - frame[:3, 3]))
+    region = region_points(model)
     kinds = {"ball": ("sphere", YELLOW, marker_radius), "ring": ("ring", RED, target_radius),
              "patch": ("patch", RED, target_radius)}
     out = []
     for kind, (x, y), scale in DEFAULT_LAYOUT:
         ray = frame[:3, :3] @ np.array([x, y, 1.0])
-        point = frame[:3, 3] + ray / np.linalg.norm(ray) * depth * scale
         shape, rgba, size = kinds[kind]
+        for k in range(100):
+            point = frame[:3, 3] + ray / np.linalg.norm(ray) * depth * (scale + 0.05 * k)
+            if np.min(np.linalg.norm(region - point, axis=1)) >= CLEARANCE * size:
+                break
         out.append(Distractor(shape, rgba, float(size), tuple(float(v) for v in point)))
     return tuple(out)
 

@@ -132,22 +132,26 @@ def test_wall_parallax_is_that_of_its_distance(image_file, distance):
         assert abs(disparity - expected) < 1.0 and abs(expected) > 15.0
 
 
-def test_default_decoys_are_in_both_views_and_away_from_the_region():
-    """At the fixation of the region centre and at those of lvs demo's three runs."""
-    with scene_with(distractors="default") as s:
+@pytest.mark.parametrize("robot", ["hoap1", "paper"])
+def test_default_decoys_are_in_both_views_and_away_from_the_region(robot):
+    """At the fixation of the region centre and, for hoap1, at those of lvs demo's three runs."""
+    with StereoScene(urdf_path(robot), K, dressing=SceneDressing(distractors="default")) as s:
         m = s.model
         reg = spherical_region(m)
         region = np.array([m.spherical_to_cartesian(r, np.radians(a), np.radians(b))
-                           for r in np.linspace(*reg["r"], 11) for a in np.linspace(*reg["phi_deg"], 15)
-                           for b in np.linspace(*reg["psi_deg"], 12)])
-        fixations = [region_centre(m)] + [run.fixation_point(m) for run in default_runs(m)]
+                           for r in np.linspace(*reg["r"], 21) for a in np.linspace(*reg["phi_deg"], 29)
+                           for b in np.linspace(*reg["psi_deg"], 23)])
+        fixations = [region_centre(m)]
+        if robot == "hoap1":      # lvs demo's robot (its runs are out of the paper chain's reach)
+            fixations += [run.fixation_point(m) for run in default_runs(m)]
         shapes = [d.shape for d, _ in s.decoys]
         assert shapes == ["sphere", "ring", "patch"]
         ball = s.decoys[0][0]
         assert ball.rgba == (1.0, 1.0, 0.0, 1.0) and ball.size == s.marker_radius
         assert all(d.size == s.target_radius for d, _ in s.decoys[1:])
         for d, _ in s.decoys:
-            assert np.min(np.linalg.norm(region - d.position(), axis=1)) > 0.05, d
+            clearance = np.min(np.linalg.norm(region - d.position(), axis=1))
+            assert clearance > 1.4 * d.size and (robot != "hoap1" or clearance > 0.05), (d, clearance)
             for side, point in itertools.product(SIDES, fixations):
                 T = m.camera_pose(side, m.camera_angles(*m.fixation_angles(point)))
                 u, v, visible = project(T, K, d.position())
