@@ -222,6 +222,20 @@ def parse_distractors(value, preset=None) -> tuple[Distractor, ...]:
     return tuple(distractor_from_dict(e, f"{where}[{i}]") for i, e in enumerate(entries))
 
 
+def distractors_yaml(distractors) -> str:
+    """Inline YAML of Distractor objects (one line, starting with '['): the value that sets
+    them as pybullet.distractors at run time, e.g. to put a decoy next to the target."""
+    entries = []
+    for d in distractors:
+        entry = {"shape": d.shape, "rgba": [float(v) for v in d.rgba], "size": float(d.size),
+                 "xyz": [float(v) for v in d.xyz]}
+        if d.motion is not None:
+            entry["motion"] = {"axis": [float(v) for v in d.motion.axis],
+                               "amplitude": float(d.motion.amplitude), "period": float(d.motion.period)}
+        entries.append(entry)
+    return yaml.safe_dump(entries, default_flow_style=True, width=10 ** 6).strip()
+
+
 # Where the `default` decoys sit: (normalised image x, y of the cyclopean view at the fixation
 # of the region centre, range from the eyes' midpoint as a multiple of the centre's, the
 # smallest: a decoy nearer than CLEARANCE x its size to the region goes farther along its ray).

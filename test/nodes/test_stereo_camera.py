@@ -262,7 +262,7 @@ def test_pybullet_scene_parameters_reach_the_rendering(ros_node, launch_node):
     from lvs_ros.core.fit import region_centre
     from lvs_ros.ros import common
     from lvs_ros.sim.camera_effects import CameraEffects
-    from lvs_ros.sim.dressing import Lighting, SceneDressing
+    from lvs_ros.sim.dressing import Distractor, Lighting, SceneDressing, distractors_yaml
     from lvs_ros.sim.scene import StereoScene
     model = LegEyeModel(RobotModel.from_file(urdf_path("hoap1")))
     K = Intrinsics.from_vertical_fov(W, H, VFOV)
@@ -299,7 +299,7 @@ def test_pybullet_scene_parameters_reach_the_rendering(ros_node, launch_node):
     future = client.call_async(SetParameters.Request(parameters=[Parameter(
         name="pybullet.distractors", value=ParameterValue(
             type=ParameterType.PARAMETER_STRING,
-            string_value=f"[{{shape: sphere, rgba: [1, 1, 0, 1], size: 0.02, xyz: {ball}}}]"))]))
+            string_value=distractors_yaml([Distractor("sphere", (1.0, 1.0, 0.0, 1.0), 0.02, tuple(ball))])))]))
     assert spin_until(ros_node, future.done, 20.0)
     assert future.result().results[0].successful
     def yellow_at_ball(f):

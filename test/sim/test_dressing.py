@@ -14,7 +14,7 @@ from lvs_ros.core.fit import region_centre, spherical_region
 from lvs_ros.core.urdf_model import urdf_path
 from lvs_ros.experiments.scenarios import default_runs
 from lvs_ros.sim.dressing import (Distractor, DressingError, Lighting, Motion, SceneDressing,
-                                  head_frame, load_image, parse_distractors)
+                                  distractors_yaml, head_frame, load_image, parse_distractors)
 from lvs_ros.sim.scene import StereoScene, sphere_image_centre, view_matrix
 
 K = Intrinsics.from_vertical_fov(320, 240, 1.0)
@@ -188,6 +188,14 @@ def test_decoys_replaced_at_run_time_from_inline_yaml():
         assert tracking.find_blob(s.render(q)[0], tracking.TIP_HSV).found
         s.set_distractors("none")
         assert not tracking.find_blob(s.render(q)[0], tracking.TIP_HSV).found
+
+
+def test_distractors_yaml_round_trip():
+    objects = (Distractor("sphere", (1.0, 1.0, 0.0, 1.0), 0.018, (0.3, 0.0, -0.1)),
+               Distractor("ring", (1.0, 0.0, 0.0, 0.5), 0.036, (0.2, 0.1, -0.05), Motion((1.0, 0.0, 0.0), 0.02, 3.0)))
+    text = distractors_yaml(objects)
+    assert text.startswith("[") and "\n" not in text
+    assert parse_distractors(text) == objects
 
 
 def test_every_shape_renders():
