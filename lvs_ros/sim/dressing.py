@@ -31,6 +31,9 @@ import yaml
 
 SHAPES = ("sphere", "ring", "box", "patch")
 DISTRACTOR_PRESETS = ("none", "default")
+# The colour photographs scikit-image 0.26 ships in its wheel (no download), as skimage:NAME
+COLOUR_PHOTOS = ("astronaut", "chelsea", "coffee", "hubble_deep_field", "immunohistochemistry",
+                 "retina", "rocket")
 YELLOW = (1.0, 1.0, 0.0, 1.0)
 RED = (1.0, 0.0, 0.0, 1.0)
 

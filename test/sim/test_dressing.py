@@ -13,7 +13,7 @@ from lvs_ros.core.camera import Intrinsics, project
 from lvs_ros.core.fit import region_centre, spherical_region
 from lvs_ros.core.urdf_model import urdf_path
 from lvs_ros.experiments.scenarios import default_runs
-from lvs_ros.sim.dressing import (Distractor, DressingError, Lighting, Motion, SceneDressing,
+from lvs_ros.sim.dressing import (COLOUR_PHOTOS, Distractor, DressingError, Lighting, Motion, SceneDressing,
                                   distractors_yaml, head_frame, load_image, parse_distractors)
 from lvs_ros.sim.scene import StereoScene, sphere_image_centre, view_matrix
 
@@ -222,6 +222,14 @@ def test_light_parameters_reach_the_renderer_and_drift_with_time():
         assert b[robot].mean() > a[robot].mean() + 5
         red = tinted.render(q)[0]
         assert red[robot][:, 1].mean() < red[robot][:, 0].mean() - 10
+
+
+@pytest.mark.parametrize("name", COLOUR_PHOTOS)
+def test_the_colour_photos_load_without_a_download(name):
+    """(the venv has no pooch: scikit-image could not download one)"""
+    image = load_image(f"skimage:{name}")
+    assert image.dtype == np.uint8 and image.ndim == 3 and image.shape[2] == 3 and min(image.shape[:2]) >= 200
+    assert np.abs(image[:, :, 0].astype(int) - image[:, :, 2]).mean() > 5     # colour, not grey
 
 
 def test_bad_values_are_clear_errors(tmp_path):
