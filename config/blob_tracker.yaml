@@ -6,31 +6,31 @@ blob_tracker:
     # OpenCV 8-bit HSV: h 0..179 (degrees / 2), s and v 0..255, bounds inclusive.
     # Tip marker, URDF yellow (1.0, 0.9, 0.0): h = 27. The robot's grey, white and dark
     # materials have s <= 51 and its blue h = 115; PyBullet's background is white (s = 0).
-    tip_hsv_low: [20, 150, 100]
-    tip_hsv_high: [35, 255, 255]
+    tip_hsv_low: [20, 150, 100]  #: int_array, 3 elements, elements in [0, 179], [0, 255], [0, 255]; dynamic
+    tip_hsv_high: [35, 255, 255]  #: int_array, 3 elements, elements in [0, 179], [0, 255], [0, 255]; dynamic
     # Target, red (1, 0, 0): h = 0. A lower h above the upper h wraps through 0: the range is
     # h 170..179 together with h 0..10.
-    target_hsv_low: [170, 150, 80]
-    target_hsv_high: [10, 255, 255]
+    target_hsv_low: [170, 150, 80]  #: int_array, 3 elements, elements in [0, 179], [0, 255], [0, 255]; dynamic
+    target_hsv_high: [10, 255, 255]  #: int_array, 3 elements, elements in [0, 179], [0, 255], [0, 255]; dynamic
     # smallest blob taken as found [px^2] (a float)
-    min_area: 6.0
+    min_area: 6.0  #: double, >= 0 [px^2], finite; dynamic
     # frames per side kept waiting for their stereo partner (same stamp)
-    max_unmatched: 4
+    max_unmatched: 4  #: int, >= 1; read at start
     # how the target's image point is found. ring: the image of a ring's centre: from the
     # centres of its whole beads (a homography of the bead circle, exact under perspective;
     # beads the leg hides drop out), else the centre of the ellipse fitted to all
     # target-coloured pixels (a continuous ring); blob: the centroid of the largest
     # target-coloured blob (a ball or a patch on a real target). docs/tracking.md
-    target_model: ring
+    target_model: ring  #: string, one of 'ring', 'blob'; read at start
     # how the tip marker's image point is found. sphere: where the leg hides part of the
     # marker, the centre of the circle through the free part of its contour (the centroid of
     # the visible part moves away from the hidden part: 4-6 mm at the end of a demo run);
     # the sub-pixel centroid when it is whole; blob: always the centroid. docs/tracking.md
-    tip_model: sphere
+    tip_model: sphere  #: string, one of 'sphere', 'blob'; read at start
     # search each blob in a window about its last box (only the window is converted to HSV);
     # the full image when it was lost, touches the window's edge or changed area by over 2x.
     # Same image points as the full search (core.tracking.WindowTracker); false: full image
-    window: true
+    window: true  #: bool; read at start
     # threads OpenCV may use here (cv2.setNumThreads); 0: one per core (OpenCV's default).
     # One: on a 2-core machine shared with the graph's other nodes a pool only competes.
-    opencv_threads: 1
+    opencv_threads: 1  #: int, >= 0; read at start

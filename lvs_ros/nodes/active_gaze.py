@@ -29,7 +29,7 @@ from ..ros import common, parameters, schemas, validation
 
 class ActiveGaze(Node):
     def __init__(self):
-        super().__init__("active_gaze")
+        super().__init__("active_gaze", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.ACTIVE_GAZE, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.apply_parameters(v, set())

@@ -31,7 +31,7 @@ NAN3 = [float("nan")] * 3
 
 class BinocularSpace(Node):
     def __init__(self):
-        super().__init__("binocular_space")
+        super().__init__("binocular_space", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.BINOCULAR_SPACE, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.exact, self.camera_joints = v.exact_arctan, list(v.camera_joints)

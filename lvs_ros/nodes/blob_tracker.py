@@ -65,7 +65,7 @@ def finders(v) -> dict:
 
 class BlobTracker(Node):
     def __init__(self):
-        super().__init__("blob_tracker")
+        super().__init__("blob_tracker", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.BLOB_TRACKER, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.use_window = v.window

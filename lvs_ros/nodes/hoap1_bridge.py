@@ -52,7 +52,7 @@ JOINTS_TRUTH = "lvs/sim/joint_states"     # sensor_msgs/JointState, true angles 
 
 class Hoap1Bridge(Node):
     def __init__(self):
-        super().__init__("hoap1_bridge")
+        super().__init__("hoap1_bridge", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.HOAP1_BRIDGE)   # ParameterError: exit 1
         v = self.parameters.values
         pb = v.pybullet

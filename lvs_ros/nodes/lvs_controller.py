@@ -30,7 +30,7 @@ GOAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Reli
 
 class LvsController(Node):
     def __init__(self):
-        super().__init__("lvs_controller")
+        super().__init__("lvs_controller", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.LVS_CONTROLLER)   # ParameterError: exit 1
         v = self.parameters.values
         params = schemas.LVS_CONTROLLER.build(ServoParams, v)

@@ -29,7 +29,7 @@ from ..ros import common, cdr, parameters, schemas, validation
 
 class StereoCamera(Node):
     def __init__(self):
-        super().__init__("stereo_camera")
+        super().__init__("stereo_camera", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.STEREO_CAMERA, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.backend, self.trigger, self.loop_video = v.backend, v.pybullet.trigger, v.opencv.loop_video

@@ -12,7 +12,9 @@ range or choices, array length, dynamic). From it:
   choices, length, finiteness, cross-checks, non-dynamic refused) and hands the new values to
   an on_change hook. `bound.values` is the typed, frozen values object nodes and core read.
 - `check_yaml(path, schema)` checks a config file (`<node>: ros__parameters: {...}`): declared
-  names only, valid values, every key documented by a comment above it.
+  names only, valid values, every key documented by a comment above it;
+  `with_schema_lines` / `stale_schema_lines` write and check each key's `#:` comment (type,
+  unit, range) from the schema (`python -m lvs_ros.ros.config_comments`).
 - `specs_from_dataclass(ServoParams, gain=dict(...), ...)`: the specs of a core dataclass's
   fields, their defaults read from the dataclass (the core keeps its defaults, without rclpy);
   `schema.build(ServoParams, values)` makes the dataclass from the values.
@@ -515,18 +517,20 @@ def _ros_value(spec: ParamSpec, value):
     return list(value) if spec.is_array else value
 
 
+# What every node that declares a schema passes to rclpy's Node: the overrides of
+# --params-file and -p become parameters of the node, so that declare() reads them with the public
+# list_parameters / get_parameter (rclpy has no public accessor for the overrides themselves).
+# declare() then refuses a name the schema does not declare, and declares the others again
+# with their descriptors; set_parameters of an undeclared name stays refused at run time.
+NODE_OPTIONS = {"automatically_declare_parameters_from_overrides": True}
+
+
 def parameter_overrides(node) -> dict[str, Any]:
     """{name: value} given to this node by --params-file and -p (and the Node constructor's
-    parameter_overrides). rclpy 7.1.6 keeps them in Node._parameter_overrides (filled in
-    Node.__init__ from rcl's parsed arguments) and offers no public accessor; the
-    alternatives (allow_undeclared_parameters, automatically_declare_parameters_from_overrides)
-    would declare the misspelt names as real parameters, dynamically typed, and accept any
-    undeclared name set at run time."""
-    overrides = getattr(node, "_parameter_overrides", None)
-    if overrides is None:
-        raise RuntimeError("this rclpy keeps no Node._parameter_overrides: update "
-                           "lvs_ros.ros.parameters.parameter_overrides")
-    return {name: p.value for name, p in overrides.items()}
+    parameter_overrides), read from the parameters rclpy declared from them: the node must be
+    made with NODE_OPTIONS. rclpy's own parameters (BUILTIN) are left out."""
+    names = node.list_parameters([], 0).names   # depth 0: every name, however nested
+    return {n: node.get_parameter(n).value for n in names if n not in BUILTIN}
 
 
 class BoundParameters:
@@ -536,8 +540,7 @@ class BoundParameters:
         self.node, self.schema, self.on_change = node, schema, on_change
         given = parameter_overrides(node)
         ours = {n: v for n, v in given.items() if n in schema}
-        unknown = [n for n in given if n not in schema and not node.has_parameter(n)
-                   and not n.startswith(BUILTIN_PREFIXES)]
+        unknown = [n for n in given if n not in schema and not n.startswith(BUILTIN_PREFIXES)]
         problems = [schema.unknown(n) for n in unknown]
         try:
             self.values = schema.validate(ours)
@@ -546,6 +549,8 @@ class BoundParameters:
         if problems:
             raise ParameterError("; ".join(map(str, problems)), problems[0].name, problems[0].value)
         current = as_dict(self.values)
+        for name in ours:   # declared from the overrides without a descriptor (NODE_OPTIONS)
+            node.undeclare_parameter(name)
         for spec in schema:
             node.declare_parameter(spec.name, _ros_value(spec, current[spec.name]),
                                    descriptor(spec), ignore_override=True)
@@ -608,7 +613,7 @@ class BoundParameters:
 
 def declare(node, schema: Schema, on_change: Callable[[Any, set[str]], None] | None = None) -> BoundParameters:
     """Declare the schema on the node (call it first in the constructor, after
-    super().__init__) and return the BoundParameters; `.values` holds the start-up values.
+    super().__init__(name, **NODE_OPTIONS)) and return the BoundParameters; `.values` holds the start-up values.
     Raises ParameterError (a ValueError: common.run prints it as one line and exits 1) for an
     unknown name, a bad value or a broken rule. on_change(values, changed_names) runs after a
     run-time change of dynamic parameters was validated and set. Call it before adding other
@@ -651,38 +656,98 @@ def check_yaml(path, schema: Schema, text: str | None = None, comments: bool = T
     if "ros__parameters" not in inner:
         return problems + [f"{where}:{params_node.start_mark.line + 1}: {schema.node} has no ros__parameters"]
     found: dict[str, Any] = {}
-
-    def walk(mapping, prefix):
-        if not isinstance(mapping, yaml.MappingNode):
-            problems.append(f"{where}:{mapping.start_mark.line + 1}: ros__parameters is not a mapping")
-            return
-        for i, (k, v) in enumerate(mapping.value):
-            name, line = prefix + str(k.value), k.start_mark.line + 1
-            if isinstance(v, yaml.MappingNode):
-                walk(v, name + ".")
-                continue
-            if comments and not _documented(lines, mapping.value, i):
-                problems.append(f"{where}:{line}: {name} has no comment above it")
-            value = yaml.safe_load(yaml.serialize(v))
-            if isinstance(value, list) and {type(x) for x in value} == {int, float}:
-                problems.append(f"{where}:{line}: {name} = {value!r} mixes integers and floats "
-                                "(rcl refuses the file: write 1.0, not 1)")
-                continue
-            if name in BUILTIN:
-                if not isinstance(value, bool):
-                    problems.append(f"{where}:{line}: {name} = {value!r} is not a bool")
-                continue
-            if name not in schema:
-                problems.append(f"{where}:{line}: {schema.unknown(name)}")
-                continue
-            try:
-                found[name] = validate_value(schema[name], value)
-            except ParameterError as exc:
-                problems.append(f"{where}:{line}: {exc}")
-    walk(inner["ros__parameters"][1], "")
+    params = inner["ros__parameters"][1]
+    if not isinstance(params, yaml.MappingNode):
+        return problems + [f"{where}:{params.start_mark.line + 1}: ros__parameters is not a mapping"]
+    for name, k, v, siblings, i in _leaves(params):
+        line = k.start_mark.line + 1
+        if comments and not _documented(lines, siblings, i):
+            problems.append(f"{where}:{line}: {name} has no comment above it")
+        value = yaml.safe_load(yaml.serialize(v))
+        if isinstance(value, list) and {type(x) for x in value} == {int, float}:
+            problems.append(f"{where}:{line}: {name} = {value!r} mixes integers and floats "
+                            "(rcl refuses the file: write 1.0, not 1)")
+            continue
+        if name in BUILTIN:
+            if not isinstance(value, bool):
+                problems.append(f"{where}:{line}: {name} = {value!r} is not a bool")
+            continue
+        if name not in schema:
+            problems.append(f"{where}:{line}: {schema.unknown(name)}")
+            continue
+        try:
+            found[name] = validate_value(schema[name], value)
+        except ParameterError as exc:
+            problems.append(f"{where}:{line}: {exc}")
     merged = {**schema.defaults(), **found}
     problems += [f"{where}: {p}" for p in schema.broken_rules(merged, set(found))]
     return problems
+
+
+def _leaves(mapping, prefix: str = ""):
+    """(dotted name, key node, value node, sibling pairs, index) of every leaf of a YAML
+    mapping node, nested mappings read as namespaces (pybullet: {clock: ...}: pybullet.clock)."""
+    import yaml
+    for i, (k, v) in enumerate(mapping.value):
+        name = prefix + str(k.value)
+        if isinstance(v, yaml.MappingNode):
+            yield from _leaves(v, name + ".")
+        else:
+            yield name, k, v, mapping.value, i
+
+
+# The comment at the end of a key's line in config/*.yaml that states the schema's type, unit,
+# range and whether the parameter may change at run time, generated from the schema
+# (with_schema_lines; `python -m lvs_ros.ros.config_comments` rewrites the files).
+SCHEMA_MARK = "#:"
+REWRITE_COMMAND = "python -m lvs_ros.ros.config_comments"
+
+
+def schema_line(spec: ParamSpec) -> str:
+    """What the schema says of a parameter, for its line in a config file:
+    "double, > 0 [1/s], finite; dynamic"."""
+    constraints = spec.constraints()
+    unit = f" [{spec.unit}]" if spec.unit and f"[{spec.unit}]" not in constraints else ""
+    text = spec.type + unit + (f", {constraints}" if constraints else "")
+    return text + ("; dynamic" if spec.dynamic else "; read at start")
+
+
+def with_schema_lines(text: str, schema: Schema) -> str:
+    """The parameter file `text` with every declared key's value followed by
+    `  #: <schema_line>` (replacing an older one). Keys the schema does not declare are left
+    as they are (check_yaml reports them). ValueError for another comment after a value:
+    comments go above the key."""
+    import yaml
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    params = None
+    if isinstance(root, yaml.MappingNode):
+        for k, v in root.value:
+            if k.value in (schema.node, "/" + schema.node) and isinstance(v, yaml.MappingNode):
+                params = next((pv for pk, pv in v.value if pk.value == "ros__parameters"), None)
+    if not isinstance(params, yaml.MappingNode):
+        return text
+    lines = text.split("\n")
+    for name, _, v, _, _ in _leaves(params):
+        if name not in schema:
+            continue
+        n, col = v.end_mark.line, v.end_mark.column
+        rest = lines[n][col:].strip()
+        if rest and not rest.startswith(SCHEMA_MARK):
+            raise ValueError(f"{schema.node}: line {n + 1}: a comment after the value of {name}: "
+                             "put it on the line above the key")
+        lines[n] = lines[n][:col].rstrip() + f"  {SCHEMA_MARK} {schema_line(schema[name])}"
+    return "\n".join(lines)
+
+
+def stale_schema_lines(path, schema: Schema) -> list[str]:
+    """Problems "<file>:<line>: ..." where a config file's `#:` lines do not say what the
+    schema says (a new or changed parameter), each with the command that rewrites them."""
+    path = pathlib.Path(path)
+    old = path.read_text().split("\n")
+    new = with_schema_lines("\n".join(old), schema).split("\n")
+    return [f"{path.name}:{i + 1}: the schema says `{b.partition(SCHEMA_MARK)[2].strip()}`: "
+            f"run `{REWRITE_COMMAND}` to write it (from lvs_ros/ros/schemas.py)"
+            for i, (a, b) in enumerate(zip(old, new)) if a != b]
 
 
 # words that make two parameters one documented pair (tip_hsv_low / tip_hsv_high)

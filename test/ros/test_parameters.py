@@ -36,7 +36,8 @@ def make_node(context, tmp_path):
             path.write_text(yaml.safe_dump({schema.node: {"ros__parameters": params}}))
             cli += ["--params-file", str(path)]
         cli += list(args)
-        node = Node(schema.node, context=context, cli_args=cli, start_parameter_services=False)
+        node = Node(schema.node, context=context, cli_args=cli, start_parameter_services=False,
+                    **P.NODE_OPTIONS)
         nodes.append(node)
         return node, P.declare(node, schema, on_change=on_change)
 
@@ -328,6 +329,36 @@ def test_yaml_checker_passes_a_documented_valid_file(tmp_path):
             max_velocity: [1.0,
                            1.0, 1.0]
         """) == []
+
+
+def test_schema_lines_state_type_unit_range_and_are_rewritten_not_added_twice(tmp_path):
+    body = textwrap.dedent("""\
+        lvs_controller:
+          ros__parameters:
+            # lambda
+            gain: 4.0
+            # velocity limits
+            max_velocity: [1.0, 1.0, 1.0]  #: an old line
+            # not a parameter of the node: left alone for check_yaml
+            gian: 1.0
+        """)
+    text = P.with_schema_lines(body, LVS_CONTROLLER)
+    assert "    gain: 4.0  #: double, > 0 [1/s], finite; read at start\n" in text
+    assert "max_velocity: [1.0, 1.0, 1.0]  #: double_array, 3 elements, each > 0 [rad/s], each finite;" in text
+    assert "an old line" not in text and "gian: 1.0\n" in text
+    assert P.with_schema_lines(text, LVS_CONTROLLER) == text
+    path = tmp_path / "lvs_controller.yaml"
+    path.write_text(body)
+    stale = P.stale_schema_lines(path, LVS_CONTROLLER)
+    assert [s.split(":")[1] for s in stale] == ["4", "6"]
+    assert all(P.REWRITE_COMMAND in s for s in stale)
+    path.write_text(text)
+    assert P.stale_schema_lines(path, LVS_CONTROLLER) == []
+    assert P.check_yaml(path, LVS_CONTROLLER) == [
+        "lvs_controller.yaml:8: unknown parameter 'gian': lvs_controller declares no such name "
+        "(nearest declared name: 'gain')"]
+    with pytest.raises(ValueError, match="put it on the line above the key"):
+        P.with_schema_lines(body.replace("gain: 4.0", "gain: 4.0  # lambda"), LVS_CONTROLLER)
 
 
 def test_yaml_checker_reads_namespaces_as_nested_mappings_and_dotted_keys(tmp_path):
