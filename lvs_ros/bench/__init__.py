@@ -6,6 +6,6 @@ pipeline      the real node graph (or its camera replaced by a pre-rendered one)
 monitor       that monitor, run as a process of its own
 synthetic_camera  stereo_camera that renders once and republishes: transport without rendering
 offline       in-process costs: control law steps, the fits, tracking and rendering per frame
-procstat      /proc readings: CPU time per process and for the machine, load, machine facts
+procstat      psutil readings: CPU time per process and for the machine, memory, load, machine facts
 report        the Markdown report
 """

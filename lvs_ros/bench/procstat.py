@@ -1,42 +1,47 @@
-"""/proc readings for the benchmarks: CPU time of a process and of the machine, load, machine facts.
-Linux only; no ROS import."""
+"""Process and machine readings for the benchmarks (psutil): CPU time of a process and of the
+machine, resident memory, load, machine facts. No ROS import."""
 from __future__ import annotations
 
 import datetime
 import os
 import platform
 
-CLK_TCK = os.sysconf("SC_CLK_TCK")
+import psutil
 
 
 def process_cpu_s(pid: int | str = "self") -> float | None:
-    """utime + stime of a process (all its threads) [s]; None when it is gone."""
+    """user + system CPU time of a process (all its threads, not its children) [s]; None when
+    it is gone."""
     try:
-        with open(f"/proc/{pid}/stat") as f:
-            text = f.read()
-    except OSError:
+        times = psutil.Process(os.getpid() if pid == "self" else int(pid)).cpu_times()
+    except (psutil.NoSuchProcess, psutil.AccessDenied):
         return None
-    # The command name (field 2) is in parentheses and may hold spaces: split after it.
-    fields = text[text.rindex(")") + 2:].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK   # fields 14 and 15 of proc(5)
+    return times.user + times.system
+
+
+def rss_kb(pid: int) -> int | None:
+    """Resident set size of a process [kB]; None when it is gone."""
+    try:
+        return psutil.Process(int(pid)).memory_info().rss // 1024
+    except (psutil.NoSuchProcess, psutil.AccessDenied):
+        return None
 
 
 def machine_cpu_s() -> tuple[float, float]:
-    """(busy, total) CPU time of all cores since boot [s], from the first line of /proc/stat.
-    busy excludes idle and iowait."""
-    with open("/proc/stat") as f:
-        values = [int(v) for v in f.readline().split()[1:]]
-    idle = values[3] + (values[4] if len(values) > 4 else 0)
-    total = sum(values[:8])   # guest time is already counted in user
-    return (total - idle) / CLK_TCK, total / CLK_TCK
+    """(busy, total) CPU time of all cores since boot [s]. busy excludes idle and iowait; total
+    is user to steal (guest time is already counted in user)."""
+    t = psutil.cpu_times()
+    idle = t.idle + getattr(t, "iowait", 0.0)
+    total = sum(getattr(t, f, 0.0) for f in ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal"))
+    return total - idle, total
 
 
 def loadavg() -> list[float]:
-    with open("/proc/loadavg") as f:
-        return [float(v) for v in f.read().split()[:3]]
+    return list(psutil.getloadavg())
 
 
 def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo (psutil does not give it)."""
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:

@@ -15,7 +15,7 @@ monitor node of this process counts
   * joint positions past a URDF position limit (joint_states and lvs/sim/joint_states),
   * node deaths and respawns (the launcher's output),
 
-and samples each node's RSS [kB] (/proc/PID/status VmRSS) and CPU [% of one core] over the
+and samples each node's RSS [kB] (psutil) and CPU [% of one core] over the
 first and the last minute after the warm-up. Wall-clock durations; the simulated time covered
 is reported from the bridge's stamps. Needs ROS_DOMAIN_ID of your own (a whole graph).
 """
@@ -33,21 +33,9 @@ import time
 import numpy as np
 
 from ..process import Process, executable
-from .procstat import loadavg, process_cpu_s
+from .procstat import loadavg, process_cpu_s, rss_kb
 
 NODES = ("hoap1_bridge", "stereo_camera", "blob_tracker", "binocular_space", "lvs_controller")
-
-
-def rss_kb(pid: int) -> int | None:
-    """Resident set size of a process [kB]; None when it is gone."""
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
-    except OSError:
-        return None
-    return None
 
 
 def sample(pids: dict[str, int]) -> dict:

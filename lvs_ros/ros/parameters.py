@@ -24,6 +24,7 @@ The pure part (ParamSpec, Range, Schema.validate, check_yaml) needs no rclpy con
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import pathlib
 import re
@@ -275,28 +276,15 @@ def validate_value(spec: ParamSpec, value):
     return value
 
 
-def _osa_distance(a: str, b: str) -> int:
-    """Edit distance counting an adjacent transposition as one edit (`gian` -> `gain`: 1)."""
-    d = [[0] * (len(b) + 1) for _ in range(len(a) + 1)]
-    for i in range(len(a) + 1):
-        d[i][0] = i
-    for j in range(len(b) + 1):
-        d[0][j] = j
-    for i in range(1, len(a) + 1):
-        for j in range(1, len(b) + 1):
-            cost = a[i - 1] != b[j - 1]
-            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost)
-            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
-    return d[len(a)][len(b)]
-
-
 def nearest(name: str, names: Iterable[str]) -> str | None:
-    """The name closest to `name` (fewest edits; ties: the first), or None if there is none."""
+    """The name most like `name`, case aside (difflib's similarity ratio), or None if there
+    is none."""
     names = list(names)
-    if not names:
-        return None
-    return min(names, key=lambda n: (_osa_distance(name.lower(), n.lower()), names.index(n)))
+    lower = {}
+    for n in names:
+        lower.setdefault(n.lower(), n)
+    best = difflib.get_close_matches(name.lower(), list(lower), n=1, cutoff=0.0)
+    return lower[best[0]] if best else None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -208,8 +208,9 @@ def test_rclpy_own_parameters_are_not_unknown(make_node):
     assert node.get_parameter("use_sim_time").value is True
 
 
-def test_nearest_counts_a_transposition_as_one_edit():
+def test_nearest_finds_misspelt_transposed_and_old_names():
     assert P.nearest("gian", LVS_CONTROLLER.names) == "gain"
+    assert P.nearest("GAIN", LVS_CONTROLLER.names) == "gain"
     assert P.nearest("stale_frams", LVS_CONTROLLER.names) == "stale_frames"
     assert P.nearest("stale_timeout", LVS_CONTROLLER.names) == "stale_frames"   # the old name
     assert P.nearest("x", []) is None
