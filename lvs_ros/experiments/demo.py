@@ -19,6 +19,7 @@ import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
 
 from ..core.kinematics import LegEyeModel
 from ..process import Process, module_command
@@ -239,6 +240,31 @@ def model_j3_run(spec, model: LegEyeModel, table, plan: J3Plan, seconds: float =
     return out
 
 
+class ProgressBar:
+    """A run's progress on the terminal (tqdm): simulated time of `seconds`, |V - Vd| and the
+    servo state; shown from the first frame on (after the run's own start lines), cleared at
+    close. disabled: nothing is written."""
+
+    def __init__(self, label: str, seconds: float, out, enabled: bool):
+        self.label, self.seconds, self.out, self.enabled = label, seconds, out, enabled
+        self.bar = None
+
+    def show(self, t: float, status) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            self.bar = tqdm(total=round(self.seconds, 2), desc=f"  {self.label}", file=self.out, leave=False,
+                            bar_format="{desc}: t = {n:5.2f} of {total} s {bar:20} {postfix}")
+        err = status.error_norm if status is not None else float("nan")
+        self.bar.set_postfix_str(f"|V - Vd| = {err:.4f} rad, state {status.state_name if status else '-'}",
+                                 refresh=False)
+        self.bar.update(min(t, self.seconds) - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
              bags: list | None = None, out=sys.stdout) -> list[RunResult]:
     """Every run through one graph; a bag per run where bags[i] is a path."""
@@ -272,11 +298,6 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                 session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,
                                    f"the recorder of {bag} to subscribe")
 
-            def progress(t, status):
-                err = status.error_norm if status is not None else float("nan")
-                print(f"\r  {spec.label}: t = {t:5.2f} s  |V - Vd| = {err:.4f} rad  "
-                      f"state {status.state_name if status else '-':20s}", end="", file=out, flush=True)
-
             seconds, hold, sequencer = cfg.seconds, cfg.hold, None
             if cfg.j3 is not None:
                 measured_j3 = spec.j3 + spec.joint_offsets[3]
@@ -286,11 +307,12 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                 extra = cfg.j3.extra_time(measured_j3)
                 seconds, hold = seconds + extra, hold + extra
 
+            bar = ProgressBar(spec.label, seconds, out, cfg.progress)
+
             def step(t, status):
                 if sequencer is not None:
                     sequencer(t, status)
-                if cfg.progress:
-                    progress(t, status)
+                bar.show(t, status)
 
             try:
                 r = session.run(spec, model, seconds, hold, before_start=recorder_ready, progress=step)
@@ -298,8 +320,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                     print(f"  {recording.stop(spin=session.spin)}", file=out, flush=True)
                     r.bag = str(bag)
             finally:
-                if cfg.progress:
-                    print("\r", end="", file=out)
+                bar.close()
                 if recording is not None and not recording.dead():
                     try:
                         recording.stop()
