@@ -5,6 +5,7 @@ import math
 import pathlib
 
 from .monitor import STAGES
+from ..experiments import plotting
 
 NODES = ("stereo_camera", "blob_tracker", "binocular_space", "lvs_controller", "hoap1_bridge")
 SHORT = {"stereo_camera": "camera", "blob_tracker": "tracker", "binocular_space": "binocular",
@@ -227,12 +228,9 @@ def render_markdown(doc: dict) -> str:
 
 def plot(doc: dict, directory: pathlib.Path, prefix: str = "bench_") -> list[str]:
     """Latency distributions and the growth with image size, as PNG files."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import matplotlib.ticker
     import numpy as np
-    directory.mkdir(parents=True, exist_ok=True)
+    plt = plotting.pyplot()
     paths = []
     panels = [("pipeline", doc.get("pipeline") or []),
               ("pipeline levers, 640x480 @ 60 Hz", (doc.get("levers") or {}).get("pipeline") or []),
@@ -256,10 +254,7 @@ def plot(doc: dict, directory: pathlib.Path, prefix: str = "bench_") -> list[str
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=6)
         fig.tight_layout()
-        path = directory / f"{prefix}latency.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path.name)
+        paths.append(plotting.save(fig, directory / f"{prefix}latency.png", dpi=90).name)
     tg = doc.get("tracking_growth") or []
     pg = [r for r in doc.get("pipeline_growth") or [] if r.get("ok")]
     if tg or pg:
@@ -281,8 +276,5 @@ def plot(doc: dict, directory: pathlib.Path, prefix: str = "bench_") -> list[str
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        path = directory / f"{prefix}growth.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path.name)
+        paths.append(plotting.save(fig, directory / f"{prefix}growth.png", dpi=90).name)
     return paths

@@ -18,6 +18,7 @@ from ..core import baselines, simulate
 from ..core.kinematics import LegEyeModel
 from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
+from . import plotting
 from .graph_session import GraphSession
 from .scenarios import custom_run
 
@@ -79,9 +80,7 @@ def _settle(t, error_px, px: float = 0.5, hold: float = 0.3):
 
 
 def _plot(curves: dict, path: pathlib.Path, spec) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plotting.pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     colours = plt.cm.viridis(np.linspace(0, 0.9, 1 + max(d for _, d in curves)))
     for (loop, d), (t, e) in sorted(curves.items()):
@@ -97,9 +96,7 @@ def _plot(curves: dict, path: pathlib.Path, spec) -> None:
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    plotting.save(fig, path, dpi=90)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from ..core.kinematics import LegEyeModel
 from ..process import Process, module_command
+from . import plotting
 from .graph_session import GraphSession, RunResult
 from .scenarios import RunSpec
 
@@ -355,9 +356,7 @@ def write_summary(path: pathlib.Path, results: list[RunResult], meta: dict) -> N
 
 
 def plot_trajectories(results: list[RunResult], path: pathlib.Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plotting.pyplot()
     fig = plt.figure(figsize=(5 * len(results), 4.5))
     for k, r in enumerate(results):
         ax = fig.add_subplot(1, len(results), k + 1, projection="3d")
@@ -372,9 +371,7 @@ def plot_trajectories(results: list[RunResult], path: pathlib.Path) -> None:
         ax.legend(fontsize=7)
     fig.suptitle("Tip trajectories (paper Figs. 12-14)")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    plotting.save(fig, path, dpi=80)
 
 
 def j3_sweep_pairs(model: LegEyeModel, n: int, seed: int, goal: float):

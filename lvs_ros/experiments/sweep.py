@@ -22,6 +22,7 @@ from ..core.kinematics import LegEyeModel
 from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
 from ..core.visibility import TipVisibility
+from . import plotting
 
 KINDS = ("cam_diff", "cam_common", "joint_all", "joint_alt")
 KIND_TITLES = {
@@ -256,9 +257,7 @@ def write_report(path: pathlib.Path, doc: dict) -> None:
 
 
 def write_plots(directory: pathlib.Path, doc: dict) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plotting.pyplot()
     meta = doc["meta"]
     methods = meta["methods"]
     index = {(s["method"], s["condition"], s["j3_deg"]): s for s in doc["summary"]}
@@ -308,8 +307,7 @@ def write_plots(directory: pathlib.Path, doc: dict) -> list[str]:
         fig.suptitle(f"lvs sweep, {meta['pairs']} pairs per j3 (thin lines: each j3 of "
                      f"{', '.join(f'{j:g}' for j in meta['j3_deg'])} deg)", fontsize=10)
         fig.tight_layout()
-        fig.savefig(directory / fname, dpi=90)
-        plt.close(fig)
+        plotting.save(fig, directory / fname, dpi=90)
         names.append(fname)
     return names
 

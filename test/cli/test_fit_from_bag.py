@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from lvs_ros.cli import fit as fit_cli
+from lvs_ros.experiments import fitting
 from lvs_ros.core import fit
 from lvs_ros.core.kinematics import LegEyeModel
 from lvs_ros.core.lvs_table import TableError, load_table
@@ -35,8 +36,8 @@ def model():
 
 def test_table_has_the_bags_hash_and_loads_as_the_controller_loads_it(fitted, model):
     table = load_table(fitted, urdf_sha256=model.robot.sha256)
-    assert table.provenance == "bag" and table.bag_sha256 == fit_cli.bag_sha256(BAG)
-    assert load_table(fitted, bag_sha256=fit_cli.bag_sha256(BAG)).bag_sha256 == table.bag_sha256
+    assert table.provenance == "bag" and table.bag_sha256 == fitting.bag_sha256(BAG)
+    assert load_table(fitted, bag_sha256=fitting.bag_sha256(BAG)).bag_sha256 == table.bag_sha256
     assert np.allclose(np.degrees(table.j3), [0.0, 30.0], atol=1e-6)
     res = table.meta["residuals"]
     assert [r["samples_used"] for r in res] == [31, 30]    # 30 sampled poses per j3, and the start pose
@@ -47,8 +48,8 @@ def test_table_has_the_bags_hash_and_loads_as_the_controller_loads_it(fitted, mo
 
 def test_recovers_the_model_based_fit_over_the_same_poses(fitted, model):
     table = load_table(fitted)
-    binocular, joints = fit_cli.read_bag_samples(BAG)
-    V, q, _ = fit_cli.pair_samples(binocular, joints)
+    binocular, joints = fitting.read_bag_samples(BAG)
+    V, q, _ = fitting.pair_samples(binocular, joints)
     exact = fit.binocular_of_points(model, model.tip_positions(q[:, :3], q[:, 3]))
     assert np.degrees(np.abs(V - exact)).max() < 0.5
     ref = fit.fit_from_samples(exact, q[:, :3], q[:, 3])
@@ -60,8 +61,8 @@ def test_lvs_converges_locally_with_the_bag_table(fitted, model):
     """docs/model.md: u = -lambda R (V - V_d) converges where R(j3) dV/dj has eigenvalues with
     positive real parts; dV/dj by central differences of the URDF's V at each recorded pose."""
     table = load_table(fitted)
-    binocular, joints = fit_cli.read_bag_samples(BAG)
-    _, q, _ = fit_cli.pair_samples(binocular, joints)
+    binocular, joints = fitting.read_bag_samples(BAG)
+    _, q, _ = fitting.pair_samples(binocular, joints)
     h = 1e-5
     worst = math.inf
     for pose in q:

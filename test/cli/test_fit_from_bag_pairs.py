@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from lvs_ros.cli import fit as fit_cli
+from lvs_ros.experiments import fitting
 
 NAMES = ("a", "b", "c", "d")
 T = 33_333_333
@@ -27,10 +28,10 @@ def poses_stream(poses, frames):
 def test_one_pair_per_still_pose_and_never_a_contaminated_frame():
     poses = [(0.1 * i, 0.2, 0.3, 0.0) for i in range(1, 6)]
     binocular, joints = poses_stream(poses, 5)
-    V, q, counts = fit_cli.pair_samples(binocular, joints, names=NAMES)
+    V, q, counts = fitting.pair_samples(binocular, joints, names=NAMES)
     assert len(V) == 5 and np.allclose(V, q[:, :3] * 10.0)     # every pair is its own pose's
     assert counts["pairs"] == 5 and counts["same_pose"] == 5 and counts["not_settled"] == 15
-    V, q, counts = fit_cli.pair_samples(binocular, joints, names=NAMES, all_frames=True)
+    V, q, counts = fitting.pair_samples(binocular, joints, names=NAMES, all_frames=True)
     assert len(V) == 10 and np.allclose(V, q[:, :3] * 10.0)
 
 
@@ -40,7 +41,7 @@ def test_unmatched_and_invalid_are_counted_not_paired():
     binocular[7 * T + 1] = (np.ones(3), True)       # a stamp no joint_states has
     binocular[T] = (np.full(3, np.nan), False)      # tip not seen
     del joints[8 * T]
-    V, q, counts = fit_cli.pair_samples(binocular, joints, names=NAMES)
+    V, q, counts = fitting.pair_samples(binocular, joints, names=NAMES)
     assert counts["unmatched_binocular"] == 2 and counts["tip_invalid"] == 1
     assert counts["unmatched_joint_states"] == 0
     assert np.allclose(V, q[:, :3] * 10.0) and len(V) == 3

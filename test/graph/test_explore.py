@@ -5,6 +5,7 @@ import numpy as np
 
 from lvs_ros.cli import explore as explore_cli
 from lvs_ros.cli import fit as fit_cli
+from lvs_ros.experiments import fitting
 from lvs_ros.core.lvs_table import load_table
 
 
@@ -12,12 +13,12 @@ def test_explore_records_pairs_that_fit_a_table(tmp_path):
     bag = tmp_path / "bag"
     assert explore_cli.main(["--out", str(bag), "--points", "10", "--j3", "0", "30", "--seed", "3",
                              "--log-dir", str(tmp_path / "logs")]) == 0
-    binocular, joints = fit_cli.read_bag_samples(bag)
-    V, q, counts = fit_cli.pair_samples(binocular, joints)
+    binocular, joints = fitting.read_bag_samples(bag)
+    V, q, counts = fitting.pair_samples(binocular, joints)
     # the 20 sampled poses and the bridge's start pose, each once, at the two j3 values
     assert counts["pairs"] == 21 and counts["tip_invalid"] == 0
     assert sorted(set(np.round(np.degrees(q[:, 3]), 6))) == [0.0, 30.0]
     out = tmp_path / "table.yaml"
     assert fit_cli.main(["--from-bag", str(bag), "--out", str(out)]) == 0
-    table = load_table(out, bag_sha256=fit_cli.bag_sha256(bag))
+    table = load_table(out, bag_sha256=fitting.bag_sha256(bag))
     assert np.allclose(np.degrees(table.j3), [0.0, 30.0], atol=1e-6)
