@@ -40,23 +40,56 @@ def triple(text: str) -> tuple:
     return tuple(values)
 
 
+# --gaze: how far beyond the image border [px] the centre of the point out of view starts, the
+# largest first: a tip and target close together (Fig. 13's run, 10 cm apart) have no start
+# fixation that puts one of them 40 px out while the other stays in both images.
+GAZE_OUTSIDE_PX = (40.0, 30.0)
+
+
 def gaze_start(model, spec):
-    """spec with the cameras starting away from the midpoint (--gaze), where a start with the
-    tip or the target outside the images is found."""
+    """spec with the cameras starting away from the midpoint (--gaze), so that the tip or the
+    target is outside the images; spec unchanged (the midpoint) where no such start is found."""
     import dataclasses
 
     import numpy as np
 
     from ..core.simulate import default_intrinsics
     from ..experiments.gaze import out_of_view_fixation
-    found = out_of_view_fixation(model, default_intrinsics(), spec.start_tip(model),
-                                 np.asarray(spec.target_xyz), np.random.default_rng(0), tries=1000)
-    return spec if found is None else dataclasses.replace(spec, fixate_xyz=tuple(map(float, found[0])))
+    for outside_px in GAZE_OUTSIDE_PX:
+        found = out_of_view_fixation(model, default_intrinsics(), spec.start_tip(model), np.asarray(spec.target_xyz),
+                                     np.random.default_rng(0), outside_px=outside_px, tries=1000)
+        if found is not None:
+            return dataclasses.replace(spec, fixate_xyz=tuple(map(float, found[0])))
+    return spec
+
+
+def j3_outside_table(j3_deg, table, robot: str, model) -> str:
+    """Why --j3 cannot be servoed: outside the R(j3) table's j3 range by more than the
+    controller's j3_margin (where lvs_controller halts, HALTED_LIMIT), with the range and what
+    to do; "" when it can (or no --j3)."""
+    if j3_deg is None:
+        return ""
+    from ..core.control import ServoParams
+    from ..core.lvs_table import TableError, load_table
+    from ..core.urdf_model import share_dir
+    path = pathlib.Path(table) if table else share_dir() / "config" / f"{robot}_lvs_table.yaml"
+    try:
+        lo, hi = load_table(path, model.robot.sha256).j3_range
+    except (OSError, TableError, ValueError) as exc:
+        return f"the R(j3) table: {exc}"
+    margin = ServoParams().j3_margin
+    if lo - margin <= math.radians(j3_deg) <= hi + margin:
+        return ""
+    return (f"--j3 {j3_deg:g} deg is outside the R(j3) table's range, {math.degrees(lo):g} to "
+            f"{math.degrees(hi):g} deg ({path}; the controller uses the table's end up to "
+            f"{math.degrees(margin):.1f} deg beyond it): choose --j3 in that range, or fit a table that covers it "
+            "(lvs fit --j3-min-deg MIN --j3-max-deg MAX --out TABLE, then --table TABLE)")
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs demo", description=__doc__)
-    ap.add_argument("--robot", default="hoap1")
+    ap = argparse.ArgumentParser(prog="lvs demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robot", default="hoap1",
+                    help="URDF preset (hoap1, paper) or a .urdf path: the simulated robot and its table (default: hoap1)")
     ap.add_argument("--j3", type=float, help="redundant joint angle [deg]")
     ap.add_argument("--start", type=triple, help="start J0,J1,J2 [deg]")
     ap.add_argument("--target", type=triple, help="target where the tip would be at J0,J1,J2 [deg]")
@@ -87,16 +120,23 @@ def main(argv=None) -> int:
                     help="a node parameter for every run, e.g. "
                          "hoap1_bridge.pybullet.lockstep_delay_frames:=3")
     ap.add_argument("--startup-timeout", type=float, default=90.0, help="[s, wall]")
-    ap.add_argument("--summary", default="out/demo/summary.json")
-    ap.add_argument("--plot", default="out/demo/trajectories.png")
-    ap.add_argument("--log-dir", default="out/demo/logs")
+    ap.add_argument("--summary", default="out/demo/summary.json",
+                    help="JSON summary of every run (default: %(default)s)")
+    ap.add_argument("--plot", default="out/demo/trajectories.png",
+                    help="3-D tip trajectories, one panel per run (default: %(default)s)")
+    ap.add_argument("--log-dir", default="out/demo/logs", help="each node's log (default: %(default)s)")
     ap.add_argument("--bag", metavar="PATH",
                     help="record each run (images, camera infos, features, binocular states, "
                          "commands, status, joint_states, true tip) into a zstd MCAP bag: PATH "
                          "for a single run, PATH/run1..run3 for the default runs")
-    ap.add_argument("--no-progress", dest="progress", action="store_false")
+    ap.add_argument("--no-progress", dest="progress", action="store_false",
+                    help="no progress line while a run servos (default: shown on a terminal)")
     args = ap.parse_args(argv)
     model = LegEyeModel(load_robot(args.robot))
+    problem = j3_outside_table(args.j3, args.table, args.robot, model)
+    if problem:
+        print(f"lvs demo: {problem}", file=sys.stderr)
+        return 2
     try:
         if any(v is not None for v in (args.j3, args.start, args.target, args.target_xyz)):
             runs = [scenarios.custom_run(model, args.j3, args.start, args.target, args.target_xyz)]
@@ -105,7 +145,7 @@ def main(argv=None) -> int:
         else:
             runs = scenarios.default_runs(model)
     except WorkspaceError as exc:
-        print(f"lvs demo: {exc}", file=sys.stderr)
+        print(f"lvs demo: {exc}: choose --start/--target (or --target-xyz) the leg can reach at that j3", file=sys.stderr)
         return 2
     cam, joint = math.radians(args.camera_error), math.radians(args.joint_error)
     runs = [scenarios.with_errors(r, (cam, -cam, cam), (joint,) * 4) for r in runs]

@@ -57,7 +57,8 @@ def main(argv=None) -> int:
                     help="LVS with the controller's adaptive gain (lvs_controller adaptive_gain, its "
                          "default gain_at_zero/gain_at_infinity/slope_at_zero) in the model and the graph")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
-    ap.add_argument("--out", default="out/sweep", help="output directory")
+    ap.add_argument("--out", help="output directory (default out/sweep; with --graph out/sweep_graph, so "
+                    "that a graph sweep and the model's sweep of the same pairs can be compared)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even without a tty")
     ap.add_argument("--graph", action="store_true",
@@ -77,6 +78,8 @@ def main(argv=None) -> int:
         ap.error("--pairs and --jobs must be at least 1")
     if not 0.0 <= args.min_visible <= 1.0:
         ap.error(f"--min-visible must be within 0..1, got {args.min_visible:g}")
+    if args.out is None:
+        args.out = "out/sweep_graph" if args.graph else "out/sweep"
     if args.graph:
         args.methods, args.jobs = ["lvs"], 1
     if args.conditions:

@@ -126,11 +126,11 @@ def _r_phi_psi_deg(rpp) -> list:
     return [round(rpp[0], 5)] + np.round(np.degrees(rpp[1:]), 3).tolist()
 
 
-def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit: float) -> list[dict]:
-    """The rows of one (j3, pair) task, run through the node graph (LVS only)."""
+def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit: float):
+    """The rows of one (j3, pair) task, run through the node graph (LVS only), each yielded as
+    its run ends (a graph run takes seconds: the progress bar moves run by run)."""
     from ..experiments.scenarios import RunSpec
     j3_index, j3_deg, pair_index, start_joints, target = task
-    out = []
     for cond in conds:
         spec = RunSpec(math.radians(j3_deg), tuple(start_joints), tuple(target), f"pair {pair_index}",
                        tuple(math.radians(v) for v in cond.camera_bias_deg),
@@ -144,8 +144,7 @@ def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit:
                     "max_velocity_ratio": round(r.max_velocity_ratio, 5),
                     "max_command_ratio": round(r.max_command_ratio, 5),
                     "limit_violations": r.limit_violations})
-        out.append(row)
-    return out
+        yield row
 
 
 # ---------- statistics and the report ----------
@@ -405,7 +404,7 @@ def run_sweep(args, command: str) -> int:
         session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
             "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
                                "adaptive_gain": bool(args.adaptive_gain)}})
-        results = (_graph_rows(session, model, t, conds, args.time_limit) for t in tasks)
+        results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
         pool = None
     elif args.jobs == 1:
         _init_worker(settings)
@@ -424,6 +423,7 @@ def run_sweep(args, command: str) -> int:
                 partial.write(json.dumps(row) + "\n")
             partial.flush()
             if bar:
+                bar.set_postfix_str(f"{sum(r['converged'] for r in runs)} of {len(runs)} converged", refresh=False)
                 bar.update(len(rows))
     finally:
         partial.close()
