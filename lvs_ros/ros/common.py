@@ -2,10 +2,13 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..process import EXECUTOR_ENV, EXECUTORS
@@ -165,21 +168,46 @@ def executor_name() -> str:
     return name
 
 
-def spin(node, executor: str = "single_threaded") -> None:
-    """rclpy.spin, or for executor "events" rclpy's EventsExecutor. That one is spun with a
-    timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
-    if executor != "events":
-        rclpy.spin(node)
-        return
-    from rclpy.experimental import EventsExecutor
-    events = EventsExecutor(context=node.context)
-    events.add_node(node)
-    while node.context.ok():
-        events.spin_once(timeout_sec=0.1)
+def spin(node, executor: str = "single_threaded", stop: threading.Event | None = None) -> None:
+    """Spin the node in rclpy's SingleThreadedExecutor (as rclpy.spin) or, for executor
+    "events", its EventsExecutor, until its context shuts down or `stop` is set. One wait at a
+    time of at most 0.1 s, so that a stop asked for by a signal is seen within that (and on
+    this rclpy, 7.1.6, the EventsExecutor's blocking spin() starves timers)."""
+    if executor == "events":
+        from rclpy.experimental import EventsExecutor
+        spinner = EventsExecutor(context=node.context)
+    else:
+        from rclpy.executors import SingleThreadedExecutor
+        spinner = SingleThreadedExecutor(context=node.context)
+    spinner.add_node(node)
+    try:
+        while node.context.ok() and not (stop is not None and stop.is_set()):
+            spinner.spin_once(timeout_sec=0.1)
+    finally:
+        spinner.remove_node(node)
+
+
+def stop_on_signals() -> threading.Event:
+    """SIGINT (Ctrl-C) and SIGTERM set the returned event instead of raising
+    KeyboardInterrupt: Python raises that wherever the main thread is, often inside a
+    subscription callback, and the executor then logs a fatal exception with its traceback
+    for what is a normal stop. A second signal raises KeyboardInterrupt (a node stuck before
+    it spins still stops)."""
+    stop = threading.Event()
+
+    def on_signal(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    return stop
 
 
 def run(node_class, args=None, executor: str | None = None) -> int:
-    """init, spin, and a clean exit on Ctrl-C or SIGTERM. A node whose configuration is bad
+    """init, spin, and a clean exit on Ctrl-C or SIGTERM (stop_on_signals: the spin ends, the
+    node is destroyed while its context still runs, so its last log lines and messages go
+    out, then rclpy shuts down). A node whose configuration is bad
     (its constructor raises ValueError: a malformed table, a missing URDF, a device that does
     not open) exits with status 1 and a one-line error instead of a traceback. executor: one
     of EXECUTORS for this node whatever LVS_EXECUTOR says (None: executor_name())."""
@@ -188,17 +216,18 @@ def run(node_class, args=None, executor: str | None = None) -> int:
     except ValueError as exc:
         print(f"[{node_class.__name__}] error: {exc}", file=sys.stderr, flush=True)
         return 1
-    rclpy.init(args=args)
+    stop = stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = node_class()
-        spin(node, executor)
+        spin(node, executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
-        # Ctrl-C shuts the context down; whatever rclpy raises after that (a callback's
-        # take_message, about one stop in 70; a constructor still creating its publishers on a
-        # busy machine: "rcl node's context is invalid") is still a clean stop. Before
+        # Once the context is shut down (from outside, or a second Ctrl-C), whatever rclpy
+        # raises after that (a callback's take_message; a constructor still creating its
+        # publishers on a busy machine: "rcl node's context is invalid") is still a clean stop. Before
         # shutdown, a ValueError from the constructor is a configuration error.
         if not rclpy.ok():
             return 0

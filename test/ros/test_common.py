@@ -1,7 +1,12 @@
 """ros.common.CameraInfoReader: a raw CameraInfo's stamp from every message, its check and
-intrinsics computed again only when its bytes change."""
+intrinsics computed again only when its bytes change; ros.common.run: a signal stops a node
+cleanly, wherever it lands."""
 import math
+import os
+import signal
 import struct
+import subprocess
+import sys
 
 import pytest
 
@@ -40,3 +45,50 @@ def test_reader_refuses_bytes_without_a_header():
     from lvs_ros.ros import common
     with pytest.raises(ValueError):
         common.CameraInfoReader().read(_raw(1)[:14])
+
+
+# ---------- run(): Ctrl-C and SIGTERM ----------
+BUSY_NODE = r"""
+import sys, time
+from rclpy.node import Node
+from lvs_ros.ros import common
+
+class Busy(Node):
+    '''A node whose one callback is always at work, in Python and in a C call, as
+    stereo_camera's rendering is: a signal lands inside it.'''
+    def __init__(self):
+        super().__init__("busy")
+        self.create_timer(0.001, self.work)
+        self.calls = 0
+
+    def work(self):
+        self.calls += 1
+        if self.calls == 3:
+            print("working", flush=True)
+        t = time.monotonic()
+        while time.monotonic() - t < 0.05:
+            sum(range(1000))
+        time.sleep(0.02)
+
+    def destroy_node(self):
+        common.closing_logger(self).info(f"stopped after {self.calls} calls")
+        return super().destroy_node()
+
+sys.exit(common.run(Busy, executor=sys.argv[1]))
+"""
+
+
+@pytest.mark.parametrize("executor", ["events", "single_threaded"])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_inside_a_callback_stops_the_node_cleanly_without_a_traceback(executor, signum):
+    proc = subprocess.Popen([sys.executable, "-c", BUSY_NODE, executor], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        assert proc.stdout.readline().strip() == "working"
+        proc.send_signal(signum)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, out
+    assert "Traceback" not in out and "FATAL" not in out and "Error occurred" not in out, out
+    assert "stopped after" in out, out
