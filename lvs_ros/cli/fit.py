@@ -29,11 +29,16 @@ def _fmt_rows(M, fmt="{:9.3f}"):
     return [" ".join(fmt.format(x) for x in row) for row in np.atleast_2d(M)]
 
 
-def report_3dof(result: fit.Fit3Dof, step_deg: float, out=None) -> None:
+def report_3dof(result: fit.Fit3Dof, step_deg: float, out=None, robot: str = "paper") -> None:
+    """The 3-DOF fit beside the paper's eq. 4-5. For a robot other than the paper's set-up
+    (urdf/paper.urdf) the differences are those of its geometry, and the report says so."""
     out = out or sys.stdout
     R, C = result.visual.R, np.degrees(result.visual.C)
     print(f"3-DOF fit (section 2.3), j3 = 0, joint region {fit.PAPER_JOINT_REGION_DEG} deg, "
           f"grid every {step_deg:g} deg: {len(result.joints)} points", file=out)
+    if robot != "paper":
+        print(f"  eq. 4-5 are the paper's robot's (urdf/paper.urdf); {robot} has another geometry, so its R and C "
+              "differ from them by design: `lvs fit --robot paper` reproduces eq. 4-5", file=out)
     print("  R (this fit)                    | R (paper eq. 4)                 | difference", file=out)
     for a, b, d in zip(_fmt_rows(R), _fmt_rows(PAPER_R), _fmt_rows(R - PAPER_R)):
         print(f"  {a} | {b} | {d}", file=out)
@@ -197,7 +202,7 @@ def main(argv=None) -> int:
     print(f"robot {args.robot}: {model.robot.path} (sha256 {model.robot.sha256[:12]})")
     if not args.no_3dof:
         result3 = fit.fit_3dof(model, step_deg=args.step_deg)
-        report_3dof(result3, args.step_deg)
+        report_3dof(result3, args.step_deg, robot=args.robot)
         if args.json:
             report_json(result3, args.step_deg, pathlib.Path(args.json))
             print(f"  wrote {args.json}")
