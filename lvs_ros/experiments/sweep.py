@@ -340,21 +340,10 @@ def parse_pair_slice(text: str) -> tuple:
     return tuple(int(v) if v else None for v in parts)
 
 
-def run_sweep(args, command: str) -> int:
-    """The sweep that the parsed `lvs sweep` arguments describe; writes its files into args.out."""
-    t_start = time.monotonic()
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    model = LegEyeModel(load_robot(args.robot))
-    table_path = pathlib.Path(args.table) if args.table else share_dir() / "config" / f"{args.robot}_lvs_table.yaml"
-    load_table(table_path, model.robot.sha256)   # fail early on a mismatched table
-    conds = conditions(QUICK_MAGNITUDES_DEG if args.quick else args.magnitudes_deg)
-    if args.conditions:
-        conds = [c for c in conds if c.name in args.conditions]
-    gains = {"lvs": args.lvs_gain, "ibvs": args.ibvs_gain, "pbvs": args.pbvs_gain}
-    sim = dataclasses.asdict(simulate.SimConfig(time_limit=args.time_limit))
-    K = simulate.default_intrinsics()
-
+def _draw_pairs(args, model: LegEyeModel, K) -> tuple[list[tuple], list[dict], list, list]:
+    """Per j3, the seeded start/target pairs: (tasks, their documentation, rejected draws per
+    j3, rejections by reason per j3). A task is (j3 index, j3 [deg], pair index, start
+    joints [rad], target [m])."""
     pairs_doc, tasks, rejected, reasons = [], [], [], []
     sight = TipVisibility(model)
     for ji, j3_deg in enumerate(args.j3):
@@ -377,44 +366,51 @@ def run_sweep(args, command: str) -> int:
                               "start_r_phi_psi": _r_phi_psi_deg(p.start_rpp),
                               "target_r_phi_psi": _r_phi_psi_deg(p.target_rpp),
                               "tip_visible": {k: [round(v, 3) for v in lr] for k, lr in seen.items()}})
-    settings = {"robot": args.robot, "table": str(table_path), "methods": list(args.methods), "gains": gains,
-                "conditions": [dataclasses.asdict(c) for c in conds], "sim": sim, "seed": args.seed,
-                "noise_px": args.noise_px, "round": args.round, "adaptive_gain": args.adaptive_gain}
+    return tasks, pairs_doc, rejected, reasons
+
+
+def _select_tasks(args, tasks: list, pairs_doc: list) -> tuple[list, list]:
+    """--pair-slice keeps those pairs (drawn as for all of --pairs); --by-pair orders the tasks
+    pair by pair over every j3."""
     if args.pair_slice:
         lo, hi = parse_pair_slice(args.pair_slice)
         keep = set(range(args.pairs)[slice(lo, hi)])
         tasks = [t for t in tasks if t[2] in keep]
         pairs_doc = [d for d in pairs_doc if d["pair"] in keep]
     if args.by_pair:
-        tasks.sort(key=lambda t: (t[2], t[0]))
-    n_runs = len(tasks) * len(conds) * len(args.methods)
-    print(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
-          f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)", flush=True)
+        tasks = sorted(tasks, key=lambda t: (t[2], t[0]))
+    return tasks, pairs_doc
 
+
+def _progress_bar(args, n_runs: int):
+    """tqdm over the runs on stderr (a terminal, or --progress); None without tqdm."""
     try:
         from tqdm import tqdm
-        bar = tqdm(total=n_runs, desc="sweep", unit="run", smoothing=0.05,
-                   disable=not sys.stderr.isatty() and not args.progress)
     except ImportError:  # pragma: no cover
-        bar = None
+        return None
+    return tqdm(total=n_runs, desc="sweep", unit="run", smoothing=0.05,
+                disable=not sys.stderr.isatty() and not args.progress)
+
+
+def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: LegEyeModel,
+             table_path: pathlib.Path, out: pathlib.Path, bar) -> list[dict]:
+    """Every run's row: through the node graph (--graph), in this process (--jobs 1) or in a
+    pool of workers. Each row is also appended to OUT/runs.jsonl as its run ends: what a long
+    sweep that fails or is stopped has done so far (sweep.json and report.md come at the end)."""
     runs: list[dict] = []
-    session = None
+    session = pool = None
     if args.graph:
         from ..experiments.graph_session import GraphSession
         session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
             "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
                                "adaptive_gain": bool(args.adaptive_gain)}})
         results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
-        pool = None
     elif args.jobs == 1:
         _init_worker(settings)
         results = map(_run_task, tasks)
-        pool = None
     else:
         pool = multiprocessing.get_context("fork").Pool(args.jobs, initializer=_init_worker, initargs=(settings,))
         results = pool.imap_unordered(_run_task, tasks, chunksize=1)
-    # Each run's row as it ends, one JSON object per line: what a long sweep that fails or is
-    # stopped has done so far (sweep.json and report.md come at the end).
     partial = open(out / "runs.jsonl", "w")
     try:
         for rows in results:
@@ -436,11 +432,47 @@ def run_sweep(args, command: str) -> int:
             bar.close()
     order = {n: i for i, n in enumerate(c.name for c in conds)}
     runs.sort(key=lambda r: (r["j3_deg"], r["pair"], order[r["condition"]], args.methods.index(r["method"])))
+    return runs
+
+
+def _print_totals(doc: dict, args, conds: list[Condition], out: pathlib.Path, wall: float) -> None:
+    pooled = {(s["method"], s["condition"]): s for s in doc["summary"] if s["j3_deg"] == "all"}
+    for m in args.methods:
+        ok = sum(pooled[(m, c.name)]["converged"] for c in conds)
+        n = sum(pooled[(m, c.name)]["n"] for c in conds)
+        print(f"  {m.upper():5s} converged {ok}/{n} ({100 * ok / n:.1f} %)")
+    print(f"  wrote {out / 'sweep.json'}, {out / 'report.md'}"
+          + ("" if args.no_plots else f" and {len(doc['meta']['plots'])} plots") + f" in {wall:.1f} s")
+
+
+def run_sweep(args, command: str) -> int:
+    """The sweep that the parsed `lvs sweep` arguments describe; writes its files into args.out."""
+    t_start = time.monotonic()
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model = LegEyeModel(load_robot(args.robot))
+    table_path = pathlib.Path(args.table) if args.table else share_dir() / "config" / f"{args.robot}_lvs_table.yaml"
+    load_table(table_path, model.robot.sha256)   # fail early on a mismatched table
+    conds = conditions(QUICK_MAGNITUDES_DEG if args.quick else args.magnitudes_deg)
+    if args.conditions:
+        conds = [c for c in conds if c.name in args.conditions]
+    gains = {"lvs": args.lvs_gain, "ibvs": args.ibvs_gain, "pbvs": args.pbvs_gain}
+    sim = dataclasses.asdict(simulate.SimConfig(time_limit=args.time_limit))
+    K = simulate.default_intrinsics()
+
+    tasks, pairs_doc, rejected, reasons = _draw_pairs(args, model, K)
+    settings = {"robot": args.robot, "table": str(table_path), "methods": list(args.methods), "gains": gains,
+                "conditions": [dataclasses.asdict(c) for c in conds], "sim": sim, "seed": args.seed,
+                "noise_px": args.noise_px, "round": args.round, "adaptive_gain": args.adaptive_gain}
+    tasks, pairs_doc = _select_tasks(args, tasks, pairs_doc)
+    n_runs = len(tasks) * len(conds) * len(args.methods)
+    print(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
+          f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)", flush=True)
+    runs = _run_all(args, tasks, conds, settings, model, table_path, out, _progress_bar(args, n_runs))
     wall = time.monotonic() - t_start
 
-    cmd = command
     doc = {"meta": {
-        "command": cmd.strip(), "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "command": command.strip(), "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "machine": _machine(), "jobs": args.jobs, "wall_time_s": round(wall, 1), "runs": len(runs),
         "robot": args.robot, "table": _display_path(table_path), "urdf_sha256": model.robot.sha256,
         "camera": f"{K.width}x{K.height}, f = {K.fx:.2f} px (vertical field of view 1 rad)",
@@ -458,11 +490,5 @@ def run_sweep(args, command: str) -> int:
         doc["meta"]["plots"] = write_plots(out, doc)
     write_report(out / "report.md", doc)
     (out / "sweep.json").write_text(json.dumps(doc, allow_nan=False))
-    pooled = {(s["method"], s["condition"]): s for s in doc["summary"] if s["j3_deg"] == "all"}
-    for m in args.methods:
-        ok = sum(pooled[(m, c.name)]["converged"] for c in conds)
-        n = sum(pooled[(m, c.name)]["n"] for c in conds)
-        print(f"  {m.upper():5s} converged {ok}/{n} ({100 * ok / n:.1f} %)")
-    print(f"  wrote {out / 'sweep.json'}, {out / 'report.md'}"
-          + ("" if args.no_plots else f" and {len(doc['meta']['plots'])} plots") + f" in {wall:.1f} s")
+    _print_totals(doc, args, conds, out, wall)
     return 0
