@@ -121,14 +121,7 @@ def main(argv=None) -> int:
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     args = ap.parse_args(argv)
     if args.rerender:
-        from ..bench import report
-        out = pathlib.Path(args.out)
-        doc = json.loads((out / "bench.json").read_text())
-        if args.figures:
-            doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
-        (out / "report.md").write_text(report.render_markdown(doc))
-        print(f"lvs bench: wrote {out / 'report.md'} from {out / 'bench.json'}")
-        return 0
+        return rerender(args)
     if args.json and not args.quick:
         ap.error("--json PATH goes with --quick (the full bench writes bench.json into --out)")
     if not args.json and any(v is not None for v in (args.width, args.height, args.rate)):
@@ -143,80 +136,111 @@ def main(argv=None) -> int:
     unknown = [s for s in sections if s not in SECTIONS]
     if unknown:
         ap.error(f"unknown sections {unknown} (choose from {', '.join(SECTIONS)})")
-
-    from ..bench import offline, procstat, report
-    from ..bench.pipeline import one_line, run_pipeline
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    work = out / "runs"
-    started = time.monotonic()
     command = "lvs bench " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
-    doc = {"meta": {"command": command.strip(), "machine": procstat.machine_info(), "sections": sections,
-                    "seconds": args.seconds, "quick": args.quick, "repeat": args.repeat}}
-    print(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
-          f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}", flush=True)
-    def say(r):
-        return print("  " + one_line(r), flush=True)
-    failures = 0
+    return run_bench(args, sections, command)
 
-    def run(spec, lever=None, repeat=0):
-        nonlocal failures
-        r = run_pipeline(spec, work)
+
+def rerender(args) -> int:
+    """--rerender: report.md (and --figures) again from --out's bench.json, nothing measured."""
+    from ..bench import report
+    out = pathlib.Path(args.out)
+    doc = json.loads((out / "bench.json").read_text())
+    if args.figures:
+        doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
+    (out / "report.md").write_text(report.render_markdown(doc))
+    print(f"lvs bench: wrote {out / 'report.md'} from {out / 'bench.json'}")
+    return 0
+
+
+class PipelineRuns:
+    """Graph runs of the bench (bench.pipeline.run_pipeline) with their files under `work`,
+    each printed in one line as it ends, counting the failed ones."""
+
+    def __init__(self, work: pathlib.Path, repeat: int):
+        self.work, self.repeat, self.failures = work, repeat, 0
+
+    def run(self, spec, lever=None, repeat=0) -> dict:
+        from ..bench.pipeline import one_line, run_pipeline
+        r = run_pipeline(spec, self.work)
         if lever:
             r["lever"] = lever
         r["repeat"] = repeat
-        failures += not r.get("ok")
-        say(r)
+        self.failures += not r.get("ok")
+        print("  " + one_line(r), flush=True)
         return r
 
-    def runs(named):
-        """Every (name, spec) --repeat times, round robin, so that load changes spread over all."""
-        return [run(spec, name, k) for k in range(args.repeat) for name, spec in named]
+    def each(self, named) -> list[dict]:
+        """Every (name, spec) `repeat` times, round robin, so that load changes spread over all."""
+        return [self.run(spec, name, k) for k in range(self.repeat) for name, spec in named]
 
+
+def offline_sections(doc: dict, sections: list[str], quick: bool) -> None:
+    """The in-process sections: the control law's step, the fits, tracking and rendering per frame."""
+    from ..bench import offline
     if "control" in sections:
         print("control law ...", flush=True)
-        doc["control"] = offline.control_cost(number=200 if args.quick else 2000, repeat=3 if args.quick else 7)
+        doc["control"] = offline.control_cost(number=200 if quick else 2000, repeat=3 if quick else 7)
         ratios = doc["control"]["ratio_to_lvs"]
         print(f"  LVS {doc['control']['methods']['lvs']['median_s'] * 1e6:.1f} us per step; IBVS x{ratios['ibvs']:.1f}, "
               f"PBVS x{ratios['pbvs']:.1f} (camera poses recomputed: x{ratios['ibvs_cold']:.1f}, "
               f"x{ratios['pbvs_cold']:.1f})", flush=True)
     if "fit" in sections:
         print("fits ...", flush=True)
-        doc["fit"] = offline.fit_cost(repeat_3dof=1 if args.quick else 3, repeat_4dof=1, quick=args.quick)
+        doc["fit"] = offline.fit_cost(repeat_3dof=1 if quick else 3, repeat_4dof=1, quick=quick)
         print(f"  3-DOF {doc['fit']['fit_3dof']['median_s']:.2f} s, 4-DOF table {doc['fit']['fit_4dof']['median_s']:.2f} s",
               flush=True)
     if "growth" in sections:
         print("tracking and rendering per frame ...", flush=True)
-        sizes = offline.GROWTH_SIZES[:1] if args.quick else offline.GROWTH_SIZES
-        doc["tracking_growth"] = offline.growth(sizes, repeat=2 if args.quick else 5,
-                                                render_repeat=2 if args.quick else 5)
+        sizes = offline.GROWTH_SIZES[:1] if quick else offline.GROWTH_SIZES
+        doc["tracking_growth"] = offline.growth(sizes, repeat=2 if quick else 5,
+                                                render_repeat=2 if quick else 5)
         for g in doc["tracking_growth"]:
             print(f"  {g['width']}x{g['height']}: render pair {g['render_pair']['median_s'] * 1e3:.1f} ms, "
                   f"track pair {g['track_pair']['median_s'] * 1e3:.2f} ms", flush=True)
+
+
+def graph_sections(doc: dict, sections: list[str], args, runs: PipelineRuns) -> None:
+    """The sections that run the node graph: the pipeline, the transport levers, its growth."""
     if "pipeline" in sections:
         print("pipeline ...", flush=True)
-        doc["pipeline"] = runs([(None, s) for s in pipeline_specs(args)])
+        doc["pipeline"] = runs.each([(None, s) for s in pipeline_specs(args)])
     if "levers" in sections:
         print("transport levers ...", flush=True)
         transport_only, pipeline = lever_specs(args)
-        doc["levers"] = {"transport_only": runs(transport_only), "pipeline": runs(pipeline)}
+        doc["levers"] = {"transport_only": runs.each(transport_only), "pipeline": runs.each(pipeline)}
     if "growth" in sections:
         specs = growth_specs(args)
         if specs:
             print("pipeline growth ...", flush=True)
-            doc["pipeline_growth"] = [run(s) for s in specs]
+            doc["pipeline_growth"] = [runs.run(s) for s in specs]
+
+
+def run_bench(args, sections: list[str], command: str) -> int:
+    """The full bench: the chosen sections, then bench.json, report.md and the figures in --out;
+    exit status 1 if a graph run failed."""
+    from ..bench import procstat, report
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+    doc = {"meta": {"command": command.strip(), "machine": procstat.machine_info(), "sections": sections,
+                    "seconds": args.seconds, "quick": args.quick, "repeat": args.repeat}}
+    print(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
+          f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}", flush=True)
+    runs = PipelineRuns(out / "runs", args.repeat)
+    offline_sections(doc, sections, args.quick)
+    graph_sections(doc, sections, args, runs)
 
     doc["meta"]["duration_s"] = time.monotonic() - started
     doc["meta"]["loadavg_end"] = procstat.loadavg()
-    doc["meta"]["failed_runs"] = failures
+    doc["meta"]["failed_runs"] = runs.failures
     if args.figures:
         doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
     (out / "bench.json").write_text(json.dumps(doc, indent=1))
     (out / "report.md").write_text(report.render_markdown(doc))
     print(f"lvs bench: wrote {out / 'bench.json'} and {out / 'report.md'}"
           + (f" and {', '.join(doc['meta']['figures'])} in {args.figures}" if args.figures else "")
-          + f" ({doc['meta']['duration_s'] / 60:.1f} min, {failures} failed runs)", flush=True)
-    return 1 if failures else 0
+          + f" ({doc['meta']['duration_s'] / 60:.1f} min, {runs.failures} failed runs)", flush=True)
+    return 1 if runs.failures else 0
 
 
 def quick_json(args) -> int:
