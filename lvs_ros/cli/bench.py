@@ -144,6 +144,10 @@ def rerender(args) -> int:
     """--rerender: report.md (and --figures) again from --out's bench.json, nothing measured."""
     from ..bench import report
     out = pathlib.Path(args.out)
+    if not (out / "bench.json").is_file():
+        print(f"lvs bench: error: no {out / 'bench.json'} to render (measure first: lvs bench --out {out})",
+              file=sys.stderr)
+        return 1
     doc = json.loads((out / "bench.json").read_text())
     if args.figures:
         doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
