@@ -4,7 +4,6 @@ its URDF: no kinematic model."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import pathlib
 import sys
@@ -12,10 +11,11 @@ import sys
 import numpy as np
 
 from ..core import fit
-from ..core.kinematics import LEG_JOINTS, LegEyeModel, WorkspaceError
+from ..core.kinematics import LegEyeModel, WorkspaceError
 from ..core.lvs_table import LvsTable, TableError, load_table, save_table
 from ..core.urdf_model import load_robot
-from ..experiments.fitting import fit_from_bag, plot_coefficients, plot_linearity, plot_residuals
+from ..experiments.fitting import (fit_from_bag, fit_table, plot_coefficients, plot_linearity, plot_residuals,
+                                   report_json)
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
 PAPER_R = fit.PAPER_R_EQ4
@@ -53,58 +53,6 @@ def report_3dof(result: fit.Fit3Dof, step_deg: float, out=None, robot: str = "pa
     if np.abs(R[0, 1] - PAPER_R[0, 1]) > PRINTED_HALF_DIGIT and np.all(np.delete(dR.ravel(), 1) <= PRINTED_HALF_DIGIT):
         print(f"  R[0][1]: {R[0, 1]:.3f} against the printed {PAPER_R[0, 1]:.3f}, probably a misprint "
               "(the other 11 entries agree to the printed third decimal)", file=out)
-
-
-def report_json(result: fit.Fit3Dof, step_deg: float, path: pathlib.Path) -> None:
-    """The 3-DOF fit beside eq. 4-5 in the paper's units (R deg/deg, C deg), with the
-    linearity comparison of Figs. 4-5 (joint residuals [deg] of the fits in V and in P)."""
-    doc = {
-        "R": result.visual.R.tolist(), "C": np.degrees(result.visual.C).tolist(),
-        "R_paper": PAPER_R.tolist(), "C_paper": PAPER_C_DEG.tolist(),
-        "units": {"R": "deg/deg", "C": "deg"},
-        "grid_step_deg": step_deg, "points": len(result.joints),
-        "residuals_deg": {name: {"rms": np.degrees(m.rms).tolist(), "max_abs": np.degrees(m.max_abs).tolist()}
-                      for name, m in (("binocular", result.visual), ("cartesian", result.cartesian_map))},
-    }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, indent=2) + "\n")
-
-
-def fit_table(model: LegEyeModel, args) -> tuple[LvsTable, fit.Fit4Dof]:
-    scale = fit.region_scale(model) if args.r_scale is None else args.r_scale
-    region = fit.spherical_region(model, scale)
-    r_step = fit.TABLE2_R_STEP * scale if args.r_step is None else args.r_step
-    nodes = fit.spherical_nodes(region["r"], np.radians(region["phi_deg"]), np.radians(region["psi_deg"]),
-                                r_step, math.radians(args.angle_step_deg))
-    j3_values = np.radians(np.arange(args.j3_min_deg, args.j3_max_deg + 1e-9, args.j3_step_deg))
-    try:
-        from tqdm import tqdm
-        bar = tqdm(total=len(j3_values), desc="4-DOF fit (one per j3)", unit="fit",
-                   disable=not sys.stderr.isatty() and not args.progress)
-    except ImportError:  # pragma: no cover
-        bar = None
-    result = fit.fit_4dof(model, nodes, j3_values, progress=bar.update if bar else None)
-    if bar:
-        bar.close()
-    meta = {
-        "region": {
-            "type": "spherical about the hip centre (docs/model.md)",
-            "r_scale": float(scale),
-            "r": [float(v) for v in region["r"]], "r_step": float(r_step),
-            "phi": [math.radians(v) for v in region["phi_deg"]],
-            "psi": [math.radians(v) for v in region["psi_deg"]],
-            "angle_step": math.radians(args.angle_step_deg),
-            "nodes": int(result.nodes_total),
-        },
-        "neck": [0.0, 0.0],
-        "residuals": [
-            {"j3": float(j3), "nodes_used": int(n), "rms": [float(v) for v in rms],
-             "max_abs": [float(v) for v in mx]}
-            for j3, n, rms, mx in zip(result.j3, result.nodes_used, result.rms, result.max_abs)],
-    }
-    table = LvsTable(j3=result.j3, R=result.R, C=result.C, joints=list(LEG_JOINTS),
-                     urdf_sha256=model.robot.sha256, robot=args.robot, meta=meta)
-    return table, result
 
 
 def report_4dof(result: fit.Fit4Dof, out=None, scale: float = 1.0) -> None:
@@ -212,7 +160,8 @@ def main(argv=None) -> int:
     if args.no_table:
         return 0
     try:
-        table, result4 = fit_table(model, args)
+        table, result4 = fit_table(model, args.robot, args.r_scale, args.r_step, args.angle_step_deg,
+                                   (args.j3_min_deg, args.j3_max_deg, args.j3_step_deg), args.progress)
     except WorkspaceError as exc:
         print(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
         return 0

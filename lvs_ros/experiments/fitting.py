@@ -1,17 +1,80 @@
-"""The offline fits' data and figures beside core/fit.py: (V, j) pairs from a bag of the robot
-(`lvs explore`) and the table fitted from them, and the figures of the paper's fits (Figs. 4-6,
-8-10). `lvs fit` parses its arguments and calls these."""
+"""The offline fits beside core/fit.py: the R(j3) table of the URDF and the 3-DOF fit's JSON,
+(V, j) pairs from a bag of the robot (`lvs explore`) and the table fitted from them, and the
+figures of the paper's fits (Figs. 4-6, 8-10). `lvs fit` parses its arguments, calls these and
+prints their reports."""
 from __future__ import annotations
 
 import hashlib
+import json
+import math
 import pathlib
+import sys
 
 import numpy as np
 
 from ..core import fit
-from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
+from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel
 from ..core.lvs_table import LvsTable
 from . import plotting
+
+
+# ---------- the paper's fits from the URDF ----------
+def report_json(result: fit.Fit3Dof, step_deg: float, path: pathlib.Path) -> None:
+    """The 3-DOF fit beside eq. 4-5 in the paper's units (R deg/deg, C deg), with the
+    linearity comparison of Figs. 4-5 (joint residuals [deg] of the fits in V and in P)."""
+    doc = {
+        "R": result.visual.R.tolist(), "C": np.degrees(result.visual.C).tolist(),
+        "R_paper": fit.PAPER_R_EQ4.tolist(), "C_paper": fit.PAPER_C_EQ5_DEG.tolist(),
+        "units": {"R": "deg/deg", "C": "deg"},
+        "grid_step_deg": step_deg, "points": len(result.joints),
+        "residuals_deg": {name: {"rms": np.degrees(m.rms).tolist(), "max_abs": np.degrees(m.max_abs).tolist()}
+                      for name, m in (("binocular", result.visual), ("cartesian", result.cartesian_map))},
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def fit_table(model: LegEyeModel, robot: str, r_scale: float | None = None, r_step: float | None = None,
+              angle_step_deg: float = 10.0, j3_deg: tuple = (0.0, 70.0, 10.0),
+              progress: bool = False) -> tuple[LvsTable, fit.Fit4Dof]:
+    """Section 3.1: the R(j3) table over Table 2's region (r scaled by r_scale, default the
+    chain's reach over the paper's; radial step r_step [m], angular angle_step_deg), one fit per
+    j3 of j3_deg = (first, last, step) [deg]; a progress bar on a terminal (or with progress).
+    WorkspaceError where the region is not reachable."""
+    scale = fit.region_scale(model) if r_scale is None else r_scale
+    region = fit.spherical_region(model, scale)
+    r_step = fit.TABLE2_R_STEP * scale if r_step is None else r_step
+    nodes = fit.spherical_nodes(region["r"], np.radians(region["phi_deg"]), np.radians(region["psi_deg"]),
+                                r_step, math.radians(angle_step_deg))
+    j3_values = np.radians(np.arange(j3_deg[0], j3_deg[1] + 1e-9, j3_deg[2]))
+    try:
+        from tqdm import tqdm
+        bar = tqdm(total=len(j3_values), desc="4-DOF fit (one per j3)", unit="fit",
+                   disable=not sys.stderr.isatty() and not progress)
+    except ImportError:  # pragma: no cover
+        bar = None
+    result = fit.fit_4dof(model, nodes, j3_values, progress=bar.update if bar else None)
+    if bar:
+        bar.close()
+    meta = {
+        "region": {
+            "type": "spherical about the hip centre (docs/model.md)",
+            "r_scale": float(scale),
+            "r": [float(v) for v in region["r"]], "r_step": float(r_step),
+            "phi": [math.radians(v) for v in region["phi_deg"]],
+            "psi": [math.radians(v) for v in region["psi_deg"]],
+            "angle_step": math.radians(angle_step_deg),
+            "nodes": int(result.nodes_total),
+        },
+        "neck": [0.0, 0.0],
+        "residuals": [
+            {"j3": float(j3), "nodes_used": int(n), "rms": [float(v) for v in rms],
+             "max_abs": [float(v) for v in mx]}
+            for j3, n, rms, mx in zip(result.j3, result.nodes_used, result.rms, result.max_abs)],
+    }
+    table = LvsTable(j3=result.j3, R=result.R, C=result.C, joints=list(LEG_JOINTS),
+                     urdf_sha256=model.robot.sha256, robot=robot, meta=meta)
+    return table, result
 
 
 # ---------- R(j3), C(j3) from the robot's recorded (V, j) pairs ----------
