@@ -539,9 +539,21 @@ class BoundParameters:
         current = as_dict(self.values)
         for name in ours:   # declared from the overrides without a descriptor (NODE_OPTIONS)
             node.undeclare_parameter(name)
+        # With no override of ours seen, rclpy may still hold some: a node made without
+        # NODE_OPTIONS. Declared without ignore_override, such an override shows (or fails).
+        unseen = []
         for spec in schema:
-            node.declare_parameter(spec.name, _ros_value(spec, current[spec.name]),
-                                   descriptor(spec), ignore_override=True)
+            try:
+                got = node.declare_parameter(spec.name, _ros_value(spec, current[spec.name]),
+                                             descriptor(spec), ignore_override=bool(ours)).value
+            except Exception:  # rclpy's type or range exception for the override
+                got = None
+            want = current[spec.name]
+            if not ours and (got is None or (list(got) != list(want) if spec.is_array else got != want)):
+                unseen.append(spec.name)
+        if unseen:
+            raise ParameterError(f"{schema.node}: overrides of {', '.join(unseen)} were not read: make the node "
+                                 "with Node(name, **lvs_ros.ros.parameters.NODE_OPTIONS)", unseen[0])
         node.add_pre_set_parameters_callback(self._pre_set)
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._post_set)

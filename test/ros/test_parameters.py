@@ -46,6 +46,26 @@ def make_node(context, tmp_path):
         node.destroy_node()
 
 
+def test_a_node_made_without_node_options_refuses_the_overrides_it_cannot_read(context):
+    """Without NODE_OPTIONS rclpy keeps -p and --params-file to itself: declare() must not
+    start with the defaults as if nothing had been given."""
+    from rclpy.node import Node
+    for value in ("2.0", "2"):     # a double, and an int rclpy refuses for a double parameter
+        node = Node(LVS_CONTROLLER.node, context=context, start_parameter_services=False,
+                    cli_args=["--ros-args", "-p", f"gain:={value}"])
+        try:
+            with pytest.raises(P.ParameterError, match="overrides of gain were not read: make the node with "
+                               r"Node\(name, \*\*lvs_ros.ros.parameters.NODE_OPTIONS\)"):
+                P.declare(node, LVS_CONTROLLER)
+        finally:
+            node.destroy_node()
+    node = Node(LVS_CONTROLLER.node, context=context, start_parameter_services=False)
+    try:
+        assert P.declare(node, LVS_CONTROLLER).values.gain == 4.0    # nothing given: the defaults
+    finally:
+        node.destroy_node()
+
+
 def startup_error(make_node, schema, *args, params=None) -> str:
     with pytest.raises(P.ParameterError) as info:
         make_node(schema, *args, params=params)
