@@ -116,6 +116,7 @@ class PipelineSpec:
     robot: str = "hoap1"
     extra_env: tuple = ()            # (name, value) pairs, after the transport's
     tracker: str = "track"           # track | frozen (bench.frozen_tracker: no tracking)
+    scene: tuple = ()                # (stereo_camera parameter, value) pairs: cli.scene_args
 
     @property
     def label(self) -> str:
@@ -126,6 +127,7 @@ class PipelineSpec:
         return (f"{self.width}x{self.height}@{self.rate_hz:g}Hz {self.camera} {self.transport}"
                 + (" transport-only" if self.mode == "transport" else "") + probe
                 + (" frozen-tracker" if self.tracker == "frozen" else "")
+                + "".join(f" {k.rpartition('.')[2]}={v}" for k, v in self.scene)
                 + "".join(f" {k}={v}" for k, v in self.extra_env))
 
     @property
@@ -208,7 +210,8 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
         "hoap1_bridge": {"robot": spec.robot, "pybullet.start_positions": pose["pybullet.start_positions"],
                          "pybullet.fixate_point": pose["pybullet.fixate_point"]},
         "stereo_camera": {"robot": spec.robot, "width": spec.width, "height": spec.height,
-                          "rate_hz": float(spec.rate_hz), "pybullet.target_xyz": pose["pybullet.target_xyz"]},
+                          "rate_hz": float(spec.rate_hz), "pybullet.target_xyz": pose["pybullet.target_xyz"],
+                          **dict(spec.scene)},
         "lvs_controller": {"robot": spec.robot, "start_paused": True},
     }
     if spec.mode not in ("pipeline", "transport"):
@@ -305,7 +308,8 @@ def quick_summary(r: dict) -> dict:
     spec = r.get("spec", {})
     run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
            "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),
-           "tracker": spec.get("tracker"), "transport": spec.get("transport"), "frames_expected": r.get("expected"),
+           "tracker": spec.get("tracker"), "transport": spec.get("transport"),
+           "scene": dict(spec.get("scene") or ()), "frames_expected": r.get("expected"),
            "frames_answered": r.get("commanded"), "latency_max_ms": num(lat.get("max")),
            "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
     if not ok:

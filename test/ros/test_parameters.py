@@ -36,12 +36,33 @@ def make_node(context, tmp_path):
             path.write_text(yaml.safe_dump({schema.node: {"ros__parameters": params}}))
             cli += ["--params-file", str(path)]
         cli += list(args)
-        node = Node(schema.node, context=context, cli_args=cli, start_parameter_services=False)
+        node = Node(schema.node, context=context, cli_args=cli, start_parameter_services=False,
+                    **P.NODE_OPTIONS)
         nodes.append(node)
         return node, P.declare(node, schema, on_change=on_change)
 
     yield make
     for node in nodes:
+        node.destroy_node()
+
+
+def test_a_node_made_without_node_options_refuses_the_overrides_it_cannot_read(context):
+    """Without NODE_OPTIONS rclpy keeps -p and --params-file to itself: declare() must not
+    start with the defaults as if nothing had been given."""
+    from rclpy.node import Node
+    for value in ("2.0", "2"):     # a double, and an int rclpy refuses for a double parameter
+        node = Node(LVS_CONTROLLER.node, context=context, start_parameter_services=False,
+                    cli_args=["--ros-args", "-p", f"gain:={value}"])
+        try:
+            with pytest.raises(P.ParameterError, match="overrides of gain were not read: make the node with "
+                               r"Node\(name, \*\*lvs_ros.ros.parameters.NODE_OPTIONS\)"):
+                P.declare(node, LVS_CONTROLLER)
+        finally:
+            node.destroy_node()
+    node = Node(LVS_CONTROLLER.node, context=context, start_parameter_services=False)
+    try:
+        assert P.declare(node, LVS_CONTROLLER).values.gain == 4.0    # nothing given: the defaults
+    finally:
         node.destroy_node()
 
 
@@ -207,8 +228,9 @@ def test_rclpy_own_parameters_are_not_unknown(make_node):
     assert node.get_parameter("use_sim_time").value is True
 
 
-def test_nearest_counts_a_transposition_as_one_edit():
+def test_nearest_finds_misspelt_transposed_and_old_names():
     assert P.nearest("gian", LVS_CONTROLLER.names) == "gain"
+    assert P.nearest("GAIN", LVS_CONTROLLER.names) == "gain"
     assert P.nearest("stale_frams", LVS_CONTROLLER.names) == "stale_frames"
     assert P.nearest("stale_timeout", LVS_CONTROLLER.names) == "stale_frames"   # the old name
     assert P.nearest("x", []) is None
@@ -328,6 +350,36 @@ def test_yaml_checker_passes_a_documented_valid_file(tmp_path):
             max_velocity: [1.0,
                            1.0, 1.0]
         """) == []
+
+
+def test_schema_lines_state_type_unit_range_and_are_rewritten_not_added_twice(tmp_path):
+    body = textwrap.dedent("""\
+        lvs_controller:
+          ros__parameters:
+            # lambda
+            gain: 4.0
+            # velocity limits
+            max_velocity: [1.0, 1.0, 1.0]  #: an old line
+            # not a parameter of the node: left alone for check_yaml
+            gian: 1.0
+        """)
+    text = P.with_schema_lines(body, LVS_CONTROLLER)
+    assert "    gain: 4.0  #: double, > 0 [1/s], finite; read at start\n" in text
+    assert "max_velocity: [1.0, 1.0, 1.0]  #: double_array, 3 elements, each > 0 [rad/s], each finite;" in text
+    assert "an old line" not in text and "gian: 1.0\n" in text
+    assert P.with_schema_lines(text, LVS_CONTROLLER) == text
+    path = tmp_path / "lvs_controller.yaml"
+    path.write_text(body)
+    stale = P.stale_schema_lines(path, LVS_CONTROLLER)
+    assert [s.split(":")[1] for s in stale] == ["4", "6"]
+    assert all(P.REWRITE_COMMAND in s for s in stale)
+    path.write_text(text)
+    assert P.stale_schema_lines(path, LVS_CONTROLLER) == []
+    assert P.check_yaml(path, LVS_CONTROLLER) == [
+        "lvs_controller.yaml:8: unknown parameter 'gian': lvs_controller declares no such name "
+        "(nearest declared name: 'gain')"]
+    with pytest.raises(ValueError, match="put it on the line above the key"):
+        P.with_schema_lines(body.replace("gain: 4.0", "gain: 4.0  # lambda"), LVS_CONTROLLER)
 
 
 def test_yaml_checker_reads_namespaces_as_nested_mappings_and_dotted_keys(tmp_path):
