@@ -526,6 +526,27 @@ def _ring_blob(mask: np.ndarray, points, min_area: float = MIN_AREA, beads: bool
     return Blob(True, float(u), float(v), float(len(points)))
 
 
+def ring_bead_blob(mask: np.ndarray, min_area: float = MIN_AREA) -> Blob | None:
+    """find_ring_hsv's bead-ring centre of a threshold mask holding one ring's pixels, or None
+    when they are no ring of beads (fewer than RING_MIN_BEADS whole beads, or no bead
+    homography within its rms): the shape test of a ring target among other red things."""
+    points = cv2.findNonZero(mask)
+    if points is None or len(points) < max(min_area, 5):
+        return None
+    x, y, w, h = cv2.boundingRect(points)
+    centres = bead_centres(mask[y:y + h, x:x + w])
+    if len(centres) < RING_MIN_BEADS or len(centres) * 4 >= len(points):
+        return None
+    centres = centres + (x, y)
+    ellipse = cv2.fitEllipse(centres.astype(np.float32))
+    if not math.isfinite(sum(ellipse[0]) + sum(ellipse[1])):
+        return None
+    found = bead_ring_centre(centres, ellipse)
+    if found is None:
+        return None
+    return Blob(True, float(found[0][0]), float(found[0][1]), float(len(points)))
+
+
 def find_ring(image_rgb: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA,
               encoding: str = "rgb8") -> Blob:
     """find_ring_hsv on an rgb8 or bgr8 image."""

@@ -1,0 +1,197 @@
+"""`lvs bench tracking`: the tracker on rendered poses against the true image points.
+
+N poses: the start and the converged pose of the sweep's random pairs (core.simulate.sample_pairs
+over Table 2's region) at j3 = 0, 30, 60 deg, the cameras fixating the pair's midpoint as in
+the demo. Each pair is tracked as blob_tracker tracks a run: a fresh tracker, a full search
+on the start frame, then the window through `--steps` frames along the joint-space path to the
+converged frame. Both the start and the converged frame are scored against the true image
+points (the tip marker's sphere_image_centre, the target's core.camera.project):
+
+  correct  both features found within 2 px in both images
+  lost     a feature reported lost (and nothing found more than 5 px off)
+  wrong    a feature found more than 5 px off in either image (the servo would follow it)
+  worst_px the largest error of a found feature
+
+--background: white (PyBullet's), an image file or skimage:NAME, put wherever the rendering
+left the background (pure white pixels); --tracker window is today's per-image WindowTracker,
+robust the StereoTracker (core.stereo_tracking). --images DIR writes each scored frame,
+annotated as blob_tracker's ~/debug_image draws it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import time
+
+import cv2
+import numpy as np
+
+from ..core import debug_view, stereo_tracking, tracking
+from ..core.camera import Intrinsics, project
+from ..core.fit import PAPER_SPHERICAL_REGION
+from ..core.simulate import sample_pairs
+from ..core.urdf_model import urdf_path
+from ..core.kinematics import TIP_LINK
+from ..sim.scene import StereoScene, sphere_image_centre
+
+J3_DEG = (0.0, 30.0, 60.0)
+CORRECT_PX, WRONG_PX = 2.0, 5.0
+
+
+def load_background(spec: str, width: int, height: int) -> np.ndarray | None:
+    """rgb8 HxW image of the background spec (None for white): skimage:NAME or a file path."""
+    if spec in ("", "white"):
+        return None
+    if spec.startswith("skimage:"):
+        import skimage.data
+        name = spec.split(":", 1)[1]
+        if name == "motorcycle":
+            image = skimage.data.stereo_motorcycle()[0]
+        else:
+            loader = getattr(skimage.data, name, None)
+            if loader is None:
+                raise ValueError(f"scikit-image has no photo {name!r}")
+            image = loader()
+    else:
+        image = cv2.imread(spec, cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f"OpenCV cannot read {spec!r}")
+        image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    image = np.asarray(image)
+    if image.ndim == 2:
+        image = np.repeat(image[..., None], 3, axis=2)
+    image = image[..., :3].astype(np.uint8)
+    return cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
+
+
+def compose(image: np.ndarray, background: np.ndarray | None) -> np.ndarray:
+    """The rendering with the background wherever it left pure white."""
+    if background is None:
+        return image
+    out = image.copy()
+    empty = np.all(image == 255, axis=2)
+    out[empty] = background[empty]
+    return out
+
+
+def pairs_for(model, K: Intrinsics, poses: int, seed: int):
+    """(j3, pair) for at least poses / 2 pairs, spread over J3_DEG."""
+    per_j3 = max(1, math.ceil(poses / (2 * len(J3_DEG))))
+    out = []
+    for j3d in J3_DEG:
+        rng = np.random.default_rng([seed, int(j3d)])
+        pairs, _ = sample_pairs(model, math.radians(j3d), per_j3, rng, PAPER_SPHERICAL_REGION, intrinsics=K)
+        out += [(math.radians(j3d), p) for p in pairs]
+    return out
+
+
+def make_tracker(kind: str, finders: dict):
+    if kind == "robust":
+        return stereo_tracking.StereoTracker(finders)
+    windows = [tracking.WindowTracker(finders) for _ in range(2)]
+
+    def track(left, right):
+        blobs = [w.track(im) for w, im in zip(windows, (left, right))]
+        return {n: stereo_tracking.StereoFeature(blobs[0][n], blobs[1][n],
+                                                 (float(blobs[0][n].found), float(blobs[1][n].found)), "")
+                for n in finders}
+    return track
+
+
+def score(result: dict, truth: dict) -> tuple[str, float]:
+    """('correct' | 'lost' | 'wrong' | 'off', worst error of a found feature [px])."""
+    worst, lost = 0.0, False
+    for name, feature in result.items():
+        for blob, (u, v) in zip((feature.left, feature.right), truth[name]):
+            if not blob.found:
+                lost = True
+                continue
+            worst = max(worst, math.hypot(blob.u - u, blob.v - v))
+    if worst > WRONG_PX:
+        return "wrong", worst
+    if lost:
+        return "lost", worst
+    return ("correct" if worst <= CORRECT_PX else "off"), worst
+
+
+def run(args) -> dict:
+    K = Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov)
+    background = load_background(args.background, args.width, args.height)
+    finders = {"tip": (tracking.TIP_HSV, "sphere"), "target": (tracking.TARGET_HSV, "ring")}
+    counts = {"correct": 0, "lost": 0, "wrong": 0, "off": 0}
+    rows, worst, reasons = [], 0.0, {}
+    images_dir = pathlib.Path(args.images) if args.images else None
+    if images_dir:
+        images_dir.mkdir(parents=True, exist_ok=True)
+    cost = []
+    with StereoScene(urdf_path(args.robot), K) as scene:
+        m = scene.model
+        for index, (j3, pair) in enumerate(pairs_for(m, K, args.poses, args.seed)):
+            q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
+            scene.set_target(pair.target_xyz)
+            goal = m.inverse_kinematics(pair.target_xyz, j3)
+            track = make_tracker(args.tracker, finders)
+            steps = max(1, args.steps)
+            for k in range(steps + 1):
+                j = pair.start_joints + (goal - pair.start_joints) * k / steps
+                q = {**m.leg_angles(j, j3), **q_cam}
+                left, right = (compose(im, background) for im in scene.render(q))
+                t0 = time.process_time()
+                result = track.track(left, right) if hasattr(track, "track") else track(left, right)
+                cost.append(time.process_time() - t0)
+                if k not in (0, steps) or len(rows) >= args.poses:
+                    continue
+                poses = [m.camera_pose(s, q) for s in ("left", "right")]
+                tip = scene.link_pose(TIP_LINK)[:3, 3]
+                truth = {"tip": [sphere_image_centre(T, K, tip, scene.marker_radius) for T in poses],
+                         "target": [project(T, K, pair.target_xyz)[:2] for T in poses]}
+                verdict, err = score(result, truth)
+                counts[verdict] += 1
+                worst = max(worst, err)
+                for name, f in result.items():
+                    if f.detail:
+                        reasons[f.detail] = reasons.get(f.detail, 0) + 1
+                label = f"{index:03d}_{'start' if k == 0 else 'converged'}"
+                rows.append({"pose": label, "j3_deg": round(math.degrees(j3), 3), "verdict": verdict,
+                             "worst_px": err, **{f"{n}_detail": f.detail for n, f in result.items()}})
+                if images_dir:
+                    picture = debug_view.draw(left, right, result, truth=truth)
+                    cv2.imwrite(str(images_dir / f"{label}_{verdict}.png"), picture[..., ::-1])
+    return {"poses": len(rows), "correct": counts["correct"], "lost": counts["lost"],
+            "wrong": counts["wrong"], "off_2_to_5_px": counts["off"], "worst_px": worst,
+            "reasons": reasons,
+            "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
+            "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
+                    "height": args.height, "steps": args.steps, "seed": args.seed,
+                    "distractors": args.distractors, "camera_effects": args.camera_effects},
+            "rows": rows}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="lvs bench tracking", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--background", default="white", help="white, an image file or skimage:NAME")
+    ap.add_argument("--distractors", default="none", help="none (the scene's decoys are not available here yet)")
+    ap.add_argument("--camera-effects", default="none", help="none (the scene's camera effects are not available here yet)")
+    ap.add_argument("--poses", type=int, default=36, help="poses scored (start and converged of poses / 2 pairs)")
+    ap.add_argument("--steps", type=int, default=8, help="frames tracked from each start to its converged pose")
+    ap.add_argument("--tracker", choices=("robust", "window"), default="robust")
+    ap.add_argument("--robot", default="hoap1")
+    ap.add_argument("--width", type=int, default=320)
+    ap.add_argument("--height", type=int, default=240)
+    ap.add_argument("--vertical-fov", type=float, default=1.0, help="[rad]")
+    ap.add_argument("--seed", type=int, default=21)
+    ap.add_argument("--json", help="write the result here")
+    ap.add_argument("--images", help="write the annotated scored frames into this directory")
+    args = ap.parse_args(argv)
+    for name, value in (("--distractors", args.distractors), ("--camera-effects", args.camera_effects)):
+        if value not in ("none", ""):
+            ap.error(f"{name} {value!r}: this build's scene has no such option")
+    doc = run(args)
+    summary = {k: doc[k] for k in ("poses", "correct", "lost", "wrong", "off_2_to_5_px", "worst_px")}
+    print(json.dumps(summary), json.dumps(doc["reasons"]), json.dumps(doc["tracker_ms_per_pair"]))
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(doc, indent=1))
+    return 0

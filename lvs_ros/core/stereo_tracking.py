@@ -1,0 +1,286 @@
+"""A stereo tracker for cluttered scenes: every blob of the feature's colour is a candidate, a
+candidate must look like the feature (shape models), the two eyes must agree (stereo
+consistency), and a feature that stays ambiguous is reported lost with the reason, never
+guessed. No ROS import.
+
+The image points themselves are core.tracking's (find_sphere_hsv's circle or sub-pixel
+centroid, find_ring_hsv's bead homography), computed on the chosen candidate alone: on a
+clean scene, where the one candidate is the largest blob, they are the same floats as
+core.tracking.WindowTracker's.
+
+How a feature is decided, per stereo frame:
+
+1. Candidates. In each image, the connected blobs of the feature's HSV ranges: in the window
+   about the feature's last box while it is tracked, else in its region of interest (the
+   whole image by default). A ring's beads are grouped first (the mask dilated by
+   `ring_join` px), so that one candidate is one group of beads.
+2. Shape. A sphere (tip marker): solid (area over its convex hull's >= `min_solidity`),
+   compact (area over the circle of its box's longer side >= `min_fill`: a disc 1, a disc
+   half hidden by the shank 0.5) and not elongated (box sides' ratio >= `min_aspect`). A ring
+   (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
+   beads on one circle's homography, rms <= 0.5 px). A blob: solid and compact as a sphere.
+   A candidate that fails is not the feature.
+3. Stereo. A left and a right candidate are the same point only when their rows agree within
+   `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
+   perspective of the two pans only) and their areas within `max_area_ratio` (x or /).
+4. Decision. One consistent pair: found, confidence 1. None: lost ("no <shape> in view" or
+   "not in both images"). Several: while the feature was tracked, the pair nearest to the
+   last image points is taken when every other one is farther than `min_separation` px from
+   it and from the last points; otherwise lost, "ambiguous: N candidates". A feature found
+   in one image only is lost in both (a one-eyed point has no V).
+
+Confidence: 1 for a unique consistent pair, 0 when lost; the window's confidence decays
+(x `confidence_decay` per frame) while the chosen pair has a rival within
+2 `min_separation`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import cv2
+import numpy as np
+
+from . import tracking
+from .tracking import Blob, HsvRange
+
+SIDES = ("left", "right")
+
+
+@dataclasses.dataclass(frozen=True)
+class StereoTrackerConfig:
+    """The decision's thresholds (see the module doc); the defaults are blob_tracker's."""
+    min_area: float = tracking.MIN_AREA
+    min_solidity: float = 0.85
+    min_fill: float = 0.4
+    min_aspect: float = 0.4
+    row_tolerance: float = 4.0          # [px]
+    max_area_ratio: float = 2.5
+    min_separation: float = 20.0        # [px]
+    ring_join: int = 2                  # [px]
+    margin: float = 0.5                 # window: box grown by margin x its size + pad [px]
+    pad: int = 12
+    confidence_decay: float = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h)."""
+    blob: Blob
+    box: tuple[int, int, int, int]
+
+
+@dataclasses.dataclass(frozen=True)
+class StereoFeature:
+    """A feature's decision in one stereo frame: the left and right Blobs (both found or both
+    not), the confidence per image in [0, 1], and why it is lost or unsure ('' when fine)."""
+    left: Blob
+    right: Blob
+    confidence: tuple[float, float]
+    detail: str
+
+    @property
+    def found(self) -> bool:
+        return self.left.found and self.right.found
+
+    @classmethod
+    def lost(cls, detail: str) -> "StereoFeature":
+        return cls(Blob.not_found(), Blob.not_found(), (0.0, 0.0), detail)
+
+
+def _solidity(component: np.ndarray) -> float:
+    contours, _ = cv2.findContours(component.view(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return 0.0
+    hull = cv2.contourArea(cv2.convexHull(np.vstack(contours)))
+    area = float(np.count_nonzero(component))
+    # the contour runs through the boundary pixels' centres: half a pixel inside the blob
+    return area / max(hull + 0.5 * cv2.arcLength(cv2.convexHull(np.vstack(contours)), True) + 1.0, 1.0)
+
+
+def compact(component: np.ndarray, box, config: StereoTrackerConfig) -> bool:
+    """The sphere's (and a blob's) shape test of a bool component mask cut to its box."""
+    _, _, w, h = box
+    area = float(np.count_nonzero(component))
+    if area < config.min_area:
+        return False
+    if min(w, h) < config.min_aspect * max(w, h):
+        return False
+    if area < config.min_fill * math.pi * (0.5 * max(w, h)) ** 2:
+        return False
+    return _solidity(component) >= config.min_solidity
+
+
+def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
+               config: StereoTrackerConfig, origin=(0, 0)) -> list[Candidate]:
+    """The blobs of the ranges in hsv (a crop of the image at origin (u, v)) that pass the
+    shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates."""
+    mask = tracking.threshold(hsv, ranges)
+    ox, oy = origin
+    out = []
+    if kind == "ring":
+        grown = mask if config.ring_join <= 0 else \
+            cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+        for k in range(1, n):
+            x, y, w, h, area = stats[k]
+            if area < config.min_area:
+                continue
+            sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
+            blob = tracking.ring_bead_blob(sub, config.min_area)
+            if blob is not None:
+                points = cv2.findNonZero(sub)
+                bx, by, bw, bh = cv2.boundingRect(points)
+                out.append(Candidate(Blob(True, blob.u + x + ox, blob.v + y + oy, blob.area),
+                                     (bx + x + ox, by + y + oy, bw, bh)))
+        return out
+    binary = (mask > 0).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    for k in range(1, n):
+        x, y, w, h, area = stats[k]
+        if area < config.min_area:
+            continue
+        component = labels == k
+        if not compact(component[y:y + h, x:x + w], (x, y, w, h), config):
+            continue
+        found = (component, (int(x), int(y), int(w), int(h)))
+        blob = tracking._sphere_blob(found, config.min_area, image) if kind == "sphere" else \
+            tracking._component_blob(found, config.min_area, image)
+        if blob.found:
+            out.append(Candidate(Blob(True, blob.u + ox, blob.v + oy, blob.area),
+                                 (int(x) + ox, int(y) + oy, int(w), int(h))))
+    return out
+
+
+def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
+    """The stereo test: rows within row_tolerance, areas within max_area_ratio."""
+    if abs(a.blob.v - b.blob.v) > config.row_tolerance:
+        return False
+    ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
+    return 1.0 / config.max_area_ratio <= ratio <= config.max_area_ratio
+
+
+class StereoTracker:
+    """Tracks the named features in stereo frames (see the module doc).
+
+    finders: name -> (ranges, kind) as core.tracking.feature_finders gives them; rois: name ->
+    (x, y, w, h) [px] where the feature is searched when it is not tracked (None or absent:
+    the whole image; at start-up on a cluttered scene a region of interest tells the tracker
+    where to look instead of letting it guess)."""
+
+    def __init__(self, finders: dict, config: StereoTrackerConfig | None = None,
+                 rois: dict | None = None):
+        for name, (_, kind) in finders.items():
+            if kind not in ("sphere", "blob", "ring"):
+                raise ValueError(f"{name}: kind must be 'sphere', 'blob' or 'ring', got {kind!r}")
+        self.finders = dict(finders)
+        self.config = config or StereoTrackerConfig()
+        self.rois = {n: (rois or {}).get(n) for n in finders}
+        self.last: dict[str, tuple[Candidate, Candidate] | None] = {n: None for n in finders}
+        self.confidence: dict[str, float] = {n: 0.0 for n in finders}
+        self.full_searches = 0   # searches outside a window (not tracked, or the window failed)
+
+    def reset(self) -> None:
+        for name in self.last:
+            self.last[name] = None
+
+    def windows(self, name: str) -> list[tuple[int, int, int, int]] | None:
+        """The (x0, y0, x1, y1) windows (left, right) of a tracked feature, None when not tracked."""
+        last = self.last[name]
+        if last is None:
+            return None
+        out = []
+        for c in last:
+            x, y, w, h = c.box
+            mx = int(self.config.margin * w) + self.config.pad
+            my = int(self.config.margin * h) + self.config.pad
+            out.append((x - mx, y - my, x + w + mx, y + h + my))
+        return out
+
+    def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8") -> dict[str, StereoFeature]:
+        """name -> StereoFeature of one stereo frame (HxWx3 uint8 images)."""
+        images = (np.asarray(left), np.asarray(right))
+        full_hsv: list[np.ndarray | None] = [None, None]
+
+        def search(i, name, region):
+            ranges, kind = self.finders[name]
+            image = images[i]
+            H, W = image.shape[:2]
+            if region is None:
+                if full_hsv[i] is None:
+                    full_hsv[i] = tracking.to_hsv(image, encoding)
+                return candidates(kind, full_hsv[i], image, ranges, self.config)
+            x0, y0, x1, y1 = max(region[0], 0), max(region[1], 0), min(region[2], W), min(region[3], H)
+            if x1 - x0 < 1 or y1 - y0 < 1:
+                return []
+            crop = image[y0:y1, x0:x1]
+            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0))
+
+        out = {}
+        for name in self.finders:
+            windows = self.windows(name)
+            result = None
+            if windows is not None:
+                result = self._decide(name, [search(i, name, windows[i]) for i in range(2)], True)
+                if not result.found and not result.detail.startswith("ambiguous"):
+                    result = None   # gone from its window: look where it is searched from scratch
+            if result is None:
+                self.full_searches += 1
+                roi = self.rois.get(name)
+                region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
+                result = self._decide(name, [search(i, name, region) for i in range(2)], False)
+            out[name] = result
+        return out
+
+    def _decide(self, name: str, found: list[list[Candidate]], windowed: bool) -> StereoFeature:
+        cfg = self.config
+        kind = self.finders[name][1]
+        left, right = found
+        if not left and not right:
+            self.last[name] = None
+            return StereoFeature.lost(f"no {kind} of its colour and shape in view")
+        if not left or not right:
+            self.last[name] = None
+            return StereoFeature.lost(f"a {kind} in the {'left' if left else 'right'} image only")
+        pairs = [(a, b) for a in left for b in right if consistent(a, b, cfg)]
+        if not pairs:
+            self.last[name] = None
+            return StereoFeature.lost(f"the {kind}s of the two images disagree (rows or sizes)")
+        last = self.last[name]
+        if len(pairs) == 1 and last is None:
+            return self._take(name, pairs[0], 1.0)
+
+        def distance(p, q):
+            return max(math.hypot(p[0].blob.u - q[0].blob.u, p[0].blob.v - q[0].blob.v),
+                       math.hypot(p[1].blob.u - q[1].blob.u, p[1].blob.v - q[1].blob.v))
+        if last is None:
+            distinct = _distinct(pairs, distance, cfg.min_separation)
+            if len(distinct) == 1:
+                return self._take(name, distinct[0], 1.0)
+            self.last[name] = None
+            return StereoFeature.lost(f"ambiguous: {len(distinct)} {kind}s match in both images")
+        pairs.sort(key=lambda p: distance(p, last))
+        best = pairs[0]
+        rivals = [p for p in pairs[1:] if distance(p, best) > cfg.min_separation]
+        if rivals and distance(rivals[0], last) <= cfg.min_separation + distance(best, last):
+            self.last[name] = None
+            return StereoFeature.lost(f"ambiguous: {len(rivals) + 1} {kind}s near its last position")
+        near = rivals and distance(rivals[0], best) < 2.0 * cfg.min_separation
+        confidence = self.confidence[name] * cfg.confidence_decay if near else 1.0
+        detail = "a rival nearby" if near else ""
+        return self._take(name, best, confidence, detail)
+
+    def _take(self, name, pair, confidence, detail="") -> StereoFeature:
+        self.last[name] = pair
+        self.confidence[name] = confidence
+        return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)
+
+
+def _distinct(pairs, distance, separation):
+    """The pairs with near-duplicates (within separation of one kept) merged, first kept."""
+    kept = []
+    for p in pairs:
+        if all(distance(p, q) > separation for q in kept):
+            kept.append(p)
+    return kept
