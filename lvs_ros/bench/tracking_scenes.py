@@ -38,11 +38,16 @@ from ..sim.scene import StereoScene, sphere_image_centre
 
 J3_DEG = (0.0, 30.0, 60.0)
 CORRECT_PX, WRONG_PX = 2.0, 5.0
+# The simulation's marker and target colours are pure hues (yellow (1, 0.9, 0): h 27, s 255;
+# red (1, 0, 0): h 0, s 255) at every shade TinyRenderer gives them: ranges about them that
+# leave out most of a photo's orange, brown and skin (blob_tracker's *_hsv_low/high).
+TIGHT_TIP_HSV = (tracking.HsvRange((24, 230, 100), (30, 255, 255)),)
+TIGHT_TARGET_HSV = (tracking.HsvRange((176, 230, 80), (4, 255, 255)),)
 
 
 def load_background(spec: str, width: int, height: int) -> np.ndarray | None:
     """rgb8 HxW image of the background spec (None for white): skimage:NAME or a file path."""
-    if spec in ("", "white"):
+    if spec in ("", "white", "skimage:white"):
         return None
     if spec.startswith("skimage:"):
         import skimage.data
@@ -119,7 +124,9 @@ def score(result: dict, truth: dict) -> tuple[str, float]:
 def run(args) -> dict:
     K = Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov)
     background = load_background(args.background, args.width, args.height)
-    finders = {"tip": (tracking.TIP_HSV, "sphere"), "target": (tracking.TARGET_HSV, "ring")}
+    tip_hsv, target_hsv = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else \
+        (tracking.TIP_HSV, tracking.TARGET_HSV)
+    finders = {"tip": (tip_hsv, "sphere"), "target": (target_hsv, "ring")}
     counts = {"correct": 0, "lost": 0, "wrong": 0, "off": 0}
     rows, worst, reasons = [], 0.0, {}
     images_dir = pathlib.Path(args.images) if args.images else None
@@ -164,7 +171,7 @@ def run(args) -> dict:
             "reasons": reasons,
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
-                    "height": args.height, "steps": args.steps, "seed": args.seed,
+                    "height": args.height, "hsv": args.hsv, "steps": args.steps, "seed": args.seed,
                     "distractors": args.distractors, "camera_effects": args.camera_effects},
             "rows": rows}
 
@@ -178,6 +185,8 @@ def main(argv=None) -> int:
     ap.add_argument("--poses", type=int, default=36, help="poses scored (start and converged of poses / 2 pairs)")
     ap.add_argument("--steps", type=int, default=8, help="frames tracked from each start to its converged pose")
     ap.add_argument("--tracker", choices=("robust", "window"), default="robust")
+    ap.add_argument("--hsv", choices=("tight", "default"), default="tight",
+                    help="colour ranges: tight about the simulation's pure colours, or blob_tracker's defaults")
     ap.add_argument("--robot", default="hoap1")
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)

@@ -62,6 +62,9 @@ class StereoTrackerConfig:
     margin: float = 0.5                 # window: box grown by margin x its size + pad [px]
     pad: int = 12
     confidence_decay: float = 0.5
+    # image radius / image width of a whole tip marker (sphere) and of the target (ring)
+    sphere_radius: tuple[float, float] = (0.015, 0.12)
+    ring_radius: tuple[float, float] = (0.03, 0.25)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,6 +102,12 @@ def _solidity(component: np.ndarray) -> float:
     return area / max(hull + 0.5 * cv2.arcLength(cv2.convexHull(np.vstack(contours)), True) + 1.0, 1.0)
 
 
+def sized(box, width: int, radius: tuple[float, float]) -> bool:
+    """A box's half longer side within radius (fractions of the image width)."""
+    r = 0.5 * max(box[2], box[3])
+    return radius[0] * width <= r <= radius[1] * width
+
+
 def compact(component: np.ndarray, box, config: StereoTrackerConfig) -> bool:
     """The sphere's (and a blob's) shape test of a bool component mask cut to its box."""
     _, _, w, h = box
@@ -112,12 +121,58 @@ def compact(component: np.ndarray, box, config: StereoTrackerConfig) -> bool:
     return _solidity(component) >= config.min_solidity
 
 
+def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> list[np.ndarray]:
+    """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) whose
+    neighbours lie within two of their diameters: a ring whose beads touch other red things
+    only through gaps the dilation closes."""
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    beads = [k for k in range(1, n) if stats[k, 4] >= 3 and max(stats[k, 2], stats[k, 3]) <=
+             config.ring_radius[1] * width and min(stats[k, 2], stats[k, 3]) >= 0.5 * max(stats[k, 2], stats[k, 3])
+             and stats[k, 4] >= 0.5 * stats[k, 2] * stats[k, 3]]
+    if len(beads) < tracking.RING_MIN_BEADS:
+        return []
+    c = centroids[beads]
+    size = np.maximum(stats[beads, 2], stats[beads, 3]).astype(float)
+    d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+    link = d <= 2.0 * (size[:, None] + size[None, :])
+    group = -np.ones(len(beads), int)
+    for i in range(len(beads)):   # single linkage
+        if group[i] >= 0:
+            continue
+        group[i], todo = i, [i]
+        while todo:
+            j = todo.pop()
+            for k in np.nonzero(link[j] & (group < 0))[0]:
+                group[k] = i
+                todo.append(k)
+    out = []
+    for g in set(group.tolist()):
+        members = [beads[i] for i in np.nonzero(group == g)[0]]
+        if len(members) >= tracking.RING_MIN_BEADS:
+            out.append(np.isin(labels, members).view(np.uint8) * 255)
+    return out
+
+
+def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
+    """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
+    blob = tracking.ring_bead_blob(sub, config.min_area)
+    if blob is None:
+        return None
+    bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+    if not sized((bx, by, bw, bh), width, config.ring_radius):
+        return None
+    x, y = origin
+    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
+
+
 def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
-               config: StereoTrackerConfig, origin=(0, 0)) -> list[Candidate]:
+               config: StereoTrackerConfig, origin=(0, 0), width: int | None = None) -> list[Candidate]:
     """The blobs of the ranges in hsv (a crop of the image at origin (u, v)) that pass the
-    shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates."""
+    shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates; width: the
+    full image's width [px] (the size tests' scale; default the crop's)."""
     mask = tracking.threshold(hsv, ranges)
     ox, oy = origin
+    width = width or hsv.shape[1]
     out = []
     if kind == "ring":
         grown = mask if config.ring_join <= 0 else \
@@ -128,18 +183,22 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
             if area < config.min_area:
                 continue
             sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-            blob = tracking.ring_bead_blob(sub, config.min_area)
-            if blob is not None:
-                points = cv2.findNonZero(sub)
-                bx, by, bw, bh = cv2.boundingRect(points)
-                out.append(Candidate(Blob(True, blob.u + x + ox, blob.v + y + oy, blob.area),
-                                     (bx + x + ox, by + y + oy, bw, bh)))
+            found = _ring_candidate(sub, (x + ox, y + oy), config, width)
+            if found is not None:
+                out.append(found)
+        if not out:
+            for sub in _bead_groups(mask, config, width):
+                found = _ring_candidate(sub, (ox, oy), config, width)
+                if found is not None:
+                    out.append(found)
         return out
     binary = (mask > 0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
     for k in range(1, n):
         x, y, w, h, area = stats[k]
         if area < config.min_area:
+            continue
+        if not sized((x, y, w, h), width, config.sphere_radius) and kind == "sphere":
             continue
         component = labels == k
         if not compact(component[y:y + h, x:x + w], (x, y, w, h), config):
@@ -215,7 +274,7 @@ class StereoTracker:
             if x1 - x0 < 1 or y1 - y0 < 1:
                 return []
             crop = image[y0:y1, x0:x1]
-            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0))
+            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0), W)
 
         out = {}
         for name in self.finders:
