@@ -34,3 +34,21 @@ blob_tracker:
     # threads OpenCV may use here (cv2.setNumThreads); 0: one per core (OpenCV's default).
     # One: on a 2-core machine shared with the graph's other nodes a pool only competes.
     opencv_threads: 1
+    # robust: stereo tracking for cluttered scenes (docs/tracking.md): every blob of the colour
+    # is a candidate; a sphere must be solid, round and of a plausible size, a ring must hold
+    # its beads' homography; one point's rows in the two images must agree; two plausible
+    # candidates make the feature lost ("ambiguous"), never guessed. false: the largest blob
+    # of each image (enough for a white world; the default, so that existing results hold)
+    robust: false
+    # robust: largest difference of one point's rows in the two images [px] (a float)
+    row_tolerance: 4.0
+    # robust: candidates closer than this [px] are one; a rival farther than this from the
+    # tracked point and about as near its last position makes it ambiguous (a float)
+    min_separation: 20.0
+    # robust: (x, y, width, height) [px] where each feature is searched while it is not
+    # tracked, for start-up on a cluttered scene; width or height 0: the whole image
+    tip_roi: [0, 0, 0, 0]
+    # the same for the target
+    target_roi: [0, 0, 0, 0]
+    # publish ~/debug_image (rgb8, left | right): tracked points, windows, confidences, reasons
+    debug_image: false

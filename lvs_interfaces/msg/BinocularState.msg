@@ -14,3 +14,5 @@ float64[3] camera_angles # (alpha_L, alpha_R, alpha_D) used, after any injected 
                          # them as the camera joints' positions (docs/model.md, "Frames, units,
                          # signs": the tilt joint's position is alpha_D when its URDF axis
                          # turns the cameras up for positive angles)
+string tip_detail        # why tip_valid is false or the tip unsure (blob_tracker's reason); empty when fine
+string target_detail     # the same for the target

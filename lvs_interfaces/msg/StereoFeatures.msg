@@ -12,3 +12,9 @@ float64[2] tip_area      # (left, right) blob area [px^2]; 0 when not found
 float64[4] target        # (u_left, u_right, v_left, v_right) of the target centroid [px]
 bool[2] target_found     # (left, right)
 float64[2] target_area   # (left, right) blob area [px^2]
+
+float64[2] tip_confidence     # (left, right) how sure the tracker is that this is the marker, 0..1
+                              # (0 when not found)
+float64[2] target_confidence  # (left, right) the same for the target
+string tip_detail             # why the tip is lost or unsure ("ambiguous: 2 spheres ..."); empty when fine
+string target_detail          # the same for the target

@@ -202,6 +202,8 @@ class ServoInputs:
     V_d: np.ndarray | None = None       # target [rad]
     tip_valid: bool = False
     target_valid: bool = False
+    tip_detail: str = ""                # why the tip is not valid (the tracker's reason)
+    target_detail: str = ""
     visual_stamp: float = -math.inf
     j3: float | None = None             # [rad]
     j3_stamp: float = -math.inf
@@ -313,8 +315,12 @@ class LinearVisualServo:
             return halt(ServoState.WAITING, "waiting for " + " and ".join(missing))
         self.period.add(inp.visual_stamp)
         if not inp.tip_valid or not inp.target_valid:
-            lost = [n for n, ok in (("tip", inp.tip_valid), ("target", inp.target_valid)) if not ok]
-            return halt(ServoState.HALTED_FEATURE_LOST, " and ".join(lost) + " not seen in both images")
+            lost = [(n, why) for n, ok, why in (("tip", inp.tip_valid, inp.tip_detail),
+                                                ("target", inp.target_valid, inp.target_detail)) if not ok]
+            if not any(why for _, why in lost):
+                return halt(ServoState.HALTED_FEATURE_LOST, " and ".join(n for n, _ in lost) + " not seen in both images")
+            return halt(ServoState.HALTED_FEATURE_LOST, "; ".join(
+                f"{n} lost: {why}" if why else f"{n} not seen in both images" for n, why in lost))
         limit = self.stale_limit()
         for name, stamp in (("binocular state", inp.visual_stamp), ("joint states", inp.j3_stamp)):
             age = now - stamp

@@ -142,6 +142,7 @@ class BinocularSpace(Node):
             out.camera_angles = self.angles.tolist()
             out.tip, out.tip_valid = self.point(msg.tip, msg.tip_found)
             out.target, out.target_valid = self.point(msg.target, msg.target_found)
+        out.tip_detail, out.target_detail = msg.tip_detail, msg.target_detail
         self.pub.publish(out)
         self.published += 1
 

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from ..core import tracking
+from ..core import debug_view, stereo_tracking, tracking
 from ..ros import common, cdr, parameters, schemas
 
 ENCODINGS = ("rgb8", "bgr8")
@@ -57,6 +57,23 @@ def image_array(msg) -> np.ndarray:
     return rows[:, :3 * w].reshape(h, w, 3)
 
 
+def _as(image: np.ndarray, encoding: str, wanted: str) -> np.ndarray:
+    """image (rgb8 or bgr8) in the wanted channel order."""
+    return image if encoding == wanted else image[..., ::-1]
+
+
+def _roi(values) -> tuple[int, int, int, int] | None:
+    """A *_roi parameter as (x, y, w, h), None for the whole image (width or height 0)."""
+    x, y, w, h = (int(v) for v in values)
+    return None if w == 0 or h == 0 else (x, y, w, h)
+
+
+def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
+    """The robust tracker's thresholds from the node's parameter values."""
+    return stereo_tracking.StereoTrackerConfig(min_area=float(v.min_area), row_tolerance=float(v.row_tolerance),
+                                               min_separation=float(v.min_separation))
+
+
 def finders(v) -> dict:
     """The tip's and the target's finders (HSV ranges and model, core.tracking.feature_finders)
     from the node's parameter values."""
@@ -73,13 +90,21 @@ class BlobTracker(Node):
         cv2.setNumThreads(v.opencv_threads or cv2.getNumThreads())   # 0: OpenCV's own default
         self.finders, self.min_area = finders(v), float(v.min_area)
         self.searches_before = 0   # full-image searches of the window trackers replaced
+        self.use_robust = v.robust
+        self.stereo_config = stereo_config(v)
+        self.rois = {n: _roi(getattr(v, f"{n}_roi")) for n in ("tip", "target")}
         self.windows = self.make_windows()
         self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
         self.frames = 0
         self.rejected = 0   # images refused by image_error
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
+        self.debug_pub = self.create_publisher(Image, "~/debug_image", common.STREAM_QOS) if v.debug_image else None
+        self.last_detail = {"tip": "", "target": ""}
+        self.last_confidence = {"tip": 0.0, "target": 0.0}
         common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected,
-                                             "full_image_searches": self.full_searches()})
+                                             "full_image_searches": self.full_searches(),
+                                             **{f"{n}_confidence": round(c, 3) for n, c in self.last_confidence.items()},
+                                             **{f"{n}_detail": d for n, d in self.last_detail.items()}})
         for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
             self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
                                      common.IMAGE_QOS, raw=True)
@@ -89,12 +114,15 @@ class BlobTracker(Node):
     def apply_parameters(self, values, changed) -> None:
         """New thresholds or min_area (validated by the schema): new window trackers."""
         self.finders, self.min_area = finders(values), float(values.min_area)
+        self.stereo_config = stereo_config(values)
         self.searches_before = self.full_searches()
         self.windows = self.make_windows()
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
-    def make_windows(self) -> dict[str, tracking.WindowTracker]:
-        """One window tracker per camera for the current finders."""
+    def make_windows(self) -> dict:
+        """One window tracker per camera for the current finders, or (robust) one stereo tracker."""
+        if self.use_robust:
+            return {"stereo": stereo_tracking.StereoTracker(self.finders, self.stereo_config, self.rois)}
         return {side: tracking.WindowTracker(self.finders, self.min_area) for side in ("left", "right")}
 
     def full_searches(self) -> int:
@@ -134,25 +162,55 @@ class BlobTracker(Node):
 
     def process(self, left: cdr.ImageView, right: cdr.ImageView) -> None:
         try:
-            blobs = [self.track(left, "left"), self.track(right, "right")]
+            features = self.track_pair(left, right)
         except (ValueError, cv2.error) as exc:
             self.get_logger().error(f"stereo frame rejected: {exc}", throttle_duration_sec=5.0)
             return
         out = StereoFeatures(header=Header(stamp=Time(sec=left.stamp_sec, nanosec=left.stamp_nanosec),
                                            frame_id=left.frame_id))
-        for name in ("tip", "target"):
-            bl, br = blobs[0][name], blobs[1][name]
+        for name, f in features.items():
+            bl, br = f.left, f.right
             setattr(out, name, [bl.u, br.u, bl.v, br.v])
             setattr(out, f"{name}_found", [bl.found, br.found])
             setattr(out, f"{name}_area", [bl.area, br.area])
+            setattr(out, f"{name}_confidence", [float(c) for c in f.confidence])
+            setattr(out, f"{name}_detail", f.detail)
+            self.last_detail[name], self.last_confidence[name] = f.detail, float(min(f.confidence))
         if common.publish_all(self, [(self.pub, out)]):
             self.frames += 1
+        if self.debug_pub is not None:
+            self.publish_debug(out.header, left, right, features)
+
+    def track_pair(self, left: cdr.ImageView, right: cdr.ImageView) -> dict[str, stereo_tracking.StereoFeature]:
+        """name -> StereoFeature of one stereo frame, by the robust or the per-image tracker."""
+        if self.use_robust:
+            tracker = self.windows["stereo"]
+            if not self.use_window:
+                tracker.reset()
+            return tracker.track(image_array(left), image_array(right), left.encoding) \
+                if left.encoding == right.encoding else \
+                tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
+                              left.encoding)
+        blobs = [self.track(left, "left"), self.track(right, "right")]
+        return {n: stereo_tracking.StereoFeature(blobs[0][n], blobs[1][n],
+                                                 (float(blobs[0][n].found), float(blobs[1][n].found)), "")
+                for n in self.finders}
 
     def track(self, msg: cdr.ImageView, side: str = "left") -> dict[str, tracking.Blob]:
         tracker = self.windows[side]
         if not self.use_window:
             tracker.reset()     # window: false: every feature searched in the whole image
         return tracker.track(image_array(msg), msg.encoding)
+
+    def publish_debug(self, header, left: cdr.ImageView, right: cdr.ImageView, features) -> None:
+        """~/debug_image: what the tracker saw and decided (core.debug_view), rgb8."""
+        images = [_as(image_array(m), m.encoding, "rgb8") for m in (left, right)]
+        tracker = self.windows.get("stereo")
+        windows = {n: tracker.windows(n) for n in features} if tracker is not None else None
+        picture = debug_view.draw(images[0], images[1], features, windows)
+        h, w = picture.shape[:2]
+        self.debug_pub.publish(Image(header=header, height=h, width=w, encoding="rgb8", is_bigendian=0,
+                                     step=3 * w, data=picture.tobytes()))
 
     def destroy_node(self):
         common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected, "

@@ -94,6 +94,7 @@ class LvsController(Node):
             return
         i.V, i.V_d = np.array(msg.tip), np.array(msg.target)
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
+        i.tip_detail, i.target_detail = msg.tip_detail, msg.target_detail
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
         self.step()
 

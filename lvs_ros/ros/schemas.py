@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ..core import tracking
+from ..core import stereo_tracking, tracking
 from ..core.control import ServoParams
 from ..core.gaze import GazeParams
 from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
@@ -109,6 +109,25 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "threads OpenCV may use in this node (cv2.setNumThreads); 0: OpenCV's default, one "
               "per core. With the other nodes on 2 cores, a pool per process competes with them: "
               "docs/bench.md", range=Range.ge(0)),
+    ParamSpec("robust", "bool", False,
+              "stereo tracking for cluttered scenes (core.stereo_tracking): every blob of the colour a "
+              "candidate, shape and size tests, the two eyes' rows must agree, two plausible candidates "
+              "=> lost with the reason 'ambiguous'; false: the largest blob of each image (a white "
+              "world only)"),
+    ParamSpec("row_tolerance", "double", stereo_tracking.StereoTrackerConfig.row_tolerance,
+              "robust: largest difference of one point's rows in the two images", unit="px",
+              range=POSITIVE),
+    ParamSpec("min_separation", "double", stereo_tracking.StereoTrackerConfig.min_separation,
+              "robust: candidates closer than this are one; a rival farther than this from the "
+              "tracked one and as near its last position makes the feature ambiguous", unit="px",
+              range=POSITIVE),
+    *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
+                f"robust: (x, y, width, height) where the {feature} is searched while it is not "
+                "tracked (start-up on a cluttered scene); width or height 0: the whole image",
+                unit="px", length=4, range=NON_NEGATIVE) for feature in ("tip", "target")],
+    ParamSpec("debug_image", "bool", False,
+              "publish ~/debug_image: left | right side by side (rgb8) with the tracked points, the "
+              "windows, the confidences and the reason for a loss"),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 

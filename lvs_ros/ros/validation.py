@@ -296,6 +296,11 @@ def stereo_features(msg, image_sizes=None) -> Check:
             return bad(reason)
         if not np.all(np.isfinite(area)) or np.any(area < 0):
             return bad(f"{name}_area {_fmt(area)} must be finite and >= 0")
+        confidence, reason = _floats(getattr(msg, f"{name}_confidence"), f"{name}_confidence", 2)
+        if confidence is None:
+            return bad(reason)
+        if not np.all((confidence >= 0.0) & (confidence <= 1.0)):
+            return bad(f"{name}_confidence {_fmt(confidence)} must be in [0, 1]")
         for s, side in enumerate(("left", "right")):
             if not found[s]:
                 continue

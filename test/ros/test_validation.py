@@ -332,7 +332,8 @@ def test_features_outside_the_image(tip):
 
 def fns(**kw):
     base = dict(tip=[1.0, 2.0, 3.0, 4.0], tip_found=[True, True], tip_area=[1.0, 1.0],
-                target=[1.0, 2.0, 3.0, 4.0], target_found=[True, True], target_area=[1.0, 1.0])
+                target=[1.0, 2.0, 3.0, 4.0], target_found=[True, True], target_area=[1.0, 1.0],
+                tip_confidence=[1.0, 1.0], target_confidence=[1.0, 1.0])
     base.update(kw)
     return ns(**base)
 
@@ -347,6 +348,9 @@ def fns(**kw):
     (fns(tip=None), "not a list"),
     (fns(tip="1234"), "not a list"),
     (ns(tip=[1.0] * 4), "malformed"),
+    (fns(tip_confidence=[1.0]), "tip_confidence has 1"),
+    (fns(target_confidence=[0.5, NAN]), "must be in [0, 1]"),
+    (fns(tip_confidence=[1.5, 1.0]), "must be in [0, 1]"),
 ])
 def test_features_that_cannot_come_over_the_wire(msg, word):
     r = v.stereo_features(msg)
