@@ -102,9 +102,9 @@ class BlobTracker(Node):
         self.last_detail = {"tip": "", "target": ""}
         self.last_confidence = {"tip": 0.0, "target": 0.0}
         common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected,
-                                             "full_image_searches": self.full_searches(),
-                                             **{f"{n}_confidence": round(c, 3) for n, c in self.last_confidence.items()},
-                                             **{f"{n}_detail": d for n, d in self.last_detail.items()}})
+                                             "full_image_searches": self.full_searches()},
+                              details=lambda: {**{f"{n}_confidence": f"{c:.3f}" for n, c in self.last_confidence.items()},
+                                               **{f"{n}_detail": d for n, d in self.last_detail.items()}})
         for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
             self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
                                      common.IMAGE_QOS, raw=True)

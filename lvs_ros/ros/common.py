@@ -115,18 +115,13 @@ def publish_all(node, messages) -> bool:
     return True
 
 
-def _diagnostic_value(v) -> str:
-    """A counts() value as text: a string as it is, a whole number in decimal, else %g."""
-    if isinstance(v, str):
-        return v
-    return str(int(v)) if float(v).is_integer() else f"{float(v):g}"
-
-
-def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, details=None):
     """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
     named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
-    decimal strings; a string value, e.g. why a feature is lost, as it is), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
-    bench's monitor read instead of the node's log. Returns the timer."""
+    decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
+    bench's monitor read instead of the node's log. details, if given: a second status,
+    "<node name>: details", of details()'s text values (WARN while one is not empty: e.g.
+    why a feature is lost). Returns the timer."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
     name = f"{node.get_name()}: counts"
@@ -134,7 +129,13 @@ def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
     def tick():
         msg = DiagnosticArray(status=[DiagnosticStatus(
             level=DiagnosticStatus.OK, name=name, message="",
-            values=[KeyValue(key=k, value=_diagnostic_value(v)) for k, v in counts().items()])])
+            values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])])
+        if details is not None:
+            text = details()
+            msg.status.append(DiagnosticStatus(
+                level=DiagnosticStatus.WARN if any(text.values()) else DiagnosticStatus.OK,
+                name=f"{node.get_name()}: details", message="",
+                values=[KeyValue(key=k, value=str(v)) for k, v in text.items()]))
         msg.header.stamp = node.get_clock().now().to_msg()
         publish_all(node, [(pub, msg)])
     return node.create_timer(period, tick)

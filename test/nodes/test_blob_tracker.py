@@ -251,3 +251,46 @@ def test_malformed_images_are_rejected_without_a_crash(rig):
     assert spin_until(rig.node, lambda: counts.latest.get("blob_tracker", {}).get("images_rejected", 0) >= 1
                       and counts.latest["blob_tracker"]["frames_tracked"] >= 2, 20.0), counts.latest
     assert rig.proc.proc.poll() is None
+
+
+def test_robust_tracker_reports_two_markers_as_ambiguous_with_confidence_zero(ros_node, launch_node):
+    """Two discs of the marker's colour and size in both eyes at the same rows: neither is
+    guessed; the tip is lost in both images, confidence 0, and the reason says why."""
+    launch_node("blob_tracker", params={"robust": True, "target_model": "blob"})
+    rig = Rig(ros_node)
+    image = disc_image([(40.0, 50.0, 6.0, YELLOW), (110.0, 52.0, 6.0, YELLOW), (80.0, 90.0, 7.0, RED)])
+    f = rig.result_for(image, image)
+    assert list(f.tip_found) == [False, False] and list(f.tip_confidence) == [0.0, 0.0]
+    assert f.tip_detail.startswith("ambiguous"), f.tip_detail
+    # the one red disc is the target, sure, without a reason
+    assert list(f.target_found) == [True, True] and list(f.target_confidence) == [1.0, 1.0]
+    assert f.target_detail == "" and f.target[0] == pytest.approx(80.0, abs=0.1)
+    # one marker only: found, confidence 1
+    rig.features.clear()
+    image = disc_image([(40.0, 50.0, 6.0, YELLOW), (80.0, 90.0, 7.0, RED)])
+    f = rig.result_for(image, image)
+    assert list(f.tip_found) == [True, True] and list(f.tip_confidence) == [1.0, 1.0] and f.tip_detail == ""
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_debug_image_only_when_asked(ros_node, launch_node, on):
+    from sensor_msgs.msg import Image
+    launch_node("blob_tracker", params={"debug_image": on})
+    rig = Rig(ros_node)
+    got = []
+    ros_node.create_subscription(Image, "/blob_tracker/debug_image", got.append, 10)
+    image = disc_image([(40.0, 50.0, 6.0, YELLOW), (80.0, 90.0, 7.0, RED)])
+    rig.result_for(image, image)
+    for _ in range(5):      # more answered frames: a debug image would have come with them
+        rig.result_for(image, image)
+    spin_until(ros_node, lambda: bool(got), 2.0 if not on else 10.0, step=0.1)
+    if not on:
+        assert got == []
+        return
+    assert got, "no ~/debug_image with debug_image true"
+    msg = got[-1]
+    assert (msg.width, msg.height, msg.encoding, msg.step) == (2 * W, H, "rgb8", 6 * W)
+    picture = np.frombuffer(bytes(msg.data), np.uint8).reshape(H, 2 * W, 3)
+    # the right half holds the right image: its marker is drawn on, its far corner untouched
+    assert tuple(picture[H - 2, 2 * W - 3]) == (255, 255, 255)
+    assert not np.array_equal(picture[:, :W], image)
