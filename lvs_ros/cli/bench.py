@@ -27,7 +27,11 @@ frames at 60 Hz for 20 s, written to PATH as {"frames_published", "frames_lost",
 {"p50", "p99"}, "cpu_percent": {node: value}} (and the run's settings under "run"); --width,
 --height, --rate, --seconds, --warmup and --camera change the run. --tracker frozen: blob_tracker
 tracks each camera's first image only and answers every later frame with those points
-(bench.frozen_tracker): what the graph costs around the tracking."""
+(bench.frozen_tracker): what the graph costs around the tracking.
+
+`lvs bench tracking --background B --poses N --json F [--images DIR]`: the tracker on rendered
+poses in front of a photograph against the true image points (bench.tracking_scenes; its own
+--help)."""
 from __future__ import annotations
 
 import argparse
@@ -93,6 +97,10 @@ def growth_specs(args):
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["tracking"]:
+        from ..bench import tracking_scenes
+        return tracking_scenes.main(argv[1:])
     ap = argparse.ArgumentParser(prog="lvs bench", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="out/bench", help="directory for bench.json and report.md")

@@ -286,3 +286,13 @@ def test_j3_goal_is_clipped_to_the_table_and_saturation_scales_j3_alike():
 def test_bad_j3_params_are_refused(name, value):
     with pytest.raises(ValueError, match=name):
         ServoParams(**{name: value})
+
+
+def test_feature_lost_halt_carries_the_trackers_reason():
+    out = servo().step(10.0, inputs(10.0, target_valid=False,
+                                    target_detail="ambiguous: 2 rings near its last position"))
+    assert out.state == ServoState.HALTED_FEATURE_LOST and np.all(out.command == 0.0)
+    assert out.detail == "target lost: ambiguous: 2 rings near its last position"
+    out = servo().step(10.0, inputs(10.0, tip_valid=False, target_valid=False, tip_detail="no sphere"))
+    assert out.detail == "tip lost: no sphere; target not seen in both images"
+    assert servo().step(10.0, inputs(10.0, tip_valid=False)).detail == "tip not seen in both images"

@@ -1,0 +1,69 @@
+"""The stereo tracker for cluttered scenes: shape and stereo tests, ambiguity -> lost with a
+reason, the window keeping the tracked feature beside a rival, a region of interest."""
+import numpy as np
+import pytest
+
+from lvs_ros.core import stereo_tracking, tracking
+
+YELLOW, RED = (255, 230, 0), (255, 0, 0)
+W, H = 200, 150
+FINDERS = {"tip": (tracking.TIP_HSV, "sphere"), "target": (tracking.TARGET_HSV, "blob")}
+
+
+def scene(tips=(), targets=(), clutter=()):
+    import cv2
+    image = np.full((H, W, 3), 255, np.uint8)
+    for u, v, r in tips:
+        cv2.circle(image, (u, v), r, YELLOW, -1)
+    for u, v, r in targets:
+        cv2.circle(image, (u, v), r, RED, -1)
+    for pts in clutter:
+        cv2.fillPoly(image, [np.array(pts, np.int32)], YELLOW)
+    return image
+
+
+def test_one_marker_is_found_sure_and_equals_the_plain_finder():
+    image = scene([(60, 50, 8)], [(140, 90, 9)])
+    out = stereo_tracking.StereoTracker(FINDERS).track(image, image)
+    plain = tracking.find_sphere_hsv(tracking.to_hsv(image), tracking.TIP_HSV, image=image)
+    assert out["tip"].found and out["tip"].confidence == (1.0, 1.0) and out["tip"].detail == ""
+    assert (out["tip"].left.u, out["tip"].left.v) == pytest.approx((plain.u, plain.v), abs=1e-9)
+
+
+def test_a_thin_or_ragged_blob_of_the_colour_is_no_marker():
+    # a yellow sliver and a star: neither solid nor round; the marker is lost, not taken from them
+    image = scene([], [(140, 90, 9)], clutter=[[(10, 10), (90, 14), (90, 18), (10, 14)],
+                                                [(100, 30), (110, 60), (140, 64), (112, 74), (120, 110),
+                                                 (100, 84), (80, 110), (88, 74), (60, 64), (90, 60)]])
+    out = stereo_tracking.StereoTracker(FINDERS).track(image, image)
+    assert not out["tip"].found and "no sphere" in out["tip"].detail
+
+
+def test_two_plausible_markers_at_start_are_ambiguous():
+    image = scene([(50, 50, 8), (150, 52, 8)], [(100, 110, 9)])
+    out = stereo_tracking.StereoTracker(FINDERS).track(image, image)
+    assert not out["tip"].found and out["tip"].confidence == (0.0, 0.0)
+    assert out["tip"].detail.startswith("ambiguous")
+    # a region of interest tells it where to look at start-up
+    roi = stereo_tracking.StereoTracker(FINDERS, rois={"tip": (0, 0, 100, 150)}).track(image, image)
+    assert roi["tip"].found and roi["tip"].left.u == pytest.approx(50.0, abs=0.5)
+
+
+def test_rows_that_disagree_are_not_one_point():
+    left, right = scene([(60, 40, 8)], [(140, 90, 9)]), scene([(60, 80, 8)], [(140, 90, 9)])
+    out = stereo_tracking.StereoTracker(FINDERS).track(left, right)
+    assert not out["tip"].found and "disagree" in out["tip"].detail
+    assert out["target"].found
+
+
+def test_a_rival_far_from_the_tracked_marker_is_ignored_one_near_it_makes_it_lost():
+    t = stereo_tracking.StereoTracker(FINDERS)
+    image = scene([(60, 50, 8)], [(140, 90, 9)])
+    assert t.track(image, image)["tip"].found
+    far = scene([(62, 50, 8), (170, 130, 8)], [(140, 90, 9)])   # a decoy appears far off
+    out = t.track(far, far)["tip"]
+    assert out.found and out.left.u == pytest.approx(62.0, abs=0.5)
+    # a decoy about as near the last position as the marker itself: lost, "ambiguous"
+    near = scene([(52, 50, 8), (84, 50, 8)], [(140, 90, 9)])
+    out = t.track(near, near)["tip"]
+    assert not out.found and out.detail.startswith("ambiguous")
