@@ -12,9 +12,10 @@ points (the tip marker's sphere_image_centre, the target's core.camera.project):
   wrong    a feature found more than 5 px off in either image (the servo would follow it)
   worst_px the largest error of a found feature
 
---background: white (PyBullet's), an image file or skimage:NAME, put wherever the rendering
-left the background (pure white pixels); --tracker window is today's per-image WindowTracker,
-robust the StereoTracker (core.stereo_tracking). --images DIR writes each scored frame,
+--background, --distractors, --camera-effects: the scene's options (sim.dressing, a photo wall
+with true parallax, decoys; sim.camera_effects, applied per eye at the frame's time; docs/scenes.md).
+--tracker window is today's per-image WindowTracker, robust the StereoTracker
+(core.stereo_tracking). --images DIR writes each scored frame,
 annotated as blob_tracker's ~/debug_image draws it.
 """
 from __future__ import annotations
@@ -34,6 +35,8 @@ from ..core.fit import PAPER_SPHERICAL_REGION
 from ..core.simulate import sample_pairs
 from ..core.urdf_model import urdf_path
 from ..core.kinematics import TIP_LINK
+from ..sim.camera_effects import CameraEffects
+from ..sim.dressing import SceneDressing
 from ..sim.scene import StereoScene, sphere_image_centre
 
 J3_DEG = (0.0, 30.0, 60.0)
@@ -41,44 +44,8 @@ CORRECT_PX, WRONG_PX = 2.0, 5.0
 # The simulation's marker and target colours are pure hues (yellow (1, 0.9, 0): h 27, s 255;
 # red (1, 0, 0): h 0, s 255) at every shade TinyRenderer gives them: ranges about them that
 # leave out most of a photo's orange, brown and skin (blob_tracker's *_hsv_low/high).
-TIGHT_TIP_HSV = (tracking.HsvRange((24, 230, 100), (30, 255, 255)),)
-TIGHT_TARGET_HSV = (tracking.HsvRange((176, 230, 80), (4, 255, 255)),)
-
-
-def load_background(spec: str, width: int, height: int) -> np.ndarray | None:
-    """rgb8 HxW image of the background spec (None for white): skimage:NAME or a file path."""
-    if spec in ("", "white", "skimage:white"):
-        return None
-    if spec.startswith("skimage:"):
-        import skimage.data
-        name = spec.split(":", 1)[1]
-        if name == "motorcycle":
-            image = skimage.data.stereo_motorcycle()[0]
-        else:
-            loader = getattr(skimage.data, name, None)
-            if loader is None:
-                raise ValueError(f"scikit-image has no photo {name!r}")
-            image = loader()
-    else:
-        image = cv2.imread(spec, cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"OpenCV cannot read {spec!r}")
-        image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
-    image = np.asarray(image)
-    if image.ndim == 2:
-        image = np.repeat(image[..., None], 3, axis=2)
-    image = image[..., :3].astype(np.uint8)
-    return cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-
-
-def compose(image: np.ndarray, background: np.ndarray | None) -> np.ndarray:
-    """The rendering with the background wherever it left pure white."""
-    if background is None:
-        return image
-    out = image.copy()
-    empty = np.all(image == 255, axis=2)
-    out[empty] = background[empty]
-    return out
+TIGHT_TIP_HSV = (tracking.HsvRange((21, 190, 100), (33, 255, 255)),)
+TIGHT_TARGET_HSV = (tracking.HsvRange((176, 200, 80), (4, 255, 255)),)
 
 
 def pairs_for(model, K: Intrinsics, poses: int, seed: int):
@@ -123,7 +90,10 @@ def score(result: dict, truth: dict) -> tuple[str, float]:
 
 def run(args) -> dict:
     K = Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov)
-    background = load_background(args.background, args.width, args.height)
+    dressing = SceneDressing(background="" if args.background in ("", "white") else args.background,
+                             distractors=args.distractors)
+    effects = CameraEffects(args.camera_effects, seed=args.seed)
+    period = 1.0 / 30.0   # the frames' sim times (decoy motion, gain drift, noise seeds)
     tip_hsv, target_hsv = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else \
         (tracking.TIP_HSV, tracking.TARGET_HSV)
     finders = {"tip": (tip_hsv, "sphere"), "target": (target_hsv, "ring")}
@@ -133,7 +103,8 @@ def run(args) -> dict:
     if images_dir:
         images_dir.mkdir(parents=True, exist_ok=True)
     cost = []
-    with StereoScene(urdf_path(args.robot), K) as scene:
+    frame = 0
+    with StereoScene(urdf_path(args.robot), K, dressing=dressing) as scene:
         m = scene.model
         for index, (j3, pair) in enumerate(pairs_for(m, K, args.poses, args.seed)):
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
@@ -144,9 +115,16 @@ def run(args) -> dict:
             for k in range(steps + 1):
                 j = pair.start_joints + (goal - pair.start_joints) * k / steps
                 q = {**m.leg_angles(j, j3), **q_cam}
-                left, right = (compose(im, background) for im in scene.render(q))
+                t = frame * period
+                frame += 1
+                left, right = (effects.apply(im, side, t) for im, side in zip(scene.render(q, t=t), ("left", "right")))
                 t0 = time.process_time()
-                result = track.track(left, right) if hasattr(track, "track") else track(left, right)
+                priors = None
+                if args.tip_prior > 0:
+                    tip_xyz = m.tip_position(j, j3)
+                    priors = {"tip": ([project(m.camera_pose(s, q), K, tip_xyz)[:2] for s in ("left", "right")],
+                                      args.tip_prior * args.width / 320.0)}
+                result = track.track(left, right, priors=priors) if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
                     continue
@@ -171,7 +149,7 @@ def run(args) -> dict:
             "reasons": reasons,
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
-                    "height": args.height, "hsv": args.hsv, "steps": args.steps, "seed": args.seed,
+                    "height": args.height, "hsv": args.hsv, "tip_prior_px": args.tip_prior, "steps": args.steps, "seed": args.seed,
                     "distractors": args.distractors, "camera_effects": args.camera_effects},
             "rows": rows}
 
@@ -180,13 +158,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="lvs bench tracking", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--background", default="white", help="white, an image file or skimage:NAME")
-    ap.add_argument("--distractors", default="none", help="none (the scene's decoys are not available here yet)")
-    ap.add_argument("--camera-effects", default="none", help="none (the scene's camera effects are not available here yet)")
+    ap.add_argument("--distractors", default="none", help="none, default or a YAML file (docs/scenes.md)")
+    ap.add_argument("--camera-effects", default="none", help="none, realistic or a YAML file (docs/scenes.md)")
     ap.add_argument("--poses", type=int, default=36, help="poses scored (start and converged of poses / 2 pairs)")
     ap.add_argument("--steps", type=int, default=8, help="frames tracked from each start to its converged pose")
     ap.add_argument("--tracker", choices=("robust", "window"), default="robust")
     ap.add_argument("--hsv", choices=("tight", "default"), default="tight",
                     help="colour ranges: tight about the simulation's pure colours, or blob_tracker's defaults")
+    ap.add_argument("--tip-prior", type=float, default=0.0, metavar="PX",
+                    help="robust: the tip searched within PX (at 320 px width) of its projection from the "
+                         "joint angles and the URDF (0: no prior)")
     ap.add_argument("--robot", default="hoap1")
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
@@ -195,9 +176,6 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write the result here")
     ap.add_argument("--images", help="write the annotated scored frames into this directory")
     args = ap.parse_args(argv)
-    for name, value in (("--distractors", args.distractors), ("--camera-effects", args.camera_effects)):
-        if value not in ("none", ""):
-            ap.error(f"{name} {value!r}: this build's scene has no such option")
     doc = run(args)
     summary = {k: doc[k] for k in ("poses", "correct", "lost", "wrong", "off_2_to_5_px", "worst_px")}
     print(json.dumps(summary), json.dumps(doc["reasons"]), json.dumps(doc["tracker_ms_per_pair"]))

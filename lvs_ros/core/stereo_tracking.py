@@ -23,6 +23,8 @@ How a feature is decided, per stereo frame:
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
    perspective of the two pans only) and their areas within `max_area_ratio` (x or /).
+   A prior (the tip's image point from the joint angles and the URDF, track's priors) drops
+   the candidates farther than its radius from it.
 4. Decision. One consistent pair: found, confidence 1. None: lost ("no <shape> in view" or
    "not in both images"). Several: while the feature was tracked, the pair nearest to the
    last image points is taken when every other one is farther than `min_separation` px from
@@ -257,8 +259,12 @@ class StereoTracker:
             out.append((x - mx, y - my, x + w + mx, y + h + my))
         return out
 
-    def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8") -> dict[str, StereoFeature]:
-        """name -> StereoFeature of one stereo frame (HxWx3 uint8 images)."""
+    def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8",
+              priors: dict | None = None) -> dict[str, StereoFeature]:
+        """name -> StereoFeature of one stereo frame (HxWx3 uint8 images). priors: name ->
+        (((u_L, v_L), (u_R, v_R)), radius [px]): where a model puts the feature (the tip from
+        the joint angles and the URDF); candidates farther than radius from it are not the
+        feature. Only a prior: the point itself is still the image's."""
         images = (np.asarray(left), np.asarray(right))
         full_hsv: list[np.ndarray | None] = [None, None]
 
@@ -276,19 +282,31 @@ class StereoTracker:
             crop = image[y0:y1, x0:x1]
             return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0), W)
 
+        priors = priors or {}
+
+        def near_prior(name, found):
+            if name not in priors:
+                return found
+            points, radius = priors[name]
+            return [[c for c in cs if math.hypot(c.blob.u - p[0], c.blob.v - p[1]) <= radius]
+                    for cs, p in zip(found, points)]
+
         out = {}
         for name in self.finders:
             windows = self.windows(name)
             result = None
             if windows is not None:
-                result = self._decide(name, [search(i, name, windows[i]) for i in range(2)], True)
+                result = self._decide(name, near_prior(name, [search(i, name, windows[i]) for i in range(2)]), True)
                 if not result.found and not result.detail.startswith("ambiguous"):
                     result = None   # gone from its window: look where it is searched from scratch
             if result is None:
                 self.full_searches += 1
                 roi = self.rois.get(name)
                 region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
-                result = self._decide(name, [search(i, name, region) for i in range(2)], False)
+                result = self._decide(name, near_prior(name, [search(i, name, region) for i in range(2)]), False)
+                if not result.found and name in priors and "in view" in result.detail:
+                    result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
+                                                f"{priors[name][1]:g} px of where the joint angles put it")
             out[name] = result
         return out
 
