@@ -16,7 +16,9 @@ How a feature is decided, per stereo frame:
    `ring_join` px), so that one candidate is one group of beads.
 2. Shape. A sphere (tip marker): solid (area over its convex hull's >= `min_solidity`),
    compact (area over the circle of its box's longer side >= `min_fill`: a disc 1, a disc
-   half hidden by the shank 0.5) and not elongated (box sides' ratio >= `min_aspect`). A ring
+   half hidden by the shank 0.5) and not elongated (box sides' ratio >= `min_aspect`), or
+   partly hidden with most of its contour on one circle (hidden_sphere); its size within
+   `sphere_radius`. A ring
    (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
    beads on one circle's homography, rms <= 0.5 px). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
@@ -123,10 +125,22 @@ def compact(component: np.ndarray, box, config: StereoTrackerConfig) -> bool:
     return _solidity(component) >= config.min_solidity
 
 
+def hidden_sphere(found, width: int, config: StereoTrackerConfig) -> bool:
+    """A blob that fails the compact test but is a sphere partly hidden by something in front
+    of it: most of its boundary (>= 60 % of the points, over >= SPHERE_MIN_FREE_ARC) on one
+    circle of a marker's size (core.tracking.free_circle)."""
+    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+    if fit is None or not math.isfinite(fit.radius):
+        return False
+    r = fit.radius / width
+    return fit.free >= 0.6 * fit.points and fit.free_arc >= tracking.SPHERE_MIN_FREE_ARC and \
+        config.sphere_radius[0] <= r <= config.sphere_radius[1]
+
+
 def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> list[np.ndarray]:
-    """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) whose
-    neighbours lie within two of their diameters: a ring whose beads touch other red things
-    only through gaps the dilation closes."""
+    """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) linked
+    to neighbours of about their size within four of their sizes: a ring whose beads touch
+    other red things only through gaps the dilation closes."""
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     beads = [k for k in range(1, n) if stats[k, 4] >= 3 and max(stats[k, 2], stats[k, 3]) <=
              config.ring_radius[1] * width and min(stats[k, 2], stats[k, 3]) >= 0.5 * max(stats[k, 2], stats[k, 3])
@@ -136,7 +150,9 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     c = centroids[beads]
     size = np.maximum(stats[beads, 2], stats[beads, 3]).astype(float)
     d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
-    link = d <= 2.0 * (size[:, None] + size[None, :])
+    # neighbours of about one size (a bead beside a red ball is not linked through the ball)
+    small, large = np.minimum(size[:, None], size[None, :]), np.maximum(size[:, None], size[None, :])
+    link = (d <= 4.0 * small) & (large <= 2.0 * small)
     group = -np.ones(len(beads), int)
     for i in range(len(beads)):   # single linkage
         if group[i] >= 0:
@@ -158,6 +174,22 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
     """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
     blob = tracking.ring_bead_blob(sub, config.min_area)
+    if blob is None:
+        # beads touching a thicker red thing (a ball, a patch): take away what is thicker
+        # than a bead (its pixels farther than `thick` from the background, grown back by as
+        # much) and fit again
+        dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
+        for thick in (3.0, 5.0, 8.0):
+            thick *= width / 320.0
+            core = (dist > thick).view(np.uint8)
+            if not core.any():
+                break
+            size = 2 * int(math.ceil(thick)) + 3
+            peeled = sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+            blob = tracking.ring_bead_blob(peeled, config.min_area)
+            if blob is not None:
+                sub = peeled
+                break
     if blob is None:
         return None
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
@@ -188,11 +220,11 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
             found = _ring_candidate(sub, (x + ox, y + oy), config, width)
             if found is not None:
                 out.append(found)
-        if not out:
-            for sub in _bead_groups(mask, config, width):
-                found = _ring_candidate(sub, (ox, oy), config, width)
-                if found is not None:
-                    out.append(found)
+        for sub in _bead_groups(mask, config, width):
+            found = _ring_candidate(sub, (ox, oy), config, width)
+            if found is not None and all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0
+                                         for c in out):
+                out.append(found)
         return out
     binary = (mask > 0).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
@@ -203,9 +235,10 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         if not sized((x, y, w, h), width, config.sphere_radius) and kind == "sphere":
             continue
         component = labels == k
-        if not compact(component[y:y + h, x:x + w], (x, y, w, h), config):
-            continue
         found = (component, (int(x), int(y), int(w), int(h)))
+        if not compact(component[y:y + h, x:x + w], (x, y, w, h), config) and \
+                not (kind == "sphere" and hidden_sphere(found, width, config)):
+            continue
         blob = tracking._sphere_blob(found, config.min_area, image) if kind == "sphere" else \
             tracking._component_blob(found, config.min_area, image)
         if blob.found:
