@@ -369,7 +369,8 @@ class StereoTracker:
             if len(distinct) == 1:
                 return self._take(name, distinct[0], 1.0)
             self.last[name] = None
-            return StereoFeature.lost(f"ambiguous: {len(distinct)} {kind}s match in both images")
+            count = max(len({id(p[0]) for p in distinct}), len({id(p[1]) for p in distinct}))
+            return StereoFeature.lost(f"ambiguous: {count} {kind}s match in both images")
         pairs.sort(key=lambda p: distance(p, last))
         best = pairs[0]
         rivals = [p for p in pairs[1:] if distance(p, best) > cfg.min_separation]

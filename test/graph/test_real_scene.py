@@ -1,0 +1,70 @@
+"""The simulated graph in front of a photograph with blob_tracker's robust stereo tracker
+(lockstep simulated time): a photo-background demo converges, and a decoy that cannot be told
+from the tip marker halts the servo with the tracker's reason."""
+import json
+import math
+import subprocess
+
+from lvs_ros.launcher import Graph
+from ros_helpers import executable, spin_until
+
+# colour ranges about the simulation's pure marker and target colours (docs/tracking.md,
+# "Real scenes"): blob_tracker's defaults take much of a photo's orange and brown as well
+TIGHT = {"tip_hsv_low": [21, 190, 100], "tip_hsv_high": [33, 255, 255],
+         "target_hsv_low": [176, 200, 80], "target_hsv_high": [4, 255, 255]}
+ROBUST = {"robust": True, **TIGHT}
+
+
+def test_photo_background_demo_converges_with_the_robust_tracker(tmp_path):
+    summary = tmp_path / "summary.json"
+    params = [a for k, v in ROBUST.items() for a in ("-p", f"blob_tracker.{k}:={json.dumps(v)}")]
+    out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--background", "skimage:chelsea",
+                          "--summary", str(summary), "--log-dir", str(tmp_path / "logs"),
+                          "--plot", str(tmp_path / "t.png"), "--seconds", "10", *params],
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stdout + out.stderr
+    for r in json.loads(summary.read_text())["runs"]:
+        assert r["final_state"] == "CONVERGED" and r["final_error_px"] < 0.5, r
+        assert r["final_error_mm"] < 1.5 and r["time_to_converge_s"] <= 3.0, r
+
+
+def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros_node):
+    from lvs_interfaces.msg import ServoStatus
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+
+    def sp(r, phi, psi):
+        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    j3 = math.radians(30)
+    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
+    target = sp(0.19, 110, 50)
+    tip = model.tip_position(start, j3)
+    fixate = (tip + target) / 2
+    q = model.camera_angles(*model.fixation_angles(fixate))
+    # a yellow ball of the marker's size 4 cm to the marker's side as the left eye sees it:
+    # the same rows in both eyes, the same size, the same colour
+    side = model.camera_pose("left", q)[:3, 0]
+    decoy = (tip + 0.04 * side).tolist()
+    distractors = tmp_path / "decoy.yaml"
+    distractors.write_text(f"- {{shape: sphere, rgba: [1.0, 0.9, 0.0, 1.0], size: 0.018, xyz: {decoy}}}\n")
+    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
+                                  "pybullet.fixate_point": fixate.tolist()},
+                 "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
+                                   "pybullet.distractors": str(distractors)},
+                 "blob_tracker": ROBUST}
+    status = []
+    ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
+    with Graph("sim", tmp_path / "logs", overrides) as graph:
+        assert spin_until(ros_node, lambda: len(status) >= 30 or bool(graph.dead()), 90.0), \
+            [graph.tail(p) for p in graph.procs]
+        seen = sorted({(s.state_name, s.detail) for s in status})
+        # from the first frame on: halted, the tip ambiguous, never a step toward either ball
+        assert {s.state_name for s in status} <= {"WAITING", "HALTED_FEATURE_LOST"}, seen
+        halted = status[-1]
+        assert list(halted.command) == [0.0, 0.0, 0.0]
+        assert halted.detail.startswith("tip lost: ambiguous: 2 spheres"), seen
+        # it stays halted: it never picks one of the two
+        spin_until(ros_node, lambda: False, 3.0)
+        assert {s.state_name for s in status[-20:]} == {"HALTED_FEATURE_LOST"}, [s.detail for s in status[-20:]]
+        assert not graph.dead()
