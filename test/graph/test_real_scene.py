@@ -1,6 +1,7 @@
 """The simulated graph in front of a photograph with blob_tracker's robust stereo tracker
-(lockstep simulated time): a photo-background demo converges, and a decoy that cannot be told
-from the tip marker halts the servo with the tracker's reason."""
+(lockstep simulated time): a photo-background demo converges, a decoy that cannot be told from
+the tip marker halts the servo with the tracker's reason, and a decoy ring put beside the target
+mid-run is never followed."""
 import json
 import math
 import subprocess
@@ -67,4 +68,60 @@ def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros
         # it stays halted: it never picks one of the two
         spin_until(ros_node, lambda: False, 3.0)
         assert {s.state_name for s in status[-20:]} == {"HALTED_FEATURE_LOST"}, [s.detail for s in status[-20:]]
+        assert not graph.dead()
+
+
+def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, ros_node):
+    """While the servo runs, a red bead ring of the target's size appears beside the target,
+    at its rows in both eyes. The servo either keeps the true target (it converges on it) or
+    halts and says the target is what it lost; it never converges anywhere else."""
+    import numpy as np
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from lvs_interfaces.msg import ServoStatus
+    from sensor_msgs.msg import JointState
+    from lvs_ros.core.kinematics import LEG_JOINTS, LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+
+    def sp(r, phi, psi):
+        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    j3 = math.radians(30)
+    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
+    target = sp(0.19, 110, 50)
+    fixate = (model.tip_position(start, j3) + target) / 2
+    q = model.camera_angles(*model.fixation_angles(fixate))
+    side = model.camera_pose("left", q)[:3, 0]
+    decoy = tmp_path / "ring.yaml"
+    decoy.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
+                     f"xyz: {(target + 0.09 * side).tolist()}}}\n")
+    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
+                                  "pybullet.fixate_point": fixate.tolist()},
+                 "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea"},
+                 "blob_tracker": ROBUST}
+    status, joints = [], []
+    ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
+    ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
+    with Graph("sim", tmp_path / "logs", overrides) as graph:
+        assert spin_until(ros_node, lambda: sum(s.state_name == "RUNNING" for s in status) >= 5
+                          or bool(graph.dead()), 90.0), [(s.state_name, s.detail) for s in status[-3:]]
+        client = ros_node.create_client(SetParameters, "/stereo_camera/set_parameters")
+        assert client.wait_for_service(timeout_sec=20.0)
+        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(decoy))
+        future = client.call_async(SetParameters.Request(parameters=[Parameter(name="pybullet.distractors",
+                                                                               value=value)]))
+        assert spin_until(ros_node, future.done, 20.0) and future.result().results[0].successful
+        n = len(status)
+        assert spin_until(ros_node, lambda: any(s.state_name in ("CONVERGED", "HALTED_FEATURE_LOST")
+                                                for s in status[n:]), 60.0), status[-1].state_name
+        spin_until(ros_node, lambda: False, 2.0)
+        after = {(s.state_name, s.detail) for s in status[n:]}
+        if any(s.state_name == "CONVERGED" for s in status[n:]):
+            names = list(joints[-1].name)
+            leg = np.array([joints[-1].position[names.index(j)] for j in LEG_JOINTS])
+            tip = model.tip_position(leg[:3], leg[3])
+            assert np.linalg.norm(tip - target) < 3e-3, (np.linalg.norm(tip - target), sorted(after))
+        else:
+            halts = [d for s, d in after if s == "HALTED_FEATURE_LOST"]
+            assert halts and all(d.startswith("target lost") for d in halts), sorted(after)
         assert not graph.dead()
