@@ -115,7 +115,8 @@ class PipelineSpec:
     probe_depth: int = 0                  # their depth; 0: common.IMAGE_QOS's
     robot: str = "hoap1"
     extra_env: tuple = ()            # (name, value) pairs, after the transport's
-    tracker: str = "track"           # track | frozen (bench.frozen_tracker: no tracking)
+    tracker: str = "track"           # track | robust (blob_tracker's robust: true) | frozen
+                                     # (bench.frozen_tracker: no tracking)
     scene: tuple = ()                # (stereo_camera parameter, value) pairs: cli.scene_args
 
     @property
@@ -126,7 +127,7 @@ class PipelineSpec:
                     + (f"-d{self.probe_depth}" if self.probe_depth else "")
         return (f"{self.width}x{self.height}@{self.rate_hz:g}Hz {self.camera} {self.transport}"
                 + (" transport-only" if self.mode == "transport" else "") + probe
-                + (" frozen-tracker" if self.tracker == "frozen" else "")
+                + (f" {self.tracker}-tracker" if self.tracker != "track" else "")
                 + "".join(f" {k.rpartition('.')[2]}={v}" for k, v in self.scene)
                 + "".join(f" {k}={v}" for k, v in self.extra_env))
 
@@ -214,10 +215,12 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
                           **dict(spec.scene)},
         "lvs_controller": {"robot": spec.robot, "start_paused": True},
     }
+    if spec.tracker == "robust":
+        overrides["blob_tracker"] = {"robust": True}
     if spec.mode not in ("pipeline", "transport"):
         raise ValueError(f"mode must be 'pipeline' or 'transport', got {spec.mode!r}")
     only = ("hoap1_bridge", "stereo_camera") if spec.mode == "transport" else None
-    graph = BenchGraph(work / "logs", overrides, spec.camera, only, spec.tracker)
+    graph = BenchGraph(work / "logs", overrides, spec.camera, only, "frozen" if spec.tracker == "frozen" else "track")
     monitor_json = work / "monitor.json"
     monitor_json.unlink(missing_ok=True)
     started = time.monotonic()

@@ -129,8 +129,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=None, help="--quick --json: camera rate [Hz] (default 60)")
     ap.add_argument("--camera", choices=("synthetic", "render"), default="synthetic",
                     help="--quick --json: pre-rendered frames (synthetic) or PyBullet rendering (render)")
-    ap.add_argument("--tracker", choices=("track", "frozen"), default="track",
-                    help="--quick --json: blob_tracker (track) or blob_tracker without the tracking (frozen)")
+    ap.add_argument("--tracker", choices=("track", "robust", "frozen"), default="track",
+                    help="--quick --json: blob_tracker (track), blob_tracker with robust: true (robust) or "
+                         "blob_tracker without the tracking (frozen)")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     scene_args.add_arguments(ap)
