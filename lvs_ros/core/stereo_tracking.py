@@ -214,7 +214,9 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
         for k in range(1, n):
             x, y, w, h, area = stats[k]
-            if area < config.min_area:
+            # too small or too large for a ring (its box grown by ring_join on every side)
+            if area < config.min_area or not sized((x, y, w - 2 * config.ring_join, h - 2 * config.ring_join),
+                                                   width, config.ring_radius):
                 continue
             sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
             found = _ring_candidate(sub, (x + ox, y + oy), config, width)
@@ -234,15 +236,20 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
             continue
         if not sized((x, y, w, h), width, config.sphere_radius) and kind == "sphere":
             continue
-        component = labels == k
-        found = (component, (int(x), int(y), int(w), int(h)))
-        if not compact(component[y:y + h, x:x + w], (x, y, w, h), config) and \
+        # the component about its box only, with the 5 px the sub-pixel refinement reads
+        # (a full-image mask per component costs the image's size for every blob of a photo)
+        x0, y0 = max(int(x) - 6, 0), max(int(y) - 6, 0)
+        x1, y1 = min(int(x + w) + 6, binary.shape[1]), min(int(y + h) + 6, binary.shape[0])
+        component = labels[y0:y1, x0:x1] == k
+        found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
+        if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
                 not (kind == "sphere" and hidden_sphere(found, width, config)):
             continue
-        blob = tracking._sphere_blob(found, config.min_area, image) if kind == "sphere" else \
-            tracking._component_blob(found, config.min_area, image)
+        crop = image[y0:y1, x0:x1]
+        blob = tracking._sphere_blob(found, config.min_area, crop) if kind == "sphere" else \
+            tracking._component_blob(found, config.min_area, crop)
         if blob.found:
-            out.append(Candidate(Blob(True, blob.u + ox, blob.v + oy, blob.area),
+            out.append(Candidate(Blob(True, blob.u + x0 + ox, blob.v + y0 + oy, blob.area),
                                  (int(x) + ox, int(y) + oy, int(w), int(h))))
     return out
 
