@@ -16,6 +16,23 @@ TIGHT = {"tip_hsv_low": [21, 190, 100], "tip_hsv_high": [33, 255, 255],
 ROBUST = {"robust": True, **TIGHT}
 
 
+def run_geometry():
+    """The j3 = 30 deg default run's (model, j3, start joints, target, fixation point, the
+    left eye's image-right direction in base_link): where decoys at the same rows go."""
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+
+    def sp(r, phi, psi):
+        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
+    j3 = math.radians(30)
+    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
+    target = sp(0.19, 110, 50)
+    fixate = (model.tip_position(start, j3) + target) / 2
+    q = model.camera_angles(*model.fixation_angles(fixate))
+    return model, j3, start, target, fixate, model.camera_pose("left", q)[:3, 0]
+
+
 def test_photo_background_demo_converges_with_the_robust_tracker(tmp_path):
     summary = tmp_path / "summary.json"
     params = [a for k, v in ROBUST.items() for a in ("-p", f"blob_tracker.{k}:={json.dumps(v)}")]
@@ -31,21 +48,10 @@ def test_photo_background_demo_converges_with_the_robust_tracker(tmp_path):
 
 def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros_node):
     from lvs_interfaces.msg import ServoStatus
-    from lvs_ros.core.kinematics import LegEyeModel
-    from lvs_ros.core.urdf_model import load_robot
-    model = LegEyeModel(load_robot("hoap1"))
-
-    def sp(r, phi, psi):
-        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
-    j3 = math.radians(30)
-    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
-    target = sp(0.19, 110, 50)
+    model, j3, start, target, fixate, side = run_geometry()
     tip = model.tip_position(start, j3)
-    fixate = (tip + target) / 2
-    q = model.camera_angles(*model.fixation_angles(fixate))
     # a yellow ball of the marker's size 4 cm to the marker's side as the left eye sees it:
     # the same rows in both eyes, the same size, the same colour
-    side = model.camera_pose("left", q)[:3, 0]
     decoy = (tip + 0.04 * side).tolist()
     distractors = tmp_path / "decoy.yaml"
     distractors.write_text(f"- {{shape: sphere, rgba: [1.0, 0.9, 0.0, 1.0], size: 0.018, xyz: {decoy}}}\n")
@@ -80,18 +86,8 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
     from rcl_interfaces.srv import SetParameters
     from lvs_interfaces.msg import ServoStatus
     from sensor_msgs.msg import JointState
-    from lvs_ros.core.kinematics import LEG_JOINTS, LegEyeModel
-    from lvs_ros.core.urdf_model import load_robot
-    model = LegEyeModel(load_robot("hoap1"))
-
-    def sp(r, phi, psi):
-        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
-    j3 = math.radians(30)
-    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
-    target = sp(0.19, 110, 50)
-    fixate = (model.tip_position(start, j3) + target) / 2
-    q = model.camera_angles(*model.fixation_angles(fixate))
-    side = model.camera_pose("left", q)[:3, 0]
+    from lvs_ros.core.kinematics import LEG_JOINTS
+    model, j3, start, target, fixate, side = run_geometry()
     decoy = tmp_path / "ring.yaml"
     decoy.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
                      f"xyz: {(target + 0.09 * side).tolist()}}}\n")
