@@ -6,6 +6,12 @@ blob (core.tracking, paper section 4.1): the tip marker's centre from the free p
 contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
 of beads (target_model ring). A few unmatched frames per side are kept for a partner.
 
+With `robust: true` both images go to one core.stereo_tracking.StereoTracker instead (every
+blob of the colour a candidate, shape, size and stereo tests; two plausible candidates make the
+feature lost, "ambiguous"): each feature's confidence and the reason for a loss are published
+in StereoFeatures and on /diagnostics ("blob_tracker: details"); `debug_image: true` publishes
+~/debug_image, the left and right images side by side with what was decided (core.debug_view).
+
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """

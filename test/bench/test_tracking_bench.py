@@ -1,0 +1,25 @@
+"""lvs bench tracking: its JSON keys and pictures, and on a photo wall the verdict that
+matters: today's tracker follows the photo (wrong), the robust one does not."""
+import json
+
+from lvs_ros.cli import main as cli
+
+
+def run(tmp_path, name, *extra):
+    path = tmp_path / f"{name}.json"
+    assert cli.main(["bench", "tracking", "--poses", "2", "--steps", "2", "--json", str(path), *extra]) == 0
+    return json.loads(path.read_text())
+
+
+def test_keys_counts_and_pictures(tmp_path):
+    doc = run(tmp_path, "white", "--images", str(tmp_path / "pictures"))
+    assert {"poses", "correct", "lost", "wrong", "worst_px"} <= set(doc)
+    assert doc["poses"] == 2 and doc["correct"] + doc["lost"] + doc["wrong"] + doc["off_2_to_5_px"] == 2
+    assert len(list((tmp_path / "pictures").glob("*.png"))) == 2
+
+
+def test_on_a_photo_todays_tracker_is_wrong_and_the_robust_one_is_not(tmp_path):
+    today = run(tmp_path, "today", "--background", "skimage:astronaut", "--tracker", "window", "--hsv", "default")
+    robust = run(tmp_path, "robust", "--background", "skimage:astronaut", "--tip-prior", "25")
+    assert today["wrong"] == 2 and today["worst_px"] > 20.0, today
+    assert robust["wrong"] == 0 and robust["worst_px"] <= 5.0, robust
