@@ -171,10 +171,38 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     return out
 
 
+RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
+
+
+def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
+    """(Blob, the mask's pixels it holds) of ring_bead_fit, kept only when its pixels lie about its beads: the box of the
+    pixels at most RING_BOX_SLACK x the bead centres' (a ring's beads are a fifth of its
+    diameter). Pixels beyond are another red thing joined to the ring: the fit is redone on
+    the pixels within that box of the beads, and refused when they still spread beyond it
+    (other red things among the beads move the fitted centre)."""
+    for _ in range(2):
+        found = tracking.ring_bead_fit(sub, config.min_area)
+        if found is None:
+            return None
+        blob, centres = found
+        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        grow = 0.5 * (RING_BOX_SLACK - 1.0) * (hi - lo)
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+        if bx >= lo[0] - grow[0] - 1 and by >= lo[1] - grow[1] - 1 and \
+                bx + bw <= hi[0] + grow[0] + 2 and by + bh <= hi[1] + grow[1] + 2:
+            return blob, sub
+        x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)
+        x1, y1 = np.ceil(hi + grow).astype(int) + 1
+        inner = np.zeros_like(sub)
+        inner[y0:y1, x0:x1] = sub[y0:y1, x0:x1]
+        sub = inner
+    return None
+
+
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
     """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
-    blob = tracking.ring_bead_blob(sub, config.min_area)
-    if blob is None:
+    found = _clean_ring(sub, config)
+    if found is None:
         # beads touching a thicker red thing (a ball, a patch): take away what is thicker
         # than a bead (its pixels farther than `thick` from the background, grown back by as
         # much) and fit again
@@ -186,12 +214,12 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
                 break
             size = 2 * int(math.ceil(thick)) + 3
             peeled = sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
-            blob = tracking.ring_bead_blob(peeled, config.min_area)
-            if blob is not None:
-                sub = peeled
+            found = _clean_ring(peeled, config)
+            if found is not None:
                 break
-    if blob is None:
+    if found is None:
         return None
+    blob, sub = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None

@@ -530,6 +530,13 @@ def ring_bead_blob(mask: np.ndarray, min_area: float = MIN_AREA) -> Blob | None:
     """find_ring_hsv's bead-ring centre of a threshold mask holding one ring's pixels, or None
     when they are no ring of beads (fewer than RING_MIN_BEADS whole beads, or no bead
     homography within its rms): the shape test of a ring target among other red things."""
+    found = ring_bead_fit(mask, min_area)
+    return None if found is None else found[0]
+
+
+def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA):
+    """ring_bead_blob's Blob and the bead centres (N x 2, mask coordinates) it was fitted
+    to, or None."""
     points = cv2.findNonZero(mask)
     if points is None or len(points) < max(min_area, 5):
         return None
@@ -544,7 +551,7 @@ def ring_bead_blob(mask: np.ndarray, min_area: float = MIN_AREA) -> Blob | None:
     found = bead_ring_centre(centres, ellipse)
     if found is None:
         return None
-    return Blob(True, float(found[0][0]), float(found[0][1]), float(len(points)))
+    return Blob(True, float(found[0][0]), float(found[0][1]), float(len(points))), centres
 
 
 def find_ring(image_rgb: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA,
