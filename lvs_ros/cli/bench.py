@@ -30,7 +30,11 @@ tracks each camera's first image only and answers every later frame with those p
 (bench.frozen_tracker): what the graph costs around the tracking.
 
 --background, --distractors, --camera-effects (cli.scene_args, docs/scenes.md): the scene every
-pipeline run's stereo_camera renders (a synthetic camera renders it once, effects included)."""
+pipeline run's stereo_camera renders (a synthetic camera renders it once, effects included).
+
+`lvs bench tracking --background B --poses N --json F [--images DIR]`: the tracker on rendered
+poses in front of a photograph against the true image points (bench.tracking_scenes; its own
+--help)."""
 from __future__ import annotations
 
 import argparse
@@ -99,6 +103,10 @@ def growth_specs(args):
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["tracking"]:
+        from ..bench import tracking_scenes
+        return tracking_scenes.main(argv[1:])
     ap = argparse.ArgumentParser(prog="lvs bench", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="out/bench", help="directory for bench.json and report.md")
@@ -121,8 +129,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=None, help="--quick --json: camera rate [Hz] (default 60)")
     ap.add_argument("--camera", choices=("synthetic", "render"), default="synthetic",
                     help="--quick --json: pre-rendered frames (synthetic) or PyBullet rendering (render)")
-    ap.add_argument("--tracker", choices=("track", "frozen"), default="track",
-                    help="--quick --json: blob_tracker (track) or blob_tracker without the tracking (frozen)")
+    ap.add_argument("--tracker", choices=("track", "robust", "frozen"), default="track",
+                    help="--quick --json: blob_tracker (track), blob_tracker with robust: true (robust) or "
+                         "blob_tracker without the tracking (frozen)")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     scene_args.add_arguments(ap)

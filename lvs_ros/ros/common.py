@@ -126,13 +126,14 @@ def publish_all(node, messages) -> bool:
     return True
 
 
-def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None):
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None, details=None):
     """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
     named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
     decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
     bench's monitor read instead of the node's log. With status() (level, message,
     {key: text}), a second status "<node name>: state" carries the node's state beside its
-    counts. Returns the timer."""
+    counts; with details() ({key: text}), a status "<node name>: details", WARN while one value
+    is not empty (e.g. why a feature is lost). Returns the timer."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
     name = node.get_name()
@@ -144,6 +145,12 @@ def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None
             level, message, values = status()
             statuses.append(DiagnosticStatus(level=level, name=f"{name}: state", message=message,
                                              values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+        if details is not None:
+            text = details()
+            statuses.append(DiagnosticStatus(
+                level=DiagnosticStatus.WARN if any(text.values()) else DiagnosticStatus.OK,
+                name=f"{name}: details", message="",
+                values=[KeyValue(key=k, value=str(v)) for k, v in text.items()]))
         msg = DiagnosticArray(status=statuses)
         msg.header.stamp = node.get_clock().now().to_msg()
         publish_all(node, [(pub, msg)])

@@ -347,3 +347,13 @@ def test_a_leg_the_bridge_holds_is_named_and_ends_a_no_progress_latch():
     held = s.step(20.2, inputs(20.2, bridge_hold="emergency stop released: call ~/reset"))
     assert held.state == ServoState.HALTED_ESTOP and "~/reset" in held.detail
     assert s.step(20.3, inputs(20.3, bridge_hold="disarmed: call ~/enable")).state == ServoState.WAITING
+
+
+def test_feature_lost_halt_carries_the_trackers_reason():
+    out = servo().step(10.0, inputs(10.0, target_valid=False,
+                                    target_detail="ambiguous: 2 rings near its last position"))
+    assert out.state == ServoState.HALTED_FEATURE_LOST and np.all(out.command == 0.0)
+    assert out.detail == "target lost: ambiguous: 2 rings near its last position"
+    out = servo().step(10.0, inputs(10.0, tip_valid=False, target_valid=False, tip_detail="no sphere"))
+    assert out.detail == "tip lost: no sphere; target not seen in both images"
+    assert servo().step(10.0, inputs(10.0, tip_valid=False)).detail == "tip not seen in both images"

@@ -1,0 +1,432 @@
+"""A stereo tracker for cluttered scenes: every blob of the feature's colour is a candidate, a
+candidate must look like the feature (shape models), the two eyes must agree (stereo
+consistency), and a feature that stays ambiguous is reported lost with the reason, never
+guessed. No ROS import.
+
+The image points themselves are core.tracking's (find_sphere_hsv's circle or sub-pixel
+centroid, find_ring_hsv's bead homography), computed on the chosen candidate alone: on a
+clean scene, where the one candidate is the largest blob, they are the same floats as
+core.tracking.WindowTracker's.
+
+How a feature is decided, per stereo frame:
+
+1. Candidates. In each image, the connected blobs of the feature's HSV ranges: in the window
+   about the feature's last box while it is tracked, else in its region of interest (the
+   whole image by default). A ring's beads are grouped first (the mask dilated by
+   `ring_join` px), so that one candidate is one group of beads.
+2. Shape. A sphere (tip marker): solid (area over its convex hull's >= `min_solidity`),
+   compact (area over the circle of its box's longer side >= `min_fill`: a disc 1, a disc
+   half hidden by the shank 0.5) and not elongated (box sides' ratio >= `min_aspect`), or
+   partly hidden with most of its contour on one circle (hidden_sphere); its size within
+   `sphere_radius`. A ring
+   (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
+   beads on one circle's homography, rms <= 0.5 px). A blob: solid and compact as a sphere.
+   A candidate that fails is not the feature.
+3. Stereo. A left and a right candidate are the same point only when their rows agree within
+   `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
+   perspective of the two pans only) and their areas within `max_area_ratio` (x or /).
+   A prior (the tip's image point from the joint angles and the URDF, track's priors) drops
+   the candidates farther than its radius from it.
+4. Decision. One consistent pair: found, confidence 1. None: lost ("no <shape> in view" or
+   "not in both images"). Several: while the feature was tracked, the pair nearest to the
+   last image points is taken when every other one is farther than `min_separation` px from
+   it and from the last points; otherwise lost, "ambiguous: N candidates". A feature found
+   in one image only is lost in both (a one-eyed point has no V).
+
+Confidence: 1 for a unique consistent pair, 0 when lost; the window's confidence decays
+(x `confidence_decay` per frame) while the chosen pair has a rival within
+2 `min_separation`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import cv2
+import numpy as np
+
+from . import tracking
+from .tracking import Blob, HsvRange
+
+SIDES = ("left", "right")
+
+
+@dataclasses.dataclass(frozen=True)
+class StereoTrackerConfig:
+    """The decision's thresholds (see the module doc); the defaults are blob_tracker's."""
+    min_area: float = tracking.MIN_AREA
+    min_solidity: float = 0.85
+    min_fill: float = 0.4
+    min_aspect: float = 0.4
+    row_tolerance: float = 4.0          # [px]
+    max_area_ratio: float = 2.5
+    min_separation: float = 20.0        # [px]
+    ring_join: int = 2                  # [px]
+    margin: float = 0.5                 # window: box grown by margin x its size + pad [px]
+    pad: int = 12
+    confidence_decay: float = 0.5
+    # image radius / image width of a whole tip marker (sphere) and of the target (ring)
+    sphere_radius: tuple[float, float] = (0.015, 0.12)
+    ring_radius: tuple[float, float] = (0.03, 0.25)
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h)."""
+    blob: Blob
+    box: tuple[int, int, int, int]
+
+
+@dataclasses.dataclass(frozen=True)
+class StereoFeature:
+    """A feature's decision in one stereo frame: the left and right Blobs (both found or both
+    not), the confidence per image in [0, 1], and why it is lost or unsure ('' when fine)."""
+    left: Blob
+    right: Blob
+    confidence: tuple[float, float]
+    detail: str
+
+    @property
+    def found(self) -> bool:
+        return self.left.found and self.right.found
+
+    @classmethod
+    def lost(cls, detail: str) -> "StereoFeature":
+        return cls(Blob.not_found(), Blob.not_found(), (0.0, 0.0), detail)
+
+
+def _solidity(component: np.ndarray) -> float:
+    contours, _ = cv2.findContours(component.view(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return 0.0
+    hull = cv2.contourArea(cv2.convexHull(np.vstack(contours)))
+    area = float(np.count_nonzero(component))
+    # the contour runs through the boundary pixels' centres: half a pixel inside the blob
+    return area / max(hull + 0.5 * cv2.arcLength(cv2.convexHull(np.vstack(contours)), True) + 1.0, 1.0)
+
+
+def sized(box, width: int, radius: tuple[float, float]) -> bool:
+    """A box's half longer side within radius (fractions of the image width)."""
+    r = 0.5 * max(box[2], box[3])
+    return radius[0] * width <= r <= radius[1] * width
+
+
+def compact(component: np.ndarray, box, config: StereoTrackerConfig) -> bool:
+    """The sphere's (and a blob's) shape test of a bool component mask cut to its box."""
+    _, _, w, h = box
+    area = float(np.count_nonzero(component))
+    if area < config.min_area:
+        return False
+    if min(w, h) < config.min_aspect * max(w, h):
+        return False
+    if area < config.min_fill * math.pi * (0.5 * max(w, h)) ** 2:
+        return False
+    return _solidity(component) >= config.min_solidity
+
+
+def hidden_sphere(found, width: int, config: StereoTrackerConfig) -> bool:
+    """A blob that fails the compact test but is a sphere partly hidden by something in front
+    of it: most of its boundary (>= 60 % of the points, over >= SPHERE_MIN_FREE_ARC) on one
+    circle of a marker's size (core.tracking.free_circle)."""
+    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+    if fit is None or not math.isfinite(fit.radius):
+        return False
+    r = fit.radius / width
+    return fit.free >= 0.6 * fit.points and fit.free_arc >= tracking.SPHERE_MIN_FREE_ARC and \
+        config.sphere_radius[0] <= r <= config.sphere_radius[1]
+
+
+def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> list[np.ndarray]:
+    """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) linked
+    to neighbours of about their size within four of their sizes: a ring whose beads touch
+    other red things only through gaps the dilation closes."""
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    beads = [k for k in range(1, n) if stats[k, 4] >= 3 and max(stats[k, 2], stats[k, 3]) <=
+             config.ring_radius[1] * width and min(stats[k, 2], stats[k, 3]) >= 0.5 * max(stats[k, 2], stats[k, 3])
+             and stats[k, 4] >= 0.5 * stats[k, 2] * stats[k, 3]]
+    if len(beads) < tracking.RING_MIN_BEADS:
+        return []
+    c = centroids[beads]
+    size = np.maximum(stats[beads, 2], stats[beads, 3]).astype(float)
+    d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+    # neighbours of about one size (a bead beside a red ball is not linked through the ball)
+    small, large = np.minimum(size[:, None], size[None, :]), np.maximum(size[:, None], size[None, :])
+    link = (d <= 4.0 * small) & (large <= 2.0 * small)
+    group = -np.ones(len(beads), int)
+    for i in range(len(beads)):   # single linkage
+        if group[i] >= 0:
+            continue
+        group[i], todo = i, [i]
+        while todo:
+            j = todo.pop()
+            for k in np.nonzero(link[j] & (group < 0))[0]:
+                group[k] = i
+                todo.append(k)
+    out = []
+    for g in set(group.tolist()):
+        members = [beads[i] for i in np.nonzero(group == g)[0]]
+        if len(members) >= tracking.RING_MIN_BEADS:
+            out.append(np.isin(labels, members).view(np.uint8) * 255)
+    return out
+
+
+RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
+
+
+def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
+    """(Blob, the mask's pixels it holds) of ring_bead_fit, kept only when its pixels lie about its beads: the box of the
+    pixels at most RING_BOX_SLACK x the bead centres' (a ring's beads are a fifth of its
+    diameter). Pixels beyond are another red thing joined to the ring: the fit is redone on
+    the pixels within that box of the beads, and refused when they still spread beyond it
+    (other red things among the beads move the fitted centre)."""
+    for _ in range(2):
+        found = tracking.ring_bead_fit(sub, config.min_area)
+        if found is None:
+            return None
+        blob, centres = found
+        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        grow = 0.5 * (RING_BOX_SLACK - 1.0) * (hi - lo)
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+        if bx >= lo[0] - grow[0] - 1 and by >= lo[1] - grow[1] - 1 and \
+                bx + bw <= hi[0] + grow[0] + 2 and by + bh <= hi[1] + grow[1] + 2:
+            return blob, sub
+        x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)
+        x1, y1 = np.ceil(hi + grow).astype(int) + 1
+        inner = np.zeros_like(sub)
+        inner[y0:y1, x0:x1] = sub[y0:y1, x0:x1]
+        sub = inner
+    return None
+
+
+def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
+    """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
+    found = _clean_ring(sub, config)
+    if found is None:
+        # beads touching a thicker red thing (a ball, a patch): take away what is thicker
+        # than a bead (its pixels farther than `thick` from the background, grown back by as
+        # much) and fit again
+        dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
+        for thick in (3.0, 5.0, 8.0):
+            thick *= width / 320.0
+            core = (dist > thick).view(np.uint8)
+            if not core.any():
+                break
+            size = 2 * int(math.ceil(thick)) + 3
+            peeled = sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+            found = _clean_ring(peeled, config)
+            if found is not None:
+                break
+    if found is None:
+        return None
+    blob, sub = found
+    bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+    if not sized((bx, by, bw, bh), width, config.ring_radius):
+        return None
+    x, y = origin
+    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
+
+
+def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
+               config: StereoTrackerConfig, origin=(0, 0), width: int | None = None) -> list[Candidate]:
+    """The blobs of the ranges in hsv (a crop of the image at origin (u, v)) that pass the
+    shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates; width: the
+    full image's width [px] (the size tests' scale; default the crop's)."""
+    mask = tracking.threshold(hsv, ranges)
+    ox, oy = origin
+    width = width or hsv.shape[1]
+    out = []
+    if kind == "ring":
+        grown = mask if config.ring_join <= 0 else \
+            cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+        for k in range(1, n):
+            x, y, w, h, area = stats[k]
+            # too small or too large for a ring (its box grown by ring_join on every side)
+            if area < config.min_area or not sized((x, y, w - 2 * config.ring_join, h - 2 * config.ring_join),
+                                                   width, config.ring_radius):
+                continue
+            sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
+            found = _ring_candidate(sub, (x + ox, y + oy), config, width)
+            if found is not None:
+                out.append(found)
+        for sub in _bead_groups(mask, config, width):
+            found = _ring_candidate(sub, (ox, oy), config, width)
+            if found is not None and all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0
+                                         for c in out):
+                out.append(found)
+        return out
+    binary = (mask > 0).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    for k in range(1, n):
+        x, y, w, h, area = stats[k]
+        if area < config.min_area:
+            continue
+        if not sized((x, y, w, h), width, config.sphere_radius) and kind == "sphere":
+            continue
+        # the component about its box only, with the 5 px the sub-pixel refinement reads
+        # (a full-image mask per component costs the image's size for every blob of a photo)
+        x0, y0 = max(int(x) - 6, 0), max(int(y) - 6, 0)
+        x1, y1 = min(int(x + w) + 6, binary.shape[1]), min(int(y + h) + 6, binary.shape[0])
+        component = labels[y0:y1, x0:x1] == k
+        found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
+        if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
+                not (kind == "sphere" and hidden_sphere(found, width, config)):
+            continue
+        crop = image[y0:y1, x0:x1]
+        blob = tracking._sphere_blob(found, config.min_area, crop) if kind == "sphere" else \
+            tracking._component_blob(found, config.min_area, crop)
+        if blob.found:
+            out.append(Candidate(Blob(True, blob.u + x0 + ox, blob.v + y0 + oy, blob.area),
+                                 (int(x) + ox, int(y) + oy, int(w), int(h))))
+    return out
+
+
+def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
+    """The stereo test: rows within row_tolerance, areas within max_area_ratio."""
+    if abs(a.blob.v - b.blob.v) > config.row_tolerance:
+        return False
+    ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
+    return 1.0 / config.max_area_ratio <= ratio <= config.max_area_ratio
+
+
+class StereoTracker:
+    """Tracks the named features in stereo frames (see the module doc).
+
+    finders: name -> (ranges, kind) as core.tracking.feature_finders gives them; rois: name ->
+    (x, y, w, h) [px] where the feature is searched when it is not tracked (None or absent:
+    the whole image; at start-up on a cluttered scene a region of interest tells the tracker
+    where to look instead of letting it guess)."""
+
+    def __init__(self, finders: dict, config: StereoTrackerConfig | None = None,
+                 rois: dict | None = None):
+        for name, (_, kind) in finders.items():
+            if kind not in ("sphere", "blob", "ring"):
+                raise ValueError(f"{name}: kind must be 'sphere', 'blob' or 'ring', got {kind!r}")
+        self.finders = dict(finders)
+        self.config = config or StereoTrackerConfig()
+        self.rois = {n: (rois or {}).get(n) for n in finders}
+        self.last: dict[str, tuple[Candidate, Candidate] | None] = {n: None for n in finders}
+        self.confidence: dict[str, float] = {n: 0.0 for n in finders}
+        self.full_searches = 0   # searches outside a window (not tracked, or the window failed)
+
+    def reset(self) -> None:
+        for name in self.last:
+            self.last[name] = None
+
+    def windows(self, name: str) -> list[tuple[int, int, int, int]] | None:
+        """The (x0, y0, x1, y1) windows (left, right) of a tracked feature, None when not tracked."""
+        last = self.last[name]
+        if last is None:
+            return None
+        out = []
+        for c in last:
+            x, y, w, h = c.box
+            mx = int(self.config.margin * w) + self.config.pad
+            my = int(self.config.margin * h) + self.config.pad
+            out.append((x - mx, y - my, x + w + mx, y + h + my))
+        return out
+
+    def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8",
+              priors: dict | None = None) -> dict[str, StereoFeature]:
+        """name -> StereoFeature of one stereo frame (HxWx3 uint8 images). priors: name ->
+        (((u_L, v_L), (u_R, v_R)), radius [px]): where a model puts the feature (the tip from
+        the joint angles and the URDF); candidates farther than radius from it are not the
+        feature. Only a prior: the point itself is still the image's."""
+        images = (np.asarray(left), np.asarray(right))
+        full_hsv: list[np.ndarray | None] = [None, None]
+
+        def search(i, name, region):
+            ranges, kind = self.finders[name]
+            image = images[i]
+            H, W = image.shape[:2]
+            if region is None:
+                if full_hsv[i] is None:
+                    full_hsv[i] = tracking.to_hsv(image, encoding)
+                return candidates(kind, full_hsv[i], image, ranges, self.config)
+            x0, y0, x1, y1 = max(region[0], 0), max(region[1], 0), min(region[2], W), min(region[3], H)
+            if x1 - x0 < 1 or y1 - y0 < 1:
+                return []
+            crop = image[y0:y1, x0:x1]
+            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0), W)
+
+        priors = priors or {}
+
+        def near_prior(name, found):
+            if name not in priors:
+                return found
+            points, radius = priors[name]
+            return [[c for c in cs if math.hypot(c.blob.u - p[0], c.blob.v - p[1]) <= radius]
+                    for cs, p in zip(found, points)]
+
+        out = {}
+        for name in self.finders:
+            windows = self.windows(name)
+            result = None
+            if windows is not None:
+                result = self._decide(name, near_prior(name, [search(i, name, windows[i]) for i in range(2)]), True)
+                if not result.found and not result.detail.startswith("ambiguous"):
+                    result = None   # gone from its window: look where it is searched from scratch
+            if result is None:
+                self.full_searches += 1
+                roi = self.rois.get(name)
+                region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
+                result = self._decide(name, near_prior(name, [search(i, name, region) for i in range(2)]), False)
+                if not result.found and name in priors and "in view" in result.detail:
+                    result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
+                                                f"{priors[name][1]:g} px of where the joint angles put it")
+            out[name] = result
+        return out
+
+    def _decide(self, name: str, found: list[list[Candidate]], windowed: bool) -> StereoFeature:
+        cfg = self.config
+        kind = self.finders[name][1]
+        left, right = found
+        if not left and not right:
+            self.last[name] = None
+            return StereoFeature.lost(f"no {kind} of its colour and shape in view")
+        if not left or not right:
+            self.last[name] = None
+            return StereoFeature.lost(f"a {kind} in the {'left' if left else 'right'} image only")
+        pairs = [(a, b) for a in left for b in right if consistent(a, b, cfg)]
+        if not pairs:
+            self.last[name] = None
+            return StereoFeature.lost(f"the {kind}s of the two images disagree (rows or sizes)")
+        last = self.last[name]
+        if len(pairs) == 1 and last is None:
+            return self._take(name, pairs[0], 1.0)
+
+        def distance(p, q):
+            return max(math.hypot(p[0].blob.u - q[0].blob.u, p[0].blob.v - q[0].blob.v),
+                       math.hypot(p[1].blob.u - q[1].blob.u, p[1].blob.v - q[1].blob.v))
+        if last is None:
+            distinct = _distinct(pairs, distance, cfg.min_separation)
+            if len(distinct) == 1:
+                return self._take(name, distinct[0], 1.0)
+            self.last[name] = None
+            count = max(len({id(p[0]) for p in distinct}), len({id(p[1]) for p in distinct}))
+            return StereoFeature.lost(f"ambiguous: {count} {kind}s match in both images")
+        pairs.sort(key=lambda p: distance(p, last))
+        best = pairs[0]
+        rivals = [p for p in pairs[1:] if distance(p, best) > cfg.min_separation]
+        if rivals and distance(rivals[0], last) <= cfg.min_separation + distance(best, last):
+            self.last[name] = None
+            return StereoFeature.lost(f"ambiguous: {len(rivals) + 1} {kind}s near its last position")
+        near = rivals and distance(rivals[0], best) < 2.0 * cfg.min_separation
+        confidence = self.confidence[name] * cfg.confidence_decay if near else 1.0
+        detail = "a rival nearby" if near else ""
+        return self._take(name, best, confidence, detail)
+
+    def _take(self, name, pair, confidence, detail="") -> StereoFeature:
+        self.last[name] = pair
+        self.confidence[name] = confidence
+        return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)
+
+
+def _distinct(pairs, distance, separation):
+    """The pairs with near-duplicates (within separation of one kept) merged, first kept."""
+    kept = []
+    for p in pairs:
+        if all(distance(p, q) > separation for q in kept):
+            kept.append(p)
+    return kept
