@@ -3,13 +3,15 @@ project(lvs_interfaces)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StereoFeatures.msg"
   "msg/BinocularState.msg"
   "msg/ServoStatus.msg"
-  DEPENDENCIES std_msgs
+  "srv/Reset.srv"
+  DEPENDENCIES builtin_interfaces std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -98,7 +98,7 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
     """Start the lockstep graph (controller paused), record EXPLORE_TOPICS into out_bag while
     resetting the bridge to every pose of explore_poses; returns a summary."""
     from lvs_interfaces.msg import BinocularState
-    from std_srvs.srv import Trigger
+    from lvs_interfaces.srv import Reset
     from ..core.lvs_table import load_table
     from ..core.urdf_model import share_dir
     from ..ros import common
@@ -151,7 +151,7 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                                                         "pybullet.fixate_point": [0.0, 0.0, 0.0],
                                                         "pybullet.joint_offsets": [0.0, 0.0, 0.0, 0.0]})
                 wanted["q"], seen["pose_at"] = [float(v) for v in q], None
-                result = session.call(session.reset_client, Trigger.Request(), "hoap1_bridge reset")
+                result = session.call(session.reset_client, Reset.Request(), "hoap1_bridge reset")
                 if not result.success:   # the simulated robot's cameras cannot fixate its tip there
                     refused.append(result.message)
                     continue

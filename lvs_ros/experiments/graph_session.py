@@ -19,7 +19,6 @@ import atexit
 import dataclasses
 import math
 import pathlib
-import re
 import signal
 import threading
 import time
@@ -150,7 +149,8 @@ class GraphSession:
         from geometry_msgs.msg import PointStamped
         from lvs_interfaces.msg import ServoStatus, StereoFeatures
         from rcl_interfaces.srv import SetParameters
-        from std_srvs.srv import SetBool, Trigger
+        from lvs_interfaces.srv import Reset
+        from std_srvs.srv import SetBool
         from ..ros import common
         from sensor_msgs.msg import JointState
         from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
@@ -199,7 +199,7 @@ class GraphSession:
         n.create_subscription(JointState, common.COMMAND,
                               lambda m: self.on_command and self.on_command(m), common.RECORD_QOS)
         self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
-        self.reset_client = n.create_client(Trigger, "/hoap1_bridge/reset")
+        self.reset_client = n.create_client(Reset, "/hoap1_bridge/reset")
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
                               for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")
                               + (("active_gaze",) if gaze else ())}
@@ -289,7 +289,7 @@ class GraphSession:
     def reset_to(self, spec: RunSpec, model) -> int:
         """Pause the servo, set spec's target, camera bias, start pose, start fixation and joint
         offsets, and reset the bridge; returns the newest stamp [ns] that is not of the new pose."""
-        from std_srvs.srv import Trigger
+        from lvs_interfaces.srv import Reset
         self.pause(True)
         self.set_parameters("stereo_camera", {"pybullet.target_xyz": [float(v) for v in spec.target_xyz]})
         self.set_parameters("binocular_space", {"camera_angle_bias": [float(v) for v in spec.camera_bias]})
@@ -298,13 +298,13 @@ class GraphSession:
             "pybullet.fixate_point": [float(v) for v in spec.fixation_point(model)],
             "pybullet.joint_offsets": [float(v) for v in spec.joint_offsets]})
         reset_after = max(self.tip_stamp_ns, _ns(self.features.header.stamp))
-        result = self.call(self.reset_client, Trigger.Request(), "hoap1_bridge reset")
+        result = self.call(self.reset_client, Reset.Request(), "hoap1_bridge reset")
         if not result.success:
             raise RuntimeError(result.message)
         # frames of the old pose still in flight can be stamped later than what this monitor has
         # seen: the bridge says the stamp of the new pose's first frame
-        first = re.search(r"first frame stamped (\d+) ns", result.message)
-        return reset_after if first is None else max(reset_after, int(first.group(1)) - 1)
+        first = _ns(result.first_frame_stamp)
+        return reset_after if first == 0 else max(reset_after, first - 1)
 
     # ---------- one run ----------
     def run(self, spec: RunSpec, model, seconds: float = 10.0, hold: float = 0.0,

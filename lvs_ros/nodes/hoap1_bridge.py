@@ -12,7 +12,7 @@ time, once the command that answers an earlier frame has come back (sim/lockstep
 longer than pybullet.lockstep_timeout counts as a missed frame): a run's outcome does not
 depend on how busy the machine is. Every other node of the simulated graph runs with
 use_sim_time. With pybullet.clock: realtime the physics follows the wall clock. The service
-~/reset (std_srvs/Trigger) puts the robot back at pybullet.start_positions, with the cameras on
+~/reset (lvs_interfaces/Reset) puts the robot back at pybullet.start_positions, with the cameras on
 pybullet.fixate_point and pybullet.joint_offsets, as those parameters are at the call: a new
 run without restarting the graph.
 
@@ -51,11 +51,12 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
+from lvs_interfaces.srv import Reset
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray, String
-from std_srvs.srv import SetBool, Trigger
+from std_srvs.srv import SetBool
 
 from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
@@ -136,7 +137,7 @@ class Hoap1Bridge(Node):
                                         gravity=pb.gravity, massless_links=self.model.robot.massless_links)
             self.truth_pub = self.create_publisher(PointStamped, TIP_TRUTH, common.STREAM_QOS)
             self.true_state_pub = self.create_publisher(JointState, JOINTS_TRUTH, common.STREAM_QOS)
-            self.create_service(Trigger, "~/reset", self.on_reset)
+            self.create_service(Reset, "~/reset", self.on_reset)
             if self.clock_mode == "lockstep":
                 frame_rate = pb.frame_rate_hz
                 self.lockstep = Lockstep(period_ns=int(round(1e9 / frame_rate)),
@@ -168,7 +169,7 @@ class Hoap1Bridge(Node):
                                                   common.STREAM_QOS) if rc.gaze_controller else None
             self.create_subscription(JointState, rc.robot_joint_states, validation.guarded(
                 self.on_robot_states, self.rejects, rc.robot_joint_states), common.STREAM_QOS)
-            self.create_service(Trigger, "~/reset", self.on_clear)
+            self.create_service(Reset, "~/reset", self.on_clear)
             self.create_service(SetBool, "~/enable", self.on_enable)
             self.create_timer(self.period, self.on_ros2_control_timer)
             self.get_logger().info("ros2_control: disarmed, nothing is sent to the robot until "
@@ -428,9 +429,10 @@ class Hoap1Bridge(Node):
         response.success = True
         # the stamp of the new run's first frame, exactly (lvs_ros.experiments.graph_session reads
         # it: frames of the old pose may still be in flight with later stamps than it has seen)
+        if self.lockstep is not None:
+            response.first_frame_stamp = self.stamp()
         response.message = (f"reset to {np.round(np.degrees(self.start), 2).tolist()} deg, cameras "
-                            f"fixate {np.round(point, 4).tolist()} m, at t = {self.now():.3f} s "
-                            f"(first frame stamped {common.stamp_to_ns(self.stamp())} ns)")
+                            f"fixate {np.round(point, 4).tolist()} m, at t = {self.now():.3f} s")
         self.get_logger().info(response.message)
         return response
 

@@ -205,11 +205,11 @@ def test_bad_input_kills_no_node_and_frames_go_on(rig, case):
 def test_after_the_faults_no_limit_was_crossed_and_the_servo_converges(rig):
     """The +-50 rad/s commands left the leg at its joint limits: a new run from the start
     pose (~/reset) on the original target must converge."""
-    from std_srvs.srv import Trigger
+    from lvs_interfaces.srv import Reset
     rig.inject("target", point(rig.target), seconds=0.5, period=0.05)
-    client = rig.node.create_client(Trigger, "/hoap1_bridge/reset")
+    client = rig.node.create_client(Reset, "/hoap1_bridge/reset")
     rig.wait(client.service_is_ready, 30.0, "~/reset")
-    future = client.call_async(Trigger.Request())
+    future = client.call_async(Reset.Request())
     rig.wait(future.done, 30.0, "the reset")
     assert future.result().success, future.result().message
     n = len(rig.status)

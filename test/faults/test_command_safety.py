@@ -205,12 +205,12 @@ def test_the_emergency_stop_holds_until_released_and_reset(rig):
     bridge waits for ~/reset, which is refused while the stop is pressed, and says so on
     lvs/bridge_hold: the servo stays HALTED_ESTOP with that detail); ~/reset: the servo
     converges on a new target."""
-    from std_srvs.srv import Trigger
-    client = rig.node.create_client(Trigger, "/hoap1_bridge/reset")
+    from lvs_interfaces.srv import Reset
+    client = rig.node.create_client(Reset, "/hoap1_bridge/reset")
     rig.wait(client.service_is_ready, 30.0, "~/reset")
 
     def reset():
-        future = client.call_async(Trigger.Request())
+        future = client.call_async(Reset.Request())
         rig.wait(future.done, 30.0, "the reset")
         return future.result()
     n = len(rig.status)

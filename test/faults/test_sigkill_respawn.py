@@ -35,7 +35,7 @@ class Rig:
         from rclpy.executors import SingleThreadedExecutor
         from lvs_interfaces.msg import ServoStatus
         from sensor_msgs.msg import JointState
-        from std_srvs.srv import Trigger
+        from lvs_interfaces.srv import Reset
         from lvs_ros.ros import common
         overrides, _ = moving_overrides()
         overrides["hoap1_bridge"]["pybullet.lockstep_timeout"] = LOCKSTEP_TIMEOUT
@@ -57,7 +57,7 @@ class Rig:
         self.node.create_subscription(ServoStatus, common.STATUS, self._status, common.RECORD_QOS)
         self.node.create_subscription(JointState, common.JOINT_STATES, self._joints, common.RECORD_QOS)
         self.node.create_subscription(JointState, common.COMMAND, self._command, common.RECORD_QOS)
-        self.reset_client = self.node.create_client(Trigger, "/hoap1_bridge/reset")
+        self.reset_client = self.node.create_client(Reset, "/hoap1_bridge/reset")
 
     def _joints(self, msg):
         self.frame_stamp = _s(msg.header.stamp)
@@ -91,9 +91,9 @@ class Rig:
                 f"{len(speeds)} true states, fastest {max(speeds, default=float('nan')):.3g} rad/s")
 
     def reset(self):
-        from std_srvs.srv import Trigger
+        from lvs_interfaces.srv import Reset
         self.spin(self.reset_client.service_is_ready, 60.0, "~/reset")
-        f = self.reset_client.call_async(Trigger.Request())
+        f = self.reset_client.call_async(Reset.Request())
         self.spin(f.done, 60.0, "the reset")
         assert f.result().success, f.result().message
 

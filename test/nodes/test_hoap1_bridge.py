@@ -153,7 +153,7 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     with time still running forward. No wall-clock assumption: the bridge waits for us."""
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from std_srvs.srv import Trigger
+    from lvs_interfaces.srv import Reset
     rate, v = 30.0, 0.3
     T_ns = int(round(1e9 / rate))
     states, clocks = [], []
@@ -168,7 +168,7 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
             cmd_pub.publish(cmd)
     ros_node.create_subscription(JointState, "joint_states", on_state, 50)
     ros_node.create_subscription(Clock, "/clock", clocks.append, 50)
-    reset = ros_node.create_client(Trigger, "hoap1_bridge/reset")
+    reset = ros_node.create_client(Reset, "hoap1_bridge/reset")
     proc = launch_node("hoap1_bridge", params={**TELEOP, "pybullet.clock": "lockstep", "pybullet.frame_rate_hz": rate,
                                                "pybullet.real_time_factor": 0.0,
                                                "pybullet.lockstep_timeout": 30.0,
@@ -188,7 +188,7 @@ def test_lockstep_advances_one_period_per_answered_frame_and_resets(ros_node, la
     assert np.allclose(steps, v * T_ns * 1e-9, rtol=0.05), steps
     # a reset puts the leg back and time runs on
     answering["on"] = False
-    future = reset.call_async(Trigger.Request())
+    future = reset.call_async(Reset.Request())
     assert spin_until(ros_node, future.done, 30.0) and future.result().success, proc.log()
     n = len(states)
     assert spin_until(ros_node, lambda: len(states) > n, 30.0)
