@@ -181,26 +181,50 @@ def saturate(u, max_velocity) -> np.ndarray:
     return u / ratio if ratio > 1.0 else u.copy()
 
 
+# The one statement of each servo parameter's range, (low, high, low_inclusive,
+# high_inclusive) with None for unbounded: check_servo_params enforces it here, and the node's
+# schema (ros/schemas.py SERVO) declares its parameters' ranges from it.
+SERVO_BOUNDS = {
+    "gain": (0.0, None, False, True), "max_velocity": (0.0, None, False, True),
+    "converge_threshold": (0.0, None, False, True), "converge_hold": (0.0, None, True, True),
+    # the newest frame is up to one period old by construction: below 1 every frame is stale
+    "stale_frames": (1.0, None, True, True), "j3_margin": (0.0, None, True, True),
+    "gain_at_zero": (0.0, None, False, True), "gain_at_infinity": (0.0, None, False, True),
+    "slope_at_zero": (0.0, None, True, True), "j3_goal": (-math.pi, math.pi, True, True),
+    "j3_max_velocity": (0.0, None, False, True), "progress_frames": (0, None, True, True),
+    "progress_ratio": (0.0, 1.0, False, True), "oscillation_reversals": (1, None, True, True),
+}
+
+
+def within(value: float, bounds) -> bool:
+    """value lies in SERVO_BOUNDS-style bounds (low, high, low_inclusive, high_inclusive)."""
+    low, high, low_in, high_in = bounds
+    if low is not None and (value < low or (value == low and not low_in)):
+        return False
+    return high is None or value < high or (value == high and high_in)
+
+
+def describe_bounds(bounds) -> str:
+    """'> 0', '>= 1', 'in (0, 1]', ... of SERVO_BOUNDS-style bounds."""
+    low, high, low_in, high_in = bounds
+    if high is None:
+        return f"{'>=' if low_in else '>'} {low:g}"
+    return f"in {'[' if low_in else '('}{low:g}, {high:g}{']' if high_in else ')'}"
+
+
 def check_servo_params(params) -> None:
-    """ValueError naming the first parameter of a ServoParams that is out of its range."""
+    """ValueError naming the first parameter of a ServoParams that is out of its range
+    (SERVO_BOUNDS)."""
     check_velocity_limits(params.max_velocity)
     if len(params.max_velocity) != 3:
         raise ValueError(f"max_velocity = {list(params.max_velocity)}: one limit per joint j0..j2")
-    rules = (("gain", "> 0", lambda v: v > 0), ("converge_threshold", "> 0", lambda v: v > 0),
-             ("stale_frames", ">= 1", lambda v: v >= 1), ("converge_hold", ">= 0", lambda v: v >= 0),
-             ("j3_margin", ">= 0", lambda v: v >= 0), ("gain_at_infinity", "> 0", lambda v: v > 0),
-             ("gain_at_zero", "> 0", lambda v: v > 0), ("slope_at_zero", ">= 0", lambda v: v >= 0),
-             ("j3_goal", "[rad]", lambda v: True), ("j3_max_velocity", "> 0", lambda v: v > 0),
-             ("progress_frames", ">= 0", lambda v: v >= 0),
-             ("progress_ratio", "in (0, 1]", lambda v: 0 < v <= 1),
-             ("oscillation_reversals", ">= 1", lambda v: v >= 1))
-    for name, text, ok in rules:
+    for name, bounds in SERVO_BOUNDS.items():
         value = getattr(params, name, None)
-        if value is None:
+        if name == "max_velocity" or value is None:
             continue
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or not ok(value):
-            raise ValueError(f"{name} = {value!r} must be finite and {text}")
+                or not math.isfinite(value) or not within(value, bounds):
+            raise ValueError(f"{name} = {value!r} must be finite and {describe_bounds(bounds)}")
     if params.gain_at_zero < params.gain_at_infinity:
         raise ValueError(f"gain_at_zero = {params.gain_at_zero!r} must be >= gain_at_infinity = "
                          f"{params.gain_at_infinity!r} (the adaptive gain grows as the error shrinks)")

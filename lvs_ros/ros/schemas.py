@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from ..core import stereo_tracking, tracking
-from ..core.control import ServoParams
+from ..core.control import SERVO_BOUNDS, ServoParams
 from ..core.gaze import GazeParams
 from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
 from ..core.kinematics import CAMERA_JOINTS, LEG_JOINTS, NECK_JOINTS, OPTICAL_FRAMES, REDUNDANT_JOINT
@@ -212,49 +212,53 @@ BINOCULAR_SPACE = Schema("binocular_space", [
 
 # The servo's parameters are ServoParams' fields: their defaults stay in the core (which runs
 # without ROS: lvs simulate, the bench, the core tests), the schema adds what ROS needs.
+def _servo_range(name: str) -> Range:
+    """A servo parameter's range as core.control.SERVO_BOUNDS states it (the one statement)."""
+    return Range(*SERVO_BOUNDS[name])
+
+
 SERVO = specs_from_dataclass(
     ServoParams,
     gain=dict(description="lambda: u = -lambda R (V - V_d); see docs/control.md for its choice",
-              unit="1/s", range=POSITIVE),
+              unit="1/s", range=_servo_range("gain")),
     max_velocity=dict(description="saturation of the j0, j1, j2 velocity commands (the vector is "
-                                  "scaled as a whole)", unit="rad/s", range=POSITIVE),
+                                  "scaled as a whole)", unit="rad/s", range=_servo_range("max_velocity")),
     converge_threshold=dict(description="CONVERGED when |V - V_d| stays under this for "
-                                        "converge_hold", unit="rad", range=POSITIVE),
+                                        "converge_hold", unit="rad", range=_servo_range("converge_threshold")),
     converge_hold=dict(description="how long, in input (image stamp) time, |V - V_d| stays under "
                                    "converge_threshold before CONVERGED; a late frame holds the "
-                                   "leg without restarting it", unit="s", range=NON_NEGATIVE),
-    # the newest frame is up to one period old by construction: below 1 every frame is stale
+                                   "leg without restarting it", unit="s", range=_servo_range("converge_hold")),
     stale_frames=dict(description="a binocular state or joint state older than this many camera "
                                   "periods (the period as the image stamps show it) halts the servo",
-                      unit="camera periods", range=Range.ge(1.0)),
+                      unit="camera periods", range=_servo_range("stale_frames")),
     j3_margin=dict(description="a measured j3 this far outside the table's range uses its end; "
-                               "further out halts (HALTED_LIMIT)", unit="rad", range=NON_NEGATIVE),
+                               "further out halts (HALTED_LIMIT)", unit="rad", range=_servo_range("j3_margin")),
     adaptive=dict(name="adaptive_gain",
                   description="true: lambda(|V - V_d|) of ViSP's vpAdaptiveGain instead of gain"),
-    gain_at_zero=dict(description="adaptive: l0, lambda at zero error", unit="1/s", range=POSITIVE),
+    gain_at_zero=dict(description="adaptive: l0, lambda at zero error", unit="1/s", range=_servo_range("gain_at_zero")),
     gain_at_infinity=dict(description="adaptive: linf, lambda for a large error", unit="1/s",
-                          range=POSITIVE),
+                          range=_servo_range("gain_at_infinity")),
     slope_at_zero=dict(description="adaptive: |dlambda/dx| at x = |V - V_d| = 0", unit="1/(s rad)",
-                       range=NON_NEGATIVE),
+                       range=_servo_range("slope_at_zero")),
     j3_control=dict(description="command j3 too: a secondary task moves it toward j3_goal (also "
                                 "set by the topic lvs/j3_goal) at most j3_max_velocity, in the same "
                                 "command message as j0..j2; false: j3 is not commanded"),
     j3_goal=dict(description="j3_control: the j3 posture the secondary task moves toward (clipped "
-                             "to the table's j3 range)", unit="rad", range=Range.closed(-math.pi, math.pi)),
+                             "to the table's j3 range)", unit="rad", range=_servo_range("j3_goal")),
     j3_max_velocity=dict(description="j3_control: the largest j3 velocity the task commands; at most "
                                      "the URDF's velocity limit of the redundant joint", unit="rad/s",
-                         range=POSITIVE),
+                         range=_servo_range("j3_max_velocity")),
     feed_forward=dict(description="j3_control: add (R'(j3) V + C'(j3)) dj3/dt to the j0..j2 command, "
                                   "holding the tip still while j3 moves; false: the plain law"),
     progress_frames=dict(description="HALTED_NO_PROGRESS when, over this many frames of running, the "
                                      "error never falls below progress_ratio x its value at their "
                                      "start, or the saturated command reverses oscillation_reversals "
-                                     "times; 0: no such rule", unit="frames", range=NON_NEGATIVE),
+                                     "times; 0: no such rule", unit="frames", range=_servo_range("progress_frames")),
     progress_ratio=dict(description="the fraction of its value progress_frames ago the error must "
-                                    "fall below", range=Range(0.0, 1.0, False, True)),
+                                    "fall below", range=_servo_range("progress_ratio")),
     oscillation_reversals=dict(description="saturated commands reversing direction this many times "
                                            "within progress_frames halt the servo (HALTED_NO_PROGRESS)",
-                               range=Range.ge(1)),
+                               range=_servo_range("oscillation_reversals")),
 )
 
 
