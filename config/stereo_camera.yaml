@@ -1,5 +1,6 @@
 # stereo_camera: left/right images (rgb8) and CameraInfo on stereo/{left,right}/..., both
-# images and both infos of a frame with one header.stamp (the render or capture time).
+# images and both infos of a frame with one header.stamp (the render time; opencv, and
+# pybullet.capture_skew: each eye's own capture time).
 # The parameters only one backend reads are under its name (pybullet.*, opencv.*).
 stereo_camera:
   ros__parameters:
@@ -22,6 +23,12 @@ stereo_camera:
     # header.frame_id of the left and right images and CameraInfo (the URDF's optical frames)
     left_frame_id: left_camera_optical_frame
     right_frame_id: right_camera_optical_frame
+    # calibration files of the left and right camera (camera_calibration_parsers YAML, as
+    # `lvs calibrate` writes them): file:///abs/left.yaml, package://PKG/path/left.yaml or a
+    # path. Their CameraInfo (K, D, R, P) is published; image_width x image_height must be
+    # width x height. Empty: the pinhole of vertical_fov (with pybullet.distortion as D)
+    left_camera_info_url: ""
+    right_camera_info_url: ""
     pybullet:
       # timer (render at rate_hz) | joint_states (one frame per joint_states, stamped with
       # it: the lockstep simulation; config/sim_graph.yaml sets it)
@@ -38,6 +45,16 @@ stereo_camera:
       target_shape: ring
       # ring or sphere radius [m]; 0: twice (ring) or once (sphere) the tip marker's radius
       target_radius: 0.0
+      # the simulated lenses' plumb_bob distortion k1, k2, p1, p2, k3 (OpenCV's order): 5 values
+      # for both eyes or 10 (left then right); the image is rendered through a wider pinhole and
+      # warped once per frame (cv2.remap). All zero: ideal pinholes
+      distortion: [0.0, 0.0, 0.0, 0.0, 0.0]
+      # CameraInfo's D is the distortion above (a calibrated camera); false: D = 0 (an
+      # uncalibrated user whose points are not undistorted)
+      report_distortion: true
+      # [s] the right eye takes its frame this long after the left (and is stamped so), the
+      # robot posed by the joint_states extrapolated at their velocities; 0: one stamp per pair
+      capture_skew: 0.0
     opencv:
       # a device index ("0") or a video file path per camera
       left_device: "0"

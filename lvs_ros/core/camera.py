@@ -1,4 +1,5 @@
-"""Pinhole cameras with sensor_msgs/CameraInfo-style intrinsics (no distortion)."""
+"""Pinhole cameras with sensor_msgs/CameraInfo-style intrinsics, and the lens distortion
+CameraInfo reports (applied to image points by core.calibration.undistort_points)."""
 from __future__ import annotations
 
 import dataclasses
@@ -16,6 +17,9 @@ class Intrinsics:
     fy: float  # [px]
     cx: float  # [px]
     cy: float  # [px]
+    # CameraInfo.d in OpenCV's order (plumb_bob: k1, k2, p1, p2, k3); empty or all zero: none
+    d: tuple[float, ...] = ()
+    distortion_model: str = "plumb_bob"
 
     @classmethod
     def from_vertical_fov(cls, width: int, height: int, vfov: float) -> "Intrinsics":
@@ -24,12 +28,18 @@ class Intrinsics:
         return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
 
     @classmethod
-    def from_k(cls, width: int, height: int, k) -> "Intrinsics":
-        """From CameraInfo.k, the row-major 3x3 matrix [fx 0 cx; 0 fy cy; 0 0 1]."""
+    def from_k(cls, width: int, height: int, k, d=(), distortion_model: str = "plumb_bob") -> "Intrinsics":
+        """From CameraInfo.k, the row-major 3x3 matrix [fx 0 cx; 0 fy cy; 0 0 1], and .d."""
         k = [float(v) for v in k]
         if len(k) != 9 or not all(math.isfinite(v) for v in k) or k[0] <= 0 or k[4] <= 0:
             raise ValueError(f"CameraInfo.k is not a valid camera matrix: {k}")
-        return cls(int(width), int(height), k[0], k[4], k[2], k[5])
+        return cls(int(width), int(height), k[0], k[4], k[2], k[5], tuple(float(v) for v in d),
+                   distortion_model)
+
+    @property
+    def distorted(self) -> bool:
+        """Whether the camera reports any lens distortion (a non-zero coefficient)."""
+        return any(self.d)
 
     @property
     def k(self) -> list[float]:

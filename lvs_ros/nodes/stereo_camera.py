@@ -1,13 +1,20 @@
-"""stereo_camera: the left and right camera images with their CameraInfo, one stamp per pair.
+"""stereo_camera: the left and right camera images with their CameraInfo (the calibration files' or a pinhole).
 
 Backends: `pybullet` renders the URDF robot posed by joint_states and a red target (the
 simulation); `opencv` reads two cv2.VideoCapture devices or video files (a real rig, or a
-recording). The CameraInfo of both backends is the pinhole of the width, height and
-vertical_fov parameters with no distortion: right for the simulation, a placeholder for a
-real rig, which needs its calibrated K (and undistorted images) for sub-pixel work. The
-parameters only one backend reads are under its name (pybullet.trigger, pybullet.target_xyz,
-pybullet.target_shape, pybullet.target_radius; opencv.left_device, opencv.right_device,
-opencv.loop_video; schemas.STEREO_CAMERA).
+recording). The CameraInfo of each eye is its calibration file (left_camera_info_url,
+right_camera_info_url: camera_calibration_parsers YAML, e.g. from `lvs calibrate`), else the
+pinhole of the width, height and vertical_fov parameters, with the simulated lens's
+pybullet.distortion as D unless pybullet.report_distortion is false. A file that is missing,
+malformed or not of the stream's size stops the node at start-up with the file and the field.
+The images are published as taken (distorted): binocular_space undistorts the image points.
+
+Stamps: pybullet stamps both images with the joint_states they render (the right eye
+pybullet.capture_skew later, the robot posed as it will be then); opencv stamps each eye's
+image with the node's clock when that camera's frame was grabbed (cv2.VideoCapture.grab
+returned), so two real cameras give two stamps and blob_tracker pairs them by max_pair_skew.
+The parameters only one backend reads are under its name (pybullet.*, opencv.*;
+schemas.STEREO_CAMERA).
 """
 from __future__ import annotations
 
@@ -19,11 +26,12 @@ from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
+from ..core.calibration import parse_distortion
 from ..core.camera import Intrinsics
 from ..core.fit import region_centre
 from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
-from ..ros import common, cdr, parameters, schemas, validation
+from ..ros import camera_info, common, cdr, parameters, schemas, validation
 
 
 
@@ -41,11 +49,19 @@ class StereoCamera(Node):
         self.frames_published = 0
         self.rendered_ns = -1           # trigger joint_states: newest stamp rendered
         self.q: dict[str, float] | None = None
-        self.scene = None
+        self.scene = self.cameras = None
+        self.velocity: dict[str, float] = {}    # capture skew: the joints' velocities [rad/s]
         self.captures: dict[str, cv2.VideoCapture] = {}
         self.files = False  # opencv: the sources are video files, not live devices
         self.timer = None
         self.intrinsics = Intrinsics.from_vertical_fov(v.width, v.height, v.vertical_fov)
+        lenses = parse_distortion(v.pybullet.distortion) if self.backend == "pybullet" else {}
+        reported = lenses if v.pybullet.report_distortion else {}
+        self.skew_ns = int(round(v.pybullet.capture_skew * 1e9))
+        urls = {"left": v.left_camera_info_url, "right": v.right_camera_info_url}
+        # CalibrationError (a ValueError) for a bad file: one line naming it, exit 1
+        self.calibrations = {side: camera_info.eye_calibration(
+            side, urls[side], self.intrinsics, reported.get(side, (0.0,) * 5)) for side in urls}
         self.pubs = {
             "left": (self.create_publisher(Image, common.LEFT_IMAGE, common.IMAGE_QOS),
                      self.create_publisher(CameraInfo, common.LEFT_INFO, common.CAMERA_INFO_QOS)),
@@ -57,9 +73,11 @@ class StereoCamera(Node):
             from ..sim.scene import StereoScene
             pb = v.pybullet
             try:
-                self.scene = StereoScene(urdf_path(v.robot), self.intrinsics, pb.target_radius,
-                                         target_shape=pb.target_shape)
+                from ..sim.lens import LensedScene, render_intrinsics
+                self.scene = StereoScene(urdf_path(v.robot), render_intrinsics(self.intrinsics, lenses.values()),
+                                         pb.target_radius, target_shape=pb.target_shape)
                 self.scene.set_target(self.target_or_centre(pb.target_xyz))
+                self.cameras = LensedScene(self.scene, self.intrinsics, lenses)
             except (UrdfError, RuntimeError, ValueError) as exc:
                 self.close()
                 raise ValueError(f"pybullet backend: {exc}") from None
@@ -74,7 +92,9 @@ class StereoCamera(Node):
                 f"pybullet {v.robot}: {v.width}x{v.height} px, vertical fov "
                 f"{math.degrees(v.vertical_fov):.1f} deg, {timing}, target "
                 f"{np.round(self.scene.target_position, 4).tolist()} m ({pb.target_shape} of radius "
-                f"{self.scene.target_radius:g} m); waiting for {common.JOINT_STATES}")
+                f"{self.scene.target_radius:g} m); lens distortion {lenses} "
+                f"({'reported' if reported else 'not reported'}), capture skew "
+                f"{pb.capture_skew:g} s; waiting for {common.JOINT_STATES}")
         else:   # opencv
             for side, device in devices.items():
                 self.captures[side] = self.open_capture(side, device)
@@ -100,11 +120,13 @@ class StereoCamera(Node):
             self.q = {}
             self.get_logger().info("first joint_states: rendering")
         self.q.update(zip(msg.name, map(float, msg.position)))
+        if self.skew_ns:
+            self.velocity = dict(zip(msg.name, map(float, msg.velocity))) if len(msg.velocity) == len(msg.name) else {}
         if self.trigger == "joint_states":
             stamp = common.stamp_to_ns(msg.header.stamp)
             if stamp > self.rendered_ns:
                 self.rendered_ns = stamp
-                self.publish(msg.header.stamp, dict(zip(("left", "right"), self.scene.render(self.q))))
+                self.publish_render(msg.header.stamp)
 
     def on_target(self, msg: PointStamped) -> None:
         # an empty frame_id is taken as base_link (the only frame the scene knows)
@@ -115,9 +137,21 @@ class StereoCamera(Node):
     def on_render_timer(self) -> None:
         if self.q is None:
             return
-        stamp = self.get_clock().now().to_msg()
-        left, right = self.scene.render(self.q)
-        self.publish(stamp, {"left": left, "right": right})
+        self.publish_render(self.get_clock().now().to_msg())
+
+    def publish_render(self, stamp) -> None:
+        """Render the robot posed by self.q and publish it stamped `stamp`; with a capture
+        skew the right eye sees it skew later (the joints moved on at their reported
+        velocities) and its image and CameraInfo carry that later stamp."""
+        if not self.skew_ns:
+            left, right = self.cameras.render(self.q)
+            self.publish(stamp, {"left": left, "right": right})
+            return
+        dt = self.skew_ns * 1e-9
+        later = {n: a + self.velocity.get(n, 0.0) * dt for n, a in self.q.items()}
+        left, right = self.cameras.render(self.q, later)
+        right_stamp = common.stamp_from_ns(common.stamp_to_ns(stamp) + self.skew_ns)
+        self.publish({"left": stamp, "right": right_stamp}, {"left": left, "right": right})
 
     # ---------- opencv ----------
     def open_capture(self, side: str, device: str) -> cv2.VideoCapture:
@@ -132,13 +166,19 @@ class StereoCamera(Node):
             capture.set(cv2.CAP_PROP_FRAME_HEIGHT, self.intrinsics.height)
         return capture
 
-    def read_frames(self) -> dict[str, np.ndarray] | None:
-        """One frame of each camera: both grabbed first, then decoded, to keep them close in
-        time. None at the end of a video (after restarting it when opencv.loop_video is set)."""
-        if all(c.grab() for c in self.captures.values()):
-            frames = {side: c.retrieve()[1] for side, c in self.captures.items()}
-            if all(f is not None for f in frames.values()):
-                return frames
+    def read_frames(self) -> tuple[dict, dict[str, np.ndarray]] | None:
+        """(stamps, frames): one frame of each camera, both grabbed first, then decoded, to keep
+        them close in time; each stamped with the node's clock when its grab() returned (the
+        frame's capture as near as OpenCV tells it). None at the end of a video (after
+        restarting it when opencv.loop_video is set)."""
+        stamps = {}
+        for side, capture in self.captures.items():
+            if not capture.grab():
+                return None
+            stamps[side] = self.get_clock().now().to_msg()
+        frames = {side: c.retrieve()[1] for side, c in self.captures.items()}
+        if all(f is not None for f in frames.values()):
+            return stamps, frames
         return None
 
     def on_capture_timer(self) -> None:
@@ -156,7 +196,7 @@ class StereoCamera(Node):
             self.timer.cancel()
             self.close_captures()
             return
-        stamp = self.get_clock().now().to_msg()
+        stamps, frames = frames
         W, H = self.intrinsics.width, self.intrinsics.height
         images = {}
         for side, bgr in frames.items():
@@ -165,7 +205,7 @@ class StereoCamera(Node):
                                        f"resized to {W}x{H}", once=True)
                 bgr = cv2.resize(bgr, (W, H), interpolation=cv2.INTER_AREA)
             images[side] = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-        self.publish(stamp, images)
+        self.publish(stamps, images)
 
     def close_captures(self) -> None:
         for capture in self.captures.values():
@@ -173,18 +213,15 @@ class StereoCamera(Node):
         self.captures = {}
 
     # ---------- output ----------
-    def publish(self, stamp, images: dict[str, np.ndarray]) -> None:
-        """Both images and both CameraInfo with the one stamp of this frame."""
-        K = self.intrinsics
+    def publish(self, stamps, images: dict[str, np.ndarray]) -> None:
+        """Both images and both CameraInfo; each eye's image and CameraInfo with its stamp
+        (`stamps`: one stamp for both, or a stamp per side)."""
         messages = []
         for side, rgb in images.items():
+            stamp = stamps[side] if isinstance(stamps, dict) else stamps
             # the Image as its CDR bytes (cdr): one copy of the pixels, not three
             image = cdr.encode(stamp.sec, stamp.nanosec, self.frame_ids[side], rgb, "rgb8")
-            info = CameraInfo(height=K.height, width=K.width, distortion_model="plumb_bob",
-                              d=[0.0] * 5, k=K.k, r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-                              p=K.p)
-            info.header.stamp = stamp
-            info.header.frame_id = self.frame_ids[side]
+            info = camera_info.camera_info(self.calibrations[side], stamp, self.frame_ids[side])
             image_pub, info_pub = self.pubs[side]
             messages += [(image_pub, image), (info_pub, info)]
         if common.publish_all(self, messages):

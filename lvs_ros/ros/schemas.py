@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ..core import tracking
+from ..core import calibration, tracking
 from ..core.control import ServoParams
 from ..core.gaze import GazeParams
 from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
@@ -34,6 +34,10 @@ LEG_AND_J3 = len(LEG_JOINTS) + 1
 
 def _hsv_pair(low, high):
     tracking.HsvRange.from_lists(low, high)   # raises ValueError: s and v need low <= high
+
+
+def _distortion(values):
+    calibration.parse_distortion(values)    # ValueError: neither 5 nor 10 coefficients
 
 
 STEREO_CAMERA = Schema("stereo_camera", [
@@ -57,6 +61,12 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "header.frame_id of the left image and CameraInfo", not_empty=True),
     ParamSpec("right_frame_id", "string", OPTICAL_FRAMES["right"],
               "header.frame_id of the right image and CameraInfo", not_empty=True),
+    ParamSpec("left_camera_info_url", "string", "",
+              "left calibration file (camera_calibration_parsers YAML) as file:///path, "
+              "package://PKG/path or a path; its CameraInfo is published (the file's size must be "
+              "width x height); empty: the pinhole of vertical_fov"),
+    ParamSpec("right_camera_info_url", "string", "",
+              "right calibration file, as left_camera_info_url"),
     ParamSpec("pybullet.trigger", "string", "timer",
               "timer (render at rate_hz on the node's clock) | joint_states (render each "
               "joint_states message with a newer stamp, stamped with it: the lockstep simulation, "
@@ -71,6 +81,16 @@ STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("pybullet.target_radius", "double", 0.0,
               "ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip marker's "
               "radius", unit="m", range=NON_NEGATIVE),
+    ParamSpec("pybullet.distortion", "double_array", (0.0,) * 5,
+              "the simulated lenses' plumb_bob distortion k1, k2, p1, p2, k3 (OpenCV's order): 5 "
+              "values for both eyes or 10 (left, then right); all zero: ideal pinholes"),
+    ParamSpec("pybullet.report_distortion", "bool", True,
+              "CameraInfo reports pybullet.distortion as D (a calibrated camera); false: D = 0 (an "
+              "uncalibrated user); a camera_info_url's file is reported as it is"),
+    ParamSpec("pybullet.capture_skew", "double", 0.0,
+              "the right eye takes its frame this long after the left (stamped so), the robot "
+              "posed by the joint_states extrapolated with their velocities; 0: one stamp per pair",
+              unit="s", range=Range.closed(0.0, 1.0)),
     ParamSpec("opencv.left_device", "string", "0",
               "left camera, a device index ('0') or a video file path", not_empty=True,
               int_as_string=True),
@@ -78,7 +98,7 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "right camera, a device index ('1') or a video file path", not_empty=True,
               int_as_string=True),
     ParamSpec("opencv.loop_video", "bool", True, "restart video files at their end (false: stop)"),
-])
+], checks=[Check(("pybullet.distortion",), _distortion)])
 
 BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_hsv_low", "int_array", tracking.TIP_HSV[0].low,

@@ -28,6 +28,8 @@ import time
 
 import numpy as np
 
+from ..core.calibration import MODELS as DISTORTION_MODELS
+
 
 @dataclasses.dataclass(frozen=True)
 class Check:
@@ -273,6 +275,10 @@ def camera_info(msg) -> Check:
             return bad(reason)
         if not np.all(np.isfinite(values)):
             return bad(f"{field.upper()} is not finite: {_fmt(values)}")
+    d = [float(v) for v in msg.d]
+    if any(d) and len(d) not in DISTORTION_MODELS.get(msg.distortion_model, ()):
+        return bad(f"D of {len(d)} coefficients for distortion_model {msg.distortion_model!r} "
+                   f"(plumb_bob 5, rational_polynomial 8, equidistant 4)")
     return OK
 
 

@@ -12,7 +12,7 @@ from ros_helpers import Counts, spin_until
 from lvs_ros.core import tracking
 from lvs_ros.core.camera import Intrinsics, project
 from lvs_ros.core.fit import PAPER_JOINT_REGION_DEG
-from lvs_ros.core.kinematics import LegEyeModel
+from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel
 from lvs_ros.core.urdf_model import RobotModel, urdf_path
 
 W, H, VFOV = 160, 120, 1.0
@@ -39,6 +39,13 @@ class Frames:
     def complete(self):
         """Stereo frames with both images and both infos, oldest first."""
         return [f for _, f in sorted(self.by_stamp.items()) if len(f) == 4]
+
+    def eyes(self):
+        """Stereo frames of eyes stamped each on its own (the opencv backend): the n-th left
+        image and CameraInfo (one stamp) with the n-th right ones, oldest first."""
+        sides = {side: [(k, f) for k, f in sorted(self.by_stamp.items()) if {side, f"{side}_info"} <= f.keys()]
+                 for side in ("left", "right")}
+        return [{**lf, **rf} for (_, lf), (_, rf) in zip(sides["left"], sides["right"])]
 
 
 def rgb(msg):
@@ -219,17 +226,20 @@ def test_opencv_backend_on_video_files(ros_node, launch_node, tmp_path, loop):
         "backend": "opencv", "opencv": {"left_device": str(left), "right_device": str(right), "loop_video": loop},
         "width": 64, "height": 48, "vertical_fov": VFOV, "rate_hz": 20.0})
     if loop:   # more frames than the files hold
-        assert spin_until(ros_node, lambda: len(frames.complete()) > 2 * n, 30.0), proc.log()
+        assert spin_until(ros_node, lambda: len(frames.eyes()) > 2 * n, 30.0), proc.log()
     else:
         assert spin_until(ros_node, lambda: "end of the video" in proc.log(), 30.0), proc.log()
         spin_until(ros_node, lambda: False, 0.5)
-        assert len(frames.complete()) <= n
+        assert len(frames.eyes()) <= n
         assert proc.proc.poll() is None   # still up, publishing nothing
     K = Intrinsics.from_vertical_fov(64, 48, VFOV)
-    for frame in frames.complete():
+    for frame in frames.eyes():
         left, right = rgb(frame["left"]), rgb(frame["right"])
         assert left.shape == right.shape == (48, 64, 3)
-        assert frame["left"].header.stamp == frame["right_info"].header.stamp
+        # each eye is stamped when its frame was grabbed: the left first, the right after it,
+        # within the same timer call (well under a period of 50 ms)
+        t = {k: frame[k].header.stamp.sec + frame[k].header.stamp.nanosec * 1e-9 for k in ("left", "right")}
+        assert 0.0 <= t["right"] - t["left"] < 0.05
         assert list(frame["left_info"].k) == pytest.approx(K.k)
         # converted to RGB: red on the left, blue on the right (MJPG is lossy)
         assert np.abs(left[30, 30].astype(int) - [200, 0, 0]).max() < 25
@@ -250,3 +260,126 @@ def test_unknown_robot_exits_nonzero(ros_node, launch_node):
     proc = launch_node("stereo_camera", params={"robot": "no_such_robot"})
     assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0)
     assert proc.proc.returncode != 0 and "no_such_robot" in proc.log()
+
+
+# ---------- calibration files, lens distortion, capture skew ----------
+
+def lensed_projection(model, side, q, K, point, d):
+    """Pixel of a base_link point in the eye `side` with lens distortion d (OpenCV's model)."""
+    import cv2
+    pc = np.linalg.solve(model.camera_pose(side, q), np.append(point, 1.0))[:3]
+    uv, _ = cv2.projectPoints(pc.reshape(1, 3), np.zeros(3), np.zeros(3), np.array(K.k).reshape(3, 3),
+                              np.asarray(d, dtype=float))
+    return uv.reshape(2)
+
+
+def write_calibrations(tmp_path, size=(W, H)):
+    from lvs_ros.core import calibration
+    from lvs_ros.core.calibration import CameraCalibration
+    cals = {"left": CameraCalibration(*size, (130.0, 0, 80.5, 0, 131.0, 60.25, 0, 0, 1), (-0.2, 0.05, 0.001, 0.0, 0.0),
+                                      camera_name="left"),
+            "right": CameraCalibration(*size, (128.0, 0, 79.0, 0, 129.0, 59.0, 0, 0, 1), (-0.1, 0.0, 0.0, 0.002, 0.01),
+                                       camera_name="right")}
+    return cals, {side: calibration.write(tmp_path / f"{side}.yaml", cal) for side, cal in cals.items()}
+
+
+def test_calibration_files_are_published_as_the_camera_info(ros_node, launch_node, tmp_path):
+    from lvs_ros.ros.camera_info import from_camera_info
+    urdf = marker_only_urdf(tmp_path)
+    cals, paths = write_calibrations(tmp_path)
+    frames = Frames(ros_node)
+    proc = launch_node("stereo_camera", params={
+        "robot": str(urdf), "width": W, "height": H, "rate_hz": 15.0,
+        "left_camera_info_url": f"file://{paths['left']}", "right_camera_info_url": str(paths["right"])})
+    q, _ = pose(LegEyeModel(RobotModel.from_file(urdf)))
+    frame = wait_frame(ros_node, frames, lambda f: True, joint_state_publisher(ros_node, q))
+    for side in ("left", "right"):
+        got = from_camera_info(frame[f"{side}_info"])
+        assert got == dataclasses_replace(cals[side], camera_name=f"{side}_camera_optical_frame")
+    assert proc.stop() == 0
+
+
+def dataclasses_replace(obj, **kw):
+    import dataclasses
+    return dataclasses.replace(obj, **kw)
+
+
+@pytest.mark.parametrize("bad, field", [
+    ("camera_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 2, 3]\n", "camera_matrix.data"),
+    ("distortion_model: fancy\n", "distortion_model"),
+    (None, "image_width x image_height = 640x480 is not the stream's 160x120"),
+    ("missing", "cannot be read"),
+])
+def test_a_bad_calibration_file_stops_the_node_naming_the_file_and_the_field(ros_node, launch_node, tmp_path,
+                                                                              bad, field):
+    import yaml
+    _, paths = write_calibrations(tmp_path, size=(640, 480) if bad is None else (W, H))
+    if bad == "missing":
+        paths["right"].unlink()
+    elif bad is not None:
+        doc = yaml.safe_load(paths["right"].read_text())
+        doc.update(yaml.safe_load(bad))
+        paths["right"].write_text(yaml.safe_dump(doc))
+    params = {"width": W, "height": H, "right_camera_info_url": str(paths["right"])}
+    if bad is not None:     # (640x480: the left file would be refused first)
+        params["left_camera_info_url"] = str(paths["left"])
+    proc = launch_node("stereo_camera", params=params)
+    assert spin_until(ros_node, lambda: proc.proc.poll() is not None, 20.0), proc.log()
+    assert proc.proc.returncode == 1
+    line = [ln for ln in proc.log().splitlines() if "error" in ln]
+    assert line and str(paths["right"]) in line[0] and field in line[0], proc.log()
+
+
+@pytest.mark.parametrize("report", [True, False])
+def test_pybullet_lens_distortion_with_and_without_d_reported(ros_node, launch_node, tmp_path, report):
+    urdf = marker_only_urdf(tmp_path)
+    model = LegEyeModel(RobotModel.from_file(urdf))
+    K = Intrinsics.from_vertical_fov(W, H, VFOV)
+    d = {"left": (-0.25, 0.0, 0.0, 0.0, 0.0), "right": (-0.15, 0.02, 0.001, -0.001, 0.0)}
+    q, tip = pose(model, offset=(0.35, 0.35, 0.3))    # the marker near a corner: the lens moves it
+    frames = Frames(ros_node)
+    proc = launch_node("stereo_camera", params={
+        "robot": str(urdf), "width": W, "height": H, "vertical_fov": VFOV, "rate_hz": 15.0,
+        "pybullet": {"distortion": [*d["left"], *d["right"]], "report_distortion": report}})
+    frame = wait_frame(ros_node, frames, lambda f: True, joint_state_publisher(ros_node, q))
+    ranges = tracking.TIP_HSV
+    for side in ("left", "right"):
+        info = frame[f"{side}_info"]
+        assert list(info.d) == (list(d[side]) if report else [0.0] * 5)
+        assert list(info.k) == pytest.approx(K.k)
+        blob = tracking.find_blob(rgb(frame[side]), ranges)
+        ideal = project(model.camera_pose(side, q), K, tip)[:2]
+        lensed = lensed_projection(model, side, q, K, tip, d[side])
+        assert blob.found and np.hypot(*(np.array(ideal) - lensed)) > 1.5     # 3x the tolerance below
+        assert abs(blob.u - lensed[0]) < 0.5 and abs(blob.v - lensed[1]) < 0.5, (side, blob, lensed, ideal)
+    assert proc.stop() == 0
+
+
+def test_pybullet_capture_skew_renders_the_right_eye_later(ros_node, launch_node, tmp_path):
+    from sensor_msgs.msg import JointState
+    from lvs_ros.ros import common
+    urdf = marker_only_urdf(tmp_path)
+    model = LegEyeModel(RobotModel.from_file(urdf))
+    K = Intrinsics.from_vertical_fov(W, H, VFOV)
+    q, _ = pose(model)
+    skew = 0.03
+    velocity = {name: 0.0 for name in q}
+    velocity.update({LEG_JOINTS[0]: 2.0, LEG_JOINTS[1]: -1.5})    # [rad/s]: 0.06 and 0.045 rad in 30 ms
+    frames = Frames(ros_node)
+    proc = launch_node("stereo_camera", params={"robot": str(urdf), "width": W, "height": H, "vertical_fov": VFOV,
+                                                "rate_hz": 15.0, "pybullet.capture_skew": skew})
+    pub = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
+    msg = JointState(name=list(q), position=[float(v) for v in q.values()],
+                     velocity=[velocity[n] for n in q])
+    assert spin_until(ros_node, lambda: pub.publish(msg) or len(frames.eyes()) >= 2, 60.0, step=0.05), proc.log()
+    frame = frames.eyes()[-1]
+    t = {s: common.stamp_to_ns(frame[s].header.stamp) for s in ("left", "right")}
+    assert t["right"] - t["left"] == round(skew * 1e9)
+    assert frame["right_info"].header.stamp == frame["right"].header.stamp
+    later = {n: a + velocity[n] * skew for n, a in q.items()}
+    for side, pose_q in (("left", q), ("right", later)):
+        tip = model.tip_position([pose_q[n] for n in LEG_JOINTS], pose_q[REDUNDANT_JOINT])
+        u, v, _ = project(model.camera_pose(side, pose_q), K, tip)
+        blob = tracking.find_blob(rgb(frame[side]), tracking.TIP_HSV)
+        assert abs(blob.u - u) < 0.5 and abs(blob.v - v) < 0.5, (side, blob, u, v)
+    assert proc.stop() == 0
