@@ -78,7 +78,8 @@ class CameraInfoReader:
         if body != self.body:
             msg = self._deserialize(raw)
             check = self._check(msg)
-            self.body, self.result = body, (check, self._intrinsics(msg.width, msg.height, msg.k, msg.d, msg.distortion_model) if check else None)
+            intrinsics = self._intrinsics(msg.width, msg.height, msg.k, msg.d, msg.distortion_model) if check else None
+            self.body, self.result = body, (check, intrinsics)
         return (self._time(sec=header.stamp_sec, nanosec=header.stamp_nanosec), *self.result)
 
 

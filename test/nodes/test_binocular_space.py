@@ -8,7 +8,7 @@ import pytest
 from ros_helpers import spin_until
 
 
-def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -0.03, 0.9)):
+def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -0.03, 0.9), d=()):
     from sensor_msgs.msg import CameraInfo, JointState
     from lvs_interfaces.msg import StereoFeatures
     pubs = {
@@ -17,7 +17,8 @@ def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -
         "js": node.create_publisher(JointState, "joint_states", 10),
         "f": node.create_publisher(StereoFeatures, "lvs/features", 10),
     }
-    info = CameraInfo(width=320, height=240, k=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0])
+    info = CameraInfo(width=320, height=240, k=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0],
+                      distortion_model="plumb_bob" if d else "", d=list(d))
     js = JointState(name=["left_camera_pan", "right_camera_pan", "camera_tilt", "j3_hip_rotation"],
                     position=[*angles, 0.0])
 
@@ -56,6 +57,41 @@ def test_hand_computed_V(ros_node, launch_node):
     assert list(msg.target) == pytest.approx([0.08, 0.01, -0.9], abs=1e-12)
     assert list(msg.camera_angles) == pytest.approx([0.05, -0.03, -0.9])
     assert msg.tip_valid and msg.target_valid
+
+
+def test_zero_distortion_gives_exactly_the_pinhole_V(ros_node, launch_node):
+    """D = 0 reported (plumb_bob, five zeros): the same V, to the bit, as no D at all."""
+    from lvs_interfaces.msg import StereoFeatures
+    f = StereoFeatures(tip=[169.5, 149.5, 129.5, 139.5], tip_found=[True, True], tip_area=[30.0, 30.0],
+                       target=[12.25, 300.5, 20.75, 230.0], target_found=[True, True], target_area=[9.0, 9.0])
+    msg = run(ros_node, launch_node, f, d=[0.0] * 5)
+    from lvs_ros.core.binocular import binocular_from_image, image_vector
+    for name in ("tip", "target"):
+        uv = getattr(f, name)
+        expected = binocular_from_image((0.05, -0.03, -0.9), *image_vector(*uv, 159.5, 159.5, 119.5, 119.5), f=250.0,
+                                        f_y=250.0)
+        assert list(getattr(msg, name)) == expected.tolist()
+
+
+def test_distorted_points_are_undistorted_before_eq2(ros_node, launch_node):
+    import numpy as np
+    from lvs_interfaces.msg import StereoFeatures
+    from lvs_ros.core.binocular import binocular_from_image, image_vector
+    from lvs_ros.core.calibration import undistort_points
+    from lvs_ros.core.camera import Intrinsics
+    d = (-0.25, 0.05, 0.001, -0.002, 0.0)
+    f = StereoFeatures(tip=[20.5, 300.0, 15.0, 220.0], tip_found=[True, True], tip_area=[30.0, 30.0],
+                       target=[159.5, 159.5, 119.5, 119.5], target_found=[True, True], target_area=[9.0, 9.0])
+    msg = run(ros_node, launch_node, f, d=d)
+    K = Intrinsics.from_k(320, 240, [250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0], d)
+    (ul, vl), (ur, vr) = undistort_points([[20.5, 15.0], [300.0, 220.0]], K)
+    expected = binocular_from_image((0.05, -0.03, -0.9), *image_vector(ul, ur, vl, vr, 159.5, 159.5, 119.5, 119.5),
+                                    f=250.0)
+    pinhole = binocular_from_image((0.05, -0.03, -0.9), *image_vector(20.5, 300.0, 15.0, 220.0, 159.5, 159.5,
+                                                                      119.5, 119.5), f=250.0)
+    assert list(msg.tip) == pytest.approx(expected.tolist(), abs=1e-9)
+    assert np.abs(expected - pinhole).max() > 0.02          # the corners move: it matters
+    assert list(msg.target) == pytest.approx([0.08, 0.01, -0.9], abs=1e-12)   # the centre does not
 
 
 def test_camera_bias_and_lost_target(ros_node, launch_node):

@@ -233,8 +233,9 @@ def test_images_that_are_not_images(msg):
 
 # ---------- CameraInfo ----------
 
-def info(w=320, h=240, k=(250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0), d=(), p=None):
-    m = CameraInfo(width=w, height=h, k=list(k), d=list(d))
+def info(w=320, h=240, k=(250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0), d=(), p=None, model=None):
+    m = CameraInfo(width=w, height=h, k=list(k), d=list(d),
+                   distortion_model=model if model is not None else "plumb_bob" if d else "")
     m.p = list(p) if p is not None else [k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0]
     m.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     return m
@@ -254,6 +255,9 @@ def test_good_camera_info_passes():
 
 @pytest.mark.parametrize("msg, word", [
     (info(k=K(fx=0.0)), "fx = 0"),
+    (info(d=(0.1, 0.0, 0.0)), "D of 3 coefficients for distortion_model 'plumb_bob'"),
+    (info(d=(0.1, 0.0, 0.0, 0.0, 0.0), model=""), "distortion_model ''"),
+    (info(d=(0.1, 0.0, 0.0, 0.0, 0.0), model="equidistant"), "equidistant 4"),
     (info(k=K(fy=0.0)), "fy = 0"),
     (info(k=K(fx=-250.0)), "> 0"),
     (info(k=K(fx=NAN)), "not finite"),
