@@ -1,6 +1,6 @@
 # blob_tracker: stereo images -> lvs/features (lvs_interfaces/StereoFeatures), the centroids of
 # the yellow tip marker and the red target in both images. Left and right images are paired
-# by their exact header.stamp.
+# by their nearest header.stamps within max_pair_skew.
 blob_tracker:
   ros__parameters:
     # OpenCV 8-bit HSV: h 0..179 (degrees / 2), s and v 0..255, bounds inclusive.
@@ -14,8 +14,16 @@ blob_tracker:
     target_hsv_high: [10, 255, 255]
     # smallest blob taken as found [px^2] (a float)
     min_area: 6.0
-    # frames per side kept waiting for their stereo partner (same stamp)
+    # frames per side kept waiting for their stereo partner
     max_unmatched: 4
+    # [s] left and right images pair by their nearest stamps at most this far apart
+    # (message_filters' ApproximateTime); 0: exact stamps only, as the simulation gives them.
+    # Two free-running cameras: about half their frame period (0.016 at 30 Hz); with
+    # stereo_camera's pybullet.capture_skew, at least that skew
+    max_pair_skew: 0.0
+    # [px] an image of more pixels is refused before it is read (its CameraInfo's size is
+    # checked too): the largest stream the configured cameras give, 640x480
+    max_image_pixels: 307200
     # how the target's image point is found. ring: the image of a ring's centre: from the
     # centres of its whole beads (a homography of the bead circle, exact under perspective;
     # beads the leg hides drop out), else the centre of the ellipse fitted to all

@@ -1,28 +1,33 @@
 """blob_tracker: left/right images -> image points of the yellow tip marker and the red target.
 
-The images of one stereo frame are paired by their exact header.stamp (stereo_camera gives
-both the same stamp); each is binarised by colour and the image points taken from the largest
-blob (core.tracking, paper section 4.1): the tip marker's centre from the free part of its
-contour where the leg hides part of it (tip_model sphere), the target's centre from its ring
-of beads (target_model ring). A few unmatched frames per side are kept for a partner.
+The images of one stereo frame are paired by header.stamp (ros/pairing.py): the nearest stamps
+of the two eyes at most max_pair_skew apart (0: the exact stamp that stereo_camera's simulation
+gives both; two real cameras need their frame period's skew); the features carry the left
+image's stamp, an image that finds no partner is dropped and counted (unpaired_images). Each
+image is checked before anything is allocated for it: at most max_image_pixels, and of the
+size its camera's CameraInfo says (both CameraInfo of one size); a refused image is counted,
+warned about (rate-limited), and one of the wrong size is answered with lost features, so
+the servo halts (a malformed one is dropped). Each image is binarised by colour and the
+image points taken from the largest blob (core.tracking, paper section 4.1): the tip
+marker's centre from the free part of its contour where the leg hides part of it (tip_model
+sphere), the target's centre from its ring of beads (target_model ring).
 
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
 
-import collections
-
 import cv2
 import numpy as np
 from lvs_interfaces.msg import StereoFeatures
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from ..core import tracking
-from ..ros import common, cdr, parameters, schemas
+from ..ros import common, cdr, parameters, schemas, validation
+from ..ros.pairing import StereoPairing
 
 ENCODINGS = ("rgb8", "bgr8")
 
@@ -69,20 +74,30 @@ class BlobTracker(Node):
         self.parameters = parameters.declare(self, schemas.BLOB_TRACKER, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.use_window = v.window
-        self.max_unmatched = v.max_unmatched
+        self.max_pixels = v.max_image_pixels
         cv2.setNumThreads(v.opencv_threads or cv2.getNumThreads())   # 0: OpenCV's own default
         self.finders, self.min_area = finders(v), float(v.min_area)
         self.searches_before = 0   # full-image searches of the window trackers replaced
         self.windows = self.make_windows()
-        self.pending = {"left": collections.OrderedDict(), "right": collections.OrderedDict()}
+        self.pairing = StereoPairing(round(v.max_pair_skew * 1e9), v.max_unmatched)
         self.frames = 0
-        self.rejected = 0   # images refused by image_error
+        self.rejected = 0   # images refused by image_error or their CameraInfo
+        self.sizes: dict[str, tuple[int, int]] = {}    # (width, height) of each side's CameraInfo
+        self.lost_stamp = None      # the stamp last answered with lost features
+        self.rejects = validation.RejectionLog(self.get_logger())
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
-        common.publish_counts(self, lambda: {"frames_tracked": self.frames, "images_rejected": self.rejected,
-                                             "full_image_searches": self.full_searches()})
-        for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE)):
+        common.publish_counts(self, lambda: {
+            "frames_tracked": self.frames, "images_rejected": self.rejected,
+            "unpaired_images": self.pairing.dropped, "largest_pair_skew_us": self.pairing.largest_skew_ns // 1000,
+            "full_image_searches": self.full_searches()})
+        for side, topic, info in (("left", common.LEFT_IMAGE, common.LEFT_INFO),
+                                  ("right", common.RIGHT_IMAGE, common.RIGHT_INFO)):
             self.create_subscription(Image, topic, lambda raw, s=side: self.on_image(s, raw),
                                      common.IMAGE_QOS, raw=True)
+            reader = common.CameraInfoReader()
+            self.create_subscription(CameraInfo, info, validation.guarded(
+                lambda raw, s=side, r=reader: self.on_info(s, *r.read(raw)), self.rejects, info),
+                common.CAMERA_INFO_QOS, raw=True)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
     # ---------- parameters ----------
@@ -103,10 +118,36 @@ class BlobTracker(Node):
         return self.searches_before + sum(w.full_searches for w in self.windows.values())
 
     # ---------- images ----------
+    def on_info(self, side: str, stamp, check, intrinsics) -> None:
+        """The image size a camera's CameraInfo promises; a rejected one promises none."""
+        if check:
+            self.sizes[side] = (intrinsics.width, intrinsics.height)
+        else:
+            self.sizes.pop(side, None)
+            self.rejects.accept(common.LEFT_INFO if side == "left" else common.RIGHT_INFO, check)
+
+    def size_error(self, side: str, msg) -> str | None:
+        """Why an image of a valid layout is not to be tracked, from its header alone (before
+        its pixels are touched): over max_image_pixels, not the size of its CameraInfo, or the
+        two CameraInfo of different sizes."""
+        w, h = msg.width, msg.height
+        if w * h > self.max_pixels:
+            return f"{w}x{h} image is over max_image_pixels = {self.max_pixels}"
+        if side in self.sizes and self.sizes[side] != (w, h):
+            return f"{w}x{h} image, its CameraInfo says {self.sizes[side][0]}x{self.sizes[side][1]}"
+        if len(self.sizes) == 2 and self.sizes["left"] != self.sizes["right"]:
+            return (f"the left CameraInfo is {self.sizes['left'][0]}x{self.sizes['left'][1]}, the right "
+                    f"{self.sizes['right'][0]}x{self.sizes['right'][1]}")
+        return None
+
     def on_image(self, side: str, raw: bytes) -> None:
+        msg, lost = None, False
         try:
-            msg = cdr.decode(raw)
+            msg = cdr.decode(raw)       # a view into raw: nothing copied yet
             error = image_error(msg)
+            if error is None:
+                error = self.size_error(side, msg)
+                lost = error is not None
         except ValueError as exc:
             error = str(exc)
         if error is not None:
@@ -115,22 +156,28 @@ class BlobTracker(Node):
             self.rejected += 1
             self.get_logger().error(f"{side} image rejected: {error} ({self.rejected} images "
                                     f"rejected so far)", throttle_duration_sec=5.0)
+            if lost:    # a well-formed image of a stream that is not the calibrated one
+                self.publish_lost(msg)
             return
-        other = "right" if side == "left" else "left"
-        key = (msg.stamp_sec, msg.stamp_nanosec)
-        partner = self.pending[other].pop(key, None)
-        if partner is None:
-            mine = self.pending[side]
-            mine[key] = msg
-            while len(mine) > self.max_unmatched:
-                mine.popitem(last=False)
+        pair = self.pairing.add(side, msg.stamp_sec * 1_000_000_000 + msg.stamp_nanosec, msg)
+        if pair is not None:
+            self.process(pair[0], pair[1])
+
+    def publish_lost(self, msg: cdr.ImageView) -> None:
+        """Features lost in both images, stamped with a refused image (once per stamp): the
+        servo halts on them instead of acting on a stream it cannot see."""
+        stamp = (msg.stamp_sec, msg.stamp_nanosec)
+        if stamp == self.lost_stamp:
             return
-        # Frames older than a matched pair will find no partner any more.
-        for queue in self.pending.values():
-            for stale in [k for k in queue if k < key]:
-                del queue[stale]
-        left, right = (msg, partner) if side == "left" else (partner, msg)
-        self.process(left, right)
+        self.lost_stamp = stamp
+        nan = float("nan")
+        out = StereoFeatures(header=Header(stamp=Time(sec=msg.stamp_sec, nanosec=msg.stamp_nanosec),
+                                           frame_id=msg.frame_id))
+        for name in ("tip", "target"):
+            setattr(out, name, [nan] * 4)
+            setattr(out, f"{name}_found", [False, False])
+            setattr(out, f"{name}_area", [0.0, 0.0])
+        common.publish_all(self, [(self.pub, out)])
 
     def process(self, left: cdr.ImageView, right: cdr.ImageView) -> None:
         try:

@@ -118,6 +118,13 @@ BLOB_TRACKER = Schema("blob_tracker", [
               choices=("ring", "blob")),
     ParamSpec("max_unmatched", "int", 4, "frames per side kept waiting for their stereo partner",
               range=Range.ge(1)),
+    ParamSpec("max_pair_skew", "double", 0.0,
+              "left and right images pair by the nearest stamps at most this far apart "
+              "(message_filters ApproximateTime); 0: exact stamps only (the simulation's)",
+              unit="s", range=Range.closed(0.0, 1.0)),
+    ParamSpec("max_image_pixels", "int", 640 * 480,
+              "an image of more pixels is refused before it is read (the largest stream the "
+              "configured cameras give: 640x480)", unit="px", range=Range.ge(1)),
     ParamSpec("tip_model", "string", "sphere",
               "sphere: centre of the circle through the free part of the tip marker's contour "
               "(robust to the leg hiding part of it; docs/tracking.md); blob: centroid",
