@@ -30,4 +30,18 @@
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>
+  <!--
+    Endpoint memory: rmw_fastrtps gives every reader and writer PREALLOCATED_WITH_REALLOC history
+    memory, whose sample buffers grow to the largest message seen and stay that size: after one
+    4000x3000 image (36 MB) a reader keeps tens of MB for good. A process that sets
+    RMW_FASTRTPS_USE_QOS_FROM_XML=1 takes these two profiles instead (blob_tracker does, for its
+    image readers): readers DYNAMIC (a buffer per sample, freed when taken), writers as rmw's
+    default. Other processes ignore them.
+  -->
+  <data_reader profile_name="lvs_reader" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_reader>
+  <data_writer profile_name="lvs_writer" is_default_profile="true">
+    <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+  </data_writer>
 </profiles>

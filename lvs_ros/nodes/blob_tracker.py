@@ -17,6 +17,8 @@ Image to a Python message copied its pixels three times, a third of this node's 
 """
 from __future__ import annotations
 
+import os
+
 import cv2
 import numpy as np
 from lvs_interfaces.msg import StereoFeatures
@@ -208,4 +210,10 @@ class BlobTracker(Node):
 
 
 def main(args=None):
+    # with the project's Fast DDS profiles, the image readers free each sample when it is taken
+    # (their DYNAMIC reader memory, config/fastdds_single_host.xml): a burst of huge frames must
+    # not keep its memory. Another profile file is left to its own endpoint settings.
+    if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE", "").endswith(("fastdds_single_host.xml",
+                                                                       "fastdds_multihost.xml")):
+        os.environ.setdefault("RMW_FASTRTPS_USE_QOS_FROM_XML", "1")
     return common.run(BlobTracker, args)

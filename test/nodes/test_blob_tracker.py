@@ -251,3 +251,105 @@ def test_malformed_images_are_rejected_without_a_crash(rig):
     assert spin_until(rig.node, lambda: counts.latest.get("blob_tracker", {}).get("images_rejected", 0) >= 1
                       and counts.latest["blob_tracker"]["frames_tracked"] >= 2, 20.0), counts.latest
     assert rig.proc.proc.poll() is None
+
+
+# ---------- unsynchronised eyes, images against their CameraInfo ----------
+
+def later(stamp, ns):
+    from lvs_ros.ros import common
+    return common.stamp_from_ns(common.stamp_to_ns(stamp) + ns)
+
+
+def test_skewed_stamps_pair_within_max_pair_skew_and_the_unpaired_are_counted(ros_node, launch_node):
+    proc = launch_node("blob_tracker", params={"max_pair_skew": 0.010})
+    rig, counts = Rig(ros_node), Counts(ros_node)
+    a = disc_image([(60.0, 50.0, 5.0, YELLOW)])
+    b = disc_image([(70.0, 55.0, 5.0, YELLOW)])
+    rig.result_for(a, a)
+    skews = {}
+    for skew_ms in (5, 20, 9, 15):
+        stamp = rig.stamp()
+        rig.left.publish(image_msg(a, stamp, "l"))
+        rig.right.publish(image_msg(b, later(stamp, skew_ms * 1_000_000), "r"))
+        skews[(stamp.sec, stamp.nanosec)] = skew_ms
+        spin_until(ros_node, lambda: False, 0.3)     # the image QoS keeps 2: one frame at a time
+    stamp = rig.stamp()          # an exact pair after them: everything before has been handled
+    rig.left.publish(image_msg(a, stamp, "l"))
+    rig.right.publish(image_msg(b, stamp, "r"))
+    done = (stamp.sec, stamp.nanosec)
+    assert spin_until(ros_node, lambda: any((f.header.stamp.sec, f.header.stamp.nanosec) == done
+                                            for f in rig.features), 20.0), proc.log()
+    paired = {(f.header.stamp.sec, f.header.stamp.nanosec) for f in rig.features} & set(skews)
+    assert {skews[k] for k in paired} == {5, 9}          # within 10 ms; 15 and 20 ms never pair
+    for f in rig.features:
+        if (f.header.stamp.sec, f.header.stamp.nanosec) in paired:
+            assert f.tip[0] == pytest.approx(60.0, abs=0.1) and f.tip[1] == pytest.approx(70.0, abs=0.1)
+
+    def counted():
+        c = counts.latest.get("blob_tracker", {})
+        return c.get("unpaired_images", 0) >= 4 and c.get("frames_tracked", 0) >= 3
+    assert spin_until(ros_node, counted, 20.0), counts.latest
+    c = counts.latest["blob_tracker"]
+    assert c["unpaired_images"] == 4                     # both eyes' frames of the 20 and 15 ms pairs
+    assert c["largest_pair_skew_us"] == 9000
+
+
+def publish_info(node, size=(W, H)):
+    from sensor_msgs.msg import CameraInfo
+    from lvs_ros.ros import common
+    info = CameraInfo(width=size[0], height=size[1], k=[100.0, 0, (size[0] - 1) / 2, 0, 100.0, (size[1] - 1) / 2, 0, 0, 1])
+    pubs = [node.create_publisher(CameraInfo, t, common.CAMERA_INFO_QOS) for t in (common.LEFT_INFO, common.RIGHT_INFO)]
+    return lambda: [p.publish(info) for p in pubs]
+
+
+def raw_image(rgb, stamp, frame_id="f"):
+    from lvs_ros.ros import cdr
+    return cdr.encode(stamp.sec, stamp.nanosec, frame_id, rgb)
+
+
+def test_images_not_of_their_camera_info_size_are_refused_as_lost_features(ros_node, launch_node):
+    proc = launch_node("blob_tracker")
+    rig = Rig(ros_node)
+    info = publish_info(ros_node, size=(2 * W, 2 * H))   # the camera says 320x240, the images are 160x120
+    a = disc_image([(60.0, 50.0, 5.0, YELLOW)])
+
+    def tick():
+        info()
+        rig.pair(a, a)
+        return any(not any(f.tip_found) for f in rig.features)
+    assert spin_until(ros_node, tick, 20.0, step=0.1), proc.log()
+    lost = [f for f in rig.features if not any(f.tip_found)]
+    assert all(math.isnan(v) for v in lost[-1].tip)
+    for _ in range(5):
+        tick()
+    assert len(re.findall("its CameraInfo says 320x240", proc.log())) == 1   # one warning, rate-limited
+    assert "160x120 image" in proc.log()
+
+
+def test_a_burst_of_huge_frames_is_refused_and_the_memory_returns(ros_node, launch_node):
+    import psutil
+    from lvs_ros.ros import common
+    from sensor_msgs.msg import Image
+    proc = launch_node("blob_tracker")
+    rig, counts = Rig(ros_node), Counts(ros_node)
+    a = disc_image([(60.0, 50.0, 5.0, YELLOW)])
+    for _ in range(3):
+        rig.result_for(a, a)
+    process = psutil.Process(proc.proc.pid)
+    before = process.memory_info().rss
+    huge = np.full((3000, 4000, 3), 255, np.uint8)
+    pubs = {side: ros_node.create_publisher(Image, topic, common.IMAGE_QOS)
+            for side, topic in (("left", common.LEFT_IMAGE), ("right", common.RIGHT_IMAGE))}
+    for _ in range(4):
+        stamp = rig.stamp()
+        for pub in pubs.values():
+            pub.publish(raw_image(huge, stamp))
+        spin_until(ros_node, lambda: False, 0.2)
+    assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("images_rejected", 0) >= 2,
+                      60.0), (counts.latest, proc.log())
+    assert "4000x3000 image is over max_image_pixels = 307200" in proc.log()
+    for _ in range(3):
+        rig.result_for(a, a)      # still tracking
+    spin_until(ros_node, lambda: False, 1.0)
+    after = process.memory_info().rss
+    assert after < 1.2 * before, (before, after)
