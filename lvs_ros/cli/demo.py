@@ -27,6 +27,8 @@ from ..core.urdf_model import load_robot
 from ..experiments import scenarios
 from ..experiments.demo import (DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo,
                                 write_summary)
+from ..experiments.cameras import merged
+from .cameras import add_camera_arguments, overrides_from
 from .launch import parse_overrides
 
 
@@ -95,6 +97,7 @@ def main(argv=None) -> int:
                          "commands, status, joint_states, true tip) into a zstd MCAP bag: PATH "
                          "for a single run, PATH/run1..run3 for the default runs")
     ap.add_argument("--no-progress", dest="progress", action="store_false")
+    add_camera_arguments(ap)
     args = ap.parse_args(argv)
     model = LegEyeModel(load_robot(args.robot))
     try:
@@ -116,7 +119,7 @@ def main(argv=None) -> int:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):
             print(f"lvs demo: {b} already exists; choose a new --bag path", file=sys.stderr)
             return 2
-    overrides = parse_overrides(args.param)
+    overrides = merged(parse_overrides(args.param), overrides_from(args))
     if args.table:
         overrides.setdefault("lvs_controller", {})["table"] = str(pathlib.Path(args.table).resolve())
     if args.adaptive_gain:

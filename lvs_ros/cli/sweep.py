@@ -25,6 +25,7 @@ import sys
 
 from ..core import baselines
 from ..core.visibility import MIN_VISIBLE
+from .cameras import add_camera_arguments, overrides_from
 from ..experiments.sweep import (DEFAULT_J3_DEG, DEFAULT_MAGNITUDES_DEG, QUICK_MAGNITUDES_DEG, conditions,
                                  parse_pair_slice, run_sweep)
 
@@ -72,7 +73,12 @@ def main(argv=None) -> int:
     ap.add_argument("--by-pair", action="store_true",
                     help="run pair 0 at every j3, then pair 1, ...: a sweep stopped early (its "
                          "runs.jsonl) covers every j3 alike")
+    add_camera_arguments(ap)
     args = ap.parse_args(argv)
+    if (args.distortion or args.uncalibrated or args.camera_info_url or args.capture_skew) and not args.graph:
+        ap.error("--distortion, --uncalibrated, --camera-info-url and --capture-skew need --graph "
+                 "(the in-process model renders no image)")
+    args.camera_overrides = overrides_from(args)
     if args.pairs < 1 or args.jobs < 1:
         ap.error("--pairs and --jobs must be at least 1")
     if not 0.0 <= args.min_visible <= 1.0:

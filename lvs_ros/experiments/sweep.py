@@ -404,9 +404,10 @@ def run_sweep(args, command: str) -> int:
     session = None
     if args.graph:
         from ..experiments.graph_session import GraphSession
-        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides={
+        from .cameras import merged
+        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=merged({
             "lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
-                               "adaptive_gain": bool(args.adaptive_gain)}})
+                               "adaptive_gain": bool(args.adaptive_gain)}}, getattr(args, "camera_overrides", {})))
         results = (_graph_rows(session, model, t, conds, args.time_limit) for t in tasks)
         pool = None
     elif args.jobs == 1:
