@@ -8,6 +8,7 @@
   lvs play      replay a bag onto live topics
   lvs bench     pipeline, control-law, fit and growth benchmarks with a report
   lvs sweep     robustness sweep: LVS, IBVS and PBVS under calibration errors
+  lvs calibrate stereo calibration from chessboard views (folders, videos, a bag, live, --sim)
   lvs bag info  describe a bag (lvs bag reindex: rebuild metadata / repair a killed recording)
 """
 from __future__ import annotations
@@ -40,6 +41,7 @@ COMMANDS = {
     "play": "lvs_ros.bag.player",
     "sweep": "lvs_ros.cli.sweep",
     "bench": "lvs_ros.cli.bench",
+    "calibrate": "lvs_ros.cli.calibrate",
     "bag": None,
 }
 BAG_COMMANDS = {"info": "lvs_ros.bag.info", "record": "lvs_ros.bag.recorder", "play": "lvs_ros.bag.player",
