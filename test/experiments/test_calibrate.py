@@ -1,0 +1,56 @@
+"""lvs calibrate: the simulated round trip (known K and D -> rendered board views -> the files)
+and the image-folder source, through the command line."""
+import numpy as np
+import pytest
+
+from lvs_ros.cli import calibrate as cli
+from lvs_ros.core import calibration
+from lvs_ros.core.camera import Intrinsics
+from lvs_ros.experiments import calibrate as cal
+
+D = (-0.25, 0.05, 0.001, -0.001, 0.0)
+
+
+@pytest.fixture(scope="module")
+def sim_views():
+    K = Intrinsics.from_vertical_fov(640, 480, 1.0)
+    board = cal.Board(9, 6, 0.015)
+    return K, board, list(cal.sim_pairs("hoap1", K, {"left": D, "right": D}, board, 10, seed=3, supersample=2))
+
+
+def test_sim_round_trip_recovers_k_and_d(sim_views):
+    K, board, pairs = sim_views
+    result = cal.calibrate(pairs, board)
+    errors = cal.truth_errors(result, K, {"left": D, "right": D})
+    assert result.views >= 6
+    for side in ("left", "right"):
+        assert errors[side]["K_max_rel"] < 0.01 and errors[side]["D_max_abs"] < 0.02, errors
+        assert result.rms[side] < 0.3
+    # the eyes are the URDF's: the baseline is theirs
+    assert np.linalg.norm(result.T) == pytest.approx(0.06, rel=0.5)
+
+
+def test_folders_through_the_command_line(sim_views, tmp_path):
+    import cv2
+    _, _, pairs = sim_views
+    for side, k in (("left", 1), ("right", 2)):
+        (tmp_path / side).mkdir()
+        for name, *images in pairs:
+            cv2.imwrite(str(tmp_path / side / f"{name.replace(' ', '_')}.png"), images[k - 1][:, :, ::-1])
+    out = tmp_path / "out"
+    assert cli.main(["--left", str(tmp_path / "left"), "--right", str(tmp_path / "right"), "--board", "9x6",
+                     "--square", "0.015", "--out", str(out)]) == 0
+    for side in ("left", "right"):
+        got = calibration.read(out / f"{side}.yaml")
+        assert (got.width, got.height) == (640, 480) and got.d[0] == pytest.approx(D[0], abs=0.02)
+    assert (out / "coverage.png").stat().st_size > 0 and "RMS" in (out / "report.md").read_text()
+
+
+def test_too_few_views_and_bad_boards(tmp_path):
+    blank = np.full((60, 80, 3), 255, np.uint8)
+    with pytest.raises(ValueError, match="at least 3 needed"):
+        cal.calibrate([("a", blank, blank)] * 3, cal.Board(9, 6, 0.015))
+    with pytest.raises(ValueError, match="COLSxROWS"):
+        cal.Board.parse("9by6", 0.01)
+    with pytest.raises(SystemExit):
+        cli.main(["--left", str(tmp_path), "--out", str(tmp_path / "o")])    # --left without --right
