@@ -205,6 +205,8 @@ class BlobTracker(Node):
 
     def destroy_node(self):
         common.closing_logger(self).info(f"{self.frames} stereo frames tracked, {self.rejected} images rejected, "
+                                         f"{self.pairing.dropped} unpaired, largest pair skew "
+                                         f"{self.pairing.largest_skew_ns / 1e6:.3f} ms, "
                                          f"{self.full_searches()} features searched in the whole image")
         return super().destroy_node()
 
