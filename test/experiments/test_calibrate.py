@@ -54,3 +54,32 @@ def test_too_few_views_and_bad_boards(tmp_path):
         cal.Board.parse("9by6", 0.01)
     with pytest.raises(SystemExit):
         cli.main(["--left", str(tmp_path), "--out", str(tmp_path / "o")])    # --left without --right
+
+
+def test_bag_and_video_sources_pair_their_views(sim_views, tmp_path):
+    import cv2
+
+    from lvs_ros.bag.writer import BagWriter
+    from lvs_ros.ros import cdr
+    _, board, pairs = sim_views
+    # a bag whose right images are stamped 4 ms after the left: paired within --max-pair-skew
+    with BagWriter(tmp_path / "bag") as bag:
+        for topic in ("stereo/left/image_raw", "stereo/right/image_raw"):
+            bag.add_topic(topic, "sensor_msgs/msg/Image")
+        for k, (_, left, right) in enumerate(pairs[:4]):
+            t = (k + 1) * 1_000_000_000
+            bag.write("stereo/left/image_raw", cdr.encode(k + 1, 0, "l", left), t)
+            bag.write("stereo/right/image_raw", cdr.encode(k + 1, 4_000_000, "r", right), t + 4_000_000)
+    assert list(cal.bag_pairs(tmp_path / "bag", "stereo/left/image_raw", "stereo/right/image_raw")) == []
+    got = list(cal.bag_pairs(tmp_path / "bag", "stereo/left/image_raw", "stereo/right/image_raw", max_skew=0.005))
+    assert [name for name, *_ in got] == ["stamp 1.000", "stamp 2.000", "stamp 3.000", "stamp 4.000"]
+    assert all(np.array_equal(g[1], p[1]) and np.array_equal(g[2], p[2]) for g, p in zip(got, pairs))
+    # two videos, paired by frame number, every second frame
+    for side, k in (("left", 1), ("right", 2)):
+        writer = cv2.VideoWriter(str(tmp_path / f"{side}.avi"), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (640, 480))
+        for view in pairs[:4]:
+            writer.write(np.ascontiguousarray(view[k][:, :, ::-1]))
+        writer.release()
+    frames = list(cal.video_pairs(tmp_path / "left.avi", tmp_path / "right.avi", every=2))
+    assert [name for name, *_ in frames] == ["frame 0", "frame 2"]
+    assert cal.find_corners(frames[0][1], board) is not None
