@@ -175,6 +175,19 @@ def undistort_points(uv, K: Intrinsics) -> np.ndarray:
     return out.reshape(-1, 2)
 
 
+def stereo_image_vector(uv, left: Intrinsics, right: Intrinsics) -> np.ndarray:
+    """Eq. 2's I = (X^L, X^R, Y^L, Y^R) [px] of the stereo image points uv = (u_L, u_R, v_L,
+    v_R) [px] of the cameras left and right, each point undistorted through its camera's K and
+    D first (a point not found, NaN, stays NaN; with no distortion nothing changes)."""
+    from .binocular import image_vector
+    points = []
+    for (u, v), K in (((uv[0], uv[2]), left), ((uv[1], uv[3]), right)):
+        finite = math.isfinite(u) and math.isfinite(v)
+        points.append(undistort_points((u, v), K)[0] if finite else (u, v))
+    (u_l, v_l), (u_r, v_r) = points
+    return image_vector(u_l, u_r, v_l, v_r, left.cx, right.cx, left.cy, right.cy)
+
+
 def parse_distortion(values) -> dict[str, tuple[float, ...]]:
     """pybullet.distortion: 5 coefficients for both eyes or 10 (left then right) -> per eye.
     ValueError for another length."""

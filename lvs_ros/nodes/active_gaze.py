@@ -5,7 +5,8 @@ One lvs/gaze_command (sensor_msgs/JointState: the camera joints' velocities) ans
 feature message and carries its stamp, as lvs_controller's command does: hoap1_bridge guards it
 with the URDF's limits and, in the lockstep simulation with pybullet.lockstep_await_gaze, waits
 for it. The servo needs nothing from this node: binocular_space adds the camera angles to the
-image term (eq. 2), so V and V_d stay what they are while the eyes turn.
+image term (eq. 2), so V and V_d stay what they are while the eyes turn. The image points are
+undistorted through each CameraInfo's K and D first, as binocular_space does.
 
 A bad or stale input, or nothing seen, answers with zeros: the eyes hold still. With `active`
 false every answer is zeros (the cameras hold still, the graph keeps its pace)."""
@@ -18,7 +19,7 @@ from lvs_interfaces.msg import StereoFeatures
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from ..core.binocular import image_vector
+from ..core.calibration import stereo_image_vector
 from ..core.camera import Intrinsics, stereo_focal
 from ..core.gaze import GazeParams, GazeState, SeenPoint, gaze_goal, gaze_velocity
 from ..core.history import StampedHistory
@@ -109,7 +110,7 @@ class ActiveGaze(Node):
         f, f_y = stereo_focal(L, R)
 
         def seen(uv, found):
-            return SeenPoint(tuple(image_vector(*uv, L.cx, R.cx, L.cy, R.cy)), tuple(found))
+            return SeenPoint(tuple(stereo_image_vector(uv, L, R)), tuple(found))
 
         goal, state = gaze_goal(seen(msg.tip, msg.tip_found), seen(msg.target, msg.target_found),
                                 self.angles, f, f_y)

@@ -13,7 +13,7 @@ can be a frame newer than the image, and V would mix two poses of the eyes.
 
 The image points come from the raw (distorted) images: a camera whose CameraInfo reports a
 lens distortion D has its points undistorted through K and D (cv2.undistortPoints with P = K,
-core.calibration.undistort_points) before eq. 2; with D = 0 they go in as they came."""
+core.calibration.stereo_image_vector) before eq. 2; with D = 0 they go in as they came."""
 from __future__ import annotations
 
 import math
@@ -23,8 +23,8 @@ from lvs_interfaces.msg import BinocularState, StereoFeatures
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from ..core.binocular import binocular_from_image, image_vector
-from ..core.calibration import undistort_points
+from ..core.binocular import binocular_from_image
+from ..core.calibration import stereo_image_vector
 from ..core.camera import Intrinsics, stereo_focal
 from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, LegEyeModel
@@ -159,8 +159,7 @@ class BinocularSpace(Node):
         L, R = self.intrinsics["left"], self.intrinsics["right"]
         if not all(found):
             return NAN3, False
-        (u_l, v_l), (u_r, v_r) = (undistort_points(p, K)[0] for p, K in (((uv[0], uv[2]), L), ((uv[1], uv[3]), R)))
-        I = image_vector(u_l, u_r, v_l, v_r, L.cx, R.cx, L.cy, R.cy)
+        I = stereo_image_vector(uv, L, R)
         f, f_y = stereo_focal(L, R)
         V = binocular_from_image(self.angles, *I, f=f, f_y=f_y, exact=self.exact)
         valid = bool(np.all(np.isfinite(V)))

@@ -135,3 +135,15 @@ def test_undistort_points_inverts_the_lens_and_leaves_pinhole_points_alone():
     back, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), Km, np.array(D))
     assert back.reshape(-1, 2) == pytest.approx(uv, abs=1e-6)
     assert np.abs(ideal - uv).max() > 10     # the lens moves the corners by tens of pixels
+
+
+def test_stereo_image_vector_undistorts_found_points_and_keeps_nan():
+    from lvs_ros.core.binocular import image_vector
+    nan = float("nan")
+    uv = (20.5, 600.0, 15.0, 450.0)
+    assert np.array_equal(calibration.stereo_image_vector(uv, K, K), image_vector(*uv, K.cx, K.cx, K.cy, K.cy))
+    lensed = Intrinsics.from_k(640, 480, K.k, D)
+    I = calibration.stereo_image_vector((20.5, nan, 15.0, nan), lensed, lensed)
+    (u, v), = calibration.undistort_points([[20.5, 15.0]], lensed)
+    assert I[0] == pytest.approx(u - K.cx) and I[2] == pytest.approx(v - K.cy)
+    assert np.isnan(I[1]) and np.isnan(I[3])
