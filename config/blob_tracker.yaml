@@ -22,8 +22,8 @@ blob_tracker:
     # stereo_camera's pybullet.capture_skew, at least that skew
     max_pair_skew: 0.0
     # [px] an image of more pixels is refused before it is read (its CameraInfo's size is
-    # checked too): the largest stream the configured cameras give, 640x480
-    max_image_pixels: 307200
+    # checked too): the largest stream the project runs, 1280x960 (lvs bench's growth section)
+    max_image_pixels: 1228800
     # how the target's image point is found. ring: the image of a ring's centre: from the
     # centres of its whole beads (a homography of the bead circle, exact under perspective;
     # beads the leg hides drop out), else the centre of the ellipse fitted to all

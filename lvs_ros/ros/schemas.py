@@ -122,9 +122,9 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "left and right images pair by the nearest stamps at most this far apart "
               "(message_filters ApproximateTime); 0: exact stamps only (the simulation's)",
               unit="s", range=Range.closed(0.0, 1.0)),
-    ParamSpec("max_image_pixels", "int", 640 * 480,
+    ParamSpec("max_image_pixels", "int", 1280 * 960,
               "an image of more pixels is refused before it is read (the largest stream the "
-              "configured cameras give: 640x480)", unit="px", range=Range.ge(1)),
+              "project runs: 1280x960, lvs bench's growth section)", unit="px", range=Range.ge(1)),
     ParamSpec("tip_model", "string", "sphere",
               "sphere: centre of the circle through the free part of the tip marker's contour "
               "(robust to the leg hiding part of it; docs/tracking.md); blob: centroid",

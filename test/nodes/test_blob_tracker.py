@@ -347,7 +347,7 @@ def test_a_burst_of_huge_frames_is_refused_and_the_memory_returns(ros_node, laun
         spin_until(ros_node, lambda: False, 0.2)
     assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("images_rejected", 0) >= 2,
                       60.0), (counts.latest, proc.log())
-    assert "4000x3000 image is over max_image_pixels = 307200" in proc.log()
+    assert "4000x3000 image is over max_image_pixels = 1228800" in proc.log()
     for _ in range(3):
         rig.result_for(a, a)      # still tracking
     spin_until(ros_node, lambda: False, 1.0)
