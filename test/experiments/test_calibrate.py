@@ -83,3 +83,32 @@ def test_bag_and_video_sources_pair_their_views(sim_views, tmp_path):
     frames = list(cal.video_pairs(tmp_path / "left.avi", tmp_path / "right.avi", every=2))
     assert [name for name, *_ in frames] == ["frame 0", "frame 2"]
     assert cal.find_corners(frames[0][1], board) is not None
+
+
+def test_live_topics_give_views_with_the_board(sim_views, ros_node):
+    """Images published on the stereo topics (the right 3 ms late) are paired and taken."""
+    import threading
+
+    from sensor_msgs.msg import Image
+    from lvs_ros.ros import cdr, common
+    _, board, pairs = sim_views
+    pubs = [ros_node.create_publisher(Image, t, common.IMAGE_QOS) for t in (common.LEFT_IMAGE, common.RIGHT_IMAGE)]
+    stop = threading.Event()
+
+    def publish():
+        k = 0
+        while not stop.is_set():
+            _, left, right = pairs[k % len(pairs)]
+            k += 1
+            pubs[0].publish(cdr.encode(k, 0, "l", left))
+            pubs[1].publish(cdr.encode(k, 3_000_000, "r", right))
+            stop.wait(0.1)
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        got = list(cal.live_pairs(3, board, interval=0.2, timeout=60.0, max_skew=0.004))
+    finally:
+        stop.set()
+        thread.join()
+    assert len(got) == 3
+    assert all(cal.find_corners(left, board) is not None for _, left, _ in got)
