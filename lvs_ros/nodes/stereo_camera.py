@@ -15,6 +15,10 @@ image with the node's clock when that camera's frame was grabbed (cv2.VideoCaptu
 returned), so two real cameras give two stamps and blob_tracker pairs them by max_pair_skew.
 The parameters only one backend reads are under its name (pybullet.*, opencv.*;
 schemas.STEREO_CAMERA).
+
+The pybullet scene may be dressed (pybullet.background, .floor, .distractors, .light.*) and its
+images passed through a camera model (pybullet.camera_effects): docs/scenes.md. Decoy motion,
+light drift and the effects' noise follow the frame's stamp, so a lockstep run repeats.
 """
 from __future__ import annotations
 
@@ -37,7 +41,7 @@ from ..ros import camera_info, common, cdr, parameters, schemas, validation
 
 class StereoCamera(Node):
     def __init__(self):
-        super().__init__("stereo_camera")
+        super().__init__("stereo_camera", **parameters.NODE_OPTIONS)
         self.parameters = parameters.declare(self, schemas.STEREO_CAMERA, on_change=self.apply_parameters)
         v = self.parameters.values          # ParameterError (a ValueError): one line, exit 1
         self.backend, self.trigger, self.loop_video = v.backend, v.pybullet.trigger, v.opencv.loop_video
@@ -69,15 +73,18 @@ class StereoCamera(Node):
                       self.create_publisher(CameraInfo, common.RIGHT_INFO, common.CAMERA_INFO_QOS)),
         }
         common.publish_counts(self, lambda: {"frames_published": self.frames_published})
+        self.effects = None
         if self.backend == "pybullet":
+            from ..sim.camera_effects import CameraEffects
             from ..sim.scene import StereoScene
             pb = v.pybullet
             try:
                 from ..sim.lens import LensedScene, render_intrinsics
                 self.scene = StereoScene(urdf_path(v.robot), render_intrinsics(self.intrinsics, lenses.values()),
-                                         pb.target_radius, target_shape=pb.target_shape)
+                                         pb.target_radius, target_shape=pb.target_shape, dressing=scene_dressing(pb))
                 self.scene.set_target(self.target_or_centre(pb.target_xyz))
                 self.cameras = LensedScene(self.scene, self.intrinsics, lenses)
+                self.effects = CameraEffects(pb.camera_effects, pb.camera_effects_seed)
             except (UrdfError, RuntimeError, ValueError) as exc:
                 self.close()
                 raise ValueError(f"pybullet backend: {exc}") from None
@@ -92,8 +99,9 @@ class StereoCamera(Node):
                 f"pybullet {v.robot}: {v.width}x{v.height} px, vertical fov "
                 f"{math.degrees(v.vertical_fov):.1f} deg, {timing}, target "
                 f"{np.round(self.scene.target_position, 4).tolist()} m ({pb.target_shape} of radius "
-                f"{self.scene.target_radius:g} m); lens distortion {lenses} "
-                f"({'reported' if reported else 'not reported'}), capture skew "
+                f"{self.scene.target_radius:g} m); background {pb.background or 'white'!r}, "
+                f"distractors {pb.distractors!r}, camera effects {pb.camera_effects!r}; lens distortion "
+                f"{lenses} ({'reported' if reported else 'not reported'}), capture skew "
                 f"{pb.capture_skew:g} s; waiting for {common.JOINT_STATES}")
         else:   # opencv
             for side, device in devices.items():
@@ -108,8 +116,30 @@ class StereoCamera(Node):
         return [float(x) for x in xyz] if any(xyz) else region_centre(self.scene.model).tolist()
 
     def apply_parameters(self, values, changed) -> None:
-        if "pybullet.target_xyz" in changed and self.scene is not None:
+        if self.scene is None:
+            return
+        if "pybullet.target_xyz" in changed:
             self.scene.set_target(self.target_or_centre(values.pybullet.target_xyz))
+        if "pybullet.distractors" in changed:
+            self.scene.set_distractors(values.pybullet.distractors)
+
+    def render(self, stamp) -> tuple[dict, dict[str, np.ndarray]]:
+        """(stamps, images): both images of the scene at the current joints and the sim time of
+        `stamp`, through the lenses and the camera effects, and each image's stamp. With a
+        capture skew the right eye sees the scene skew later (the joints moved on at their
+        reported velocities) and its image and CameraInfo carry that later stamp."""
+        t = common.stamp_to_ns(stamp) * 1e-9
+        stamps = {"left": stamp, "right": stamp}
+        if not self.skew_ns:
+            left, right = self.cameras.render(self.q, t=t)
+        else:
+            dt = self.skew_ns * 1e-9
+            later = {n: a + self.velocity.get(n, 0.0) * dt for n, a in self.q.items()}
+            left, right = self.cameras.render(self.q, later, t=t, t_right=t + dt)
+            stamps["right"] = common.stamp_from_ns(common.stamp_to_ns(stamp) + self.skew_ns)
+        times = {side: common.stamp_to_ns(s) * 1e-9 for side, s in stamps.items()}
+        images = {"left": left, "right": right}
+        return stamps, {side: self.effects.apply(rgb, side, times[side]) for side, rgb in images.items()}
 
     def on_joints(self, msg: JointState) -> None:
         check = validation.joint_state(msg, position=True)
@@ -126,7 +156,7 @@ class StereoCamera(Node):
             stamp = common.stamp_to_ns(msg.header.stamp)
             if stamp > self.rendered_ns:
                 self.rendered_ns = stamp
-                self.publish_render(msg.header.stamp)
+                self.publish(*self.render(msg.header.stamp))
 
     def on_target(self, msg: PointStamped) -> None:
         # an empty frame_id is taken as base_link (the only frame the scene knows)
@@ -137,21 +167,7 @@ class StereoCamera(Node):
     def on_render_timer(self) -> None:
         if self.q is None:
             return
-        self.publish_render(self.get_clock().now().to_msg())
-
-    def publish_render(self, stamp) -> None:
-        """Render the robot posed by self.q and publish it stamped `stamp`; with a capture
-        skew the right eye sees it skew later (the joints moved on at their reported
-        velocities) and its image and CameraInfo carry that later stamp."""
-        if not self.skew_ns:
-            left, right = self.cameras.render(self.q)
-            self.publish(stamp, {"left": left, "right": right})
-            return
-        dt = self.skew_ns * 1e-9
-        later = {n: a + self.velocity.get(n, 0.0) * dt for n, a in self.q.items()}
-        left, right = self.cameras.render(self.q, later)
-        right_stamp = common.stamp_from_ns(common.stamp_to_ns(stamp) + self.skew_ns)
-        self.publish({"left": stamp, "right": right_stamp}, {"left": left, "right": right})
+        self.publish(*self.render(self.get_clock().now().to_msg()))
 
     # ---------- opencv ----------
     def open_capture(self, side: str, device: str) -> cv2.VideoCapture:
@@ -237,6 +253,17 @@ class StereoCamera(Node):
         common.closing_logger(self).info(f"{self.frames_published} stereo frames published")
         self.close()
         return super().destroy_node()
+
+
+def scene_dressing(pb):
+    """The SceneDressing of the pybullet.* parameter values."""
+    from ..sim.dressing import Lighting, SceneDressing
+    light = pb.light
+    return SceneDressing(background=pb.background, background_distance=pb.background_distance,
+                         floor=pb.floor, distractors=pb.distractors,
+                         lighting=Lighting(direction=tuple(light.direction), color=tuple(light.color),
+                                           ambient=light.ambient, diffuse=light.diffuse,
+                                           specular=light.specular, drift=tuple(light.drift)))
 
 
 def main(args=None):

@@ -2,12 +2,16 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..core.control import HOLD_DISARMED, HOLD_ESTOP  # noqa: F401 - the bridge's hold reasons begin so
 from ..process import EXECUTOR_ENV, EXECUTORS
 
 # Default topic names, relative so that a namespace or a remap moves them.
@@ -22,6 +26,8 @@ GAZE_COMMAND = "lvs/gaze_command"          # sensor_msgs/JointState, velocity of
 STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
+ESTOP = "lvs/estop"                       # std_msgs/Bool: true stops the leg (latched)
+BRIDGE_HOLD = "lvs/bridge_hold"           # std_msgs/String: why hoap1_bridge holds the leg ("": it does not)
 DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
 DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 
@@ -33,6 +39,11 @@ IMAGE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                        reliability=ReliabilityPolicy.RELIABLE)
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE)
+# A state that must not be missed (the emergency stop, the bridge's hold): reliable and
+# transient-local (a node that starts late, or restarts, gets the newest at once), the newest only.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+ESTOP_QOS = LATCHED_QOS
 # Readers that record what they watch (the experiments' GraphSession, the tests' monitors): a
 # deep reader queue, so that a monitor that falls behind a lockstep graph running as fast as
 # the machine allows (the graph does not wait for it) takes every sample late rather than
@@ -116,19 +127,25 @@ def publish_all(node, messages) -> bool:
     return True
 
 
-def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD):
+def publish_counts(node, counts, period: float = DIAGNOSTICS_PERIOD, status=None):
     """Every `period` s of the node's clock, a DiagnosticArray on /diagnostics with one status
     named "<node name>: counts" whose values are counts() ({"frames_published": n, ...}, as
     decimal strings), stamped with the node's clock: what `ros2 topic echo /diagnostics` and the
-    bench's monitor read instead of the node's log. Returns the timer."""
+    bench's monitor read instead of the node's log. With status() (level, message,
+    {key: text}), a second status "<node name>: state" carries the node's state beside its
+    counts. Returns the timer."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, STREAM_QOS)
-    name = f"{node.get_name()}: counts"
+    name = node.get_name()
 
     def tick():
-        msg = DiagnosticArray(status=[DiagnosticStatus(
-            level=DiagnosticStatus.OK, name=name, message="",
-            values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])])
+        statuses = [DiagnosticStatus(level=DiagnosticStatus.OK, name=f"{name}: counts", message="",
+                                     values=[KeyValue(key=k, value=str(int(v))) for k, v in counts().items()])]
+        if status is not None:
+            level, message, values = status()
+            statuses.append(DiagnosticStatus(level=level, name=f"{name}: state", message=message,
+                                             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+        msg = DiagnosticArray(status=statuses)
         msg.header.stamp = node.get_clock().now().to_msg()
         publish_all(node, [(pub, msg)])
     return node.create_timer(period, tick)
@@ -166,21 +183,46 @@ def executor_name() -> str:
     return name
 
 
-def spin(node, executor: str = "single_threaded") -> None:
-    """rclpy.spin, or for executor "events" rclpy's EventsExecutor. That one is spun with a
-    timeout: on this rclpy (7.1.6) its blocking spin() starves timers."""
-    if executor != "events":
-        rclpy.spin(node)
-        return
-    from rclpy.experimental import EventsExecutor
-    events = EventsExecutor(context=node.context)
-    events.add_node(node)
-    while node.context.ok():
-        events.spin_once(timeout_sec=0.1)
+def spin(node, executor: str = "single_threaded", stop: threading.Event | None = None) -> None:
+    """Spin the node in rclpy's SingleThreadedExecutor (as rclpy.spin) or, for executor
+    "events", its EventsExecutor, until its context shuts down or `stop` is set. One wait at a
+    time of at most 0.1 s, so that a stop asked for by a signal is seen within that (and on
+    this rclpy, 7.1.6, the EventsExecutor's blocking spin() starves timers)."""
+    if executor == "events":
+        from rclpy.experimental import EventsExecutor
+        spinner = EventsExecutor(context=node.context)
+    else:
+        from rclpy.executors import SingleThreadedExecutor
+        spinner = SingleThreadedExecutor(context=node.context)
+    spinner.add_node(node)
+    try:
+        while node.context.ok() and not (stop is not None and stop.is_set()):
+            spinner.spin_once(timeout_sec=0.1)
+    finally:
+        spinner.remove_node(node)
+
+
+def stop_on_signals() -> threading.Event:
+    """SIGINT (Ctrl-C) and SIGTERM set the returned event instead of raising
+    KeyboardInterrupt: Python raises that wherever the main thread is, often inside a
+    subscription callback, and the executor then logs a fatal exception with its traceback
+    for what is a normal stop. A second signal raises KeyboardInterrupt (a node stuck before
+    it spins still stops)."""
+    stop = threading.Event()
+
+    def on_signal(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    return stop
 
 
 def run(node_class, args=None, executor: str | None = None) -> int:
-    """init, spin, and a clean exit on Ctrl-C or SIGTERM. A node whose configuration is bad
+    """init, spin, and a clean exit on Ctrl-C or SIGTERM (stop_on_signals: the spin ends, the
+    node is destroyed while its context still runs, so its last log lines and messages go
+    out, then rclpy shuts down). A node whose configuration is bad
     (its constructor raises ValueError: a malformed table, a missing URDF, a device that does
     not open) exits with status 1 and a one-line error instead of a traceback. executor: one
     of EXECUTORS for this node whatever LVS_EXECUTOR says (None: executor_name())."""
@@ -189,17 +231,18 @@ def run(node_class, args=None, executor: str | None = None) -> int:
     except ValueError as exc:
         print(f"[{node_class.__name__}] error: {exc}", file=sys.stderr, flush=True)
         return 1
-    rclpy.init(args=args)
+    stop = stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = node_class()
-        spin(node, executor)
+        spin(node, executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
-        # Ctrl-C shuts the context down; whatever rclpy raises after that (a callback's
-        # take_message, about one stop in 70; a constructor still creating its publishers on a
-        # busy machine: "rcl node's context is invalid") is still a clean stop. Before
+        # Once the context is shut down (from outside, or a second Ctrl-C), whatever rclpy
+        # raises after that (a callback's take_message; a constructor still creating its
+        # publishers on a busy machine: "rcl node's context is invalid") is still a clean stop. Before
         # shutdown, a ValueError from the constructor is a configuration error.
         if not rclpy.ok():
             return 0

@@ -32,6 +32,17 @@ HSV_TEXT = "OpenCV HSV (h 0..179, s 0..255, v 0..255)"
 LEG_AND_J3 = len(LEG_JOINTS) + 1
 
 
+def _distractors(value):
+    # the form and every object's fields; a preset's objects depend on the robot (made later)
+    from ..sim.dressing import parse_distractors
+    parse_distractors(value, preset=lambda name: ())
+
+
+def _camera_effects(value):
+    from ..sim.camera_effects import parse_effects
+    parse_effects(value)
+
+
 def _hsv_pair(low, high):
     tracking.HsvRange.from_lists(low, high)   # raises ValueError: s and v need low <= high
 
@@ -91,6 +102,47 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "the right eye takes its frame this long after the left (stamped so), the robot "
               "posed by the joint_states extrapolated with their velocities; 0: one stamp per pair",
               unit="s", range=Range.closed(0.0, 1.0)),
+    # the scene besides the robot and the target (sim/dressing.py, sim/camera_effects.py,
+    # docs/scenes.md); the defaults are the white world of a plain render
+    ParamSpec("pybullet.background", "string", "",
+              "photo on a wall behind the workspace: an image file (anything OpenCV reads) or "
+              "skimage:NAME (a photo scikit-image ships, e.g. skimage:astronaut); empty: the "
+              "white world"),
+    ParamSpec("pybullet.background_distance", "double", 0.8,
+              "the wall's distance from the eyes' midpoint along their mean optical axis at the "
+              "fixation of Table 2's region centre (it faces the cameras there)", unit="m",
+              range=Range.closed(0.05, 5.0)),
+    ParamSpec("pybullet.floor", "string", "",
+              "texture of a horizontal floor below all the leg can reach: an image file or "
+              "skimage:NAME; empty: none"),
+    ParamSpec("pybullet.distractors", "string", "none",
+              "decoy objects: a preset (none | default: a yellow ball of the tip marker's size, "
+              "a red bead ring and a red patch of the target's, in view, outside the region), a "
+              "YAML file or inline YAML list of {shape, rgba, size, xyz, motion}; settable at "
+              "runtime (replaces the decoys)", not_empty=True, dynamic=True),
+    ParamSpec("pybullet.light.direction", "double_array", (0.0, 0.0, 0.0),
+              "direction towards the light in base_link; all zero: from behind each camera",
+              length=3),
+    ParamSpec("pybullet.light.color", "double_array", (1.0, 1.0, 1.0), "light colour (r, g, b)",
+              length=3, range=Range.closed(0.0, 1.0)),
+    ParamSpec("pybullet.light.ambient", "double", 0.65, "ambient coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.diffuse", "double", 0.35, "diffuse coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.specular", "double", 0.0, "specular coefficient",
+              range=Range.closed(0.0, 2.0)),
+    ParamSpec("pybullet.light.drift", "double_array", (0.0, 0.0, 0.0),
+              "slow sinusoid over sim time: (amplitude of the direction's turn about base_link z "
+              "[rad], amplitude of the intensity [fraction of ambient and diffuse], period [s]); "
+              "all zero: none", element_ranges=(Range.closed(0.0, math.pi), Range.closed(0.0, 1.0),
+                                                NON_NEGATIVE)),
+    ParamSpec("pybullet.camera_effects", "string", "none",
+              "what a real camera adds to each rendered image, per eye: none | realistic (noise, "
+              "defocus, exposure and white-balance drift, MJPEG; docs/scenes.md) | a YAML file "
+              "of camera_effects.EffectsConfig fields", not_empty=True),
+    ParamSpec("pybullet.camera_effects_seed", "int", 0,
+              "seed of the camera effects' noise and per-eye gains (the same seed: the same images)",
+              range=Range.ge(0)),
     ParamSpec("opencv.left_device", "string", "0",
               "left camera, a device index ('0') or a video file path", not_empty=True,
               int_as_string=True),
@@ -98,7 +150,8 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "right camera, a device index ('1') or a video file path", not_empty=True,
               int_as_string=True),
     ParamSpec("opencv.loop_video", "bool", True, "restart video files at their end (false: stop)"),
-], checks=[Check(("pybullet.distortion",), _distortion)])
+], checks=[Check(("pybullet.distortion",), _distortion), Check(("pybullet.distractors",), _distractors),
+           Check(("pybullet.camera_effects",), _camera_effects)])
 
 BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_hsv_low", "int_array", tracking.TIP_HSV[0].low,
@@ -202,6 +255,15 @@ SERVO = specs_from_dataclass(
                          range=POSITIVE),
     feed_forward=dict(description="j3_control: add (R'(j3) V + C'(j3)) dj3/dt to the j0..j2 command, "
                                   "holding the tip still while j3 moves; false: the plain law"),
+    progress_frames=dict(description="HALTED_NO_PROGRESS when, over this many frames of running, the "
+                                     "error never falls below progress_ratio x its value at their "
+                                     "start, or the saturated command reverses oscillation_reversals "
+                                     "times; 0: no such rule", unit="frames", range=NON_NEGATIVE),
+    progress_ratio=dict(description="the fraction of its value progress_frames ago the error must "
+                                    "fall below", range=Range(0.0, 1.0, False, True)),
+    oscillation_reversals=dict(description="saturated commands reversing direction this many times "
+                                           "within progress_frames halt the servo (HALTED_NO_PROGRESS)",
+                               range=Range.ge(1)),
 )
 
 
@@ -237,6 +299,18 @@ HOAP1_BRIDGE = Schema("hoap1_bridge", [
               "ros2_control.*)", choices=("pybullet", "ros2_control")),
     ParamSpec("robot", "string", DEFAULT_ROBOT, "URDF preset or .urdf path: joint names and limits",
               not_empty=True),
+    ParamSpec("command_source", "string", "lvs_controller",
+              "the one node whose leg commands (lvs/joint_velocity_command) are executed; another "
+              "writer, or a second one, holds the leg with a named reason while it lasts. 'any': "
+              "every writer's commands are executed (a teleop tool; UNSAFE: anyone on the domain "
+              "then drives the leg)", not_empty=True),
+    ParamSpec("gaze_command_source", "string", "active_gaze",
+              "the one node whose camera commands (lvs/gaze_command) are executed, as "
+              "command_source; 'any': every writer's (UNSAFE)", not_empty=True),
+    ParamSpec("command_future_tolerance", "double", 0.1,
+              "a command stamped further than this ahead of the bridge's clock is refused "
+              "(counted, on /diagnostics): a stamp from the future would stand for every later "
+              "command", unit="s", range=NON_NEGATIVE),
     ParamSpec("command_timeout", "double", 0.09,
               "zero velocity when no command came for this long (lockstep: since the image the "
               "last command answers)", unit="s", range=POSITIVE),

@@ -96,6 +96,6 @@ class _Downsampled:
     def __init__(self, scene: StereoScene, intrinsics: Intrinsics):
         self.scene, self.intrinsics = scene, intrinsics
 
-    def render(self, q=None):
+    def render(self, q=None, t=None):
         size = (self.intrinsics.width, self.intrinsics.height)
-        return tuple(cv2.resize(img, size, interpolation=cv2.INTER_AREA) for img in self.scene.render(q))
+        return tuple(cv2.resize(img, size, interpolation=cv2.INTER_AREA) for img in self.scene.render(q, t=t))

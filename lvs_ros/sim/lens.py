@@ -80,15 +80,13 @@ class LensedScene:
             return image
         return np.ascontiguousarray(image[self.crop])
 
-    def render(self, q=None, q_right=None) -> tuple[np.ndarray, np.ndarray]:
-        """(left, right) of the robot posed by q; with q_right, the right eye sees the robot
-        posed by q_right instead (an eye that takes its frame later: capture skew)."""
+    def render(self, q=None, q_right=None, t=None, t_right=None) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) of the robot posed by q at sim time t [s] (StereoScene.render); with
+        q_right, the right eye sees the robot posed by q_right at t_right instead (an eye that
+        takes its frame later: capture skew; the scene is rendered once per eye then)."""
         if q_right is None:
-            left, right = self.scene.render(q)
+            left, right = self.scene.render(q, t=t)
             return self.apply("left", left), self.apply("right", right)
-        images = []
-        for side, pose in (("left", q), ("right", q_right)):
-            self.scene.set_joint_positions(pose)
-            self.scene.set_target(self.scene.target_position)    # a ring turns to the eyes again
-            images.append(self.apply(side, self.scene.render_camera(side)))
-        return images[0], images[1]
+        left = self.scene.render(q, t=t)[0]
+        right = self.scene.render(q_right, t=t_right)[1]
+        return self.apply("left", left), self.apply("right", right)
