@@ -161,7 +161,11 @@ class BlobTracker(Node):
             if lost:    # a well-formed image of a stream that is not the calibrated one
                 self.publish_lost(msg)
             return
+        dropped = self.pairing.dropped
         pair = self.pairing.add(side, msg.stamp_sec * 1_000_000_000 + msg.stamp_nanosec, msg)
+        if self.pairing.dropped > dropped:  # e.g. two free-running cameras with max_pair_skew 0
+            self.get_logger().warn(f"{self.pairing.dropped} images found no partner within max_pair_skew = "
+                                   f"{self.pairing.max_skew_ns * 1e-9:g} s", throttle_duration_sec=5.0)
         if pair is not None:
             self.process(pair[0], pair[1])
 

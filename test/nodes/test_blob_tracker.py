@@ -292,6 +292,7 @@ def test_skewed_stamps_pair_within_max_pair_skew_and_the_unpaired_are_counted(ro
     c = counts.latest["blob_tracker"]
     assert c["unpaired_images"] == 4                     # both eyes' frames of the 20 and 15 ms pairs
     assert c["largest_pair_skew_us"] == 9000
+    assert "found no partner within max_pair_skew = 0.01 s" in proc.log()
 
 
 def publish_info(node, size=(W, H)):
