@@ -28,6 +28,8 @@ from ..experiments import scenarios
 from ..experiments.demo import (DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo,
                                 write_summary)
 from . import scene_args
+from ..experiments.cameras import merged
+from .cameras import add_camera_arguments, overrides_from
 from .launch import parse_overrides
 
 
@@ -133,6 +135,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-progress", dest="progress", action="store_false",
                     help="no progress line while a run servos (default: shown on a terminal)")
     scene_args.add_arguments(ap)
+    add_camera_arguments(ap)
     args = ap.parse_args(argv)
     model = LegEyeModel(load_robot(args.robot))
     problem = j3_outside_table(args.j3, args.table, args.robot, model)
@@ -158,7 +161,7 @@ def main(argv=None) -> int:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):
             print(f"lvs demo: {b} already exists; choose a new --bag path", file=sys.stderr)
             return 2
-    overrides = scene_args.add_to_overrides(parse_overrides(args.param), args, ap)
+    overrides = merged(scene_args.add_to_overrides(parse_overrides(args.param), args, ap), overrides_from(args))
     if args.table:
         overrides.setdefault("lvs_controller", {})["table"] = str(pathlib.Path(args.table).resolve())
     if args.adaptive_gain:

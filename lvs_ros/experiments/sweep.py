@@ -405,6 +405,8 @@ def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: L
                                         "adaptive_gain": bool(args.adaptive_gain)}}
         if getattr(args, "stereo_scene", None):    # the scene options (cli.scene_args)
             overrides["stereo_camera"] = dict(args.stereo_scene)
+        from .cameras import merged     # the camera options (cli.cameras)
+        overrides = merged(overrides, getattr(args, "camera_overrides", {}))
         session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=overrides)
         results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
     elif args.jobs == 1:

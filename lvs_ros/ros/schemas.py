@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ..core import stereo_tracking, tracking
+from ..core import calibration, stereo_tracking, tracking
 from ..core.control import SERVO_BOUNDS, ServoParams
 from ..core.gaze import GazeParams
 from ..core.joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN
@@ -47,6 +47,10 @@ def _hsv_pair(low, high):
     tracking.HsvRange.from_lists(low, high)   # raises ValueError: s and v need low <= high
 
 
+def _distortion(values):
+    calibration.parse_distortion(values)    # ValueError: neither 5 nor 10 coefficients
+
+
 STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("backend", "string", "pybullet",
               "pybullet: render the URDF robot posed by joint_states and the red target; "
@@ -68,6 +72,12 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "header.frame_id of the left image and CameraInfo", not_empty=True),
     ParamSpec("right_frame_id", "string", OPTICAL_FRAMES["right"],
               "header.frame_id of the right image and CameraInfo", not_empty=True),
+    ParamSpec("left_camera_info_url", "string", "",
+              "left calibration file (camera_calibration_parsers YAML) as file:///path, "
+              "package://PKG/path or a path; its CameraInfo is published (the file's size must be "
+              "width x height); empty: the pinhole of vertical_fov"),
+    ParamSpec("right_camera_info_url", "string", "",
+              "right calibration file, as left_camera_info_url"),
     ParamSpec("pybullet.trigger", "string", "timer",
               "timer (render at rate_hz on the node's clock) | joint_states (render each "
               "joint_states message with a newer stamp, stamped with it: the lockstep simulation, "
@@ -82,6 +92,16 @@ STEREO_CAMERA = Schema("stereo_camera", [
     ParamSpec("pybullet.target_radius", "double", 0.0,
               "ring or sphere radius; 0: twice (ring) or once (sphere) the URDF tip marker's "
               "radius", unit="m", range=NON_NEGATIVE),
+    ParamSpec("pybullet.distortion", "double_array", (0.0,) * 5,
+              "the simulated lenses' plumb_bob distortion k1, k2, p1, p2, k3 (OpenCV's order): 5 "
+              "values for both eyes or 10 (left, then right); all zero: ideal pinholes"),
+    ParamSpec("pybullet.report_distortion", "bool", True,
+              "CameraInfo reports pybullet.distortion as D (a calibrated camera); false: D = 0 (an "
+              "uncalibrated user); a camera_info_url's file is reported as it is"),
+    ParamSpec("pybullet.capture_skew", "double", 0.0,
+              "the right eye takes its frame this long after the left (stamped so), the robot "
+              "posed by the joint_states extrapolated with their velocities; 0: one stamp per pair",
+              unit="s", range=Range.closed(0.0, 1.0)),
     # the scene besides the robot and the target (sim/dressing.py, sim/camera_effects.py,
     # docs/scenes.md); the defaults are the white world of a plain render
     ParamSpec("pybullet.background", "string", "",
@@ -130,7 +150,8 @@ STEREO_CAMERA = Schema("stereo_camera", [
               "right camera, a device index ('1') or a video file path", not_empty=True,
               int_as_string=True),
     ParamSpec("opencv.loop_video", "bool", True, "restart video files at their end (false: stop)"),
-], checks=[Check(("pybullet.distractors",), _distractors), Check(("pybullet.camera_effects",), _camera_effects)])
+], checks=[Check(("pybullet.distortion",), _distortion), Check(("pybullet.distractors",), _distractors),
+           Check(("pybullet.camera_effects",), _camera_effects)])
 
 BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_hsv_low", "int_array", tracking.TIP_HSV[0].low,
@@ -150,6 +171,13 @@ BLOB_TRACKER = Schema("blob_tracker", [
               choices=("ring", "blob")),
     ParamSpec("max_unmatched", "int", 4, "frames per side kept waiting for their stereo partner",
               range=Range.ge(1)),
+    ParamSpec("max_pair_skew", "double", 0.0,
+              "left and right images pair by the nearest stamps at most this far apart "
+              "(message_filters ApproximateTime); 0: exact stamps only (the simulation's)",
+              unit="s", range=Range.closed(0.0, 1.0)),
+    ParamSpec("max_image_pixels", "int", 1280 * 960,
+              "an image of more pixels is refused before it is read (the largest stream the "
+              "project runs: 1280x960, lvs bench's growth section)", unit="px", range=Range.ge(1)),
     ParamSpec("tip_model", "string", "sphere",
               "sphere: centre of the circle through the free part of the tip marker's contour "
               "(robust to the leg hiding part of it; docs/tracking.md); blob: centroid",
