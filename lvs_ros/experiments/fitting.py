@@ -99,20 +99,25 @@ def bag_sha256(path) -> str:
 def read_bag_samples(path) -> tuple[dict, dict]:
     """The bag's lvs/binocular and joint_states by header stamp [ns]:
     ({stamp: (V tip (3,) [rad], tip_valid)}, {stamp: {joint name: position [rad]}}); a stamp seen
-    twice on a topic keeps its first message."""
-    from rclpy.serialization import deserialize_message
-    from ..bag.player import message_class
-    from ..bag.reader import BagReader
+    twice on a topic keeps its first message. Decoded by rosbags with the message definitions
+    the bag itself carries, so a bag recorded before a message gained a field still reads."""
+    from rosbags.highlevel import AnyReader
     binocular, joints = {}, {}
-    classes = {}
-    for m in BagReader(path).messages(topics=[BAG_BINOCULAR, BAG_JOINT_STATES]):
-        cls = classes.setdefault(m.type, message_class(m.type))
-        msg = deserialize_message(m.data, cls)
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if m.topic == BAG_BINOCULAR:
-            binocular.setdefault(stamp, (np.array(msg.tip, float), bool(msg.tip_valid)))
-        else:
-            joints.setdefault(stamp, dict(zip(msg.name, map(float, msg.position))))
+    if not pathlib.Path(path).exists():
+        raise ValueError(f"{path} does not exist")
+    try:
+        with AnyReader([pathlib.Path(path)]) as reader:
+            wanted = [c for c in reader.connections if c.topic in (BAG_BINOCULAR, BAG_JOINT_STATES)]
+            for conn, _, raw in reader.messages(connections=wanted):
+                msg = reader.deserialize(raw, conn.msgtype)
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                if conn.topic == BAG_BINOCULAR:
+                    binocular.setdefault(stamp, (np.array(msg.tip, float), bool(msg.tip_valid)))
+                else:
+                    joints.setdefault(stamp, dict(zip(msg.name, map(float, msg.position))))
+    except Exception as exc:    # rosbags raises its own error types for a broken bag
+        raise ValueError(f"{path}: cannot read the bag's {BAG_BINOCULAR} and {BAG_JOINT_STATES}: "
+                         f"{type(exc).__name__}: {exc}") from None
     return binocular, joints
 
 
