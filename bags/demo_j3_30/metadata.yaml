@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 5099999949
+    nanoseconds: 6199999938
   starting_time:
-    nanoseconds_since_epoch: 5299999947
-  message_count: 1493
+    nanoseconds_since_epoch: 1366666653
+  message_count: 1761
   topics_with_message_count:
   - topic_metadata:
       name: /joint_states
@@ -28,73 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 160
-  - topic_metadata:
-      name: /lvs/binocular
-      type: lvs_interfaces/msg/BinocularState
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_0d5322a200ef433bbfd3634774b04a58973760bc4c3b4d2dc5af0c0782d07ba8
-    message_count: 158
-  - topic_metadata:
-      name: /lvs/joint_velocity_command
-      type: sensor_msgs/msg/JointState
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 158
-  - topic_metadata:
-      name: /lvs/servo_status
-      type: lvs_interfaces/msg/ServoStatus
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e13c247770138a5a8e352df56f0e5eaa8ca8a5cfe902fc370c4eb379da0da8bf
-    message_count: 158
+    message_count: 190
   - topic_metadata:
       name: /lvs/sim/tip_position
       type: geometry_msgs/msg/PointStamped
@@ -116,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
-    message_count: 154
+    message_count: 189
   - topic_metadata:
       name: /stereo/left/camera_info
       type: sensor_msgs/msg/CameraInfo
@@ -138,29 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-    message_count: 153
-  - topic_metadata:
-      name: /stereo/right/camera_info
-      type: sensor_msgs/msg/CameraInfo
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-    message_count: 152
+    message_count: 188
   - topic_metadata:
       name: /stereo/left/image_raw
       type: sensor_msgs/msg/Image
@@ -182,7 +94,29 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
-    message_count: 150
+    message_count: 186
+  - topic_metadata:
+      name: /stereo/right/camera_info
+      type: sensor_msgs/msg/CameraInfo
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
+    message_count: 186
   - topic_metadata:
       name: /stereo/right/image_raw
       type: sensor_msgs/msg/Image
@@ -204,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
-    message_count: 150
+    message_count: 185
   - topic_metadata:
       name: /lvs/features
       type: lvs_interfaces/msg/StereoFeatures
@@ -225,8 +159,74 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_ede9e659fc1711659c0d940721565a6b2c29a87ff0bd234a7a5375dc0b33c84f
-    message_count: 100
+      type_description_hash: RIHS01_5d7421f4a89b6209ab2ebbfdfd7a6e3544a16202146e244b6c4a7d31356ddfbc
+    message_count: 180
+  - topic_metadata:
+      name: /lvs/joint_velocity_command
+      type: sensor_msgs/msg/JointState
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+    message_count: 185
+  - topic_metadata:
+      name: /lvs/servo_status
+      type: lvs_interfaces/msg/ServoStatus
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e13c247770138a5a8e352df56f0e5eaa8ca8a5cfe902fc370c4eb379da0da8bf
+    message_count: 184
+  - topic_metadata:
+      name: /lvs/binocular
+      type: lvs_interfaces/msg/BinocularState
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_881af81edc710ff91c4ae1121f4e87c90e7a14f1ffa396d0b49a6f838bc74680
+    message_count: 88
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -234,9 +234,9 @@ rosbag2_bagfile_information:
   files:
   - path: demo_j3_30_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 5299999947
+      nanoseconds_since_epoch: 1366666653
     duration:
-      nanoseconds: 5099999949
-    message_count: 1493
+      nanoseconds: 6199999938
+    message_count: 1761
   custom_data: ~
   ros_distro: jazzy
