@@ -20,7 +20,10 @@ How a feature is decided, per stereo frame:
    partly hidden with most of its contour on one circle (hidden_sphere); its size within
    `sphere_radius`. A ring
    (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
-   beads on one circle's homography, rms <= 0.5 px). A blob: solid and compact as a sphere.
+   beads on one circle's homography, rms <= 0.5 px), and other things of its colour do not
+   touch the beads (ring_clutter: its pixels off the band about the beads' ellipse are at most
+   RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
+   px: fur joined to the beads pulls their centres). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -69,6 +72,9 @@ class StereoTrackerConfig:
     # image radius / image width of a whole tip marker (sphere) and of the target (ring)
     sphere_radius: tuple[float, float] = (0.015, 0.12)
     ring_radius: tuple[float, float] = (0.03, 0.25)
+    # a ring fit redone without its pixels off the beads' ellipse (ring_clutter) may move by
+    # at most this [px]; more: other things of its colour pull the beads' centres
+    max_ring_shift: float = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,6 +177,46 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     return out
 
 
+RING_BAND = 1.5   # bead radii (+1 px) about the beads' ellipse where a clean ring's pixels lie
+
+
+def ring_band(sub: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """The uint8 mask (sub's shape) of the band RING_BAND bead radii (+1 px) about the
+    ellipse through a ring's bead centres (the bead radius: the median distance to the
+    background at the centres): where a ring's own pixels lie, whole or cut."""
+    dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    ij = np.rint(centres).astype(int)
+    radius = float(np.median(dist[ij[:, 1].clip(0, sub.shape[0] - 1), ij[:, 0].clip(0, sub.shape[1] - 1)]))
+    (cu, cv), (a, b), angle = cv2.fitEllipse(centres.astype(np.float32))
+    band = np.zeros(sub.shape, np.uint8)
+    s = 16   # cv2.ellipse's sub-pixel shift of 4 bits
+    cv2.ellipse(band, (int(round(cu * s)), int(round(cv * s))), (int(round(a * s / 2)), int(round(b * s / 2))),
+                angle, 0, 360, 255, thickness=int(round(2 * (RING_BAND * radius + 1))), shift=4)
+    return band
+
+
+def ring_clutter(sub: np.ndarray, centres: np.ndarray, blob: Blob, min_area: float,
+                 max_shift: float = 0.5) -> str:
+    """Why a ring fit is not to be trusted because other things of its colour touch its
+    beads ('' when it is): its pixels off ring_band (fur, a patch) are more than
+    RING_MAX_CLUTTER of them, or the fit redone without them moves the centre by more than
+    max_shift px (they pull the beads' centres)."""
+    band = ring_band(sub, centres)
+    total = np.count_nonzero(sub)
+    off = np.count_nonzero((sub > 0) & (band == 0))
+    if off == 0:
+        return ""
+    if off > RING_MAX_CLUTTER * total:
+        return "clutter"
+    again = tracking.ring_bead_fit(sub & band, min_area)
+    if again is None or math.hypot(again[0].u - blob.u, again[0].v - blob.v) > max_shift:
+        return "shift"
+    return ""
+
+
+RING_MAX_CLUTTER = 0.25
+
+
 RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
 
 
@@ -190,6 +236,8 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
         if bx >= lo[0] - grow[0] - 1 and by >= lo[1] - grow[1] - 1 and \
                 bx + bw <= hi[0] + grow[0] + 2 and by + bh <= hi[1] + grow[1] + 2:
+            if ring_clutter(sub, centres, blob, config.min_area, config.max_ring_shift):
+                return None
             return blob, sub
         x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)
         x1, y1 = np.ceil(hi + grow).astype(int) + 1

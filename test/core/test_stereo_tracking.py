@@ -1,5 +1,8 @@
 """The stereo tracker for cluttered scenes: shape and stereo tests, ambiguity -> lost with a
 reason, the window keeping the tracked feature beside a rival, a region of interest."""
+import math
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -67,3 +70,46 @@ def test_a_rival_far_from_the_tracked_marker_is_ignored_one_near_it_makes_it_los
     near = scene([(52, 50, 8), (84, 50, 8)], [(140, 90, 9)])
     out = t.track(near, near)["tip"]
     assert not out.found and out.detail.startswith("ambiguous")
+
+
+# Crops (76 x 74 px at (130, 62)) of the two eyes of a rendered frame before the chelsea photo
+# (`lvs bench tracking --background skimage:chelsea --hsv default --poses 36 --seed 5`, pose
+# 010_converged): with blob_tracker's default ranges the cat's fur joins some of the ring's
+# beads. The target's true image points in the frames:
+FUR_TRUTH = {"left": (171.521, 101.096), "right": (173.970, 100.962)}
+
+
+def fur_frame(side):
+    """The crop back in a white 320 x 240 frame (the size tests are fractions of the width)."""
+    import cv2
+    path = pathlib.Path(__file__).parent.parent / "data" / f"ring_chelsea_fur_{side}.png"
+    crop = cv2.imread(str(path))[..., ::-1]
+    frame = np.full((240, 320, 3), 255, np.uint8)
+    frame[62:62 + crop.shape[0], 130:130 + crop.shape[1]] = crop
+    return frame
+
+
+def test_a_ring_with_fur_among_its_beads_is_refused_not_fitted_off():
+    images = [fur_frame(s) for s in ("left", "right")]
+    # the bead homography alone takes the fur's cores: 2.3 px off in the left eye, 2.4 in the right
+    finders = {"target": (tracking.TARGET_HSV, "ring")}
+    plain = [stereo_tracking.candidates("ring", tracking.to_hsv(im), im, tracking.TARGET_HSV,
+                                        stereo_tracking.StereoTrackerConfig(max_ring_shift=math.inf)) for im in images]
+    errors = [np.hypot(c[0].blob.u - FUR_TRUTH[s][0], c[0].blob.v - FUR_TRUTH[s][1]) for c, s in zip(plain, ("left", "right"))]
+    assert min(errors) > 2.0
+    out = stereo_tracking.StereoTracker(finders).track(*images)
+    assert not out["target"].found and out["target"].detail
+
+
+def test_a_clean_ring_has_no_clutter():
+    import cv2
+    image = np.full((H, W, 3), 255, np.uint8)
+    for k in range(18):
+        a = 2 * np.pi * k / 18
+        cv2.circle(image, (int(round((100.3 + 30 * np.cos(a)) * 16)), int(round((75.6 + 30 * np.sin(a)) * 16))),
+                   64, RED, -1, cv2.LINE_AA, 4)
+    mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
+    blob, centres = tracking.ring_bead_fit(mask)
+    assert stereo_tracking.ring_clutter(mask, centres, blob, tracking.MIN_AREA) == ""
+    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(image, image)
+    assert out["target"].found and (out["target"].left.u, out["target"].left.v) == pytest.approx((100.3, 75.6), abs=0.2)
