@@ -23,7 +23,10 @@ How a feature is decided, per stereo frame:
    beads on one circle's homography, rms <= 0.5 px), and other things of its colour do not
    touch the beads (ring_clutter: its pixels off the band about the beads' ellipse are at most
    RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
-   px: fur joined to the beads pulls their centres). A blob: solid and compact as a sphere.
+   px: fur joined to the beads pulls their centres). A ring whose beads merged (blur, JPEG)
+   may instead be found by its outline (ring_outline: a band of pixels round a circle with an
+   empty hole), a coarser point taken only when the other eye's ring is an outline too, of
+   about its radius (`max_outline_ratio`). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -75,13 +78,19 @@ class StereoTrackerConfig:
     # a ring fit redone without its pixels off the beads' ellipse (ring_clutter) may move by
     # at most this [px]; more: other things of its colour pull the beads' centres
     max_ring_shift: float = 0.5
+    # a ring whose beads merged may be found by its outline (ring_outline), from both eyes
+    # only, their radii within max_outline_ratio (x or /)
+    ring_outline: bool = True
+    max_outline_ratio: float = 1.1
 
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
-    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h)."""
+    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
+    outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise."""
     blob: Blob
     box: tuple[int, int, int, int]
+    outline: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -247,6 +256,36 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
     return None
 
 
+OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
+OUTLINE_MAX_BAND = 0.25            # the band's half width (95 % of its pixels) over its radius
+OUTLINE_HOLE = 0.6                 # no pixel within this x its radius of the centre
+
+
+def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
+    """(u, v, radius) [px, sub's coordinates] of a ring whose beads merged (blur, JPEG: no
+    bead homography holds), from its outline: the circle fitted to its pixels
+    (core.tracking.fit_circle), kept only when they form a ring's band about it (95 % within
+    OUTLINE_MAX_BAND x the radius of the circle), round it (no gap over OUTLINE_MAX_GAP), with
+    its hole empty (no pixel within OUTLINE_HOLE x the radius of the centre) and of a ring's
+    size; None otherwise. Under perspective the circle's centre is not the image of the ring's
+    centre (up to ~0.8 px for the simulation's ring, core.tracking.bead_ring_centre): a
+    coarser point than the bead fit's, which StereoTracker takes only from both eyes."""
+    points = cv2.findNonZero(sub)
+    if points is None or len(points) < 4 * config.min_area:
+        return None
+    p = points.reshape(-1, 2).astype(np.float64)
+    cu, cv, radius = tracking.fit_circle(p)
+    if not (math.isfinite(radius) and config.ring_radius[0] * width <= radius <= config.ring_radius[1] * width):
+        return None
+    d = np.hypot(p[:, 0] - cu, p[:, 1] - cv)
+    if d.min() < OUTLINE_HOLE * radius or np.percentile(np.abs(d - radius), 95) > OUTLINE_MAX_BAND * radius:
+        return None
+    gaps = tracking._circular_gaps(np.sort(np.arctan2(p[:, 1] - cv, p[:, 0] - cu)))
+    if gaps.max() > OUTLINE_MAX_GAP:
+        return None
+    return cu, cv, radius
+
+
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
     """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
     found = _clean_ring(sub, config)
@@ -265,13 +304,18 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
             found = _clean_ring(peeled, config)
             if found is not None:
                 break
+    x, y = origin
     if found is None:
-        return None
+        outline = ring_outline(sub, width, config) if config.ring_outline else None
+        if outline is None:
+            return None
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+        return Candidate(Blob(True, outline[0] + x, outline[1] + y, float(np.count_nonzero(sub))),
+                         (bx + x, by + y, bw, bh), outline[2])
     blob, sub = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None
-    x, y = origin
     return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
 
 
@@ -331,8 +375,14 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
 
 
 def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
-    """The stereo test: rows within row_tolerance, areas within max_area_ratio."""
+    """The stereo test: rows within row_tolerance, areas within max_area_ratio; a ring found
+    by its outline pairs only with one found so in the other eye, radii within
+    max_outline_ratio."""
     if abs(a.blob.v - b.blob.v) > config.row_tolerance:
+        return False
+    if (a.outline > 0) != (b.outline > 0):
+        return False
+    if a.outline > 0 and not 1.0 / config.max_outline_ratio <= a.outline / b.outline <= config.max_outline_ratio:
         return False
     ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
     return 1.0 / config.max_area_ratio <= ratio <= config.max_area_ratio

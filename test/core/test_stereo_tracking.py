@@ -113,3 +113,47 @@ def test_a_clean_ring_has_no_clutter():
     assert stereo_tracking.ring_clutter(mask, centres, blob, tracking.MIN_AREA) == ""
     out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(image, image)
     assert out["target"].found and (out["target"].left.u, out["target"].left.v) == pytest.approx((100.3, 75.6), abs=0.2)
+
+
+def blurred_ring(cu, cv, sigma=1.5, quality=30, ring=30.0, bead=4.5):
+    """A ring of 18 beads on a dark blue 320 x 240 frame, blurred and JPEG-compressed so that
+    its beads merge (no bead homography holds)."""
+    import cv2
+    image = np.full((240, 320, 3), (40, 50, 110), np.uint8)
+    for k in range(18):
+        a = 2 * np.pi * k / 18
+        cv2.circle(image, (int(round((cu + ring * np.cos(a)) * 16)), int(round((cv + ring * np.sin(a)) * 16))),
+                   int(bead * 16), RED, -1, cv2.LINE_AA, 4)
+    image = cv2.GaussianBlur(image, (0, 0), sigma)
+    _, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+
+
+def test_a_blurred_jpeg_ring_is_found_by_its_outline_from_both_eyes_only():
+    left, right = blurred_ring(150.3, 120.6), blurred_ring(156.8, 120.4)
+    finders = {"target": (tracking.TARGET_HSV, "ring")}
+    assert tracking.ring_bead_fit(tracking.threshold(tracking.to_hsv(left), tracking.TARGET_HSV)) is None
+    beads_only = stereo_tracking.StereoTracker(finders, stereo_tracking.StereoTrackerConfig(ring_outline=False))
+    assert not beads_only.track(left, right)["target"].found
+    out = stereo_tracking.StereoTracker(finders).track(left, right)["target"]
+    assert out.found
+    assert (out.left.u, out.left.v, out.right.u, out.right.v) == pytest.approx((150.3, 120.6, 156.8, 120.4), abs=0.5)
+    # an outline is no bead fit: it pairs only with an outline of about its size in the other eye
+    other = stereo_tracking.StereoTracker(finders).track(left, blurred_ring(156.8, 120.4, ring=36.0))["target"]
+    assert not other.found and "disagree" in other.detail
+    one_eyed = np.full_like(right, (40, 50, 110))
+    assert not stereo_tracking.StereoTracker(finders).track(left, one_eyed)["target"].found
+
+
+def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
+    import cv2
+    config = stereo_tracking.StereoTrackerConfig()
+    arc = np.zeros((240, 320), np.uint8)
+    cv2.ellipse(arc, (150, 120), (30, 30), 0, 0, 180, 255, 8)   # half a ring: a gap of 180 deg
+    disc = np.zeros((240, 320), np.uint8)
+    cv2.circle(disc, (150, 120), 30, 255, -1)                    # no hole
+    ring = np.zeros((240, 320), np.uint8)
+    cv2.circle(ring, (150, 120), 30, 255, 8)
+    assert stereo_tracking.ring_outline(arc, 320, config) is None
+    assert stereo_tracking.ring_outline(disc, 320, config) is None
+    assert stereo_tracking.ring_outline(ring, 320, config) == pytest.approx((150, 120, 30), abs=0.5)
