@@ -20,7 +20,13 @@ How a feature is decided, per stereo frame:
    partly hidden with most of its contour on one circle (hidden_sphere); its size within
    `sphere_radius`. A ring
    (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
-   beads on one circle's homography, rms <= 0.5 px). A blob: solid and compact as a sphere.
+   beads on one circle's homography, rms <= 0.5 px), and other things of its colour do not
+   touch the beads (ring_clutter: its pixels off the band about the beads' ellipse are at most
+   RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
+   px: fur joined to the beads pulls their centres). A ring whose beads merged (blur, JPEG)
+   may instead be found by its outline (ring_outline: a band of pixels round a circle with an
+   empty hole), a coarser point taken only when the other eye's ring is an outline too, of
+   about its radius (`max_outline_ratio`). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -69,13 +75,22 @@ class StereoTrackerConfig:
     # image radius / image width of a whole tip marker (sphere) and of the target (ring)
     sphere_radius: tuple[float, float] = (0.015, 0.12)
     ring_radius: tuple[float, float] = (0.03, 0.25)
+    # a ring fit redone without its pixels off the beads' ellipse (ring_clutter) may move by
+    # at most this [px]; more: other things of its colour pull the beads' centres
+    max_ring_shift: float = 0.5
+    # a ring whose beads merged may be found by its outline (ring_outline), from both eyes
+    # only, their radii within max_outline_ratio (x or /)
+    ring_outline: bool = True
+    max_outline_ratio: float = 1.1
 
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
-    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h)."""
+    """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
+    outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise."""
     blob: Blob
     box: tuple[int, int, int, int]
+    outline: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,6 +186,46 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     return out
 
 
+RING_BAND = 1.5   # bead radii (+1 px) about the beads' ellipse where a clean ring's pixels lie
+
+
+def ring_band(sub: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """The uint8 mask (sub's shape) of the band RING_BAND bead radii (+1 px) about the
+    ellipse through a ring's bead centres (the bead radius: the median distance to the
+    background at the centres): where a ring's own pixels lie, whole or cut."""
+    dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    ij = np.rint(centres).astype(int)
+    radius = float(np.median(dist[ij[:, 1].clip(0, sub.shape[0] - 1), ij[:, 0].clip(0, sub.shape[1] - 1)]))
+    (cu, cv), (a, b), angle = cv2.fitEllipse(centres.astype(np.float32))
+    band = np.zeros(sub.shape, np.uint8)
+    s = 16   # cv2.ellipse's sub-pixel shift of 4 bits
+    cv2.ellipse(band, (int(round(cu * s)), int(round(cv * s))), (int(round(a * s / 2)), int(round(b * s / 2))),
+                angle, 0, 360, 255, thickness=int(round(2 * (RING_BAND * radius + 1))), shift=4)
+    return band
+
+
+def ring_clutter(sub: np.ndarray, centres: np.ndarray, blob: Blob, min_area: float,
+                 max_shift: float = 0.5) -> str:
+    """Why a ring fit is not to be trusted because other things of its colour touch its
+    beads ('' when it is): its pixels off ring_band (fur, a patch) are more than
+    RING_MAX_CLUTTER of them, or the fit redone without them moves the centre by more than
+    max_shift px (they pull the beads' centres)."""
+    band = ring_band(sub, centres)
+    total = np.count_nonzero(sub)
+    off = np.count_nonzero((sub > 0) & (band == 0))
+    if off == 0:
+        return ""
+    if off > RING_MAX_CLUTTER * total:
+        return "clutter"
+    again = tracking.ring_bead_fit(sub & band, min_area)
+    if again is None or math.hypot(again[0].u - blob.u, again[0].v - blob.v) > max_shift:
+        return "shift"
+    return ""
+
+
+RING_MAX_CLUTTER = 0.25
+
+
 RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
 
 
@@ -190,6 +245,8 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
         if bx >= lo[0] - grow[0] - 1 and by >= lo[1] - grow[1] - 1 and \
                 bx + bw <= hi[0] + grow[0] + 2 and by + bh <= hi[1] + grow[1] + 2:
+            if ring_clutter(sub, centres, blob, config.min_area, config.max_ring_shift):
+                return None
             return blob, sub
         x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)
         x1, y1 = np.ceil(hi + grow).astype(int) + 1
@@ -197,6 +254,36 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
         inner[y0:y1, x0:x1] = sub[y0:y1, x0:x1]
         sub = inner
     return None
+
+
+OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
+OUTLINE_MAX_BAND = 0.25            # the band's half width (95 % of its pixels) over its radius
+OUTLINE_HOLE = 0.6                 # no pixel within this x its radius of the centre
+
+
+def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
+    """(u, v, radius) [px, sub's coordinates] of a ring whose beads merged (blur, JPEG: no
+    bead homography holds), from its outline: the circle fitted to its pixels
+    (core.tracking.fit_circle), kept only when they form a ring's band about it (95 % within
+    OUTLINE_MAX_BAND x the radius of the circle), round it (no gap over OUTLINE_MAX_GAP), with
+    its hole empty (no pixel within OUTLINE_HOLE x the radius of the centre) and of a ring's
+    size; None otherwise. Under perspective the circle's centre is not the image of the ring's
+    centre (up to ~0.8 px for the simulation's ring, core.tracking.bead_ring_centre): a
+    coarser point than the bead fit's, which StereoTracker takes only from both eyes."""
+    points = cv2.findNonZero(sub)
+    if points is None or len(points) < 4 * config.min_area:
+        return None
+    p = points.reshape(-1, 2).astype(np.float64)
+    cu, cv, radius = tracking.fit_circle(p)
+    if not (math.isfinite(radius) and config.ring_radius[0] * width <= radius <= config.ring_radius[1] * width):
+        return None
+    d = np.hypot(p[:, 0] - cu, p[:, 1] - cv)
+    if d.min() < OUTLINE_HOLE * radius or np.percentile(np.abs(d - radius), 95) > OUTLINE_MAX_BAND * radius:
+        return None
+    gaps = tracking._circular_gaps(np.sort(np.arctan2(p[:, 1] - cv, p[:, 0] - cu)))
+    if gaps.max() > OUTLINE_MAX_GAP:
+        return None
+    return cu, cv, radius
 
 
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
@@ -217,13 +304,18 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
             found = _clean_ring(peeled, config)
             if found is not None:
                 break
+    x, y = origin
     if found is None:
-        return None
+        outline = ring_outline(sub, width, config) if config.ring_outline else None
+        if outline is None:
+            return None
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
+        return Candidate(Blob(True, outline[0] + x, outline[1] + y, float(np.count_nonzero(sub))),
+                         (bx + x, by + y, bw, bh), outline[2])
     blob, sub = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None
-    x, y = origin
     return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
 
 
@@ -283,8 +375,14 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
 
 
 def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
-    """The stereo test: rows within row_tolerance, areas within max_area_ratio."""
+    """The stereo test: rows within row_tolerance, areas within max_area_ratio; a ring found
+    by its outline pairs only with one found so in the other eye, radii within
+    max_outline_ratio."""
     if abs(a.blob.v - b.blob.v) > config.row_tolerance:
+        return False
+    if (a.outline > 0) != (b.outline > 0):
+        return False
+    if a.outline > 0 and not 1.0 / config.max_outline_ratio <= a.outline / b.outline <= config.max_outline_ratio:
         return False
     ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
     return 1.0 / config.max_area_ratio <= ratio <= config.max_area_ratio
