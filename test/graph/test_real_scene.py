@@ -86,7 +86,7 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
     from rcl_interfaces.srv import SetParameters
     from lvs_interfaces.msg import ServoStatus
     from sensor_msgs.msg import JointState
-    from lvs_ros.core.kinematics import LEG_JOINTS
+    from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
     model, j3, start, target, fixate, side = run_geometry()
     decoy = tmp_path / "ring.yaml"
     decoy.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
@@ -114,7 +114,7 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
         after = {(s.state_name, s.detail) for s in status[n:]}
         if any(s.state_name == "CONVERGED" for s in status[n:]):
             names = list(joints[-1].name)
-            leg = np.array([joints[-1].position[names.index(j)] for j in LEG_JOINTS])
+            leg = np.array([joints[-1].position[names.index(j)] for j in (*LEG_JOINTS, REDUNDANT_JOINT)])
             tip = model.tip_position(leg[:3], leg[3])
             assert np.linalg.norm(tip - target) < 3e-3, (np.linalg.norm(tip - target), sorted(after))
         else:
