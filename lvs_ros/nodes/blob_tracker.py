@@ -247,10 +247,9 @@ class BlobTracker(Node):
             tracker = self.windows["stereo"]
             if not self.use_window:
                 tracker.reset()
-            return tracker.track(image_array(left), image_array(right), left.encoding) \
-                if left.encoding == right.encoding else \
-                tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                              left.encoding)
+            # the right image in the left one's channel order (unchanged when they agree)
+            return tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
+                                 left.encoding)
         blobs = [self.track(left, "left"), self.track(right, "right")]
         return {n: stereo_tracking.StereoFeature(blobs[0][n], blobs[1][n],
                                                  (float(blobs[0][n].found), float(blobs[1][n].found)), "")

@@ -3,7 +3,8 @@
 the tip marker halts the servo with the tracker's reason, and a decoy ring put beside the target
 mid-run is never followed."""
 import json
-import math
+
+import numpy as np
 import subprocess
 
 from lvs_ros.launcher import Graph
@@ -21,14 +22,11 @@ def run_geometry():
     left eye's image-right direction in base_link): where decoys at the same rows go."""
     from lvs_ros.core.kinematics import LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
+    from lvs_ros.experiments.scenarios import default_runs
     model = LegEyeModel(load_robot("hoap1"))
-
-    def sp(r, phi, psi):
-        return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
-    j3 = math.radians(30)
-    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
-    target = sp(0.19, 110, 50)
-    fixate = (model.tip_position(start, j3) + target) / 2
+    run = default_runs(model)[1]
+    j3, start, target = run.j3, np.array(run.start), np.array(run.target_xyz)
+    fixate = run.fixation_point(model)
     q = model.camera_angles(*model.fixation_angles(fixate))
     return model, j3, start, target, fixate, model.camera_pose("left", q)[:3, 0]
 

@@ -41,13 +41,14 @@ def test_target_out_of_view_halts_the_leg_and_its_return_resumes(tmp_path, ros_n
     from sensor_msgs.msg import JointState
     from lvs_ros.core.kinematics import LEG_JOINTS, LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
+    from lvs_ros.experiments.scenarios import default_runs
     model = LegEyeModel(load_robot("hoap1"))
+    run = default_runs(model)[1]                        # the j3 = 30 deg run of the paper's Fig. 13
+    j3, start, target = run.j3, np.array(run.start), np.array(run.target_xyz)
+    fixate = run.fixation_point(model)
+
     def sp(r, phi, psi):
         return model.spherical_to_cartesian(r, math.radians(phi), math.radians(psi))
-    j3 = math.radians(30)
-    start = model.inverse_kinematics(sp(0.15, 80, 70), j3)
-    target = sp(0.19, 110, 50)
-    fixate = (model.tip_position(start, j3) + target) / 2
     overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
                                   "pybullet.fixate_point": fixate.tolist()},
                  "stereo_camera": {"pybullet.target_xyz": target.tolist()}}
