@@ -56,6 +56,7 @@ from . import tracking
 from .tracking import Blob, HsvRange
 
 SIDES = ("left", "right")
+TARGET_RING_BEADS = 16   # the beads of the simulation's ring target (sim.scene.RING_BEADS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +79,12 @@ class StereoTrackerConfig:
     # a ring fit redone without its pixels off the beads' ellipse (ring_clutter) may move by
     # at most this [px]; more: other things of its colour pull the beads' centres
     max_ring_shift: float = 0.5
+    # no one bead of a ring fit may move its centre by more than this when the fit is redone
+    # without it [px] (steady_ring: a bead merged with clutter is dropped and the fit redone)
+    max_bead_influence: float = 0.5
+    # the ring target's bead count: its bead fit takes that N only (0: the N that fits best;
+    # a bead pulled by clutter can make a wrong N fit within the rms, the centre px off)
+    ring_beads: int = TARGET_RING_BEADS
     # a ring whose beads merged may be found by its outline (ring_outline), from both eyes
     # only, their radii within max_outline_ratio (x or /)
     ring_outline: bool = True
@@ -205,11 +212,12 @@ def ring_band(sub: np.ndarray, centres: np.ndarray) -> np.ndarray:
 
 
 def ring_clutter(sub: np.ndarray, centres: np.ndarray, blob: Blob, min_area: float,
-                 max_shift: float = 0.5) -> str:
+                 max_shift: float = 0.5, beads: int = 0, max_influence: float = math.inf) -> str:
     """Why a ring fit is not to be trusted because other things of its colour touch its
     beads ('' when it is): its pixels off ring_band (fur, a patch) are more than
-    RING_MAX_CLUTTER of them, or the fit redone without them moves the centre by more than
-    max_shift px (they pull the beads' centres)."""
+    RING_MAX_CLUTTER of them, or the fit redone without them (and steady_ring's with
+    max_influence) moves the centre by more than max_shift px (they pull the beads'
+    centres). beads: the ring's known bead count (0: any)."""
     band = ring_band(sub, centres)
     total = np.count_nonzero(sub)
     off = np.count_nonzero((sub > 0) & (band == 0))
@@ -217,13 +225,54 @@ def ring_clutter(sub: np.ndarray, centres: np.ndarray, blob: Blob, min_area: flo
         return ""
     if off > RING_MAX_CLUTTER * total:
         return "clutter"
-    again = tracking.ring_bead_fit(sub & band, min_area)
+    again = tracking.ring_bead_fit(sub & band, min_area, beads)
+    if again is not None and math.isfinite(max_influence):
+        again = steady_ring(again[1], max_influence, beads)
+        again = None if again is None else (Blob(True, *again[0], 0.0), again[1])
     if again is None or math.hypot(again[0].u - blob.u, again[0].v - blob.v) > max_shift:
         return "shift"
     return ""
 
 
 RING_MAX_CLUTTER = 0.25
+RING_MAX_DROPS = 2   # beads steady_ring may drop before it refuses the ring
+
+
+def bead_influence(centres: np.ndarray, found) -> np.ndarray:
+    """Per bead of a bead fit (core.tracking.bead_ring_centre's with labels, of centres), how
+    far [px] the ring's centre moves when the fit is redone without that bead, its labels
+    kept: a clean ring's beads each move it by hundredths of a pixel; a bead whose centre
+    something of the ring's colour pulls moves it by as much as its pull."""
+    (u, v), _, _, order, src, partial = found
+    scale = max(float(np.ptp(centres[order], axis=0).max()) / 2.0, 1.0)
+    dst = (centres[order] - (u, v)) / scale   # conditioned as bead_ring_centre's
+    fit = tracking._affine if partial else tracking._homography
+    origin = np.zeros((1, 2))
+    base = tracking._apply(fit(src, dst), origin)[0]
+    keep = ~np.eye(len(order), dtype=bool)
+    return np.array([np.linalg.norm(tracking._apply(fit(src[k], dst[k]), origin)[0] - base) * scale
+                     for k in keep])
+
+
+def steady_ring(centres: np.ndarray, max_influence: float, beads: int = 0):
+    """((u, v), the bead centres kept) of a ring's bead fit in which no bead moves the centre
+    by more than max_influence px (bead_influence): while one does, the most influential
+    bead is dropped (a bead merged with fur or a patch of the ring's colour) and the fit is
+    redone on the others, at most RING_MAX_DROPS times. None when the fit fails, fewer than
+    RING_MIN_BEADS beads remain, or a bead still pulls it."""
+    c = np.asarray(centres, dtype=np.float64)
+    for _ in range(RING_MAX_DROPS + 1):
+        if len(c) < tracking.RING_MIN_BEADS:
+            return None
+        found = tracking.bead_ring_centre(c, cv2.fitEllipse(c.astype(np.float32)), labels=True, beads=beads)
+        if found is None:
+            return None
+        shifts = bead_influence(c, found)
+        worst = int(np.argmax(shifts))
+        if shifts[worst] <= max_influence:
+            return found[0], c
+        c = np.delete(c, found[3][worst], axis=0)
+    return None
 
 
 RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
@@ -236,7 +285,7 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
     the pixels within that box of the beads, and refused when they still spread beyond it
     (other red things among the beads move the fitted centre)."""
     for _ in range(2):
-        found = tracking.ring_bead_fit(sub, config.min_area)
+        found = tracking.ring_bead_fit(sub, config.min_area, config.ring_beads)
         if found is None:
             return None
         blob, centres = found
@@ -245,7 +294,12 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
         if bx >= lo[0] - grow[0] - 1 and by >= lo[1] - grow[1] - 1 and \
                 bx + bw <= hi[0] + grow[0] + 2 and by + bh <= hi[1] + grow[1] + 2:
-            if ring_clutter(sub, centres, blob, config.min_area, config.max_ring_shift):
+            steady = steady_ring(centres, config.max_bead_influence, config.ring_beads)
+            if steady is None:
+                return None
+            blob = Blob(True, steady[0][0], steady[0][1], blob.area)
+            if ring_clutter(sub, steady[1], blob, config.min_area, config.max_ring_shift, config.ring_beads,
+                            config.max_bead_influence):
                 return None
             return blob, sub
         x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)

@@ -424,7 +424,8 @@ def _apply(H: np.ndarray, p: np.ndarray) -> np.ndarray:
     return q / (p @ H[2, :2] + H[2, 2])[:, None]
 
 
-def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_outliers: int = 3):
+def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_outliers: int = 3,
+                     labels: bool = False, beads: int = 0):
     """The image of a bead ring's centre, from the centres of the beads seen.
 
     Under perspective the centre of the ellipse the ring projects to is not the image of the
@@ -437,10 +438,12 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
     is H (0, 0). The labels' start and direction do not matter (a rotation or reflection about
     the centre keeps it). N is the value near 2 pi / (median step) whose homography fits best.
     While the rms residual is above max_rms [px] the bead farthest from its fit is dropped (a
-    cut bead that passed bead_centres' test), at most max_outliers times.
+    cut bead that passed bead_centres' test), at most max_outliers times. beads > 0: the
+    ring's known bead count, N itself (a bead that clutter pulls can make a wrong N fit best).
 
     Returns ((u, v), rms [px], beads used) or None when fewer than 6 beads, no consistent
-    labels, or the rms stays above max_rms."""
+    labels, or the rms stays above max_rms; with labels, also the fit's beads: their indices
+    into centres, their points on the unit circle and whether the map is affine (partial)."""
     c = np.asarray(centres, dtype=np.float64)
     (eu, ev), (da, db), angle = ellipse
     if len(c) < 6 or not (da > 0 and db > 0):
@@ -469,7 +472,7 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
         # term) instead. With the ring all round, the homography's fit tells N; over a part
         # of it an affine map fits a wrong N almost as well, so N is then the median step's.
         partial = gaps.max() > 0.75 * math.pi
-        for n in ([n0] if partial else range(max(len(dst), n0 - 2), n0 + 3)):
+        for n in ([beads] if beads > 0 else [n0] if partial else range(max(len(dst), n0 - 2), n0 + 3)):
             steps = np.maximum(1, np.rint(gaps * n / (2.0 * math.pi))).astype(int)
             if steps.sum() != n:
                 continue
@@ -479,14 +482,15 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
             residual = np.linalg.norm(_apply(H, src) - dst, axis=1) * scale
             rms = math.sqrt(float((residual ** 2).sum()) / len(residual))
             if best is None or rms < best[1]:
-                best = (H, rms, residual)
+                best = (H, rms, residual, src)
         if best is None:
             return None
         if best[1] <= max_rms:
             centre = _apply(best[0], np.zeros((1, 2)))[0] * scale + (eu, ev)
-            return (float(centre[0]), float(centre[1])), best[1], len(dst)
+            out = (float(centre[0]), float(centre[1])), best[1], len(dst)
+            return out + (order, best[3], partial) if labels else out
         worst = int(np.argmax(best[2]))
-        dst, theta = np.delete(dst, worst, axis=0), np.delete(theta, worst)
+        dst, theta, order = np.delete(dst, worst, axis=0), np.delete(theta, worst), np.delete(order, worst)
     return None
 
 
@@ -534,9 +538,9 @@ def ring_bead_blob(mask: np.ndarray, min_area: float = MIN_AREA) -> Blob | None:
     return None if found is None else found[0]
 
 
-def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA):
+def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA, beads: int = 0):
     """ring_bead_blob's Blob and the bead centres (N x 2, mask coordinates) it was fitted
-    to, or None."""
+    to, or None; beads: the ring's known bead count (0: any, bead_ring_centre)."""
     points = cv2.findNonZero(mask)
     if points is None or len(points) < max(min_area, 5):
         return None
@@ -548,7 +552,7 @@ def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA):
     ellipse = cv2.fitEllipse(centres.astype(np.float32))
     if not math.isfinite(sum(ellipse[0]) + sum(ellipse[1])):
         return None
-    found = bead_ring_centre(centres, ellipse)
+    found = bead_ring_centre(centres, ellipse, beads=beads)
     if found is None:
         return None
     return Blob(True, float(found[0][0]), float(found[0][1]), float(len(points))), centres

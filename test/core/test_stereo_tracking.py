@@ -1,5 +1,6 @@
 """The stereo tracker for cluttered scenes: shape and stereo tests, ambiguity -> lost with a
 reason, the window keeping the tracked feature beside a rival, a region of interest."""
+import dataclasses
 import math
 import pathlib
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from lvs_ros.core import stereo_tracking, tracking
+from lvs_ros.core.stereo_tracking import SIDES
 
 YELLOW, RED = (255, 230, 0), (255, 0, 0)
 W, H = 200, 150
@@ -89,16 +91,56 @@ def fur_frame(side):
     return frame
 
 
+# the bead fit as it was before the known bead count and the bead influence test
+ANY_COUNT = stereo_tracking.StereoTrackerConfig(ring_beads=0, max_bead_influence=math.inf)
+
+
 def test_a_ring_with_fur_among_its_beads_is_refused_not_fitted_off():
     images = [fur_frame(s) for s in ("left", "right")]
     # the bead homography alone takes the fur's cores: 2.3 px off in the left eye, 2.4 in the right
     finders = {"target": (tracking.TARGET_HSV, "ring")}
     plain = [stereo_tracking.candidates("ring", tracking.to_hsv(im), im, tracking.TARGET_HSV,
-                                        stereo_tracking.StereoTrackerConfig(max_ring_shift=math.inf)) for im in images]
+                                        dataclasses.replace(ANY_COUNT, max_ring_shift=math.inf)) for im in images]
     errors = [np.hypot(c[0].blob.u - FUR_TRUTH[s][0], c[0].blob.v - FUR_TRUTH[s][1]) for c, s in zip(plain, ("left", "right"))]
     assert min(errors) > 2.0
     out = stereo_tracking.StereoTracker(finders).track(*images)
     assert not out["target"].found and out["target"].detail
+    # with any bead count, the right eye's bead that the fur pulls moves the centre by over
+    # max_bead_influence: dropped, the fit redone on the others is right
+    right = stereo_tracking.candidates("ring", tracking.to_hsv(images[1]), images[1], tracking.TARGET_HSV,
+                                       dataclasses.replace(ANY_COUNT, max_bead_influence=0.5))
+    assert len(right) == 1
+    assert np.hypot(right[0].blob.u - FUR_TRUTH["right"][0], right[0].blob.v - FUR_TRUTH["right"][1]) < 0.3
+
+
+# Crops (84 x 84 px at (90, 88)) of the two eyes of the graph demo's j3 = 30 deg run at its
+# start (`lvs demo --background skimage:chelsea -p blob_tracker.robust:=true`, blob_tracker's
+# default ranges; start j0..j2 [-39.4, 41.5, 103.0] deg, the cameras fixating the midpoint of
+# the tip and the target): fur lies along the left eye's beads, and one bead's pull makes a
+# fit of 17 beads the best one, its centre 2.6 px off. The target's true image points:
+DEMO_TRUTH = {"left": (130.636, 129.759), "right": (133.725, 129.808)}
+
+
+def demo_frame(side):
+    import cv2
+    path = pathlib.Path(__file__).parent.parent / "data" / f"ring_chelsea_demo_{side}.png"
+    frame = np.full((240, 320, 3), 255, np.uint8)
+    frame[88:172, 90:174] = cv2.imread(str(path))[..., ::-1]
+    return frame
+
+
+def test_the_rings_known_bead_count_corrects_a_fit_that_fur_pulls_off():
+    images = [demo_frame(s) for s in ("left", "right")]
+    finders = {"target": (tracking.TARGET_HSV, "ring")}
+
+    def errors(config):
+        out = stereo_tracking.StereoTracker(finders, config).track(*images)["target"]
+        assert out.found
+        return [math.hypot(b.u - DEMO_TRUTH[s][0], b.v - DEMO_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)]
+    # any bead count: found, the left eye 2.6 px off (about 18 mm of depth): silently wrong
+    assert errors(ANY_COUNT)[0] > 2.0
+    # the simulation's ring has stereo_tracking.TARGET_RING_BEADS beads: N fixed, both eyes right
+    assert max(errors(stereo_tracking.StereoTrackerConfig())) < 0.3
 
 
 def test_a_clean_ring_has_no_clutter():
@@ -111,7 +153,9 @@ def test_a_clean_ring_has_no_clutter():
     mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
     blob, centres = tracking.ring_bead_fit(mask)
     assert stereo_tracking.ring_clutter(mask, centres, blob, tracking.MIN_AREA) == ""
-    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(image, image)
+    # a ring of 18 beads: that count (the outline fallback off, so that the beads find it)
+    config = stereo_tracking.StereoTrackerConfig(ring_beads=18, ring_outline=False)
+    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}, config).track(image, image)
     assert out["target"].found and (out["target"].left.u, out["target"].left.v) == pytest.approx((100.3, 75.6), abs=0.2)
 
 
@@ -157,3 +201,8 @@ def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
     assert stereo_tracking.ring_outline(arc, 320, config) is None
     assert stereo_tracking.ring_outline(disc, 320, config) is None
     assert stereo_tracking.ring_outline(ring, 320, config) == pytest.approx((150, 120, 30), abs=0.5)
+
+
+def test_the_known_bead_count_is_the_simulated_targets():
+    from lvs_ros.sim import scene
+    assert stereo_tracking.TARGET_RING_BEADS == scene.RING_BEADS
