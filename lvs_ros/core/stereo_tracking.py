@@ -307,7 +307,27 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
         inner = np.zeros_like(sub)
         inner[y0:y1, x0:x1] = sub[y0:y1, x0:x1]
         sub = inner
-    return None
+    return _band_ring(sub, config)
+
+
+def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
+    """_clean_ring's last resort for a ring with other things of its colour along it (fur
+    across the beads, within their box): the fit on its pixels within ring_band alone, taken
+    when the fit on all of them agrees within max_ring_shift px."""
+    found = tracking.ring_bead_fit(sub, config.min_area, config.ring_beads)
+    if found is None:
+        return None
+    steady = steady_ring(found[1], config.max_bead_influence, config.ring_beads)
+    if steady is None:
+        return None
+    inner = sub & ring_band(sub, steady[1])
+    again = tracking.ring_bead_fit(inner, config.min_area, config.ring_beads)
+    if again is None:
+        return None
+    again = steady_ring(again[1], config.max_bead_influence, config.ring_beads)
+    if again is None or math.dist(again[0], steady[0]) > config.max_ring_shift:
+        return None
+    return Blob(True, again[0][0], again[0][1], float(np.count_nonzero(inner))), inner
 
 
 OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss

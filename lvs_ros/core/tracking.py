@@ -439,7 +439,9 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
     the centre keeps it). N is the value near 2 pi / (median step) whose homography fits best.
     While the rms residual is above max_rms [px] the bead farthest from its fit is dropped (a
     cut bead that passed bead_centres' test), at most max_outliers times. beads > 0: the
-    ring's known bead count, N itself (a bead that clutter pulls can make a wrong N fit best).
+    ring's known bead count, N itself (a bead that clutter pulls can make a wrong N fit best);
+    a centre that does not fit the steps of N (clutter between two beads) is then labelled by
+    its angle and left to the residual loop.
 
     Returns ((u, v), rms [px], beads used) or None when fewer than 6 beads, no consistent
     labels, or the rms stays above max_rms; with labels, also the fit's beads: their indices
@@ -474,9 +476,14 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
         partial = gaps.max() > 0.75 * math.pi
         for n in ([beads] if beads > 0 else [n0] if partial else range(max(len(dst), n0 - 2), n0 + 3)):
             steps = np.maximum(1, np.rint(gaps * n / (2.0 * math.pi))).astype(int)
-            if steps.sum() != n:
+            if steps.sum() == n:
+                k = np.concatenate([[0], np.cumsum(steps[:-1])])
+            elif beads > 0:
+                # a spurious centre between two beads: each label from its angle to the first
+                # (two may share one; the residual loop below drops the worse)
+                k = np.rint(((theta - theta[0]) % (2.0 * math.pi)) * n / (2.0 * math.pi)).astype(int) % n
+            else:
                 continue
-            k = np.concatenate([[0], np.cumsum(steps[:-1])])
             src = np.column_stack([np.cos(2.0 * math.pi * k / n), np.sin(2.0 * math.pi * k / n)])
             H = _affine(src, dst) if partial else _homography(src, dst)
             residual = np.linalg.norm(_apply(H, src) - dst, axis=1) * scale

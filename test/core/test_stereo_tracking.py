@@ -95,7 +95,7 @@ def fur_frame(side):
 ANY_COUNT = stereo_tracking.StereoTrackerConfig(ring_beads=0, max_bead_influence=math.inf)
 
 
-def test_a_ring_with_fur_among_its_beads_is_refused_not_fitted_off():
+def test_a_ring_with_fur_among_its_beads_is_fitted_on_its_beads_not_off():
     images = [fur_frame(s) for s in ("left", "right")]
     # the bead homography alone takes the fur's cores: 2.3 px off in the left eye, 2.4 in the right
     finders = {"target": (tracking.TARGET_HSV, "ring")}
@@ -103,8 +103,11 @@ def test_a_ring_with_fur_among_its_beads_is_refused_not_fitted_off():
                                         dataclasses.replace(ANY_COUNT, max_ring_shift=math.inf)) for im in images]
     errors = [np.hypot(c[0].blob.u - FUR_TRUTH[s][0], c[0].blob.v - FUR_TRUTH[s][1]) for c, s in zip(plain, ("left", "right"))]
     assert min(errors) > 2.0
-    out = stereo_tracking.StereoTracker(finders).track(*images)
-    assert not out["target"].found and out["target"].detail
+    # the known bead count labels the fur's cores by their angles and the residual loop drops
+    # them: both eyes within 0.3 px
+    out = stereo_tracking.StereoTracker(finders).track(*images)["target"]
+    assert out.found
+    assert max(math.hypot(b.u - FUR_TRUTH[s][0], b.v - FUR_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)) < 0.3
     # with any bead count, the right eye's bead that the fur pulls moves the centre by over
     # max_bead_influence: dropped, the fit redone on the others is right
     right = stereo_tracking.candidates("ring", tracking.to_hsv(images[1]), images[1], tracking.TARGET_HSV,
@@ -206,3 +209,26 @@ def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
 def test_the_known_bead_count_is_the_simulated_targets():
     from lvs_ros.sim import scene
     assert stereo_tracking.TARGET_RING_BEADS == scene.RING_BEADS
+
+
+# Crops (120 x 120 px at (44, 86)) of the same demo's j3 = 60 deg run at its start: fur strands
+# cross the left eye's beads and spread its pixels beyond the beads' box. The true points:
+DEMO60_TRUTH = {"left": (129.597, 139.456), "right": (129.026, 139.616)}
+
+
+def test_a_ring_with_fur_across_its_beads_is_fitted_on_its_band():
+    import cv2
+    images = []
+    for side in SIDES:
+        frame = np.full((240, 320, 3), 255, np.uint8)
+        path = pathlib.Path(__file__).parent.parent / "data" / f"ring_chelsea_demo60_{side}.png"
+        frame[86:206, 44:164] = cv2.imread(str(path))[..., ::-1]
+        images.append(frame)
+    # the fur: the left ring's pixels spread beyond RING_BOX_SLACK x its bead centres' box
+    mask = tracking.threshold(tracking.to_hsv(images[0]), tracking.TARGET_HSV)
+    _, centres = tracking.ring_bead_fit(mask, beads=stereo_tracking.TARGET_RING_BEADS)
+    bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
+    assert max(bw, bh) > stereo_tracking.RING_BOX_SLACK * np.ptp(centres, axis=0).max()
+    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(*images)["target"]
+    assert out.found
+    assert max(math.hypot(b.u - DEMO60_TRUTH[s][0], b.v - DEMO60_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)) < 0.3
