@@ -20,10 +20,13 @@ How a feature is decided, per stereo frame:
    partly hidden with most of its contour on one circle (hidden_sphere); its size within
    `sphere_radius`. A ring
    (target): the bead fit of core.tracking.bead_ring_centre holds (>= RING_MIN_BEADS whole
-   beads on one circle's homography, rms <= 0.5 px), and other things of its colour do not
+   beads on one circle's homography, rms <= 0.5 px, `ring_beads` beads round it: the
+   target's known count), no one bead moves its centre by more than `max_bead_influence` px
+   (steady_ring: such a bead is dropped and the fit redone), and other things of its colour do not
    touch the beads (ring_clutter: its pixels off the band about the beads' ellipse are at most
    RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
-   px: fur joined to the beads pulls their centres). A ring whose beads merged (blur, JPEG)
+   px: fur joined to the beads pulls their centres; pixels spread beyond the beads' box:
+   the fit on their band alone, when it agrees, _band_ring). A ring whose beads merged (blur, JPEG)
    may instead be found by its outline (ring_outline: a band of pixels round a circle with an
    empty hole), a coarser point taken only when the other eye's ring is an outline too, of
    about its radius (`max_outline_ratio`). A blob: solid and compact as a sphere.
