@@ -123,19 +123,17 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
 
 def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_target(tmp_path):
     """blob_tracker's default (wider) colour ranges take some of the cat's fur with the ring's
-    beads: the j3 = 30 deg run once converged 20.8 mm from the target. It must converge on the
-    target (< 3 mm) or halt with a reason."""
-    model, j3, start, target, _, _ = run_geometry()
+    beads: the demo's j3 = 30 deg run (after the j3 = 0 one, its window carried over) once
+    converged 20.8 mm from the target. Each run must converge on the target (< 3 mm) or
+    halt with a reason."""
     summary = tmp_path / "summary.json"
     out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--background", "skimage:chelsea",
-                          "--j3", f"{np.degrees(j3):.6f}", "--start", ",".join(f"{a:.6f}" for a in np.degrees(start)),
-                          "--target-xyz", ",".join(f"{x:.6f}" for x in target), "--seconds", "10",
                           "--summary", str(summary), "--log-dir", str(tmp_path / "logs"),
-                          "--plot", str(tmp_path / "t.png"), "-p", "blob_tracker.robust:=true"],
+                          "--plot", str(tmp_path / "t.png"), "--seconds", "10", "-p", "blob_tracker.robust:=true"],
                          capture_output=True, text=True, timeout=900)
     runs = json.loads(summary.read_text())["runs"]
-    assert len(runs) == 1, out.stdout + out.stderr
-    r = runs[0]
-    assert r["final_state"] == "CONVERGED" or r["final_state"].startswith("HALTED"), r
-    if r["final_state"] == "CONVERGED":
-        assert r["final_error_mm"] < 3.0, r
+    assert len(runs) == 3, out.stdout + out.stderr
+    for r in runs:
+        assert r["final_state"] == "CONVERGED" or r["final_state"].startswith("HALTED"), r
+        if r["final_state"] == "CONVERGED":
+            assert r["final_error_mm"] < 3.0, r
