@@ -1,7 +1,8 @@
 """The simulated graph in front of a photograph with blob_tracker's robust stereo tracker
 (lockstep simulated time): a photo-background demo converges, a decoy that cannot be told from
-the tip marker halts the servo with the tracker's reason, and a decoy ring put beside the target
-mid-run is never followed."""
+the tip marker halts the servo with the tracker's reason, a decoy ring put beside the target
+mid-run is never followed, and with blob_tracker's default (wider) colour ranges no run ends
+converged off the target."""
 import json
 
 import numpy as np
@@ -123,9 +124,8 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
 
 def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_target(tmp_path):
     """blob_tracker's default (wider) colour ranges take some of the cat's fur with the ring's
-    beads: the demo's j3 = 30 deg run (after the j3 = 0 one, its window carried over) once
-    converged 20.8 mm from the target. Each run must converge on the target (< 3 mm) or
-    halt with a reason."""
+    beads: the demo's j3 = 30 deg run once converged 20.8 mm from the target. Each run must
+    converge on the target (< 3 mm) or halt with a reason."""
     summary = tmp_path / "summary.json"
     out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--background", "skimage:chelsea",
                           "--summary", str(summary), "--log-dir", str(tmp_path / "logs"),
