@@ -249,12 +249,20 @@ def bead_influence(centres: np.ndarray, found) -> np.ndarray:
     (u, v), _, _, order, src, partial = found
     scale = max(float(np.ptp(centres[order], axis=0).max()) / 2.0, 1.0)
     dst = (centres[order] - (u, v)) / scale   # conditioned as bead_ring_centre's
-    fit = tracking._affine if partial else tracking._homography
     origin = np.zeros((1, 2))
-    base = tracking._apply(fit(src, dst), origin)[0]
-    keep = ~np.eye(len(order), dtype=bool)
-    return np.array([np.linalg.norm(tracking._apply(fit(src[k], dst[k]), origin)[0] - base) * scale
-                     for k in keep])
+    if partial:
+        base = tracking._apply(tracking._affine(src, dst), origin)[0]
+        keep = ~np.eye(len(order), dtype=bool)
+        return np.array([np.linalg.norm(tracking._apply(tracking._affine(src[k], dst[k]), origin)[0] - base) * scale
+                         for k in keep])
+    # the homographies without one bead at once: A^T A less that bead's two rows
+    A = tracking.dlt_rows(src, dst)
+    n = len(src)
+    rows = np.stack([A[:n], A[n:]], axis=1)                     # (n, 2, 9)
+    M = A.T @ A
+    H = np.linalg.eigh(np.concatenate([M[None], M[None] - np.einsum("nri,nrj->nij", rows, rows)]))[1][:, :, 0]
+    centre = H[:, [2, 5]] / H[:, 8:9]                           # H (0, 0) of each
+    return np.linalg.norm(centre[1:] - centre[0], axis=1) * scale
 
 
 def steady_ring(centres: np.ndarray, max_influence: float, beads: int = 0):

@@ -398,6 +398,13 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
 
 def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     """3x3 H (DLT, least squares) with dst ~ H src for N >= 4 point pairs (N x 2 each)."""
+    A = dlt_rows(src, dst)
+    # the right singular vector of the smallest singular value: eigenvector of A^T A
+    return np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3)
+
+
+def dlt_rows(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """The (2N x 9) DLT system A h = 0 of _homography: row i is pair i's u, row N + i its v."""
     n = len(src)
     A = np.zeros((2 * n, 9))
     A[:n, 0:2] = -src
@@ -408,8 +415,7 @@ def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     A[:n, 8] = dst[:, 0]
     A[n:, 6:8] = dst[:, 1:] * src
     A[n:, 8] = dst[:, 1]
-    # the right singular vector of the smallest singular value: eigenvector of A^T A
-    return np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3)
+    return A
 
 
 def _affine(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
