@@ -73,7 +73,9 @@ def observations(model: LegEyeModel, n: int = 24, seed: int = 5,
 def control_cost(robot: str = "hoap1", number: int = 2000, repeat: int = 7, n_obs: int = 24) -> dict:
     """Per-step cost of each method on the same observations (one call = one control step).
 
-    lvs:   baselines.lvs_command: eq. 2 for tip and target, R(j3) interpolated, eq. 10, saturation
+    lvs:   baselines.LvsModel (the in-process model's LVS): eq. 2 for tip and target, then
+           lvs_controller's LinearVisualServo.step (R(j3) interpolated, eq. 10, saturation;
+           its no-progress rule off, as the observations are not one run)
     ibvs:  baselines.ibvs_command: tip forward kinematics and Jacobian, its image and 4x3 image
            Jacobian in both cameras, pinv (SVD), saturation
     pbvs:  baselines.pbvs_command: two triangulations, the tip Jacobian, a damped solve (SVD)
@@ -112,7 +114,7 @@ def control_cost(robot: str = "hoap1", number: int = 2000, repeat: int = 7, n_ob
                           j3_stamp=0.0) for V, Vd, j3 in Vs]
     R0, _ = table.interpolate(0.0)
     steps = {
-        "lvs": lambda o: baselines.lvs_command(table, o),
+        "lvs": baselines.LvsModel(table, ServoParams(progress_frames=0)),
         "ibvs": lambda o: baselines.ibvs_command(model, o),
         "pbvs": lambda o: baselines.pbvs_command(model, o),
     }

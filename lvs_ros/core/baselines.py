@@ -9,7 +9,8 @@ joint angles as *measured*, the intrinsics) to a joint velocity command u = (j0,
                 model at the measured joints and camera angles, recomputed at every step (as
                 ViSP's vpServo does with its current interaction matrix),
                 u = -lambda pinv(J_I) (I_tip - I_target).
-  lvs_command   linear visual servoing (eq. 2 and 10): u = -lambda R(j3_meas) (V - V_d).
+  lvs_command   linear visual servoing (eq. 2 and 10): u = -lambda R(j3_meas) (V - V_d), by
+                lvs_controller's own LinearVisualServo.step (LvsModel).
 
 Gains are in 1/s for all three. With an exact model the PBVS and IBVS loop matrices are the
 identity (J J^-1 = 1; J_I pinv(J_I) = 1 on the 3-D range of J_I), so the sampled-loop argument
@@ -28,9 +29,10 @@ import numpy as np
 
 from .binocular import binocular_from_image
 from .camera import Intrinsics
-from .control import NoProgress, ProgressMonitor, ServoParams, lvs_control_law, saturate
+from .control import (LinearVisualServo, NoProgress, ProgressMonitor, ServoInputs, ServoParams, ServoState,
+                      saturate)
 from .kinematics import LEG_JOINTS, LegEyeModel, WorkspaceError
-from .lvs_table import LvsTable
+from .lvs_table import LvsTable, TableError
 
 LVS_GAIN = ServoParams().gain       # [1/s], docs/control.md
 IBVS_GAIN = 7.0                     # [1/s], loop matrix ~ identity: 0.25 / T at 30 Hz = 7.5
@@ -163,52 +165,76 @@ def ibvs_command(model: LegEyeModel, obs: Observation, gain: float = IBVS_GAIN,
 
 
 # ---------- LVS ----------
-def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
-                max_velocity=MAX_VELOCITY, j3_margin: float = J3_MARGIN,
-                gain_for=None) -> np.ndarray:
-    """LVS (eq. 2, 10): V and V_d from the image with the measured camera angles,
-    u = -gain R(j3_meas) (V - V_d); saturated. The camera angles enter V and V_d alike, so a
-    bias in them cancels in V - V_d.
-
-    j3_margin: the controller's rule (ServoParams.j3_margin): a measured j3 up to this far
-    outside the table's range uses the table's end value, further out the TableError
-    propagates (lvs_controller halts there with HALTED_LIMIT; the in-process model ends the
-    run as a command_error). gain_for: lambda as a function of |V - V_d| [rad] instead of the
-    constant gain (ServoParams.gain_for with adaptive on: the controller's adaptive gain)."""
+def binocular_of(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 2: V of the tip and V_d of the target [rad] from the observation's image points and
+    measured camera angles (what binocular_space publishes)."""
     K = obs.intrinsics
-    V = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy)
-    V_d = binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
-    R, _ = table.interpolate(float(obs.j3), margin=j3_margin)
-    if gain_for is not None:
-        gain = gain_for(float(np.linalg.norm(np.asarray(V) - np.asarray(V_d))))
-    return saturate(lvs_control_law(R, V, V_d, gain), max_velocity)
+    return (binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy),
+            binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy))
 
 
 class LvsModel:
-    """lvs_command with lvs_controller's no-progress rule (core.control.ProgressMonitor with
-    ServoParams' defaults): NoProgress where the controller halts with HALTED_NO_PROGRESS. One
-    per run (it remembers the run's frames)."""
+    """The model of lvs_controller: obs -> u by the node's own LinearVisualServo.step, so the
+    law, its saturation, the adaptive gain, the j3 task and the no-progress rule are the ones
+    the node runs. Each call is one new frame (stamps one frame_period apart; the inputs are
+    never stale). Returns u for j0..j2 [rad/s], or (j0, j1, j2, j3) with params.j3_control.
 
-    def __init__(self, table: LvsTable, gain: float, max_velocity=MAX_VELOCITY, gain_for=None,
-                 params: ServoParams | None = None):
-        self.table, self.gain, self.max_velocity, self.gain_for = table, gain, max_velocity, gain_for
-        self.params = params or ServoParams(max_velocity=tuple(np.broadcast_to(max_velocity, 3)))
-        self.progress = ProgressMonitor.of(self.params)
+    The servo's halts become what the in-process model ends a run with (core.simulate):
+    HALTED_NO_PROGRESS raises NoProgress, HALTED_LIMIT (j3 beyond the table and its margin)
+    raises TableError (a command_error); any other state's command is returned as the node
+    sends it (a non-finite V gives the node's zero command). One per run, or reset() between
+    runs (core.simulate calls it)."""
+
+    def __init__(self, table: LvsTable, params: ServoParams | None = None,
+                 frame_period: float = 1.0 / 30.0):
+        self.params = params or ServoParams()
+        self.servo = LinearVisualServo(table, self.params)
+        self.frame_period = float(frame_period)
+        self._frames = 0
+
+    @property
+    def progress(self) -> ProgressMonitor:
+        return self.servo.progress
+
+    def reset(self) -> None:
+        """A new run: the servo forgets its convergence hold and a no-progress halt."""
+        self.servo.reset()
 
     def __call__(self, obs: Observation) -> np.ndarray:
-        u = lvs_command(self.table, obs, self.gain, self.max_velocity, gain_for=self.gain_for)
-        check_progress(self.progress, obs, u, self.params)
-        return u
+        self._frames += 1
+        stamp = self._frames * self.frame_period
+        V, V_d = binocular_of(obs)
+        out = self.servo.step(stamp, ServoInputs(V=V, V_d=V_d, tip_valid=True, target_valid=True,
+                                                 visual_stamp=stamp, j3=float(obs.j3), j3_stamp=stamp))
+        if out.state == ServoState.HALTED_NO_PROGRESS:
+            raise NoProgress(out.detail)
+        if out.state == ServoState.HALTED_LIMIT:
+            raise TableError(out.detail)
+        if self.params.j3_control:
+            return np.array([*out.command, out.j3_command])
+        return out.command
 
 
-def check_progress(progress: ProgressMonitor, obs: Observation, u, params: ServoParams) -> None:
-    """The no-progress rule on one frame of the in-process model: NoProgress with the reason."""
-    K = obs.intrinsics
-    error = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy) - \
-        binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
-    reason = progress.step(error, u, params)
-    if reason:
-        raise NoProgress(reason)
+def lvs_params(gain: float = LVS_GAIN, max_velocity=MAX_VELOCITY, adaptive: bool = False,
+               **others) -> ServoParams:
+    """ServoParams for the model with a gain [1/s], limits [rad/s] (one or one per joint) and
+    the adaptive gain on or off; others as ServoParams takes them."""
+    return ServoParams(gain=gain, max_velocity=tuple(float(v) for v in np.broadcast_to(max_velocity, 3)),
+                       adaptive=adaptive, **others)
+
+
+def lvs_command(table: LvsTable, obs: Observation, gain: float = LVS_GAIN,
+                max_velocity=MAX_VELOCITY, j3_margin: float = J3_MARGIN,
+                adaptive: bool = False) -> np.ndarray:
+    """LVS (eq. 2, 10) for one observation, by the controller's step (LvsModel):
+    u = -gain R(j3_meas) (V - V_d), saturated, V and V_d from the image with the measured
+    camera angles. The camera angles enter V and V_d alike, so a bias in them cancels in V - V_d.
+
+    j3_margin: the controller's rule (ServoParams.j3_margin): a measured j3 up to this far
+    outside the table's range uses the table's end value, further out TableError
+    (lvs_controller halts there with HALTED_LIMIT; the in-process model ends the run as a
+    command_error). adaptive: the controller's adaptive gain (ServoParams.gain_for)."""
+    return LvsModel(table, lvs_params(gain, max_velocity, adaptive, j3_margin=j3_margin))(obs)
 
 
 def controller(method: str, model: LegEyeModel, table: LvsTable | None = None,
@@ -221,8 +247,7 @@ def controller(method: str, model: LegEyeModel, table: LvsTable | None = None,
     if method == "lvs":
         if table is None:
             raise ValueError("LVS needs the R(j3) table")
-        gain_for = ServoParams(adaptive=True).gain_for if adaptive else None
-        return LvsModel(table, gain, max_velocity, gain_for)
+        return LvsModel(table, lvs_params(gain, max_velocity, adaptive))
     if method == "ibvs":
         return lambda obs: ibvs_command(model, obs, gain, max_velocity)
     return lambda obs: pbvs_command(model, obs, gain, max_velocity)

@@ -39,10 +39,9 @@ from typing import Callable
 
 import numpy as np
 
-from .baselines import Observation, TriangulationError, check_progress
-from .binocular import binocular_from_image
+from .baselines import LvsModel, Observation, TriangulationError
 from .camera import Intrinsics, project
-from .control import NoProgress, ProgressMonitor, ServoParams, lvs_j3_command
+from .control import NoProgress, ServoParams
 from .gaze import GazeParams, SeenPoint, gaze_goal, gaze_velocity
 from .joint_guard import DEFAULT_DECELERATION, DEFAULT_MARGIN, limit_velocity
 from .kinematics import LegEyeModel, WorkspaceError
@@ -144,8 +143,8 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     j3 = float(j3)
     j3_lower, j3_upper = model.j3_limits
     converged_at = None     # (t_conv, t_hold) once the hold was reached with continue_after
+    getattr(command, "reset", lambda: None)()     # LvsModel, J3Servo: a new run
     restart = getattr(getattr(command, "progress", None), "restart", lambda: None)
-    restart()               # the no-progress rule's window (LvsModel, J3Servo): a new run
 
     tip = model.tip_position(j, j3)
     if camera_angles is None:
@@ -278,35 +277,24 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     return run.end("timeout", detail, e_px, e_mm, n_frames * T, n_frames)
 
 
-class J3Servo:
-    """The model of lvs_controller with j3_control on: obs -> (j0, j1, j2, j3) [rad/s] by
-    core.control.lvs_j3_command (eq. 10 plus the j3 task and, with params.feed_forward,
-    (R'(j3) V + C'(j3)) dj3/dt). `goal` [rad] is the secondary task's posture (clipped to the
-    table's range, as the controller does); set it between frames to move j3."""
+class J3Servo(LvsModel):
+    """The model of lvs_controller with j3_control on: obs -> (j0, j1, j2, j3) [rad/s] by the
+    node's LinearVisualServo.step (eq. 10 plus the j3 task and, with params.feed_forward,
+    (R'(j3) V + C'(j3)) dj3/dt: core.control.lvs_j3_command). `goal` [rad] is the secondary
+    task's posture (clipped to the table's range, as the controller does); set it between
+    frames to move j3."""
 
     def __init__(self, table: LvsTable, params: ServoParams, goal: float | None = None):
-        self.table, self.params = table, params
+        super().__init__(table, dataclasses.replace(params, j3_control=True))
         self.goal = params.j3_goal if goal is None else goal
-        self.progress = ProgressMonitor.of(params)
 
     @property
     def goal(self) -> float:
-        return self._goal
+        return self.servo.j3_goal
 
     @goal.setter
     def goal(self, value: float) -> None:
-        lo, hi = self.table.j3_range
-        self._goal = float(min(max(float(value), lo), hi))
-
-    def __call__(self, obs: Observation) -> np.ndarray:
-        K = obs.intrinsics
-        V = binocular_from_image(obs.camera_angles, *obs.I_tip, f=K.fx, f_y=K.fy)
-        V_d = binocular_from_image(obs.camera_angles, *obs.I_target, f=K.fx, f_y=K.fy)
-        norm = float(np.linalg.norm(np.asarray(V) - np.asarray(V_d)))
-        u, w = lvs_j3_command(self.table, V, V_d, float(obs.j3), self.goal, self.params.gain_for(norm),
-                              self.params)
-        check_progress(self.progress, obs, u, self.params)
-        return np.array([*u, w])
+        self.servo.set_j3_goal(value)
 
 
 @dataclasses.dataclass
