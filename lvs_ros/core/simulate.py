@@ -128,153 +128,220 @@ def simulate(model: LegEyeModel, command: Callable[[Observation], np.ndarray], s
     (default: fixate the midpoint of start tip and target). continue_after [s]: run on that
     long after convergence, calling on_converged(t) once when it is reached. gaze: the cameras
     move by core.gaze's law (the module's docstring); camera_angles is then where they start."""
-    errors = errors or Errors()
-    cfg = config or SimConfig()
-    K = intrinsics or default_intrinsics()
-    rng = np.random.default_rng(seed)
-    j = np.array(start_joints, dtype=float)
-    target = np.asarray(target, dtype=float)
-    lower, upper = model.leg_limits[:, 0], model.leg_limits[:, 1]
-    bias = np.asarray(errors.camera_bias, float)
-    offsets = np.asarray(errors.joint_offsets, float)
-    T = cfg.frame_period
-    dt = T / cfg.substeps
-    traj = {k: [] for k in ("t", "joints", "tip", "error_px", "error_mm", "command", "j3")} if record else None
-    j3 = float(j3)
-    j3_lower, j3_upper = model.j3_limits
-    converged_at = None     # (t_conv, t_hold) once the hold was reached with continue_after
     getattr(command, "reset", lambda: None)()     # LvsModel, J3Servo: a new run
-    restart = getattr(getattr(command, "progress", None), "restart", lambda: None)
+    loop = _Loop(model, command, start_joints, j3, target, errors or Errors(), config or SimConfig(),
+                 intrinsics or default_intrinsics(), seed, record, neck, gaze)
+    ended = loop.start(camera_angles)
+    if ended is not None:
+        return ended
+    for k in range(loop.n_frames + 1):
+        t = k * loop.cfg.frame_period
+        ended = (loop.observe(t, k) if k > 0 else None) or loop.judge(t, k, continue_after, on_converged)
+        if ended is not None:
+            return ended
+        if k == loop.n_frames:
+            break
+        u = loop.servo_command(t, k)
+        if isinstance(u, SimResult):
+            return u
+        loop.act(u)
+    return loop.timed_out()
 
-    tip = model.tip_position(j, j3)
-    if camera_angles is None:
-        try:
-            camera_angles = model.fixation_angles(0.5 * (tip + target), neck=neck)
-        except WorkspaceError as exc:
-            return _Run(traj=traj).end("not_visible", f"cannot fixate the start-target midpoint: {exc}",
-                                       math.nan, math.nan, 0.0, 0)
-    true_angles = np.asarray(camera_angles, float)
 
-    def look(angles):
-        q = model.camera_angles(*angles, neck=neck)
-        return {side: model.camera_pose(side, q) for side in ("left", "right")}
-    poses = look(true_angles)
-    measured_angles = true_angles + bias
-    uv_target, target_visible = _images(poses, K, target)
-    uv_tip, tip_visible = _images(poses, K, tip)
-    e_px0 = _image_error(uv_tip, uv_target) if target_visible and tip_visible else math.nan
-    e_mm0 = 1000.0 * float(np.linalg.norm(tip - target))
-    run = _Run(e_px0, e_mm0, traj)
-    if gaze is not None:
-        gaze_lower, gaze_upper = model.camera_angle_limits()
-        pending_gaze = [np.zeros(3) for _ in range(cfg.delay_frames)]
-    elif not (target_visible and tip_visible):
-        what = " and ".join(n for n, ok in (("target", target_visible), ("tip", tip_visible)) if not ok)
-        return run.end("not_visible", f"{what} not in both images at the start", e_px0, e_mm0, 0.0, 0)
+class _Loop:
+    """The state of one simulate() run, true and measured, and its steps: start (the first
+    frame's images), observe (frame k's truth and images), judge (converged, diverged),
+    servo_command (the command of frame k, with the eyes' one under gaze), act (one frame of
+    motion with the delayed command) and timed_out."""
 
-    def measure(uv):
+    def __init__(self, model: LegEyeModel, command, start_joints, j3: float, target, errors: Errors,
+                 cfg: SimConfig, K: Intrinsics, seed: int, record: bool, neck, gaze: GazeParams | None):
+        self.model, self.command, self.errors, self.cfg, self.K = model, command, errors, cfg, K
+        self.neck, self.gaze = neck, gaze
+        self.rng = np.random.default_rng(seed)
+        self.j = np.array(start_joints, dtype=float)
+        self.j3 = float(j3)
+        self.target = np.asarray(target, dtype=float)
+        self.lower, self.upper = model.leg_limits[:, 0], model.leg_limits[:, 1]
+        self.j3_lower, self.j3_upper = model.j3_limits
+        self.bias = np.asarray(errors.camera_bias, float)
+        self.offsets = np.asarray(errors.joint_offsets, float)
+        self.dt = cfg.frame_period / cfg.substeps
+        self.n_frames = int(round(cfg.time_limit / cfg.frame_period))
+        self.traj = {k: [] for k in ("t", "joints", "tip", "error_px", "error_mm", "command", "j3")} \
+            if record else None
+        self.restart = getattr(getattr(command, "progress", None), "restart", lambda: None)
+        self.run = _Run(traj=self.traj)
+        self.pending = [np.zeros(3) for _ in range(cfg.delay_frames)]   # commands not yet acting
+        self.pending_gaze = [np.zeros(3) for _ in range(cfg.delay_frames)]
+        self.w_gaze = np.zeros(3)
+        self.below_since = None     # [s], while the image error is below converge_px
+        self.converged_at = None    # (t_conv, t_hold) once the hold was reached with continue_after
+
+    # ---------- the truth and what the controller measures ----------
+    def look(self, angles) -> None:
+        """The cameras' poses at the true camera angles, and the angles as measured."""
+        q = self.model.camera_angles(*angles, neck=self.neck)
+        self.poses = {side: self.model.camera_pose(side, q) for side in ("left", "right")}
+        self.measured_angles = angles + self.bias
+
+    def measure(self, uv) -> np.ndarray:
+        """I = (X^L, X^R, Y^L, Y^R) [px from the principal point] as measured: noise, rounding."""
+        K, errors = self.K, self.errors
         out = np.array([uv[0][0], uv[1][0], uv[0][1], uv[1][1]])
         if errors.pixel_noise > 0:
-            out = out + rng.normal(0.0, errors.pixel_noise, 4)
+            out = out + self.rng.normal(0.0, errors.pixel_noise, 4)
         if errors.round_pixels:
             out = np.round(out)
         return out - np.array([K.cx, K.cx, K.cy, K.cy])
 
-    def seen(point):
+    def seen(self, point) -> SeenPoint:
         """SeenPoint of a point's measured image coordinates (found where it projects inside)."""
-        uv, found = _images_each(poses, K, point)
-        I = measure([(u, v) if ok else (K.cx, K.cy) for (u, v), ok in zip(uv, found)])
+        K = self.K
+        uv, found = _images_each(self.poses, K, point)
+        I = self.measure([(u, v) if ok else (K.cx, K.cy) for (u, v), ok in zip(uv, found)])
         return SeenPoint(tuple(float(x) for x in I), found)
 
-    I_target_clean = None if errors.pixel_noise > 0 or gaze is not None else measure(uv_target)
-    pending = [np.zeros(3) for _ in range(cfg.delay_frames)]
-    n_frames = int(round(cfg.time_limit / T))
-    below_since = None
-    e_px, e_mm = e_px0, e_mm0
-    for k in range(n_frames + 1):
-        t = k * T
-        if k > 0:
-            tip = model.tip_position(j, j3)
-            if gaze is not None:
-                poses = look(true_angles)
-                measured_angles = true_angles + bias
-                uv_target, target_visible = _images(poses, K, target)
-            uv_tip, tip_visible = _images(poses, K, tip)
-            e_mm = 1000.0 * float(np.linalg.norm(tip - target))
-            if not tip_visible and gaze is None:
-                side = "left" if not project(poses["left"], K, tip)[2] else "right"
-                return run.end("left_image", f"the tip left the {side} image at t = {t:.2f} s",
-                               math.nan, e_mm, t, k)
-            e_px = _image_error(uv_tip, uv_target) if tip_visible and target_visible else math.nan
-        if record:
-            for key, value in (("t", t), ("joints", j.copy()), ("tip", tip.copy()),
-                               ("error_px", e_px), ("error_mm", e_mm), ("j3", j3)):
-                traj[key].append(value)
-        if converged_at is not None:
-            if t - converged_at[1] >= continue_after - 1e-9:
-                return run.end("converged", f"converged at t = {converged_at[0]:.2f} s", e_px, e_mm, t, k,
-                               t_conv=converged_at[0])
+    # ---------- the steps ----------
+    def start(self, camera_angles) -> SimResult | None:
+        """The first frame: fix the cameras, image tip and target; the end of the run
+        (not_visible) where they cannot be seen."""
+        model, K = self.model, self.K
+        self.tip = model.tip_position(self.j, self.j3)
+        if camera_angles is None:
+            try:
+                camera_angles = model.fixation_angles(0.5 * (self.tip + self.target), neck=self.neck)
+            except WorkspaceError as exc:
+                return self.run.end("not_visible", f"cannot fixate the start-target midpoint: {exc}",
+                                    math.nan, math.nan, 0.0, 0)
+        self.true_angles = np.asarray(camera_angles, float)
+        self.look(self.true_angles)
+        self.uv_target, self.target_visible = _images(self.poses, K, self.target)
+        self.uv_tip, self.tip_visible = _images(self.poses, K, self.tip)
+        visible = self.target_visible and self.tip_visible
+        self.e_px0 = _image_error(self.uv_tip, self.uv_target) if visible else math.nan
+        self.e_mm0 = 1000.0 * float(np.linalg.norm(self.tip - self.target))
+        self.e_px, self.e_mm = self.e_px0, self.e_mm0
+        self.run = _Run(self.e_px0, self.e_mm0, self.traj)
+        if self.gaze is not None:
+            self.gaze_lower, self.gaze_upper = model.camera_angle_limits()
+        elif not visible:
+            what = " and ".join(n for n, ok in (("target", self.target_visible), ("tip", self.tip_visible)) if not ok)
+            return self.run.end("not_visible", f"{what} not in both images at the start",
+                                self.e_px0, self.e_mm0, 0.0, 0)
+        noisy = self.errors.pixel_noise > 0 or self.gaze is not None
+        self.I_target_clean = None if noisy else self.measure(self.uv_target)
+        return None
+
+    def observe(self, t: float, k: int) -> SimResult | None:
+        """Frame k's true tip and images (the cameras' too under gaze); the end of the run
+        (left_image) where the tip left an image without gaze."""
+        K = self.K
+        self.tip = self.model.tip_position(self.j, self.j3)
+        if self.gaze is not None:
+            self.look(self.true_angles)
+            self.uv_target, self.target_visible = _images(self.poses, K, self.target)
+        self.uv_tip, self.tip_visible = _images(self.poses, K, self.tip)
+        self.e_mm = 1000.0 * float(np.linalg.norm(self.tip - self.target))
+        if not self.tip_visible and self.gaze is None:
+            side = "left" if not project(self.poses["left"], K, self.tip)[2] else "right"
+            return self.run.end("left_image", f"the tip left the {side} image at t = {t:.2f} s",
+                                math.nan, self.e_mm, t, k)
+        visible = self.tip_visible and self.target_visible
+        self.e_px = _image_error(self.uv_tip, self.uv_target) if visible else math.nan
+        return None
+
+    def judge(self, t: float, k: int, continue_after: float, on_converged) -> SimResult | None:
+        """Record frame k; the end of the run where it converged (and ran on continue_after
+        [s] past the hold) or diverged."""
+        cfg, e_px, e_mm = self.cfg, self.e_px, self.e_mm
+        if self.traj is not None:
+            for key, value in (("t", t), ("joints", self.j.copy()), ("tip", self.tip.copy()),
+                               ("error_px", e_px), ("error_mm", e_mm), ("j3", self.j3)):
+                self.traj[key].append(value)
+        if self.converged_at is not None:
+            if t - self.converged_at[1] >= continue_after - 1e-9:
+                return self.run.end("converged", f"converged at t = {self.converged_at[0]:.2f} s",
+                                    e_px, e_mm, t, k, t_conv=self.converged_at[0])
         elif e_px < cfg.converge_px:
-            below_since = t if below_since is None else below_since
-            if t - below_since >= cfg.converge_hold - 1e-9:
+            self.below_since = t if self.below_since is None else self.below_since
+            if t - self.below_since >= cfg.converge_hold - 1e-9:
                 if continue_after <= 0:
-                    return run.end("converged", f"converged at t = {below_since:.2f} s", e_px, e_mm, t, k,
-                                   t_conv=below_since)
-                converged_at = (below_since, t)
+                    return self.run.end("converged", f"converged at t = {self.below_since:.2f} s",
+                                        e_px, e_mm, t, k, t_conv=self.below_since)
+                self.converged_at = (self.below_since, t)
                 if on_converged is not None:
                     on_converged(t)
         else:
-            below_since = None
-        if e_mm > cfg.diverge_factor * e_mm0 and e_mm > e_mm0 + 1.0:
-            return run.end("diverged", f"3-D error {e_mm:.1f} mm > {cfg.diverge_factor:g} x the "
-                           f"initial {e_mm0:.1f} mm at t = {t:.2f} s", e_px, e_mm, t, k)
-        if k == n_frames:
-            break
-        if gaze is not None:      # the eyes' command from this frame, in effect from the next
-            tip_seen, target_seen = seen(tip), seen(target)
-            goal, _ = gaze_goal(tip_seen, target_seen, measured_angles, K.fx, K.fy)
-            pending_gaze.append(gaze_velocity(measured_angles, goal, gaze, gaze_lower, gaze_upper))
-            w_gaze = pending_gaze.pop(0)
-        if gaze is not None and not (tip_visible and target_visible):
+            self.below_since = None
+        if e_mm > cfg.diverge_factor * self.e_mm0 and e_mm > self.e_mm0 + 1.0:
+            return self.run.end("diverged", f"3-D error {e_mm:.1f} mm > {cfg.diverge_factor:g} x the "
+                                f"initial {self.e_mm0:.1f} mm at t = {t:.2f} s", e_px, e_mm, t, k)
+        return None
+
+    def servo_command(self, t: float, k: int) -> np.ndarray | SimResult:
+        """The command computed from frame k (and under gaze the eyes' one, in effect from the
+        next frame); the end of the run (no_progress, command_error) where there is none."""
+        if self.gaze is not None:
+            tip_seen, target_seen = self.seen(self.tip), self.seen(self.target)
+            goal, _ = gaze_goal(tip_seen, target_seen, self.measured_angles, self.K.fx, self.K.fy)
+            self.pending_gaze.append(gaze_velocity(self.measured_angles, goal, self.gaze,
+                                                   self.gaze_lower, self.gaze_upper))
+            self.w_gaze = self.pending_gaze.pop(0)
+        e_px, e_mm = self.e_px, self.e_mm
+        if self.gaze is not None and not (self.tip_visible and self.target_visible):
             u = np.zeros(3)         # the servo halts (the graph's HALTED_FEATURE_LOST)
-            restart()
+            self.restart()
         else:
             obs = Observation(
-                I_tip=measure(uv_tip),
-                I_target=I_target_clean if I_target_clean is not None else measure(uv_target),
-                camera_angles=measured_angles, joints=j + offsets[:3], j3=j3 + offsets[3],
-                intrinsics=K, neck=tuple(neck))
+                I_tip=self.measure(self.uv_tip),
+                I_target=self.I_target_clean if self.I_target_clean is not None else self.measure(self.uv_target),
+                camera_angles=self.measured_angles, joints=self.j + self.offsets[:3],
+                j3=self.j3 + self.offsets[3], intrinsics=self.K, neck=tuple(self.neck))
             try:
-                u = np.asarray(command(obs), dtype=float)
+                u = np.asarray(self.command(obs), dtype=float)
             except NoProgress as exc:
-                return run.end("no_progress", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
+                return self.run.end("no_progress", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
             except (WorkspaceError, TriangulationError, TableError, np.linalg.LinAlgError) as exc:
-                return run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
+                return self.run.end("command_error", f"t = {t:.2f} s: {exc}", e_px, e_mm, t, k)
         if u.shape not in ((3,), (4,)) or not np.all(np.isfinite(u)):
-            return run.end("command_error", f"t = {t:.2f} s: command not finite: {u}", e_px, e_mm, t, k)
-        if record:
-            traj["command"].append(u.copy())
-        pending.append(u)
-        u_now = pending.pop(0)
+            return self.run.end("command_error", f"t = {t:.2f} s: command not finite: {u}", e_px, e_mm, t, k)
+        return u
+
+    def act(self, u: np.ndarray) -> None:
+        """One frame of motion: the command of delay_frames ago, cut short of the joint limits
+        (core.joint_guard), j3's too, and the cameras' under gaze."""
+        cfg, dt = self.cfg, self.dt
+        if self.traj is not None:
+            self.traj["command"].append(u.copy())
+        self.pending.append(u)
+        u_now = self.pending.pop(0)
         w_now = float(u_now[3]) if len(u_now) == 4 else 0.0
         u_now = u_now[:3]
         guard = (cfg.joint_limit_margin, cfg.limit_deceleration)
         for _ in range(cfg.substeps):
-            j = j + dt * limit_velocity(j, u_now, lower, upper, dt, *guard)
+            self.j = self.j + dt * limit_velocity(self.j, u_now, self.lower, self.upper, dt, *guard)
             if w_now != 0.0:
-                j3 = j3 + dt * float(limit_velocity([j3], [w_now], [j3_lower], [j3_upper], dt, *guard)[0])
-            if gaze is not None:
-                true_angles = true_angles + dt * limit_velocity(true_angles, w_gaze, gaze_lower, gaze_upper,
-                                                                dt, *guard)
-    edge = cfg.joint_limit_margin + 1e-6
-    at_limit = [f"j{i}" for i in range(3) if j[i] <= lower[i] + edge or j[i] >= upper[i] - edge]
-    detail = f"not converged within {cfg.time_limit:g} s (image error {e_px:.2f} px)"
-    if at_limit:
-        detail += f", {', '.join(at_limit)} at a joint limit"
-    if converged_at is not None:    # continue_after reached past time_limit
-        return run.end("converged", f"converged at t = {converged_at[0]:.2f} s", e_px, e_mm,
-                       n_frames * T, n_frames, t_conv=converged_at[0])
-    return run.end("timeout", detail, e_px, e_mm, n_frames * T, n_frames)
+                self.j3 = self.j3 + dt * float(limit_velocity([self.j3], [w_now], [self.j3_lower],
+                                                              [self.j3_upper], dt, *guard)[0])
+            if self.gaze is not None:
+                self.true_angles = self.true_angles + dt * limit_velocity(
+                    self.true_angles, self.w_gaze, self.gaze_lower, self.gaze_upper, dt, *guard)
+
+    def timed_out(self) -> SimResult:
+        """The end of a run that reached time_limit: converged if it ran on continue_after past
+        the hold, a timeout otherwise (with the joints at a limit named)."""
+        cfg, j = self.cfg, self.j
+        t_end = self.n_frames * cfg.frame_period
+        if self.converged_at is not None:    # continue_after reached past time_limit
+            return self.run.end("converged", f"converged at t = {self.converged_at[0]:.2f} s", self.e_px,
+                                self.e_mm, t_end, self.n_frames, t_conv=self.converged_at[0])
+        edge = cfg.joint_limit_margin + 1e-6
+        at_limit = [f"j{i}" for i in range(3) if j[i] <= self.lower[i] + edge or j[i] >= self.upper[i] - edge]
+        detail = f"not converged within {cfg.time_limit:g} s (image error {self.e_px:.2f} px)"
+        if at_limit:
+            detail += f", {', '.join(at_limit)} at a joint limit"
+        return self.run.end("timeout", detail, self.e_px, self.e_mm, t_end, self.n_frames)
 
 
 class J3Servo(LvsModel):

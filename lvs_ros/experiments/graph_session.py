@@ -313,7 +313,6 @@ class GraphSession:
         """One run; before_start() is called once the new pose is tracked, before unpausing
         (e.g. to check that a recorder is ready)."""
         wall0 = time.monotonic()
-        target = np.asarray(spec.target_xyz, float)
         reset_after = self.reset_to(spec, model)
         self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
                         stall_timeout, "the first frame after the reset")
@@ -322,132 +321,50 @@ class GraphSession:
         # The frame current before the unpause; every later frame, command and true tip is
         # followed from here, also while the unpause request is in flight (the graph runs on
         # meanwhile: reading the state after the request came back was 1-2 frames late at times)
-        unpause_ns = _ns(self.features.header.stamp)
-        period_ns = int(round(1e9 / self.rate_hz))
-        e_at = {unpause_ns: image_error_px(self.features)}    # stamp -> tracked error [px]
-        tip_at = {self.tip_stamp_ns: self.tip.copy()}         # stamp -> true tip [m]
+        record = _RunRecord(_ns(self.features.header.stamp), int(round(1e9 / self.rate_hz)),
+                            image_error_px(self.features), self.tip_stamp_ns, self.tip.copy(),
+                            model, converge_px, converge_hold)
+        self._follow(record, seconds, hold, stall_timeout, progress)
+        self.pause(True)
+        return self._result(spec, record, wall0)
 
-        # The run's origin t0 is the frame the servo first answered running: the frame current at
-        # the unpause may still have been answered paused (the controller can take it before the
-        # unpause request), and then the servo starts one frame later. Frames are kept until t0
-        # is known; without a running answer within START_FRAMES frames (a servo that halts at
-        # once), t0 is the frame current at the unpause.
-        start = {"t0": None}
-        pending = []
-        record = {"frames": 0, "below_since": None, "converged_at": None, "t": 0.0,
-                  "halts": {}, "last_state": None, "trajectory": [], "image_errors": [],
-                  "last_new": time.monotonic()}
-
-        def begin(t0_ns):
-            start["t0"] = t0_ns
-            for stamp_ns, e in pending:
-                count(stamp_ns, e)
-            pending.clear()
-
-        def count(stamp_ns, e):
-            if stamp_ns <= start["t0"]:
-                return
-            t = (stamp_ns - start["t0"]) * 1e-9
-            record["frames"] += 1
-            record["t"] = t
-            record["image_errors"].append([t, e])
-            if e < converge_px:       # NaN (a blob lost) is not below
-                if record["below_since"] is None:
-                    record["below_since"] = t
-                if record["converged_at"] is None and t - record["below_since"] >= converge_hold - 1e-9:
-                    record["converged_at"] = record["below_since"]
-            else:
-                record["below_since"] = None
-
-        def frame(msg):
-            stamp_ns = _ns(msg.header.stamp)
-            if stamp_ns <= unpause_ns:
-                return
-            record["last_new"] = time.monotonic()
-            e = image_error_px(msg)
-            e_at[stamp_ns] = e
-            if start["t0"] is not None:
-                count(stamp_ns, e)
-                return
-            pending.append((stamp_ns, e))
-            if stamp_ns >= unpause_ns + START_FRAMES * period_ns:
-                begin(unpause_ns)
-
-        def state(msg):
-            if msg.state_name != record["last_state"] and msg.state_name.startswith("HALTED"):
-                record["halts"][msg.state_name] = record["halts"].get(msg.state_name, 0) + 1
-            record["last_state"] = msg.state_name
-
-        def tip(msg):
-            stamp_ns = _ns(msg.header.stamp)
-            if stamp_ns > unpause_ns:
-                tip_at[stamp_ns] = np.array([msg.point.x, msg.point.y, msg.point.z])
-                record["trajectory"].append([stamp_ns, msg.point.x, msg.point.y, msg.point.z])
-
-        joints = {j.name: j for j in model.robot.joints.values() if j.movable}
-        limits = {"velocity": 0.0, "command": 0.0, "violations": 0}
-
-        def ratio(msg, values) -> float:
-            out = 0.0
-            for name, v in zip(msg.name, values):
-                j = joints.get(name)
-                if j is not None and math.isfinite(j.velocity) and j.velocity > 0:
-                    out = max(out, abs(v) / j.velocity)
-            return out
-
-        def true_joints(msg):
-            if _ns(msg.header.stamp) <= unpause_ns:
-                return
-            limits["velocity"] = max(limits["velocity"], ratio(msg, msg.velocity))
-            past = [n for n, q in zip(msg.name, msg.position) if n in joints
-                    and not joints[n].lower - 1e-6 <= q <= joints[n].upper + 1e-6]
-            limits["violations"] += bool(past)
-
-        def command(msg):
-            limits["command"] = max(limits["command"], ratio(msg, msg.velocity))
-            if start["t0"] is None and _ns(msg.header.stamp) >= unpause_ns and any(msg.velocity):
-                begin(_ns(msg.header.stamp))
-
-        self.on_frame, self.on_state, self.on_tip = frame, state, tip
-        self.on_joints, self.on_command = true_joints, command
+    def _follow(self, record: "_RunRecord", seconds: float, hold: float, stall_timeout: float,
+                progress) -> None:
+        """Unpause the servo and spin until the run converged and held for hold [s], or ran
+        `seconds` [s] of simulated time; RuntimeError when the frames stop or a node died."""
+        self.on_frame, self.on_state, self.on_tip = record.frame, record.state, record.tip
+        self.on_joints, self.on_command = record.true_joints, record.command
         try:
             self.pause(False)
             while True:
                 self._spin_once(0.05)
-                b = record["below_since"]
-                if b is not None and record["converged_at"] is not None and \
-                        record["t"] - b >= converge_hold + hold - 1e-9:
+                if record.held(hold) or record.t >= seconds:
                     break
-                if record["t"] >= seconds:
-                    break
-                if time.monotonic() - record["last_new"] > stall_timeout:
-                    raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record['t']:.2f} s)")
+                if time.monotonic() - record.last_new > stall_timeout:
+                    raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
                 self.check_alive()
                 if progress is not None:
-                    progress(record["t"], self.status)
+                    progress(record.t, self.status)
         finally:
             self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
-        self.pause(True)
-        t0 = start["t0"] if start["t0"] is not None else unpause_ns
-        e_px0 = e_at.get(t0, e_at[unpause_ns])
-        tip0 = tip_at.get(t0, tip_at[min(tip_at)])    # the true tip of frame t0
-        e_mm0 = float(np.linalg.norm(tip0 - target) * 1000.0)
-        trajectory = [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in record["trajectory"] if stamp > t0]
-        converged = record["converged_at"] is not None
+
+    def _result(self, spec: RunSpec, record: "_RunRecord", wall0: float) -> RunResult:
+        """The run's RunResult: the record's counts, the graph's final state."""
+        target = np.asarray(spec.target_xyz, float)
+        e_px0, tip0 = record.initial()
         return RunResult(
-            label=spec.label, j3_deg=math.degrees(spec.j3), converged=converged,
+            label=spec.label, j3_deg=math.degrees(spec.j3), converged=record.converged_at is not None,
             final_error_px=image_error_px(self.features),
             final_error_mm=float(np.linalg.norm(self.tip - target) * 1000.0),
-            time_to_converge_s=record["converged_at"], duration_s=record["t"], frames=record["frames"],
-            final_state=record["last_state"] or "none", halts=record["halts"],
-            initial_error_px=e_px0, initial_error_mm=e_mm0,
+            time_to_converge_s=record.converged_at, duration_s=record.t, frames=record.frames,
+            final_state=record.last_state or "none", halts=record.halts,
+            initial_error_px=e_px0, initial_error_mm=float(np.linalg.norm(tip0 - target) * 1000.0),
             start_deg=np.degrees(spec.start).round(3).tolist(), target_xyz_m=target.round(5).tolist(),
             camera_bias_deg=np.degrees(spec.camera_bias).round(3).tolist(),
             joint_offsets_deg=np.degrees(spec.joint_offsets).round(3).tolist(),
-            wall_s=time.monotonic() - wall0, max_velocity_ratio=limits["velocity"],
-            max_command_ratio=limits["command"], limit_violations=limits["violations"],
-            trajectory=trajectory,
-            image_errors=record["image_errors"])
+            wall_s=time.monotonic() - wall0, max_velocity_ratio=record.max_velocity_ratio,
+            max_command_ratio=record.max_command_ratio, limit_violations=record.limit_violations,
+            trajectory=record.trajectory_from_t0(), image_errors=record.image_errors)
 
     def close(self) -> None:
         if self._closed:
@@ -473,3 +390,126 @@ class GraphSession:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class _RunRecord:
+    """What GraphSession.run follows of one run, from the frame current at the unpause
+    (unpause_ns) on: the monitor's callbacks (frame, state, tip, true_joints, command) feed it.
+
+    The run's origin t0 is the frame the servo first answered running: the frame current at
+    the unpause may still have been answered paused (the controller can take it before the
+    unpause request), and then the servo starts one frame later. Frames are kept (pending)
+    until t0 is known; without a running answer within START_FRAMES frames (a servo that halts
+    at once), t0 is the frame current at the unpause."""
+
+    def __init__(self, unpause_ns: int, period_ns: int, error_px: float, tip_ns: int, tip,
+                 model, converge_px: float, converge_hold: float):
+        self.unpause_ns, self.period_ns = unpause_ns, period_ns
+        self.converge_px, self.converge_hold = converge_px, converge_hold
+        self.joints = {j.name: j for j in model.robot.joints.values() if j.movable}
+        self.error_at = {unpause_ns: error_px}     # stamp [ns] -> tracked error [px]
+        self.tip_at = {tip_ns: tip}                # stamp [ns] -> true tip [m]
+        self.t0: int | None = None                 # [ns], once known
+        self.pending: list = []                    # (stamp [ns], error [px]) before t0 is known
+        self.frames = 0
+        self.t = 0.0                               # simulated [s] since t0
+        self.below_since: float | None = None      # [s], while the error is below converge_px
+        self.converged_at: float | None = None     # [s], the start of the first hold
+        self.halts: dict = {}                      # HALTED_* state: how many times entered
+        self.last_state: str | None = None
+        self.trajectory: list = []                 # [stamp ns, x, y, z] true tip
+        self.image_errors: list = []               # [t, tracked error px]
+        self.last_new = time.monotonic()           # wall time of the newest frame
+        self.max_velocity_ratio = 0.0              # true |velocity| / URDF limit
+        self.max_command_ratio = 0.0               # commanded |velocity| / URDF limit
+        self.limit_violations = 0                  # frames with a joint past a position limit
+
+    def held(self, hold: float) -> bool:
+        """Converged, and below converge_px for converge_hold + hold [s] since."""
+        b = self.below_since
+        return b is not None and self.converged_at is not None and \
+            self.t - b >= self.converge_hold + hold - 1e-9
+
+    def begin(self, t0_ns: int) -> None:
+        self.t0 = t0_ns
+        for stamp_ns, e in self.pending:
+            self.count(stamp_ns, e)
+        self.pending.clear()
+
+    def count(self, stamp_ns: int, e: float) -> None:
+        """One tracked frame of the run, with its image error e [px]."""
+        if stamp_ns <= self.t0:
+            return
+        t = (stamp_ns - self.t0) * 1e-9
+        self.frames += 1
+        self.t = t
+        self.image_errors.append([t, e])
+        if e < self.converge_px:       # NaN (a blob lost) is not below
+            if self.below_since is None:
+                self.below_since = t
+            if self.converged_at is None and t - self.below_since >= self.converge_hold - 1e-9:
+                self.converged_at = self.below_since
+        else:
+            self.below_since = None
+
+    def frame(self, msg) -> None:
+        stamp_ns = _ns(msg.header.stamp)
+        if stamp_ns <= self.unpause_ns:
+            return
+        self.last_new = time.monotonic()
+        e = image_error_px(msg)
+        self.error_at[stamp_ns] = e
+        if self.t0 is not None:
+            self.count(stamp_ns, e)
+            return
+        self.pending.append((stamp_ns, e))
+        if stamp_ns >= self.unpause_ns + START_FRAMES * self.period_ns:
+            self.begin(self.unpause_ns)
+
+    def state(self, msg) -> None:
+        if msg.state_name != self.last_state and msg.state_name.startswith("HALTED"):
+            self.halts[msg.state_name] = self.halts.get(msg.state_name, 0) + 1
+        self.last_state = msg.state_name
+
+    def tip(self, msg) -> None:
+        stamp_ns = _ns(msg.header.stamp)
+        if stamp_ns > self.unpause_ns:
+            self.tip_at[stamp_ns] = np.array([msg.point.x, msg.point.y, msg.point.z])
+            self.trajectory.append([stamp_ns, msg.point.x, msg.point.y, msg.point.z])
+
+    def _ratio(self, msg, values) -> float:
+        """The largest |value| / the URDF's velocity limit over the message's joints."""
+        out = 0.0
+        for name, v in zip(msg.name, values):
+            j = self.joints.get(name)
+            if j is not None and math.isfinite(j.velocity) and j.velocity > 0:
+                out = max(out, abs(v) / j.velocity)
+        return out
+
+    def true_joints(self, msg) -> None:
+        if _ns(msg.header.stamp) <= self.unpause_ns:
+            return
+        self.max_velocity_ratio = max(self.max_velocity_ratio, self._ratio(msg, msg.velocity))
+        past = [n for n, q in zip(msg.name, msg.position) if n in self.joints
+                and not self.joints[n].lower - 1e-6 <= q <= self.joints[n].upper + 1e-6]
+        self.limit_violations += bool(past)
+
+    def command(self, msg) -> None:
+        self.max_command_ratio = max(self.max_command_ratio, self._ratio(msg, msg.velocity))
+        if self.t0 is None and _ns(msg.header.stamp) >= self.unpause_ns and any(msg.velocity):
+            self.begin(_ns(msg.header.stamp))
+
+    def origin(self) -> int:
+        """t0 [ns], or the frame current at the unpause where the servo never ran."""
+        return self.t0 if self.t0 is not None else self.unpause_ns
+
+    def initial(self) -> tuple[float, np.ndarray]:
+        """The tracked image error [px] and the true tip [m] of frame t0."""
+        t0 = self.origin()
+        return (self.error_at.get(t0, self.error_at[self.unpause_ns]),
+                self.tip_at.get(t0, self.tip_at[min(self.tip_at)]))
+
+    def trajectory_from_t0(self) -> list:
+        """[t [s] from t0, x, y, z] of the true tip after t0."""
+        t0 = self.origin()
+        return [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in self.trajectory if stamp > t0]
