@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StereoFeatures.msg"
   "msg/BinocularState.msg"
   "msg/ServoStatus.msg"
+  "msg/BridgeHold.msg"
   "srv/Reset.srv"
   DEPENDENCIES builtin_interfaces std_msgs
 )

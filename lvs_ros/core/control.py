@@ -17,12 +17,6 @@ import numpy as np
 
 from .lvs_table import LvsTable, TableError
 
-# how the bridge's hold reasons (ServoInputs.bridge_hold) of the e-stop and of a disarmed
-# robot begin (ros/common.py names them for the nodes)
-HOLD_ESTOP = "emergency stop"
-HOLD_DISARMED = "disarmed"
-
-
 class ServoState(enum.IntEnum):
     """Mirrors the constants of lvs_interfaces/msg/ServoStatus."""
     WAITING = 0
@@ -39,6 +33,15 @@ class ServoState(enum.IntEnum):
     @property
     def halted(self) -> bool:
         return self.name.startswith("HALTED")
+
+
+class BridgeHold(enum.IntEnum):
+    """Why the bridge holds the leg; mirrors the constants of lvs_interfaces/msg/BridgeHold.
+    A reason the servo does not know is a hold as COMMAND_CONFLICT is (the leg is not free)."""
+    NONE = 0
+    ESTOP = 1
+    DISARMED = 2
+    COMMAND_CONFLICT = 3
 
 
 def lvs_control_law(R: np.ndarray, V, V_d, gain: float) -> np.ndarray:
@@ -245,7 +248,8 @@ class ServoInputs:
     rejected: str = ""                  # why the newest binocular state was refused ("" if it was not)
     conflict: str = ""                  # another writer of the commands, a second bridge ... ("" if none)
     estop: bool = False                 # the emergency stop is pressed
-    bridge_hold: str = ""               # why the bridge holds the leg ("" if it does not)
+    bridge_hold: int = BridgeHold.NONE  # why the bridge holds the leg (a BridgeHold; NONE: it does not)
+    bridge_hold_detail: str = ""        # the bridge's words for it
 
 
 @dataclasses.dataclass
@@ -415,18 +419,19 @@ class LinearVisualServo:
             norm = float(np.linalg.norm(error)) if np.all(np.isfinite(error)) else float("nan")
             return ServoOutput(zero, state, error, norm, j3, detail)
 
-        hold = inp.bridge_hold
-        if inp.estop or hold or inp.conflict:
+        hold, why = inp.bridge_hold, inp.bridge_hold_detail
+        if inp.estop or hold != BridgeHold.NONE or inp.conflict:
             # the leg is held by someone else: a new run once it is free again
             self._no_progress = None
-        if inp.estop or hold.startswith(HOLD_ESTOP):
-            return halt(ServoState.HALTED_ESTOP, "emergency stop (lvs/estop)" + (f"; bridge: {hold}" if hold else ""))
+        if inp.estop or hold == BridgeHold.ESTOP:
+            return halt(ServoState.HALTED_ESTOP, "emergency stop (lvs/estop)"
+                        + (f"; bridge: {why}" if hold != BridgeHold.NONE else ""))
         if inp.conflict:
             return halt(ServoState.HALTED_COMMAND_CONFLICT, inp.conflict)
-        if hold.startswith(HOLD_DISARMED):
-            return halt(ServoState.WAITING, f"bridge: {hold}")
-        if hold:
-            return halt(ServoState.HALTED_COMMAND_CONFLICT, f"bridge holds the leg: {hold}")
+        if hold == BridgeHold.DISARMED:
+            return halt(ServoState.WAITING, f"bridge: {why}")
+        if hold != BridgeHold.NONE:
+            return halt(ServoState.HALTED_COMMAND_CONFLICT, f"bridge holds the leg: {why}")
         if inp.rejected:
             return halt(ServoState.HALTED_NOT_FINITE, f"binocular state refused: {inp.rejected}")
         if inp.V is None or inp.V_d is None or inp.j3 is None:

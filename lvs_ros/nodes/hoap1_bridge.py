@@ -41,8 +41,9 @@ command_future_tolerance ahead of the bridge's clock is refused. The emergency s
 false again AND ~/reset is called. With the ros2_control backend the bridge starts disarmed and
 sends the robot nothing until ~/enable (std_srvs/SetBool) is called with data: true.
 /diagnostics: the state, commands taken and refused by reason, steps the guard cut at a
-limit, and the command source, once a second; lvs/bridge_hold (std_msgs/String, latched): why
-the leg is held ("" when it is not), at every change."""
+limit, and the command source, once a second; lvs/bridge_hold (lvs_interfaces/BridgeHold,
+latched): why the leg is held (ESTOP, DISARMED, COMMAND_CONFLICT with a detail; NONE when it
+is not), at every change."""
 from __future__ import annotations
 
 import math
@@ -51,11 +52,12 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PointStamped
+from lvs_interfaces.msg import BridgeHold
 from lvs_interfaces.srv import Reset
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64MultiArray, String
+from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import SetBool
 
 from ..core.joint_guard import CommandGuard, JointLimits, check_guard_params, safe_velocity
@@ -127,8 +129,8 @@ class Hoap1Bridge(Node):
             self.on_gaze, self.rejects, common.GAZE_COMMAND), common.STREAM_QOS)
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
-        self.hold_pub = self.create_publisher(String, common.BRIDGE_HOLD, common.LATCHED_QOS)
-        self.announced: str | None = None
+        self.hold_pub = self.create_publisher(BridgeHold, common.BRIDGE_HOLD, common.LATCHED_QOS)
+        self.announced: tuple | None = None
         self.create_timer(0.1, self.check_writers)
         common.publish_counts(self, lambda: self.counts, status=self.diagnostic_status)
         if self.backend == "pybullet":
@@ -187,23 +189,30 @@ class Hoap1Bridge(Node):
         return common.stamp_from_ns(self.lockstep.stamp_ns())
 
     # ---------- who may move the leg ----------
-    def hold_reason(self) -> str:
-        """Why no command is executed now ("" when they are)."""
+    def hold(self) -> tuple[int, str]:
+        """Why no command is executed now: a BridgeHold reason and its detail (NONE, "" when
+        they are)."""
         if self.estop_latched:
-            return common.HOLD_ESTOP + ("" if self.estop else " released: call ~/reset")
+            return BridgeHold.ESTOP, "emergency stop" + ("" if self.estop else " released: call ~/reset")
         if self.conflict:
-            return self.conflict
+            return BridgeHold.COMMAND_CONFLICT, self.conflict
         if not self.armed:
-            return f"{common.HOLD_DISARMED}: call ~/enable with data: true"
-        return ""
+            return BridgeHold.DISARMED, "disarmed: call ~/enable with data: true"
+        return BridgeHold.NONE, ""
+
+    def hold_reason(self) -> str:
+        """hold()'s detail: why no command is executed now ("" when they are)."""
+        return self.hold()[1]
 
     def announce_hold(self) -> None:
-        """lvs/bridge_hold (latched) when hold_reason changed: lvs_controller halts with it,
+        """lvs/bridge_hold (latched) when the hold changed: lvs_controller halts with it,
         so that a leg the bridge holds is not the servo's lack of progress."""
-        reason = self.hold_reason()
-        if reason != self.announced:
-            self.announced = reason
-            common.publish_all(self, [(self.hold_pub, String(data=reason))])
+        hold = self.hold()
+        if hold != self.announced:
+            self.announced = hold
+            msg = BridgeHold(reason=hold[0], detail=hold[1])
+            msg.header.stamp = self.stamp()
+            common.publish_all(self, [(self.hold_pub, msg)])
 
     def check_writers(self) -> str:
         """The writers of the command topics and joint_states (ros/writers.py); a conflict
@@ -260,9 +269,9 @@ class Hoap1Bridge(Node):
         return response
 
     def diagnostic_status(self):
-        reason = self.hold_reason()
-        level = DiagnosticStatus.OK if not reason else \
-            DiagnosticStatus.WARN if reason.startswith("disarmed") else DiagnosticStatus.ERROR
+        code, reason = self.hold()
+        level = DiagnosticStatus.OK if code == BridgeHold.NONE else \
+            DiagnosticStatus.WARN if code == BridgeHold.DISARMED else DiagnosticStatus.ERROR
         return level, f"holding the leg: {reason}" if reason else "executing commands", {
             "state": "holding" if reason else "running", "hold_reason": reason,
             "command_source": self.command_source,

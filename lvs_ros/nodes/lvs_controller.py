@@ -17,11 +17,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from lvs_interfaces.msg import BinocularState, ServoStatus
+from lvs_interfaces.msg import BinocularState, BridgeHold, ServoStatus
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Float64, String
+from std_msgs.msg import Bool, Float64
 from std_srvs.srv import SetBool
 
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
@@ -77,7 +77,7 @@ class LvsController(Node):
             self.on_j3_goal, self.rejects, J3_GOAL), GOAL_QOS)
         self.create_subscription(Bool, common.ESTOP, validation.guarded(
             self.on_estop, self.rejects, common.ESTOP), common.ESTOP_QOS)
-        self.create_subscription(String, common.BRIDGE_HOLD, validation.guarded(
+        self.create_subscription(BridgeHold, common.BRIDGE_HOLD, validation.guarded(
             self.on_bridge_hold, self.rejects, common.BRIDGE_HOLD), common.LATCHED_QOS)
         me = self.get_fully_qualified_name()
         self.writers = writers.WriterWatch(self, [writers.Rule(common.COMMAND, me),
@@ -132,8 +132,8 @@ class LvsController(Node):
     def on_estop(self, msg: Bool) -> None:
         self.inputs.estop = bool(msg.data)
 
-    def on_bridge_hold(self, msg: String) -> None:
-        self.inputs.bridge_hold = msg.data
+    def on_bridge_hold(self, msg: BridgeHold) -> None:
+        self.inputs.bridge_hold, self.inputs.bridge_hold_detail = int(msg.reason), msg.detail
 
     def on_pause(self, request, response):
         self.servo.paused = bool(request.data)

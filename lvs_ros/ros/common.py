@@ -11,7 +11,6 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..core.control import HOLD_DISARMED, HOLD_ESTOP  # noqa: F401 - the bridge's hold reasons begin so
 from ..process import EXECUTOR_ENV, EXECUTORS
 
 # Default topic names, relative so that a namespace or a remap moves them.
@@ -27,7 +26,7 @@ STATUS = "lvs/servo_status"               # lvs_interfaces/ServoStatus
 JOINT_STATES = "joint_states"             # sensor_msgs/JointState
 TARGET_POSITION = "lvs/target_position"   # geometry_msgs/PointStamped, base_link
 ESTOP = "lvs/estop"                       # std_msgs/Bool: true stops the leg (latched)
-BRIDGE_HOLD = "lvs/bridge_hold"           # std_msgs/String: why hoap1_bridge holds the leg ("": it does not)
+BRIDGE_HOLD = "lvs/bridge_hold"           # lvs_interfaces/BridgeHold: why hoap1_bridge holds the leg (latched)
 DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/DiagnosticArray (absolute, as in ROS)
 DIAGNOSTICS_PERIOD = 1.0                  # [s, node clock] diagnostic_updater's default period
 

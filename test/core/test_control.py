@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from lvs_ros.core.control import (LinearVisualServo, ServoInputs, ServoParams, ServoState,
+from lvs_ros.core.control import (BridgeHold, LinearVisualServo, ServoInputs, ServoParams, ServoState,
                                   lvs_control_law, lvs_control_law_image, saturate)
 from lvs_ros.core.binocular import image_to_binocular_matrix
 from lvs_ros.core.lvs_table import LvsTable
@@ -89,6 +89,14 @@ def test_states_mirror_the_message_constants():
     from lvs_interfaces.msg import ServoStatus
     for state in ServoState:
         assert getattr(ServoStatus, state.name) == int(state)
+
+
+def test_bridge_hold_reasons_mirror_the_message_constants():
+    from lvs_interfaces.msg import BridgeHold as BridgeHoldMsg
+    names = {n for n in dir(BridgeHoldMsg) if n.isupper() and isinstance(getattr(BridgeHoldMsg, n), int)}
+    assert names == {r.name for r in BridgeHold}
+    for reason in BridgeHold:
+        assert getattr(BridgeHoldMsg, reason.name) == int(reason)
 
 
 # ---------- saturate() and the parameters' ranges ----------
@@ -341,12 +349,19 @@ def test_a_leg_the_bridge_holds_is_named_and_ends_a_no_progress_latch():
     s = servo(progress_frames=30)
     k, out = _run(s, 100, lambda k: (0.2, 0.1, 0.9))
     assert out.state == ServoState.HALTED_NO_PROGRESS
-    out = s.step(20.0, inputs(20.0, bridge_hold="second writer /x on /joint_states"))
+    out = s.step(20.0, inputs(20.0, bridge_hold=BridgeHold.COMMAND_CONFLICT,
+                              bridge_hold_detail="second writer /x on /joint_states"))
     assert out.state == ServoState.HALTED_COMMAND_CONFLICT and "bridge holds the leg: second writer /x" in out.detail
     assert s.step(20.1, inputs(20.1)).state == ServoState.RUNNING     # a new run once it is free
-    held = s.step(20.2, inputs(20.2, bridge_hold="emergency stop released: call ~/reset"))
+    held = s.step(20.2, inputs(20.2, bridge_hold=BridgeHold.ESTOP,
+                               bridge_hold_detail="emergency stop released: call ~/reset"))
     assert held.state == ServoState.HALTED_ESTOP and "~/reset" in held.detail
-    assert s.step(20.3, inputs(20.3, bridge_hold="disarmed: call ~/enable")).state == ServoState.WAITING
+    disarmed = inputs(20.3, bridge_hold=BridgeHold.DISARMED, bridge_hold_detail="disarmed: call ~/enable")
+    assert s.step(20.3, disarmed).state == ServoState.WAITING
+    # the detail is words only: a reason the servo does not know holds the leg whatever it says
+    unknown = s.step(20.4, inputs(20.4, bridge_hold=7, bridge_hold_detail="emergency stop"))
+    assert unknown.state == ServoState.HALTED_COMMAND_CONFLICT and not np.any(unknown.command)
+    assert s.step(20.5, inputs(20.5, bridge_hold_detail="disarmed")).state == ServoState.RUNNING
 
 
 def test_feature_lost_halt_carries_the_trackers_reason():

@@ -263,15 +263,19 @@ def test_lockstep_waits_for_the_gaze_command_and_guards_the_cameras(ros_node, la
 
 def test_ros2_control_starts_disarmed_and_sends_nothing_until_enabled(ros_node, launch_node):
     """Launching never moves a real leg: with robot joint_states and commands coming, the
-    bridge sends the controller nothing and says "disarmed" on /diagnostics until ~/enable
-    (data: true); then the guarded command goes out; data: false stops the sending again."""
+    bridge sends the controller nothing and says "disarmed" on /diagnostics and lvs/bridge_hold
+    (DISARMED, latched) until ~/enable (data: true); then the guarded command goes out and the
+    hold is NONE; data: false stops the sending again and says DISARMED."""
     from diagnostic_msgs.msg import DiagnosticArray
+    from lvs_interfaces.msg import BridgeHold
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     robot_names = ["R_HIP_Y", "R_HIP_P", "R_KNEE", "R_HIP_R"]
     commands, diags = [], []
     ros_node.create_subscription(Float64MultiArray, "leg_velocity_controller/commands", commands.append, 50)
     ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 50)
+    holds = []
+    ros_node.create_subscription(BridgeHold, common.BRIDGE_HOLD, holds.append, common.LATCHED_QOS)
     robot_pub = ros_node.create_publisher(JointState, "robot/joint_states", 10)
     cmd_pub = ros_node.create_publisher(JointState, "lvs/joint_velocity_command", 10)
     proc = launch_node("hoap1_bridge", params={**TELEOP, "backend": "ros2_control",
@@ -287,11 +291,15 @@ def test_ros2_control_starts_disarmed_and_sends_nothing_until_enabled(ros_node, 
     assert spin_until(ros_node, lambda: feed() or bridge_says("disarmed"), 30.0), proc.log()
     spin_until(ros_node, feed, 1.5)
     assert commands == [], "sent to the robot while disarmed"
+    assert holds and holds[-1].reason == BridgeHold.DISARMED and "~/enable" in holds[-1].detail, holds
     assert enable(ros_node, proc).message == "armed"
     assert spin_until(ros_node, lambda: feed() or (bool(commands) and commands[-1].data[0] > 0), 10.0), proc.log()
     assert list(commands[-1].data) == pytest.approx([0.3, 0.0, 0.0])
+    assert spin_until(ros_node, lambda: holds[-1].reason == BridgeHold.NONE, 5.0), holds
+    assert holds[-1].detail == ""
     enable(ros_node, proc, data=False)
     spin_until(ros_node, feed, 0.3)
     n = len(commands)
     spin_until(ros_node, feed, 1.0)
     assert len(commands) == n, "sent to the robot after it was disarmed"
+    assert holds[-1].reason == BridgeHold.DISARMED, holds

@@ -86,6 +86,26 @@ def test_halts_on_lost_feature_stale_stamp_and_nan_then_resumes(controller):
     assert np.any(np.array(cmd.velocity) != 0.0)
 
 
+def test_the_bridges_hold_halts_by_its_reason_not_its_words(controller, ros_node):
+    """lvs/bridge_hold (BridgeHold, latched): DISARMED waits, ESTOP halts HALTED_ESTOP,
+    COMMAND_CONFLICT halts HALTED_COMMAND_CONFLICT, each with the bridge's detail; NONE frees
+    the leg whatever its detail says."""
+    from lvs_interfaces.msg import BridgeHold
+    from lvs_ros.ros import common
+    pub = ros_node.create_publisher(BridgeHold, common.BRIDGE_HOLD, common.LATCHED_QOS)
+    V, Vd = [0.20, 0.05, 1.10], [0.21, 0.03, 1.12]
+    for reason, detail, state in ((BridgeHold.DISARMED, "disarmed: call ~/enable", "WAITING"),
+                                  (BridgeHold.ESTOP, "emergency stop released: call ~/reset", "HALTED_ESTOP"),
+                                  (BridgeHold.COMMAND_CONFLICT, "second writer /x", "HALTED_COMMAND_CONFLICT"),
+                                  (BridgeHold.NONE, "emergency stop", "RUNNING")):
+        pub.publish(BridgeHold(reason=reason, detail=detail))
+        cmd, status = controller(V, Vd, until=lambda s: s.state_name == state)
+        if reason == BridgeHold.NONE:
+            assert np.any(np.array(cmd.velocity) != 0.0) and not status.detail
+        else:
+            assert list(cmd.velocity) == [0.0, 0.0, 0.0] and detail in status.detail
+
+
 def test_a_malformed_table_stops_the_node_with_a_clear_error(launch_node, tmp_path):
     bad = tmp_path / "bad_table.yaml"
     bad.write_text("format_version: 1\nR: [1, 2\n")
