@@ -25,6 +25,13 @@ import cv2
 import numpy as np
 
 
+# OpenCV's 8-bit HSV, each (lowest, highest) inclusive: h 0..179 (degrees / 2), s and v 0..255.
+# The one statement of these bounds: HsvRange checks them, blob_tracker's schema declares its
+# HSV parameters' element ranges from them (ros/schemas.py).
+HSV_LIMITS = ((0, 179), (0, 255), (0, 255))
+HSV_TEXT = "OpenCV HSV (" + ", ".join(f"{n} {lo}..{hi}" for n, (lo, hi) in zip("hsv", HSV_LIMITS)) + ")"
+
+
 @dataclasses.dataclass(frozen=True)
 class HsvRange:
     """An inclusive OpenCV HSV box, low = (h, s, v), high = (h, s, v); h_low > h_high wraps."""
@@ -36,9 +43,8 @@ class HsvRange:
             value = tuple(int(v) for v in getattr(self, name))
             if len(value) != 3:
                 raise ValueError(f"HSV {name} must be 3 integers (h, s, v), got {value}")
-            h, s, v = value
-            if not (0 <= h <= 179 and 0 <= s <= 255 and 0 <= v <= 255):
-                raise ValueError(f"HSV {name} {value} is outside h 0..179, s 0..255, v 0..255")
+            if not all(lo <= x <= hi for x, (lo, hi) in zip(value, HSV_LIMITS)):
+                raise ValueError(f"HSV {name} {value} is outside {HSV_TEXT}")
             object.__setattr__(self, name, value)
         if self.low[1] > self.high[1] or self.low[2] > self.high[2]:
             raise ValueError(f"HSV range {self.low}..{self.high}: s and v need low <= high")
@@ -51,8 +57,9 @@ class HsvRange:
         """The one or two non-wrapping (low, high) boxes of this range."""
         if not self.wraps:
             return [(self.low, self.high)]
-        return [(self.low, (179, self.high[1], self.high[2])),
-                ((0, self.low[1], self.low[2]), self.high)]
+        (h_lowest, h_highest) = HSV_LIMITS[0]
+        return [(self.low, (h_highest, self.high[1], self.high[2])),
+                ((h_lowest, self.low[1], self.low[2]), self.high)]
 
     @classmethod
     def from_lists(cls, low: Sequence[int], high: Sequence[int]) -> "HsvRange":

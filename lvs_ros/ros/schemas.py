@@ -26,9 +26,9 @@ from .parameters import Check, ParamSpec, Range, Schema, specs_from_dataclass
 DEFAULT_ROBOT = "hoap1"   # URDF preset: urdf/<name>.urdf
 POSITIVE = Range.gt(0)
 NON_NEGATIVE = Range.ge(0)
-# OpenCV 8-bit HSV: h 0..179 (degrees / 2), s and v 0..255
-HSV = (Range.closed(0, 179), Range.closed(0, 255), Range.closed(0, 255))
-HSV_TEXT = "OpenCV HSV (h 0..179, s 0..255, v 0..255)"
+# OpenCV 8-bit HSV per element, as core.tracking.HSV_LIMITS states it (the one statement)
+HSV = tuple(Range.closed(lo, hi) for lo, hi in tracking.HSV_LIMITS)
+HSV_TEXT = tracking.HSV_TEXT
 LEG_AND_J3 = len(LEG_JOINTS) + 1
 
 

@@ -103,6 +103,32 @@ def test_descriptors_carry_type_range_unit_and_read_only(context):
     assert "'pybullet', 'ros2_control'" in backend.additional_constraints
 
 
+def test_the_hsv_parameters_take_their_bounds_from_the_tracker():
+    """One statement of OpenCV's HSV bounds (core.tracking.HSV_LIMITS): at each element's
+    edges the schema accepts exactly what HsvRange accepts."""
+    from lvs_ros.core.tracking import HSV_LIMITS, HsvRange
+    names = [spec.name for spec in BLOB_TRACKER if "_hsv_" in spec.name]
+    assert len(names) == 4
+    for name in names:
+        spec = BLOB_TRACKER[name]
+        assert [(r.min, r.max) for r in spec.element_ranges] == list(HSV_LIMITS)
+        for i, (lo, hi) in enumerate(HSV_LIMITS):
+            for x in (lo - 1, lo, hi, hi + 1):
+                value = [lo2 for lo2, _ in HSV_LIMITS]
+                value[i] = x
+                try:
+                    P.validate_value(spec, value)
+                    schema_ok = True
+                except P.ParameterError:
+                    schema_ok = False
+                try:
+                    HsvRange(tuple(value), tuple(h for _, h in HSV_LIMITS))
+                    core_ok = True
+                except ValueError:
+                    core_ok = False
+                assert schema_ok == core_ok == (lo <= x <= hi), (name, value)
+
+
 @pytest.mark.parametrize("schema", SCHEMAS.values(), ids=list(SCHEMAS))
 def test_every_schema_declares_on_a_node_with_its_defaults(make_node, schema):
     node, bound = make_node(schema)
