@@ -60,3 +60,12 @@ blob_tracker:
     target_roi: [0, 0, 0, 0]  #: int_array, 4 elements, each >= 0 [px]; read at start
     # publish ~/debug_image (rgb8, left | right): tracked points, windows, confidences, reasons
     debug_image: false  #: bool; read at start
+    # robust: search the tip marker only within this distance [px] of where the joint angles
+    # (joint_states at or just before the image) and the URDF put it in each image, through
+    # each eye's CameraInfo K and D (core.tip_prior): a decoy ball farther away is not the
+    # marker. Without a usable joint state or CameraInfo: no prior, tip_detail says why. 0: off
+    tip_prior_radius: 0.0  #: double, >= 0 [px], finite; read at start
+    # a joint state taken longer than this [s] before the image gives no prior
+    tip_prior_max_age: 0.1  #: double, > 0 [s], finite; read at start
+    # URDF preset or .urdf path of the prior's leg and cameras (read only with a prior)
+    robot: hoap1  #: string, not empty; read at start

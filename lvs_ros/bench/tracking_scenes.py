@@ -29,7 +29,7 @@ import time
 import cv2
 import numpy as np
 
-from ..core import debug_view, stereo_tracking, tracking
+from ..core import debug_view, stereo_tracking, tip_prior, tracking
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
 from ..core.simulate import sample_pairs
@@ -121,9 +121,8 @@ def run(args) -> dict:
                 t0 = time.process_time()
                 priors = None
                 if args.tip_prior > 0:
-                    tip_xyz = m.tip_position(j, j3)
-                    priors = {"tip": ([project(m.camera_pose(s, q), K, tip_xyz)[:2] for s in ("left", "right")],
-                                      args.tip_prior * args.width / 320.0)}
+                    points, _ = tip_prior.tip_image_points(m, q, K, K)
+                    priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0)}
                 result = track.track(left, right, priors=priors) if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:

@@ -159,6 +159,7 @@ class GraphSession:
                              "pybullet.real_time_factor": 0.0},
             "stereo_camera": {"robot": robot, "rate_hz": rate_hz},
             "binocular_space": {"robot": robot},
+            "blob_tracker": {"robot": robot},
             "lvs_controller": {"robot": robot, "start_paused": True},
         }
         for exe, params in (overrides or {}).items():

@@ -17,12 +17,19 @@ blob of the colour a candidate, shape, size and stereo tests; two plausible cand
 feature lost, "ambiguous"): each feature's confidence and the reason for a loss are published
 in StereoFeatures and on /diagnostics ("blob_tracker: details"); `debug_image: true` publishes
 ~/debug_image, the left and right images side by side with what was decided (core.debug_view).
+With `tip_prior_radius` > 0 the robust tracker also takes a prior for the tip marker: where the
+joint angles (joint_states, the newest at or before the image's stamp, at most
+tip_prior_max_age before it) and the URDF put it in each image (core.tip_prior, through each
+eye's CameraInfo K and D); candidates farther than the radius are not the marker. No usable
+joint state or CameraInfo (none yet, stale, rejected as NaN, all newer than the image): no
+prior for that frame, and tip_detail says why ("no tip prior: ...").
 
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import cv2
@@ -30,10 +37,11 @@ import numpy as np
 from lvs_interfaces.msg import StereoFeatures
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 
-from ..core import debug_view, stereo_tracking, tracking
+from ..core import debug_view, stereo_tracking, tip_prior, tracking
+from ..core.history import StampedHistory
 from ..ros import common, cdr, parameters, schemas, validation
 from ..ros.pairing import StereoPairing
 
@@ -111,6 +119,8 @@ class BlobTracker(Node):
         self.frames = 0
         self.rejected = 0   # images refused by image_error or their CameraInfo
         self.sizes: dict[str, tuple[int, int]] = {}    # (width, height) of each side's CameraInfo
+        self.intrinsics: dict = {}      # side -> core.camera.Intrinsics of a good CameraInfo
+        self.info_fault: dict[str, str] = {}
         self.lost_stamp = None      # the stamp last answered with lost features
         self.rejects = validation.RejectionLog(self.get_logger())
         self.pub = self.create_publisher(StereoFeatures, common.FEATURES, common.STREAM_QOS)
@@ -131,7 +141,25 @@ class BlobTracker(Node):
             self.create_subscription(CameraInfo, info, validation.guarded(
                 lambda raw, s=side, r=reader: self.on_info(s, *r.read(raw)), self.rejects, info),
                 common.CAMERA_INFO_QOS, raw=True)
+        self.prior = self.make_prior(v)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
+
+    def make_prior(self, v) -> dict | None:
+        """The tip prior's model, joint names, radius and age limit, and its joint_states
+        subscription; None when tip_prior_radius is 0 (or the tracker is not robust)."""
+        if v.tip_prior_radius <= 0:
+            return None
+        if not v.robust:
+            self.get_logger().warn("tip_prior_radius is only used by the robust tracker (robust: false)")
+            return None
+        from ..core.kinematics import LegEyeModel
+        from ..core.urdf_model import load_robot
+        model = LegEyeModel(load_robot(v.robot))     # a missing URDF stops the node here
+        prior = {"model": model, "joints": tip_prior.prior_joints(model), "radius": float(v.tip_prior_radius),
+                 "max_age": float(v.tip_prior_max_age), "history": StampedHistory()}
+        self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
+            self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
+        return prior
 
     # ---------- parameters ----------
     def apply_parameters(self, values, changed) -> None:
@@ -155,12 +183,61 @@ class BlobTracker(Node):
 
     # ---------- images ----------
     def on_info(self, side: str, stamp, check, intrinsics) -> None:
-        """The image size a camera's CameraInfo promises; a rejected one promises none."""
+        """The image size a camera's CameraInfo promises and its intrinsics (the tip prior's
+        projection); a rejected one promises none."""
         if check:
             self.sizes[side] = (intrinsics.width, intrinsics.height)
+            self.intrinsics[side] = intrinsics
+            self.info_fault.pop(side, None)
         else:
             self.sizes.pop(side, None)
+            self.intrinsics.pop(side, None)
+            self.info_fault[side] = f"{side} CameraInfo rejected: {check.reason}"
             self.rejects.accept(common.LEFT_INFO if side == "left" else common.RIGHT_INFO, check)
+
+    # ---------- the tip prior ----------
+    def on_joints(self, msg: JointState) -> None:
+        """A joint state of the prior's joints, kept by its stamp: the angles, or why they
+        cannot be used (a frame imaged after it has no prior); a stamp older than the newest
+        kept (a simulation reset) starts the history again, a repeated one is dropped."""
+        history = self.prior["history"]
+        stamp = common.stamp_to_sec(msg.header.stamp)
+        check = validation.joint_state(msg, self.prior["joints"], position=True)
+        value = dict(zip(self.prior["joints"], validation.joint_values(msg, self.prior["joints"]))) if check \
+            else f"joint_states rejected: {check.reason}"
+        if not check:
+            self.rejects.accept(common.JOINT_STATES, check)
+        newest = history.newest()
+        if newest is not None and stamp <= newest[0]:
+            if stamp == newest[0]:
+                return
+            history.clear()
+        history.add(stamp, value)
+
+    def tip_priors(self, stamp: float) -> tuple[dict | None, str]:
+        """(StereoTracker.track's priors, '') for the image stamped `stamp` [s], or (None, why
+        there is none); (None, '') when the prior is off."""
+        p = self.prior
+        if p is None:
+            return None, ""
+        for side in ("left", "right"):
+            if side not in self.intrinsics:
+                return None, self.info_fault.get(side, f"no {side} CameraInfo yet")
+        found = p["history"].at(stamp)
+        if found is None:
+            return None, "no joint_states yet"
+        taken, q = found
+        if taken > stamp:
+            return None, f"every joint state kept is newer than the image (by {taken - stamp:.3f} s or more)"
+        if stamp - taken > p["max_age"]:
+            return None, (f"the joint state before the image is {stamp - taken:.3f} s older than it "
+                          f"(tip_prior_max_age {p['max_age']:g} s)")
+        if isinstance(q, str):
+            return None, q
+        points, why = tip_prior.tip_image_points(p["model"], q, self.intrinsics["left"], self.intrinsics["right"])
+        if points is None:
+            return None, why
+        return {"tip": (points, p["radius"])}, ""
 
     def size_error(self, side: str, msg) -> str | None:
         """Why an image of a valid layout is not to be tracked, from its header alone (before
@@ -247,9 +324,14 @@ class BlobTracker(Node):
             tracker = self.windows["stereo"]
             if not self.use_window:
                 tracker.reset()
+            priors, why = self.tip_priors(left.stamp_sec + left.stamp_nanosec * 1e-9)
             # the right image in the left one's channel order (unchanged when they agree)
-            return tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                 left.encoding)
+            out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
+                                left.encoding, priors)
+            if why:
+                tip = out["tip"]
+                out["tip"] = dataclasses.replace(tip, detail="; ".join(filter(None, (tip.detail, f"no tip prior: {why}"))))
+            return out
         blobs = [self.track(left, "left"), self.track(right, "right")]
         return {n: stereo_tracking.StereoFeature(blobs[0][n], blobs[1][n],
                                                  (float(blobs[0][n].found), float(blobs[1][n].found)), "")

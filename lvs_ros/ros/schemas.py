@@ -208,6 +208,18 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("debug_image", "bool", False,
               "publish ~/debug_image: left | right side by side (rgb8) with the tracked points, the "
               "windows, the confidences and the reason for a loss"),
+    ParamSpec("tip_prior_radius", "double", 0.0,
+              "robust: the tip marker is searched within this distance of where the joint angles "
+              "(joint_states at or just before the image) and the URDF put it in each image (through "
+              "its CameraInfo K and D); candidates farther away are not the marker. Without a usable "
+              "joint state or CameraInfo there is no prior and tip_detail says why. 0: no prior",
+              unit="px", range=NON_NEGATIVE),
+    ParamSpec("tip_prior_max_age", "double", 0.1,
+              "robust, tip_prior_radius > 0: a joint state taken longer than this before the image "
+              "gives no prior", unit="s", range=POSITIVE),
+    ParamSpec("robot", "string", DEFAULT_ROBOT,
+              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior "
+              "(read only when it is > 0)", not_empty=True),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 

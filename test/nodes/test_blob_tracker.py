@@ -397,3 +397,91 @@ def test_a_burst_of_huge_frames_is_refused_and_the_memory_returns(ros_node, laun
     spin_until(ros_node, lambda: False, 1.0)
     after = process.memory_info().rss
     assert after < 1.2 * before, (before, after)
+
+
+# ---------- the tip prior: joint_states + URDF + CameraInfo ----------
+
+def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_none(ros_node, launch_node):
+    """Two yellow discs of the marker's size at the same rows in both eyes (ambiguous without
+    a prior); one of them where the joint angles and the URDF put the tip marker (core.tip_prior
+    through the published K). With a usable joint state at the image's stamp the marker is
+    found there; without one (no CameraInfo yet, stale, NaN) there is no prior, the tip is
+    ambiguous, and tip_detail says why; a marker farther than the radius from the prior is
+    not the marker."""
+    from builtin_interfaces.msg import Time
+    from sensor_msgs.msg import JointState
+    from lvs_ros.core import tip_prior
+    from lvs_ros.core.camera import Intrinsics
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    from lvs_ros.experiments.scenarios import default_runs
+    from lvs_ros.ros import common
+    model = LegEyeModel(load_robot("hoap1"))
+    run = default_runs(model)[1]
+    tip = model.tip_position(run.start, run.j3)
+    q = {**model.leg_angles(run.start, run.j3), **model.camera_angles(*model.fixation_angles(tip))}
+    K = Intrinsics.from_k(W, H, [100.0, 0, (W - 1) / 2, 0, 100.0, (H - 1) / 2, 0, 0, 1])   # publish_info's
+    (ul, vl), (ur, vr) = tip_prior.tip_image_points(model, q, K, K)[0]
+    proc = launch_node("blob_tracker", params={"robust": True, "window": False, "target_model": "blob",
+                                               "tip_prior_radius": 15.0})
+    rig = Rig(ros_node)
+    joints = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
+    info = publish_info(ros_node)
+    names = list(tip_prior.prior_joints(model))
+
+    def frame(left, right, joint_age=0.0, nan=False, with_info=True):
+        """One joint state joint_age [s] before the next stamp, then the images at that stamp:
+        the features answering them."""
+        sec = rig.sec + 1
+        js = JointState(name=names, position=[float("nan") if nan and n == "j1_hip_pitch" else float(q[n])
+                                              for n in names])
+        ns = sec * 1_000_000_000 + 123456789 - round(joint_age * 1e9)
+        js.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        if with_info:
+            info()
+        joints.publish(js)
+        spin_until(ros_node, lambda: False, 0.1)    # the joint state is in before the images
+        stamp = rig.pair(left, right)
+        key = (stamp.sec, stamp.nanosec)
+        match = [f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key]
+        spin_until(ros_node, lambda: match or match.extend(
+            f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key), 2.0)
+        return match[0] if match else None
+
+    def answer(left, right, **kw):
+        for _ in range(30):     # the tracker may join the graph after the first frames
+            f = frame(left, right, **kw)
+            if f is not None:
+                return f
+        raise AssertionError(f"no features from blob_tracker: {proc.log()}")
+
+    target = [(80.0, 100.0, 7.0, RED)]
+    left = disc_image([(ul, vl, 6.0, YELLOW), (ul + 40.0, vl, 6.0, YELLOW), *target])
+    right = disc_image([(ur, vr, 6.0, YELLOW), (ur + 40.0, vr, 6.0, YELLOW), *target])
+    # no CameraInfo yet: no prior, the two discs are ambiguous
+    f = answer(left, right, with_info=False)
+    assert not any(f.tip_found), list(f.tip)
+    assert f.tip_detail.startswith("ambiguous") and "no tip prior: no left CameraInfo yet" in f.tip_detail, f.tip_detail
+    # a joint state at the image's stamp: the disc at the prior is the marker
+    f = answer(left, right)
+    assert list(f.tip_found) == [True, True] and f.tip_detail == "", f.tip_detail
+    assert list(f.tip) == pytest.approx([ul, ur, vl, vr], abs=0.2)
+    # one taken 0.05 s before (within tip_prior_max_age 0.1 s): the same
+    f = answer(left, right, joint_age=0.05)
+    assert list(f.tip_found) == [True, True] and f.tip_detail == "", f.tip_detail
+    # 0.5 s before: stale, no prior
+    f = answer(left, right, joint_age=0.5)
+    assert not any(f.tip_found)
+    assert "no tip prior: the joint state before the image is 0.500 s older than it" in f.tip_detail, f.tip_detail
+    # a NaN angle: no prior, and why
+    f = answer(left, right, nan=True)
+    assert not any(f.tip_found)
+    assert "no tip prior: joint_states rejected: position of j1_hip_pitch is not finite" in f.tip_detail, f.tip_detail
+    # the marker 30 px from where the joint angles put it (the decoy farther still): not the marker
+    left = disc_image([(ul - 30.0, vl, 6.0, YELLOW), (ul + 40.0, vl, 6.0, YELLOW), *target])
+    right = disc_image([(ur - 30.0, vr, 6.0, YELLOW), (ur + 40.0, vr, 6.0, YELLOW), *target])
+    f = answer(left, right)
+    assert not any(f.tip_found)
+    assert f.tip_detail == "no sphere of its colour and shape within 15 px of where the joint angles put it", f.tip_detail
+    assert list(f.target_found) == [True, True]
+    assert proc.proc.poll() is None, proc.log()

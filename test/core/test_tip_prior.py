@@ -1,0 +1,64 @@
+"""core.tip_prior: the tip marker's image point in each eye from the joint angles and the URDF."""
+import math
+
+import numpy as np
+import pytest
+
+from lvs_ros.core import tip_prior
+from lvs_ros.core.calibration import undistort_points
+from lvs_ros.core.camera import Intrinsics, project
+from lvs_ros.core.kinematics import CAMERA_JOINTS, LEG_JOINTS, NECK_JOINTS, REDUNDANT_JOINT, LegEyeModel
+from lvs_ros.core.urdf_model import load_robot
+
+
+@pytest.fixture(scope="module")
+def model():
+    return LegEyeModel(load_robot("hoap1"))
+
+
+def pose(model, j=(-0.3, 0.6, 1.5), j3=0.4, away=(0.02, 0.0, 0.01)):
+    """Joint angles with the eyes fixating a point `away` [m] from the tip."""
+    tip = model.tip_position(j, j3)
+    return {**model.leg_angles(j, j3), **model.camera_angles(*model.fixation_angles(tip + np.array(away)))}
+
+
+def test_the_joints_it_reads_are_the_leg_the_eyes_and_the_neck(model):
+    assert set(tip_prior.prior_joints(model)) == {*LEG_JOINTS, REDUNDANT_JOINT, *CAMERA_JOINTS, *NECK_JOINTS}
+
+
+def test_the_points_are_the_tip_projected_into_each_eye(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    q = pose(model)
+    points, why = tip_prior.tip_image_points(model, q, K, K)
+    assert why == ""
+    tip = model.tip_position([q[n] for n in LEG_JOINTS], q[REDUNDANT_JOINT])
+    for side, uv in zip(("left", "right"), points):
+        assert uv == pytest.approx(project(model.camera_pose(side, q), K, tip)[:2], abs=1e-9)
+
+
+def test_a_distorted_camera_gets_the_raw_image_point(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    Kd = Intrinsics(K.width, K.height, K.fx, K.fy, K.cx, K.cy, (-0.25, 0.08, 0.001, -0.001, 0.0))
+    q = pose(model, away=(0.05, 0.03, 0.04))   # the tip far from the image centres
+    ideal, _ = tip_prior.tip_image_points(model, q, K, K)
+    raw, _ = tip_prior.tip_image_points(model, q, Kd, Kd)
+    for p, r in zip(ideal, raw):
+        assert math.dist(p, r) > 0.3                       # the distortion moves it ...
+        assert undistort_points(r, Kd)[0] == pytest.approx(p, abs=1e-6)   # ... and undistorting brings it back
+
+
+def test_no_prior_without_every_angle_or_with_a_nan_one(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    q = pose(model)
+    points, why = tip_prior.tip_image_points(model, {n: v for n, v in q.items() if n != "neck_tilt"}, K, K)
+    assert points is None and why == "no angle of neck_tilt"
+    points, why = tip_prior.tip_image_points(model, {**q, "j2_knee_pitch": float("nan")}, K, K)
+    assert points is None and why == "the angle of j2_knee_pitch is not finite"
+
+
+def test_no_prior_when_the_tip_is_behind_an_eye(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    q = pose(model)
+    q["left_camera_pan"] += np.pi          # the left eye looks away
+    points, why = tip_prior.tip_image_points(model, q, K, K)
+    assert points is None and why == "the tip is not in front of the left camera"
