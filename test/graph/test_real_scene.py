@@ -1,10 +1,12 @@
 """The simulated graph in front of a photograph with blob_tracker's robust stereo tracker
 (lockstep simulated time): a photo-background demo converges, a decoy that cannot be told from
-the tip marker halts the servo with the tracker's reason, and a decoy ring put beside the target
-mid-run is never followed."""
+the tip marker halts the servo with the tracker's reason, the tip prior (joint_states, the URDF,
+CameraInfo) tells a decoy ball from the marker where it lies outside the prior's radius, and a
+decoy ring put beside the target mid-run is never followed."""
 import json
 
 import numpy as np
+import pytest
 import subprocess
 
 from lvs_ros.launcher import Graph
@@ -15,6 +17,30 @@ from ros_helpers import executable, spin_until
 TIGHT = {"tip_hsv_low": [21, 190, 100], "tip_hsv_high": [33, 255, 255],
          "target_hsv_low": [176, 200, 80], "target_hsv_high": [4, 255, 255]}
 ROBUST = {"robust": True, **TIGHT}
+PRIOR_PX = 25.0     # tip_prior_radius: the decoy ball below lies some 30 px from the marker
+
+
+def tip_error(model, joints, target) -> float:
+    """|tip - target| [m] at the leg angles of the last joint state (the encoders: no offsets here)."""
+    from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
+    names = list(joints[-1].name)
+    leg = np.array([joints[-1].position[names.index(j)] for j in (*LEG_JOINTS, REDUNDANT_JOINT)])
+    return float(np.linalg.norm(model.tip_position(leg[:3], leg[3]) - target))
+
+
+def decoy_ball_graph(tmp_path, blob_tracker):
+    """The j3 = 30 deg run with a yellow ball of the marker's size 4 cm to the marker's side as
+    the left eye sees it (the same rows in both eyes, the same size, the same colour), in front
+    of the cat: (model, target, Graph overrides)."""
+    model, j3, start, target, fixate, side = run_geometry()
+    decoy = (model.tip_position(start, j3) + 0.04 * side).tolist()
+    distractors = tmp_path / "decoy.yaml"
+    distractors.write_text(f"- {{shape: sphere, rgba: [1.0, 0.9, 0.0, 1.0], size: 0.018, xyz: {decoy}}}\n")
+    return model, target, {
+        "hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3], "pybullet.fixate_point": fixate.tolist()},
+        "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
+                          "pybullet.distractors": str(distractors)},
+        "blob_tracker": blob_tracker}
 
 
 def run_geometry():
@@ -44,20 +70,12 @@ def test_photo_background_demo_converges_with_the_robust_tracker(tmp_path):
         assert r["final_error_mm"] < 1.5 and r["time_to_converge_s"] <= 3.0, r
 
 
-def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros_node):
+@pytest.mark.parametrize("prior_px", [0.0, 60.0], ids=["no prior", "a prior wider than the gap"])
+def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros_node, prior_px):
+    """The marker cannot be told from the decoy: without the tip prior, or with one whose
+    radius takes in both balls. The servo never starts toward either."""
     from lvs_interfaces.msg import ServoStatus
-    model, j3, start, target, fixate, side = run_geometry()
-    tip = model.tip_position(start, j3)
-    # a yellow ball of the marker's size 4 cm to the marker's side as the left eye sees it:
-    # the same rows in both eyes, the same size, the same colour
-    decoy = (tip + 0.04 * side).tolist()
-    distractors = tmp_path / "decoy.yaml"
-    distractors.write_text(f"- {{shape: sphere, rgba: [1.0, 0.9, 0.0, 1.0], size: 0.018, xyz: {decoy}}}\n")
-    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
-                                  "pybullet.fixate_point": fixate.tolist()},
-                 "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
-                                   "pybullet.distractors": str(distractors)},
-                 "blob_tracker": ROBUST}
+    _, _, overrides = decoy_ball_graph(tmp_path, {**ROBUST, "tip_prior_radius": prior_px})
     status = []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
     with Graph("sim", tmp_path / "logs", overrides) as graph:
@@ -75,47 +93,69 @@ def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros
         assert not graph.dead()
 
 
+def test_the_tip_prior_tells_the_decoy_ball_from_the_marker_and_the_servo_converges(tmp_path, ros_node):
+    """The same scene with tip_prior_radius 25 px: the decoy, some 30 px from where the joint
+    angles and the URDF put the marker, is not the marker; the servo converges on the true
+    target, and every frame had its prior (no 'no tip prior' reason)."""
+    from lvs_interfaces.msg import ServoStatus, StereoFeatures
+    from sensor_msgs.msg import JointState
+    model, target, overrides = decoy_ball_graph(tmp_path, {**ROBUST, "tip_prior_radius": PRIOR_PX})
+    status, joints, features = [], [], []
+    ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
+    ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
+    ros_node.create_subscription(StereoFeatures, "lvs/features", features.append, 50)
+    with Graph("sim", tmp_path / "logs", overrides) as graph:
+        assert spin_until(ros_node, lambda: any(s.state_name == "CONVERGED" for s in status) or bool(graph.dead()),
+                          120.0), sorted({(s.state_name, s.detail) for s in status})
+        spin_until(ros_node, lambda: False, 1.0)
+        # halted only while blob_tracker had no prior yet (no CameraInfo or joint state at start-up)
+        seen = sorted({(s.state_name, s.detail) for s in status})
+        assert {s.state_name for s in status} <= {"WAITING", "HALTED_FEATURE_LOST", "RUNNING", "CONVERGED"}, seen
+        assert all("ambiguous" in s.detail and "no tip prior" in s.detail
+                   for s in status if s.state_name == "HALTED_FEATURE_LOST"), seen
+        assert tip_error(model, joints, target) < 3e-3
+        running = [f for f in features if f.tip_found[0]]
+        assert running and not [f.tip_detail for f in running if "no tip prior" in f.tip_detail]
+        assert not graph.dead()
+
+
 def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, ros_node):
-    """While the servo runs, a red bead ring of the target's size appears beside the target,
-    at its rows in both eyes. The servo either keeps the true target (it converges on it) or
-    halts and says the target is what it lost; it never converges anywhere else."""
-    import numpy as np
+    """As soon as the servo runs, a red bead ring of the target's size appears beside the
+    target (on the side away from the tip's path, at its rows in both eyes, some 3 cm between
+    the rings' beads), the tip prior on. The target is tracked in its window, the decoy about
+    80 px away: the servo keeps the true target and converges on it (within 3 mm), never
+    halting and never following the decoy."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     from lvs_interfaces.msg import ServoStatus
     from sensor_msgs.msg import JointState
-    from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
     model, j3, start, target, fixate, side = run_geometry()
     decoy = tmp_path / "ring.yaml"
     decoy.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
-                     f"xyz: {(target + 0.09 * side).tolist()}}}\n")
+                     f"xyz: {(target - 0.12 * side).tolist()}}}\n")
     overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
                                   "pybullet.fixate_point": fixate.tolist()},
                  "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea"},
-                 "blob_tracker": ROBUST}
+                 "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX}}
     status, joints = [], []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
     with Graph("sim", tmp_path / "logs", overrides) as graph:
-        assert spin_until(ros_node, lambda: sum(s.state_name == "RUNNING" for s in status) >= 5
-                          or bool(graph.dead()), 90.0), [(s.state_name, s.detail) for s in status[-3:]]
         client = ros_node.create_client(SetParameters, "/stereo_camera/set_parameters")
-        assert client.wait_for_service(timeout_sec=20.0)
+        assert client.wait_for_service(timeout_sec=60.0)
+        assert spin_until(ros_node, lambda: any(s.state_name == "RUNNING" for s in status) or bool(graph.dead()),
+                          90.0), [(s.state_name, s.detail) for s in status[-3:]]
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(decoy))
         future = client.call_async(SetParameters.Request(parameters=[Parameter(name="pybullet.distractors",
                                                                                value=value)]))
         assert spin_until(ros_node, future.done, 20.0) and future.result().results[0].successful
         n = len(status)
-        assert spin_until(ros_node, lambda: any(s.state_name in ("CONVERGED", "HALTED_FEATURE_LOST")
-                                                for s in status[n:]), 60.0), status[-1].state_name
+        assert spin_until(ros_node, lambda: any(s.state_name == "CONVERGED" for s in status[n:]), 90.0), \
+            sorted({(s.state_name, s.detail) for s in status[n:]})
         spin_until(ros_node, lambda: False, 2.0)
-        after = {(s.state_name, s.detail) for s in status[n:]}
-        if any(s.state_name == "CONVERGED" for s in status[n:]):
-            names = list(joints[-1].name)
-            leg = np.array([joints[-1].position[names.index(j)] for j in (*LEG_JOINTS, REDUNDANT_JOINT)])
-            tip = model.tip_position(leg[:3], leg[3])
-            assert np.linalg.norm(tip - target) < 3e-3, (np.linalg.norm(tip - target), sorted(after))
-        else:
-            halts = [d for s, d in after if s == "HALTED_FEATURE_LOST"]
-            assert halts and all(d.startswith("target lost") for d in halts), sorted(after)
+        after = [(s.state_name, s.detail) for s in status[n:]]
+        # the decoy came mid-run (the servo was still running with it in view), then: converged
+        assert after[0] == ("RUNNING", "") and {a for a, _ in after} == {"RUNNING", "CONVERGED"}, sorted(set(after))
+        assert status[-1].state_name == "CONVERGED"
+        assert tip_error(model, joints, target) < 3e-3, tip_error(model, joints, target)
         assert not graph.dead()
