@@ -22,7 +22,8 @@ joint angles (joint_states, the newest at or before the image's stamp, at most
 tip_prior_max_age before it) and the URDF put it in each image (core.tip_prior, through each
 eye's CameraInfo K and D); candidates farther than the radius are not the marker. No usable
 joint state or CameraInfo (none yet, stale, rejected as NaN, all newer than the image): no
-prior for that frame, and tip_detail says why ("no tip prior: ...").
+prior for that frame, tip_detail says why ("no tip prior: ...") and /diagnostics counts the
+frame (frames_without_tip_prior).
 
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
@@ -117,6 +118,7 @@ class BlobTracker(Node):
         self.windows = self.make_windows()
         self.pairing = StereoPairing(round(v.max_pair_skew * 1e9), v.max_unmatched)
         self.frames = 0
+        self.no_prior = 0   # frames tracked with tip_prior_radius > 0 but no usable prior
         self.rejected = 0   # images refused by image_error or their CameraInfo
         self.sizes: dict[str, tuple[int, int]] = {}    # (width, height) of each side's CameraInfo
         self.intrinsics: dict = {}      # side -> core.camera.Intrinsics of a good CameraInfo
@@ -130,7 +132,7 @@ class BlobTracker(Node):
         common.publish_counts(self, lambda: {
             "frames_tracked": self.frames, "images_rejected": self.rejected,
             "unpaired_images": self.pairing.dropped, "largest_pair_skew_us": self.pairing.largest_skew_ns // 1000,
-            "full_image_searches": self.full_searches()},
+            "full_image_searches": self.full_searches(), "frames_without_tip_prior": self.no_prior},
             details=lambda: {**{f"{n}_confidence": f"{c:.3f}" for n, c in self.last_confidence.items()},
                              **{f"{n}_detail": d for n, d in self.last_detail.items()}})
         for side, topic, info in (("left", common.LEFT_IMAGE, common.LEFT_INFO),
@@ -329,6 +331,7 @@ class BlobTracker(Node):
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
                                 left.encoding, priors)
             if why:
+                self.no_prior += 1
                 tip = out["tip"]
                 out["tip"] = dataclasses.replace(tip, detail="; ".join(filter(None, (tip.detail, f"no tip prior: {why}"))))
             return out

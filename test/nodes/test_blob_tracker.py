@@ -428,6 +428,7 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     joints = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
     info = publish_info(ros_node)
     names = list(tip_prior.prior_joints(model))
+    counts = Counts(ros_node)
 
     def frame(left, right, joint_age=0.0, nan=False, with_info=True):
         """One joint state joint_age [s] before the next stamp, then the images at that stamp:
@@ -484,4 +485,7 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     assert not any(f.tip_found)
     assert f.tip_detail == "no sphere of its colour and shape within 15 px of where the joint angles put it", f.tip_detail
     assert list(f.target_found) == [True, True]
+    # /diagnostics counts the frames without a prior: no CameraInfo (one or more), stale, NaN
+    assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_tip_prior", 0) >= 3,
+                      10.0), counts.latest
     assert proc.proc.poll() is None, proc.log()
