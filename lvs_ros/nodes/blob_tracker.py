@@ -18,7 +18,7 @@ feature lost, "ambiguous"): each feature's confidence and the reason for a loss 
 in StereoFeatures and on /diagnostics ("blob_tracker: details"); `debug_image: true` publishes
 ~/debug_image, the left and right images side by side with what was decided (core.debug_view).
 With `tip_prior_radius` > 0 the robust tracker also takes a prior for the tip marker: where the
-joint angles (joint_states, the newest at or before the image's stamp, at most
+joint angles (joint_states, the newest at or before each image's own stamp, at most
 tip_prior_max_age before it) and the URDF put it in each image (core.tip_prior, through each
 eye's CameraInfo K and D); candidates farther than the radius are not the marker. No usable
 joint state or CameraInfo (none yet, stale, rejected as NaN, all newer than the image): no
@@ -216,15 +216,10 @@ class BlobTracker(Node):
             history.clear()
         history.add(stamp, value)
 
-    def tip_priors(self, stamp: float) -> tuple[dict | None, str]:
-        """(StereoTracker.track's priors, '') for the image stamped `stamp` [s], or (None, why
-        there is none); (None, '') when the prior is off."""
+    def joints_at(self, stamp: float) -> tuple[dict | None, str]:
+        """(the prior's joint angles at `stamp` [s], '') or (None, why there are none): the
+        newest joint state at or before it, at most tip_prior_max_age older."""
         p = self.prior
-        if p is None:
-            return None, ""
-        for side in ("left", "right"):
-            if side not in self.intrinsics:
-                return None, self.info_fault.get(side, f"no {side} CameraInfo yet")
         found = p["history"].at(stamp)
         if found is None:
             return None, "no joint_states yet"
@@ -234,12 +229,28 @@ class BlobTracker(Node):
         if stamp - taken > p["max_age"]:
             return None, (f"the joint state before the image is {stamp - taken:.3f} s older than it "
                           f"(tip_prior_max_age {p['max_age']:g} s)")
-        if isinstance(q, str):
-            return None, q
-        points, why = tip_prior.tip_image_points(p["model"], q, self.intrinsics["left"], self.intrinsics["right"])
-        if points is None:
-            return None, why
-        return {"tip": (points, p["radius"])}, ""
+        return (None, q) if isinstance(q, str) else (q, "")
+
+    def tip_priors(self, stamps: tuple[float, float]) -> tuple[dict | None, str]:
+        """(StereoTracker.track's priors, '') for the left and right images stamped `stamps`
+        [s] (each eye's point from the joint angles at its own stamp: two cameras paired within
+        max_pair_skew), or (None, why there is none); (None, '') when the prior is off."""
+        p = self.prior
+        if p is None:
+            return None, ""
+        for side in ("left", "right"):
+            if side not in self.intrinsics:
+                return None, self.info_fault.get(side, f"no {side} CameraInfo yet")
+        points = []
+        for i, stamp in enumerate(stamps):
+            q, why = self.joints_at(stamp)
+            if q is None:
+                return None, why
+            both, why = tip_prior.tip_image_points(p["model"], q, self.intrinsics["left"], self.intrinsics["right"])
+            if both is None:
+                return None, why
+            points.append(both[i])
+        return {"tip": (tuple(points), p["radius"])}, ""
 
     def size_error(self, side: str, msg) -> str | None:
         """Why an image of a valid layout is not to be tracked, from its header alone (before
@@ -326,7 +337,7 @@ class BlobTracker(Node):
             tracker = self.windows["stereo"]
             if not self.use_window:
                 tracker.reset()
-            priors, why = self.tip_priors(left.stamp_sec + left.stamp_nanosec * 1e-9)
+            priors, why = self.tip_priors(tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right)))
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
                                 left.encoding, priors)
