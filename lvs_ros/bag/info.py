@@ -2,11 +2,9 @@
 chunk of it (CRC and decompression; --summary-only: the summary alone, as ros2 bag info)."""
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
-from lvs_ros.bag.format import BagError
 from lvs_ros.bag.reader import BagInfo, BagReader
 
 
@@ -68,25 +66,6 @@ def bag_info(path) -> BagInfo:
     return BagReader(path).info()
 
 
-def main(argv=None) -> int:
-    """`lvs bag info PATH`: files, size, duration, start/end, topics and counts of a bag, and
-    every chunk read and its CRC checked (the first corrupt one is named, exit status 1)."""
-    parser = argparse.ArgumentParser(prog="lvs bag info", description=main.__doc__)
-    parser.add_argument("path", help="bag directory or .mcap file")
-    parser.add_argument("--summary-only", action="store_true",
-                        help="read the summary only, not every chunk (fast; a corrupt chunk goes unseen)")
-    args = parser.parse_args(argv)
-    try:
-        reader = BagReader(args.path)
-        print(format_info(reader.info()))
-        if not args.summary_only:
-            messages, chunks = reader.verify()
-            print(f"{'Verified:':<19}{chunks} chunks, {messages} messages read, CRCs match")
-    except BagError as exc:
-        print(f"lvs bag info: error: {exc}", file=sys.stderr)
-        return 1
-    return 0
-
-
 if __name__ == "__main__":
+    from lvs_ros.cli.bag_info import main
     sys.exit(main())

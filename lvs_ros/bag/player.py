@@ -24,7 +24,6 @@ instead of dropping frames.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import importlib
 import sys
@@ -342,59 +341,15 @@ def header_stamp_ns(data: bytes) -> int:
     return header.stamp_sec * 1_000_000_000 + header.stamp_nanosec
 
 
-def _split_ros_args(argv):
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        return argv[:i], argv[i:]
-    return argv, []
-
-
-def parse_args(argv) -> PlayOptions:
-    parser = argparse.ArgumentParser(
-        prog="lvs play", description="Replay a bag onto live topics with its original timing.")
-    parser.add_argument("path", help="bag directory or .mcap file")
-    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
-    parser.add_argument("--loop", action="store_true", help="play again and again")
-    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
-    parser.add_argument("--start-offset", type=float, default=0.0, metavar="S",
-                        help="start S seconds into the bag")
-    parser.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
-                        help="before playing, wait up to S seconds for every topic to have "
-                             "a subscriber")
-    parser.add_argument("--clock", type=float, nargs="?", const=DEFAULT_CLOCK_HZ, default=None,
-                        metavar="HZ", help="publish the playback time on /clock at HZ "
-                        f"(default {DEFAULT_CLOCK_HZ:g}), for nodes with use_sim_time:=true")
-    parser.add_argument("--pace-on", metavar="TOPIC",
-                        help="after each frame, wait for a message on TOPIC with the frame's "
-                             "header stamp (the playback time stands still meanwhile)")
-    parser.add_argument("--pace-source", nargs="+", metavar="TOPIC",
-                        help="with --pace-on: the played topics that make up a frame "
-                             f"(default: every played {IMAGE_TYPE} topic)")
-    parser.add_argument("--pace-timeout", type=float, default=5.0, metavar="S",
-                        help="with --pace-on: wall seconds to wait for one answer (default 5)")
-    a = parser.parse_args(argv)
-    if a.clock is not None and not a.clock > 0:
-        parser.error("--clock must be a positive rate [Hz]")
-    if a.pace_source and not a.pace_on:
-        parser.error("--pace-source needs --pace-on")
-    return PlayOptions(a.path, a.rate, a.loop, a.topics, a.start_offset,
-                       a.wait_for_subscribers, a.clock or 0.0, a.pace_on, a.pace_source,
-                       a.pace_timeout)
-
-
-def main(argv=None) -> int:
-    """`lvs play PATH [--rate F] [--loop] [--topics ...] [--start-offset S]
-    [--wait-for-subscribers S] [--clock [HZ]] [--pace-on TOPIC [--pace-source ...]
-    [--pace-timeout S]] [--ros-args ...]`"""
-    own, ros_args = _split_ros_args(argv)
-    options = parse_args(own)
+def play(options: PlayOptions, ros_args: list[str] = ()) -> int:
+    """`lvs play` (lvs_ros.cli.play): the bag of `options` played, ros_args (`--ros-args ...`)
+    given to rclpy; exit status 1 on a bag error."""
     try:
         plan = prepare(options)
     except BagError as exc:
         print(f"lvs play: error: {exc}", file=sys.stderr)
         return 1
-    rclpy.init(args=["lvs_play"] + ros_args)
+    rclpy.init(args=["lvs_play", *ros_args])
     node = None
     rc = 0
     try:
@@ -430,4 +385,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
+    from lvs_ros.cli.play import main
     sys.exit(main())

@@ -14,7 +14,6 @@
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import io
 import os
@@ -658,22 +657,6 @@ def reindex(path, repair: bool = False) -> pathlib.Path:
     return out
 
 
-def reindex_main(argv=None) -> int:
-    """`lvs bag reindex DIR`: regenerate metadata.yaml from the .mcap files."""
-    parser = argparse.ArgumentParser(prog="lvs bag reindex", description=reindex_main.__doc__)
-    parser.add_argument("path", help="bag directory")
-    parser.add_argument("--repair", action="store_true",
-                        help="also rewrite .mcap files that were not closed properly (the "
-                             "originals are kept as .mcap.orig)")
-    args = parser.parse_args(argv)
-    try:
-        out = reindex(args.path, repair=args.repair)
-    except BagError as exc:
-        print(f"lvs bag reindex: error: {exc}", file=sys.stderr)
-        return 1
-    print(f"wrote {out}")
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(reindex_main())
+    from lvs_ros.cli.bag_reindex import main
+    sys.exit(main())

@@ -10,11 +10,9 @@ file is flushed chunk by chunk so that even SIGKILL leaves it readable to its la
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import functools
 import sys
-import time
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -22,7 +20,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from lvs_ros.bag.format import (DURABILITY, HISTORY, LIVELINESS, RELIABILITY, BagError,
                                 ns_to_time)
 from lvs_ros.bag.player import message_class
-from lvs_ros.bag.writer import COMPRESSION, DEFAULT_CHUNK_SIZE, BagWriter
+from lvs_ros.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 from lvs_ros.ros.common import run
 
 RECORD_DEPTH = 100   # subscription queue; deeper than rosbag2's 10 since Python takes slower
@@ -165,47 +163,11 @@ class BagRecorder(Node):
         return super().destroy_node()
 
 
-def parse_args(argv) -> RecordOptions:
-    parser = argparse.ArgumentParser(
-        prog="lvs record", description="Record topics into a rosbag2 (MCAP) bag directory.")
-    parser.add_argument("topics", nargs="*", help="topics to record")
-    parser.add_argument("-o", "--output", help="bag directory to create (default "
-                        "rosbag2_YYYY_MM_DD-HH_MM_SS)")
-    parser.add_argument("-a", "--all", action="store_true", help="record every topic")
-    parser.add_argument("--include-hidden-topics", action="store_true",
-                        help="with --all, also topics with a part starting with '_'")
-    parser.add_argument("--compression", choices=sorted(COMPRESSION), default="none",
-                        help="MCAP chunk compression")
-    parser.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
-    parser.add_argument("--flush-interval", type=float, default=1.0, metavar="S",
-                        help="write the chunk in progress at least every S seconds")
-    parser.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="BYTES",
-                        help="MCAP chunk size")
-    parser.add_argument("--use-sim-time", action="store_true",
-                        help="stamp messages with the simulated time on /clock (as ros2 bag "
-                             "record --use-sim-time): the bag's time is then the graph's time")
-    a = parser.parse_args(argv)
-    if not a.topics and not a.all:
-        parser.error("give topics to record, or --all")
-    if a.duration is not None and a.duration <= 0:
-        parser.error("--duration must be > 0")
-    if a.flush_interval <= 0:
-        parser.error("--flush-interval must be > 0")
-    output = a.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-    return RecordOptions(output, a.topics, a.all, a.include_hidden_topics, a.compression,
-                         a.duration, a.flush_interval, chunk_size=a.chunk_size)
-
-
-def main(argv=None) -> int:
-    """`lvs record -o DIR [topics...] [--all] [--compression zstd] [--duration S]
-    [--ros-args ...]`"""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = []
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
-    options = parse_args(argv)
-    if "--use-sim-time" in argv:
+def record(options: RecordOptions, ros_args: list[str] = (), use_sim_time: bool = False) -> int:
+    """`lvs record` (lvs_ros.cli.record): record until Ctrl-C, SIGTERM or options.duration,
+    ros_args (`--ros-args ...`) given to rclpy; exit status 1 if the bag could not be written."""
+    ros_args = list(ros_args)
+    if use_sim_time:
         ros_args = (ros_args or ["--ros-args"]) + ["-p", "use_sim_time:=true"]
     nodes = []
 
@@ -224,4 +186,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
+    from lvs_ros.cli.record import main
     sys.exit(main())

@@ -46,6 +46,7 @@ import sys
 import time
 
 from . import scene_args
+from .main import standalone
 
 SECTIONS = ("pipeline", "levers", "growth", "control", "fit")
 
@@ -102,13 +103,13 @@ def growth_specs(args):
             for camera in ("render", "synthetic") for (w, h) in GROWTH_SIZES]
 
 
-def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["tracking"]:
-        from ..bench import tracking_scenes
-        return tracking_scenes.main(argv[1:])
-    ap = argparse.ArgumentParser(prog="lvs bench", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
+    commands = ap.add_subparsers(title="commands", metavar="COMMAND", dest="bench_command")
+    # its arguments are bench.tracking_scenes' own parser's (lvs bench tracking --help)
+    tracking = commands.add_parser("tracking", add_help=False,
+                                   help="the tracker on rendered poses in front of a photograph (its own --help)")
+    tracking.set_defaults(run=run_tracking, passthrough=True)
     ap.add_argument("--out", default="out/bench", help="directory for bench.json and report.md")
     ap.add_argument("--seconds", type=float, default=None,
                     help="measuring window of every pipeline run [s] (default 30; --quick: 3)")
@@ -135,7 +136,15 @@ def main(argv=None) -> int:
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     scene_args.add_arguments(ap)
-    args = ap.parse_args(argv)
+
+
+def run_tracking(args) -> int:
+    from ..bench import tracking_scenes
+    return tracking_scenes.main(args.extra)
+
+
+def run(args) -> int:
+    ap = args.parser
     args.scene = tuple(scene_args.stereo_parameters(args, ap).items())
     if args.rerender:
         return rerender(args)
@@ -153,8 +162,12 @@ def main(argv=None) -> int:
     unknown = [s for s in sections if s not in SECTIONS]
     if unknown:
         ap.error(f"unknown sections {unknown} (choose from {', '.join(SECTIONS)})")
-    command = "lvs bench " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    command = "lvs bench " + " ".join(shlex.quote(a) for a in args.argv)
     return run_bench(args, sections, command)
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs bench", argv)
 
 
 def rerender(args) -> int:

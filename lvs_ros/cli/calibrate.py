@@ -18,13 +18,12 @@ import math
 import pathlib
 import sys
 
-from ..experiments import calibrate as cal
 from .cameras import coefficients
+from .main import standalone
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs calibrate", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--left", help="left images: a folder (paired with --right by sorted name) or a video file")
     src.add_argument("--bag", help="a bag with both image topics (lvs record, rosbag2 MCAP)")
@@ -50,14 +49,18 @@ def main(argv=None) -> int:
     ap.add_argument("--vertical-fov", type=float, default=1.0, help="--sim: [rad]")
     ap.add_argument("--supersample", type=int, default=2, help="--sim: rendered this many times finer, then averaged")
     ap.add_argument("--seed", type=int, default=0, help="--sim: seed of the board poses")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    from ..experiments import calibrate as cal
+    ap = args.parser
     try:
         board = cal.Board.parse(args.board, args.square)
     except ValueError as exc:
         ap.error(str(exc))
     if args.views < 3 or args.every < 1:
         ap.error("--views must be at least 3 and --every at least 1")
-    extra = {"source": " ".join(sys.argv[1:] if argv is None else argv), "board": [board.cols, board.rows],
+    extra = {"source": " ".join(args.argv), "board": [board.cols, board.rows],
              "square_m": board.square}
     if args.left:
         if not args.right:
@@ -94,6 +97,11 @@ def main(argv=None) -> int:
         print(f"  {side}: K within {err['K_max_rel'] * 100:.3f} %, D within {err['D_max_abs']:.4f} of the truth")
     print(f"wrote {args.out}/left.yaml, right.yaml, report.md, report.json, coverage.png")
     return 0
+
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs calibrate", argv)
 
 
 if __name__ == "__main__":

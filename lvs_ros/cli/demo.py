@@ -22,15 +22,11 @@ import math
 import pathlib
 import sys
 
-from ..core.kinematics import LegEyeModel, WorkspaceError
-from ..core.urdf_model import load_robot
-from ..experiments import scenarios
-from ..experiments.demo import (DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo,
-                                write_summary)
-from . import scene_args
 from ..experiments.cameras import merged
+from . import scene_args
 from .cameras import add_camera_arguments, overrides_from
 from .launch import parse_overrides
+from .main import standalone
 
 
 def triple(text: str) -> tuple:
@@ -89,8 +85,8 @@ def j3_outside_table(j3_deg, table, robot: str, model) -> str:
             "(lvs fit --j3-min-deg MIN --j3-max-deg MAX --out TABLE, then --table TABLE)")
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     ap.add_argument("--robot", default="hoap1",
                     help="URDF preset (hoap1, paper) or a .urdf path: the simulated robot and its table (default: hoap1)")
     ap.add_argument("--j3", type=float, help="redundant joint angle [deg]")
@@ -136,7 +132,14 @@ def main(argv=None) -> int:
                     help="no progress line while a run servos (default: shown on a terminal)")
     scene_args.add_arguments(ap)
     add_camera_arguments(ap)
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    from ..core.kinematics import LegEyeModel, WorkspaceError
+    from ..core.urdf_model import load_robot
+    from ..experiments import scenarios
+    from ..experiments.demo import DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo, write_summary
+    ap = args.parser
     model = LegEyeModel(load_robot(args.robot))
     problem = j3_outside_table(args.j3, args.table, args.robot, model)
     if problem:
@@ -206,3 +209,7 @@ def main(argv=None) -> int:
     plot_trajectories(results, pathlib.Path(args.plot))
     print(f"wrote {args.summary} and {args.plot}")
     return 0 if all(r.converged for r in results) else 1
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs demo", argv)

@@ -8,9 +8,11 @@ import json
 import pathlib
 import sys
 
+from .main import standalone
 
-def parse_args(argv):
-    ap = argparse.ArgumentParser(prog="lvs explore", description=__doc__)
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description = __doc__
     ap.add_argument("--out", required=True, metavar="BAG", help="bag directory to create (must not exist)")
     ap.add_argument("--points", type=int, default=60, help="poses per j3 value")
     ap.add_argument("--robot", default="hoap1",
@@ -26,7 +28,11 @@ def parse_args(argv):
                     help="share of the tip marker in sight of each camera at a pose (0..1, 0: no test)")
     ap.add_argument("--log-dir", help="node logs (default: BAG.logs)")
     ap.add_argument("--json", help="write the summary to this JSON file")
-    args = ap.parse_args(argv)
+
+
+def check(args) -> None:
+    """The argument errors argparse's types do not catch (before any node starts)."""
+    ap = args.parser
     if args.points < 1:
         ap.error(f"--points must be at least 1, got {args.points}")
     if args.frames_per_pose < 4:
@@ -35,11 +41,19 @@ def parse_args(argv):
         ap.error(f"--min-visible must be within 0..1, got {args.min_visible:g}")
     if pathlib.Path(args.out).exists():
         ap.error(f"--out {args.out} exists: give a new bag directory")
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="lvs explore")
+    add_arguments(ap)
+    args = ap.parse_args(argv)
+    args.parser = ap
+    check(args)
     return args
 
 
-def main(argv=None) -> int:
-    args = parse_args(list(sys.argv[1:] if argv is None else argv))
+def run(args) -> int:
+    check(args)
     from ..core.kinematics import WorkspaceError
     from ..core.lvs_table import TableError
     from ..core.urdf_model import UrdfError
@@ -57,3 +71,7 @@ def main(argv=None) -> int:
         pathlib.Path(args.json).write_text(json.dumps(summary, indent=1) + "\n")
     print(f"  next: lvs fit --from-bag {out} --out TABLE")
     return 0
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs explore", argv)

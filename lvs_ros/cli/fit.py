@@ -16,6 +16,7 @@ from ..core.lvs_table import LvsTable, TableError, load_table, save_table
 from ..core.urdf_model import load_robot
 from ..experiments.fitting import (fit_from_bag, fit_table, plot_coefficients, plot_linearity, plot_residuals,
                                    report_json)
+from .main import standalone
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
 PAPER_R = fit.PAPER_R_EQ4
@@ -107,8 +108,8 @@ def main_from_bag(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs fit", description=__doc__)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description = __doc__
     ap.add_argument("--robot", default="hoap1", help="URDF preset (paper, hoap1) or a .urdf path")
     ap.add_argument("--step-deg", type=float, default=fit.PAPER_GRID_STEP_DEG,
                     help="3-DOF joint grid step [deg] (the paper's: 10)")
@@ -135,7 +136,10 @@ def main(argv=None) -> int:
     ap.add_argument("--no-3dof", action="store_true", help="skip the section 2.3 fit")
     ap.add_argument("--no-table", action="store_true", help="skip the section 3.1 table")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even without a tty")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    ap = args.parser
     if args.from_bag:
         if not args.output:
             ap.error("--from-bag needs --out TABLE")
@@ -173,3 +177,7 @@ def main(argv=None) -> int:
         for path in plot_coefficients(result4, plots, args.robot):
             print(f"  wrote {path}")
     return 0
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs fit", argv)

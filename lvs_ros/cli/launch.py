@@ -19,9 +19,9 @@ import time
 
 import yaml
 
-from ..launcher import LaunchError, run_graph
 from ..process import EXECUTORS
 from . import scene_args
+from .main import standalone
 
 
 def parse_overrides(items) -> dict[str, dict]:
@@ -38,9 +38,8 @@ def parse_overrides(items) -> dict[str, dict]:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs launch", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     ap.add_argument("graph", help="graph name: sim")
     ap.add_argument("--log-dir", help="per-node logs (default log/launch/<graph>-<time>)")
     ap.add_argument("-p", "--param", action="append", help="NODE.PARAM:=VALUE override")
@@ -52,8 +51,11 @@ def main(argv=None) -> int:
                     help="the rclpy executor of every node (events: rclpy's experimental "
                          "EventsExecutor, less CPU per callback; docs/bench.md)")
     scene_args.add_arguments(ap)
-    args = ap.parse_args(argv)
-    overrides = scene_args.add_to_overrides(parse_overrides(args.param), args, ap)
+
+
+def run(args) -> int:
+    from ..launcher import LaunchError, run_graph
+    overrides = scene_args.add_to_overrides(parse_overrides(args.param), args, args.parser)
     log_dir = pathlib.Path(args.log_dir or f"log/launch/{args.graph}-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
         return run_graph(args.graph, log_dir, overrides, realtime=args.realtime,
@@ -61,3 +63,7 @@ def main(argv=None) -> int:
     except LaunchError as exc:
         print(f"lvs launch: {exc}")
         return 2
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs launch", argv)

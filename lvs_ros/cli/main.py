@@ -1,18 +1,13 @@
-"""The `lvs` command. Subcommands:
+"""The `lvs` command: one argparse tree, a subcommand per job (`lvs --help` lists them, `lvs
+COMMAND --help` gives a command's options).
 
-  lvs fit       offline least-squares fits (3-DOF beside the paper, 4-DOF R(j3) table; --from-bag)
-  lvs launch    start the node graph (lvs launch sim)
-  lvs demo      servo the tip onto the target in simulation and report
-  lvs explore   move the simulated leg through the region and record a bag (for lvs fit --from-bag)
-  lvs record    record topics into a rosbag2-layout MCAP bag
-  lvs play      replay a bag onto live topics
-  lvs bench     pipeline, control-law, fit and growth benchmarks with a report
-  lvs sweep     robustness sweep: LVS, IBVS and PBVS under calibration errors
-  lvs calibrate stereo calibration from chessboard views (folders, videos, a bag, live, --sim)
-  lvs bag info  describe a bag (lvs bag reindex: rebuild metadata / repair a killed recording)
+Each command is a module of lvs_ros.cli with `add_arguments(parser)` and `run(args)`; the tree
+below names the modules and their one-line help, and imports only the module of the command
+given, so that `lvs --help` and a command's start-up do not pay for the others' imports.
 """
 from __future__ import annotations
 
+import argparse
 import importlib
 import re
 import sys
@@ -32,41 +27,109 @@ def join_negative_lists(argv: list[str]) -> list[str]:
             out.append(arg)
     return out
 
+
+# name: (module, one-line help), or name: (help, {subcommands}) for a group of commands
 COMMANDS = {
-    "fit": "lvs_ros.cli.fit",
-    "launch": "lvs_ros.cli.launch",
-    "demo": "lvs_ros.cli.demo",
-    "explore": "lvs_ros.cli.explore",
-    "record": "lvs_ros.bag.recorder",
-    "play": "lvs_ros.bag.player",
-    "sweep": "lvs_ros.cli.sweep",
-    "bench": "lvs_ros.cli.bench",
-    "calibrate": "lvs_ros.cli.calibrate",
-    "bag": None,
+    "fit": ("lvs_ros.cli.fit", "offline least-squares fits (3-DOF beside the paper, 4-DOF R(j3) table; --from-bag)"),
+    "launch": ("lvs_ros.cli.launch", "start the node graph (lvs launch sim)"),
+    "demo": ("lvs_ros.cli.demo", "servo the tip onto the target in simulation and report"),
+    "explore": ("lvs_ros.cli.explore",
+                "move the simulated leg through the region and record a bag (for lvs fit --from-bag)"),
+    "record": ("lvs_ros.cli.record", "record topics into a rosbag2-layout MCAP bag"),
+    "play": ("lvs_ros.cli.play", "replay a bag onto live topics"),
+    "bench": ("lvs_ros.cli.bench", "pipeline, control-law, fit and growth benchmarks with a report"),
+    "sweep": ("lvs_ros.cli.sweep", "robustness sweep: LVS, IBVS and PBVS under calibration errors"),
+    "calibrate": ("lvs_ros.cli.calibrate",
+                  "stereo calibration from chessboard views (folders, videos, a bag, live, --sim)"),
+    "bag": ("bags: describe, record, replay, rebuild metadata", {
+        "info": ("lvs_ros.cli.bag_info", "describe a bag and check every chunk"),
+        "record": ("lvs_ros.cli.record", "record topics into a rosbag2-layout MCAP bag (as lvs record)"),
+        "play": ("lvs_ros.cli.play", "replay a bag onto live topics (as lvs play)"),
+        "reindex": ("lvs_ros.cli.bag_reindex", "rebuild metadata.yaml (--repair: a killed recording)"),
+    }),
 }
-BAG_COMMANDS = {"info": "lvs_ros.bag.info", "record": "lvs_ros.bag.recorder", "play": "lvs_ros.bag.player",
-                "reindex": ("lvs_ros.bag.reader", "reindex_main")}
+# the commands that pass `--ros-args ...` (everything from it on) to their rclpy node
+ROS_ARGS_COMMANDS = ("lvs_ros.cli.record", "lvs_ros.cli.play")
+
+
+def _first_word(argv: list[str]) -> str | None:
+    """The first argument that is not an option: the command (global options take no value)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _add_commands(subparsers, tree: dict, argv: list[str] | None) -> None:
+    """A subparser per command of `tree`; the one `argv` names (every one when argv is None)
+    gets its arguments from its module, the others only their help line."""
+    word = None if argv is None else _first_word(argv)
+    for name, (first, second) in tree.items():
+        if isinstance(second, dict):
+            sub = subparsers.add_parser(name, help=first, description=f"lvs {name}: {first}")
+            if argv is None or name == word:
+                rest = None if argv is None else argv[argv.index(name) + 1:]
+                group = sub.add_subparsers(title="commands", metavar="COMMAND", dest=f"{name}_command",
+                                           required=True)
+                _add_commands(group, second, rest)
+            continue
+        sub = subparsers.add_parser(name, help=second)
+        if argv is None or name == word:
+            module = importlib.import_module(first)
+            module.add_arguments(sub)
+            sub.set_defaults(run=module.run, parser=sub, module=first,
+                             argv=[] if argv is None else argv[argv.index(name) + 1:])
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The `lvs` tree; with argv, only the command it names is given its arguments (the rest
+    list their names and help), without, every command."""
+    parser = argparse.ArgumentParser(
+        prog="lvs", description="Linear visual servoing of a humanoid leg on ROS 2: the commands.",
+        epilog="`lvs COMMAND --help` gives a command's options, e.g. `lvs demo --help`, `lvs bag info --help`.")
+    commands = parser.add_subparsers(title="commands", metavar="COMMAND", dest="command")
+    _add_commands(commands, COMMANDS, argv)
+    return parser
+
+
+def standalone(add_arguments, run, prog: str, argv=None, takes_ros_args: bool = False) -> int:
+    """One command's parser on its own (`lvs_ros.cli.X.main(argv)`, as the tree parses it);
+    takes_ros_args: `--ros-args ...` goes to args.ros_args."""
+    argv = join_negative_lists(list(sys.argv[1:] if argv is None else argv))
+    parser = argparse.ArgumentParser(prog=prog)
+    add_arguments(parser)
+    parser.set_defaults(parser=parser, argv=split_ros_args(argv)[0])
+    return int(run(parse(parser, argv, lambda args: takes_ros_args)) or 0)
+
+
+def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """(own arguments, `--ros-args ...`) of a command line."""
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        return argv[:i], argv[i:]
+    return argv, []
+
+
+def parse(parser: argparse.ArgumentParser, argv: list[str], takes_ros_args) -> argparse.Namespace:
+    """argv parsed; `--ros-args ...` in args.ros_args where takes_ros_args(args), arguments a
+    passthrough command (args.passthrough) hands on in args.extra, anything else unknown an
+    error of the command's parser."""
+    own, ros_args = split_ros_args(argv)
+    args, extra = parser.parse_known_args(own)
+    if not takes_ros_args(args):
+        extra, ros_args = extra + ros_args, []
+    if extra and not getattr(args, "passthrough", False):
+        getattr(args, "parser", parser).error(f"unrecognized arguments: {' '.join(extra)}")
+    args.ros_args, args.extra = ros_args, extra
+    return args
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__)
-        return 0 if argv else 2
-    command, rest = argv[0], join_negative_lists(argv[1:])
-    if command == "bag":
-        if not rest or rest[0] not in BAG_COMMANDS:
-            print("usage: lvs bag {info,record,play,reindex} ...", file=sys.stderr)
-            return 2
-        module, rest = BAG_COMMANDS[rest[0]], rest[1:]
-    elif command in COMMANDS:
-        module = COMMANDS[command]
-    else:
-        print(f"lvs: unknown command {command!r}\n{__doc__}", file=sys.stderr)
+    argv = join_negative_lists(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser(split_ros_args(argv)[0])
+    args = parse(parser, argv, lambda args: getattr(args, "module", None) in ROS_ARGS_COMMANDS)
+    if not hasattr(args, "run"):
+        parser.print_help(sys.stderr)
         return 2
-    module, function = module if isinstance(module, tuple) else (module, "main")
     try:
-        return int(getattr(importlib.import_module(module), function)(rest) or 0)
+        return int(args.run(args) or 0)
     except KeyboardInterrupt:
         return 130
 

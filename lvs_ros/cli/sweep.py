@@ -23,17 +23,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..core import baselines
 from . import scene_args
-from ..core.visibility import MIN_VISIBLE
 from .cameras import add_camera_arguments, overrides_from
-from ..experiments.sweep import (DEFAULT_J3_DEG, DEFAULT_MAGNITUDES_DEG, QUICK_MAGNITUDES_DEG, conditions,
-                                 parse_pair_slice, run_sweep)
+from .main import standalone
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs sweep", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    from ..core import baselines
+    from ..core.visibility import MIN_VISIBLE
+    from ..experiments.sweep import DEFAULT_J3_DEG, DEFAULT_MAGNITUDES_DEG, QUICK_MAGNITUDES_DEG
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     ap.add_argument("--robot", default="hoap1", help="URDF preset or a .urdf path")
     ap.add_argument("--table", help="R(j3) table (default config/<robot>_lvs_table.yaml)")
     ap.add_argument("--pairs", type=int, default=200, help="start/target pairs per j3")
@@ -77,7 +76,11 @@ def main(argv=None) -> int:
                          "runs.jsonl) covers every j3 alike")
     add_camera_arguments(ap)
     scene_args.add_arguments(ap)
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    from ..experiments.sweep import QUICK_MAGNITUDES_DEG, conditions, parse_pair_slice
+    ap = args.parser
     if (args.distortion or args.uncalibrated or args.camera_info_url or args.capture_skew) and not args.graph:
         ap.error("--distortion, --uncalibrated, --camera-info-url and --capture-skew need --graph "
                  "(the in-process model renders no image)")
@@ -103,7 +106,16 @@ def main(argv=None) -> int:
             parse_pair_slice(args.pair_slice)
         except ValueError as exc:
             ap.error(str(exc))
-    return run_sweep(args, "lvs sweep " + " ".join(argv if argv is not None else sys.argv[1:]))
+    return run_sweep(args, "lvs sweep " + " ".join(args.argv))
+
+
+def run_sweep(args, command: str) -> int:
+    from ..experiments.sweep import run_sweep
+    return run_sweep(args, command)
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs sweep", argv)
 
 
 if __name__ == "__main__":

@@ -121,7 +121,7 @@ def test_an_unknown_message_type_is_named(tmp_path):
 
 
 def test_clock_option_parses_like_ros2_bag_play():
-    from lvs_ros.bag.player import parse_args
+    from lvs_ros.cli.play import parse_args
     assert parse_args(["b"]).clock == 0.0
     assert parse_args(["b", "--clock"]).clock == 40.0
     assert parse_args(["b", "--clock", "250"]).clock == 250.0
@@ -191,7 +191,8 @@ def test_pace_options_are_checked_before_anything_plays(tmp_path):
     """--pace-on needs frames with a header stamp: sensor_msgs images by default, or the named
     --pace-source topics, which must be played; test/graph/test_replay.py plays paced."""
     import pytest
-    from lvs_ros.bag.player import parse_args, prepare
+    from lvs_ros.bag.player import prepare
+    from lvs_ros.cli.play import parse_args
     with pytest.raises(SystemExit):
         parse_args(["b", "--pace-source", "/x"])          # --pace-source without --pace-on
     bag = ROSBAG2 / "talker"

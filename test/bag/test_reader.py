@@ -8,9 +8,10 @@ import yaml
 from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import Reader
 
-from lvs_ros.bag import info as bag_info
+from lvs_ros.cli import bag_info
 from lvs_ros.bag.format import BagError
-from lvs_ros.bag.reader import BagReader, reindex, reindex_main
+from lvs_ros.bag.reader import BagReader, reindex
+from lvs_ros.cli.bag_reindex import main as reindex_main
 from lvs_ros.bag.writer import BagWriter
 
 ROSBAG2 = pathlib.Path(__file__).resolve().parents[1] / "data" / "rosbag2"

@@ -34,7 +34,7 @@ def test_an_existing_bag_is_not_overwritten(tmp_path, capsys):
 
 
 def test_registered_in_lvs():
-    assert lvs_main.COMMANDS["explore"] == "lvs_ros.cli.explore"
+    assert lvs_main.COMMANDS["explore"][0] == "lvs_ros.cli.explore"
 
 
 def test_poses_lie_in_the_tables_region_at_its_j3_values():

@@ -45,4 +45,4 @@ def test_executor_choice_single_threaded_runs_and_an_unknown_one_is_a_configurat
 
 def test_lvs_command_is_installed_and_answers():
     out = subprocess.run([str(executable("lvs")), "--help"], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0 and "lvs fit" in out.stdout
+    assert out.returncode == 0 and "offline least-squares fits" in out.stdout
