@@ -6,15 +6,17 @@ Node(respawn=True, respawn_delay=...)). No rclpy import: this is the
 graph file on a full ROS install)."""
 from __future__ import annotations
 
+import logging
 import pathlib
 import signal
-import sys
 import time
 
 import yaml
 
 from .core.urdf_model import share_dir
 from .process import EXECUTOR_ENV, Process, executable, merge_params, node_command, param_value, stop_all  # noqa: F401
+
+log = logging.getLogger(__name__)
 
 
 class LaunchError(RuntimeError):
@@ -153,9 +155,9 @@ def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     graph.start()
-    print(f"lvs launch {name}: {len(graph.procs)} nodes, logs in {graph.log_dir}", flush=True)
+    log.info(f"lvs launch {name}: {len(graph.procs)} nodes, logs in {graph.log_dir}")
     for p in graph.procs:
-        print(f"  [{p.proc.pid}] {p.name}", flush=True)
+        log.info(f"  [{p.proc.pid}] {p.name}")
     code = 0
     try:
         reported: set[int] = set()
@@ -163,16 +165,15 @@ def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
             for node, p in zip(graph.nodes, graph.procs):
                 if node.get("respawn", False) and p.proc.poll() is not None and p.proc.pid not in reported:
                     reported.add(p.proc.pid)
-                    print(f"lvs launch: {p.name} exited with status {p.proc.returncode}; respawning "
-                          f"in {float(node.get('respawn_delay', 0.0)):g} s\n{graph.tail(p)}",
-                          file=sys.stderr, flush=True)
+                    log.warning(f"lvs launch: {p.name} exited with status {p.proc.returncode}; respawning "
+                                f"in {float(node.get('respawn_delay', 0.0)):g} s\n{graph.tail(p)}")
             restarted, dead = graph.supervise()
             for p in restarted:
-                print(f"lvs launch: respawned {p.name}\n  [{p.proc.pid}] {p.name}", flush=True)
+                log.info(f"lvs launch: respawned {p.name}\n  [{p.proc.pid}] {p.name}")
             if dead:
                 for p in dead:
-                    print(f"lvs launch: {p.name} exited with status {p.proc.returncode}; stopping all\n"
-                          f"{graph.tail(p)}", file=sys.stderr, flush=True)
+                    log.error(f"lvs launch: {p.name} exited with status {p.proc.returncode}; stopping all\n"
+                              f"{graph.tail(p)}")
                 code = 1
                 break
             time.sleep(0.2)
@@ -180,5 +181,5 @@ def run_graph(name: str, log_dir, overrides=None, realtime: bool = False,
         graph.stop()
         for s, h in old.items():
             signal.signal(s, h)
-    print(f"lvs launch {name}: all nodes stopped", flush=True)
+    log.info(f"lvs launch {name}: all nodes stopped")
     return code

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import logging
 import sys
 import time
 
@@ -40,6 +41,8 @@ from lvs_ros.bag.format import SERIALIZATION_FORMAT, BagError, is_infinite_time,
 from lvs_ros.bag.reader import BagReader, TopicInfo
 from lvs_ros.ros import cdr
 from lvs_ros.ros.common import stamp_to_ns
+
+log = logging.getLogger(__name__)
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 PLAYBACK_DEPTH = 10       # rosbag2's default_history(): keep_last(rmw default depth)
@@ -347,7 +350,7 @@ def play(options: PlayOptions, ros_args: list[str] = ()) -> int:
     try:
         plan = prepare(options)
     except BagError as exc:
-        print(f"lvs play: error: {exc}", file=sys.stderr)
+        log.error(f"lvs play: error: {exc}")
         return 1
     rclpy.init(args=["lvs_play", *ros_args])
     node = None
@@ -361,19 +364,18 @@ def play(options: PlayOptions, ros_args: list[str] = ()) -> int:
             if lonely:
                 node.get_logger().warning(f"no subscriber yet on {', '.join(lonely)}; "
                                           "playing anyway")
-        print(f"lvs play: {plan.reader.path}: {len(plan.topics)} topics, rate "
-              f"{options.rate:g}" + (f", /clock at {options.clock:g} Hz" if options.clock else ""),
-              flush=True)
+        log.info(f"lvs play: {plan.reader.path}: {len(plan.topics)} topics, rate "
+                 f"{options.rate:g}" + (f", /clock at {options.clock:g} Hz" if options.clock else ""))
         try:
             node.play()
         finally:
             node.wait_for_acks()
-            print(f"lvs play: published {node.played} messages", flush=True)
+            log.info(f"lvs play: published {node.played} messages")
             if options.pace_on:
-                print(f"lvs play: paced on {options.pace_on}: {node.answered_in_time} of "
-                      f"{node.paced} frames answered within {options.pace_timeout:g} s", flush=True)
+                log.info(f"lvs play: paced on {options.pace_on}: {node.answered_in_time} of "
+                         f"{node.paced} frames answered within {options.pace_timeout:g} s")
     except BagError as exc:
-        print(f"lvs play: error: {exc}", file=sys.stderr)
+        log.error(f"lvs play: error: {exc}")
         rc = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import logging
 import sys
 
 from rclpy.node import Node
@@ -22,6 +23,8 @@ from lvs_ros.bag.format import (DURABILITY, HISTORY, LIVELINESS, RELIABILITY, Ba
 from lvs_ros.bag.player import message_class
 from lvs_ros.bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 from lvs_ros.ros.common import run
+
+log = logging.getLogger(__name__)
 
 RECORD_DEPTH = 100   # subscription queue; deeper than rosbag2's 10 since Python takes slower
 
@@ -158,8 +161,8 @@ class BagRecorder(Node):
         except OSError as exc:
             self.failed = True
             self.get_logger().error(f"cannot finish {self.writer.path}: {exc}")
-        print(f"lvs record: wrote {self.writer.message_count} messages on "
-              f"{len(self.subs)} topics to {self.writer.path}", flush=True)
+        log.info(f"lvs record: wrote {self.writer.message_count} messages on "
+                 f"{len(self.subs)} topics to {self.writer.path}")
         return super().destroy_node()
 
 
@@ -180,7 +183,7 @@ def record(options: RecordOptions, ros_args: list[str] = (), use_sim_time: bool 
         # made (test_explore timed out after 90 s waiting for the recorder to subscribe).
         rc = run(make, args=["lvs_record"] + ros_args, executor="single_threaded")
     except BagError as exc:
-        print(f"lvs record: error: {exc}", file=sys.stderr)
+        log.error(f"lvs record: error: {exc}")
         return 1
     return 1 if nodes and nodes[0].failed else rc
 

@@ -3,9 +3,12 @@ chunk read and its CRC checked (the first corrupt one is named, exit status 1)."
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,7 +29,7 @@ def run(args) -> int:
             messages, chunks = reader.verify()
             print(f"{'Verified:':<19}{chunks} chunks, {messages} messages read, CRCs match")
     except BagError as exc:
-        print(f"lvs bag info: error: {exc}", file=sys.stderr)
+        log.error(f"lvs bag info: error: {exc}")
         return 1
     return 0
 

@@ -3,9 +3,12 @@ the files of a recording that was not closed properly)."""
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -22,9 +25,9 @@ def run(args) -> int:
     try:
         out = reindex(args.path, repair=args.repair)
     except BagError as exc:
-        print(f"lvs bag reindex: error: {exc}", file=sys.stderr)
+        log.error(f"lvs bag reindex: error: {exc}")
         return 1
-    print(f"wrote {out}")
+    log.info(f"wrote {out}")
     return 0
 
 

@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import logging
 import pathlib
 import shlex
 import sys
@@ -47,6 +48,8 @@ import time
 
 from . import scene_args
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 SECTIONS = ("pipeline", "levers", "growth", "control", "fit")
 
@@ -175,14 +178,13 @@ def rerender(args) -> int:
     from ..bench import report
     out = pathlib.Path(args.out)
     if not (out / "bench.json").is_file():
-        print(f"lvs bench: error: no {out / 'bench.json'} to render (measure first: lvs bench --out {out})",
-              file=sys.stderr)
+        log.error(f"lvs bench: error: no {out / 'bench.json'} to render (measure first: lvs bench --out {out})")
         return 1
     doc = json.loads((out / "bench.json").read_text())
     if args.figures:
         doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
     (out / "report.md").write_text(report.render_markdown(doc))
-    print(f"lvs bench: wrote {out / 'report.md'} from {out / 'bench.json'}")
+    log.info(f"lvs bench: wrote {out / 'report.md'} from {out / 'bench.json'}")
     return 0
 
 
@@ -212,19 +214,19 @@ def offline_sections(doc: dict, sections: list[str], quick: bool) -> None:
     """The in-process sections: the control law's step, the fits, tracking and rendering per frame."""
     from ..bench import offline
     if "control" in sections:
-        print("control law ...", flush=True)
+        log.info("control law ...")
         doc["control"] = offline.control_cost(number=200 if quick else 2000, repeat=3 if quick else 7)
         ratios = doc["control"]["ratio_to_lvs"]
         print(f"  LVS {doc['control']['methods']['lvs']['median_s'] * 1e6:.1f} us per step; IBVS x{ratios['ibvs']:.1f}, "
               f"PBVS x{ratios['pbvs']:.1f} (camera poses recomputed: x{ratios['ibvs_cold']:.1f}, "
               f"x{ratios['pbvs_cold']:.1f})", flush=True)
     if "fit" in sections:
-        print("fits ...", flush=True)
+        log.info("fits ...")
         doc["fit"] = offline.fit_cost(repeat_3dof=1 if quick else 3, repeat_4dof=1, quick=quick)
         print(f"  3-DOF {doc['fit']['fit_3dof']['median_s']:.2f} s, 4-DOF table {doc['fit']['fit_4dof']['median_s']:.2f} s",
               flush=True)
     if "growth" in sections:
-        print("tracking and rendering per frame ...", flush=True)
+        log.info("tracking and rendering per frame ...")
         sizes = offline.GROWTH_SIZES[:1] if quick else offline.GROWTH_SIZES
         doc["tracking_growth"] = offline.growth(sizes, repeat=2 if quick else 5,
                                                 render_repeat=2 if quick else 5)
@@ -236,16 +238,16 @@ def offline_sections(doc: dict, sections: list[str], quick: bool) -> None:
 def graph_sections(doc: dict, sections: list[str], args, runs: PipelineRuns) -> None:
     """The sections that run the node graph: the pipeline, the transport levers, its growth."""
     if "pipeline" in sections:
-        print("pipeline ...", flush=True)
+        log.info("pipeline ...")
         doc["pipeline"] = runs.each([(None, s) for s in pipeline_specs(args)])
     if "levers" in sections:
-        print("transport levers ...", flush=True)
+        log.info("transport levers ...")
         transport_only, pipeline = lever_specs(args)
         doc["levers"] = {"transport_only": runs.each(transport_only), "pipeline": runs.each(pipeline)}
     if "growth" in sections:
         specs = growth_specs(args)
         if specs:
-            print("pipeline growth ...", flush=True)
+            log.info("pipeline growth ...")
             doc["pipeline_growth"] = [runs.run(s) for s in specs]
 
 
@@ -258,8 +260,8 @@ def run_bench(args, sections: list[str], command: str) -> int:
     started = time.monotonic()
     doc = {"meta": {"command": command.strip(), "machine": procstat.machine_info(), "sections": sections,
                     "seconds": args.seconds, "quick": args.quick, "repeat": args.repeat}}
-    print(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
-          f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}", flush=True)
+    log.info(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
+             f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}")
     runs = PipelineRuns(out / "runs", args.repeat, args.scene)
     offline_sections(doc, sections, args.quick)
     graph_sections(doc, sections, args, runs)
@@ -271,9 +273,9 @@ def run_bench(args, sections: list[str], command: str) -> int:
         doc["meta"]["figures"] = report.plot(doc, pathlib.Path(args.figures))
     (out / "bench.json").write_text(json.dumps(doc, indent=1))
     (out / "report.md").write_text(report.render_markdown(doc))
-    print(f"lvs bench: wrote {out / 'bench.json'} and {out / 'report.md'}"
-          + (f" and {', '.join(doc['meta']['figures'])} in {args.figures}" if args.figures else "")
-          + f" ({doc['meta']['duration_s'] / 60:.1f} min, {runs.failures} failed runs)", flush=True)
+    log.info(f"lvs bench: wrote {out / 'bench.json'} and {out / 'report.md'}"
+             + (f" and {', '.join(doc['meta']['figures'])} in {args.figures}" if args.figures else "")
+             + f" ({doc['meta']['duration_s'] / 60:.1f} min, {runs.failures} failed runs)")
     return 1 if runs.failures else 0
 
 
@@ -289,15 +291,15 @@ def quick_json(args) -> int:
                       args.tracker)
     if spec.width <= 0 or spec.height <= 0 or spec.rate_hz <= 0 or spec.seconds <= 0:
         raise SystemExit(f"lvs bench: width, height, rate and seconds must be > 0 ({spec.label}, {spec.seconds} s)")
-    print(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "
-          f"{procstat.loadavg()}, {spec.label} for {spec.seconds:g} s", flush=True)
+    log.info(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "
+             f"{procstat.loadavg()}, {spec.label} for {spec.seconds:g} s")
     result = run_pipeline(dataclasses.replace(spec, scene=args.scene), pathlib.Path(args.out) / "runs")
     print("  " + one_line(result), flush=True)
     summary = quick_summary(result)
     path = pathlib.Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(summary, indent=1) + "\n")
-    print(f"lvs bench: wrote {path}", flush=True)
+    log.info(f"lvs bench: wrote {path}")
     return 0 if summary["run"]["ok"] else 1
 
 

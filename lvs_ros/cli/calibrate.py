@@ -14,12 +14,15 @@ from the rendered views and reports the errors against that truth."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
 
 from .cameras import coefficients
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -80,11 +83,11 @@ def run(args) -> int:
         distortion = parse_distortion(args.distortion)
         pairs = cal.sim_pairs(args.robot, K, distortion, board, args.views, args.seed, args.supersample)
     def progress(name, ok):
-        print(f"  {name}: {'board in both' if ok else 'skipped'}", flush=True)
+        log.info(f"  {name}: {'board in both' if ok else 'skipped'}")
     try:
         result = cal.calibrate(pairs, board, progress=progress)
     except (ValueError, RuntimeError) as exc:
-        print(f"lvs calibrate: {exc}", file=sys.stderr)
+        log.error(f"lvs calibrate: {exc}")
         return 1
     if args.sim:
         extra["truth"] = cal.truth_errors(result, K, distortion)
@@ -95,7 +98,7 @@ def run(args) -> int:
           f"right {report['rms_px']['right']:.3f} px, stereo {report['stereo_rms_px']:.3f} px")
     for side, err in extra.get("truth", {}).items():
         print(f"  {side}: K within {err['K_max_rel'] * 100:.3f} %, D within {err['D_max_abs']:.4f} of the truth")
-    print(f"wrote {args.out}/left.yaml, right.yaml, report.md, report.json, coverage.png")
+    log.info(f"wrote {args.out}/left.yaml, right.yaml, report.md, report.json, coverage.png")
     return 0
 
 

@@ -18,6 +18,7 @@ the eyes bring both into view, then the servo converges."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
@@ -27,6 +28,8 @@ from . import scene_args
 from .cameras import add_camera_arguments, overrides_from
 from .launch import parse_overrides
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def triple(text: str) -> tuple:
@@ -143,7 +146,7 @@ def run(args) -> int:
     model = LegEyeModel(load_robot(args.robot))
     problem = j3_outside_table(args.j3, args.table, args.robot, model)
     if problem:
-        print(f"lvs demo: {problem}", file=sys.stderr)
+        log.error(f"lvs demo: {problem}")
         return 2
     try:
         if any(v is not None for v in (args.j3, args.start, args.target, args.target_xyz)):
@@ -153,7 +156,7 @@ def run(args) -> int:
         else:
             runs = scenarios.default_runs(model)
     except WorkspaceError as exc:
-        print(f"lvs demo: {exc}: choose --start/--target (or --target-xyz) the leg can reach at that j3", file=sys.stderr)
+        log.error(f"lvs demo: {exc}: choose --start/--target (or --target-xyz) the leg can reach at that j3")
         return 2
     cam, joint = math.radians(args.camera_error), math.radians(args.joint_error)
     runs = [scenarios.with_errors(r, (cam, -cam, cam), (joint,) * 4) for r in runs]
@@ -162,7 +165,7 @@ def run(args) -> int:
     bags = bag_paths(args.bag, len(runs)) if args.bag else None
     for b in bags or []:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):
-            print(f"lvs demo: {b} already exists; choose a new --bag path", file=sys.stderr)
+            log.error(f"lvs demo: {b} already exists; choose a new --bag path")
             return 2
     overrides = merged(scene_args.add_to_overrides(parse_overrides(args.param), args, ap), overrides_from(args))
     if args.table:
@@ -172,18 +175,18 @@ def run(args) -> int:
     plan = None
     if args.j3_goal is not None:
         if not args.j3_max_velocity > 0:
-            print("lvs demo: --j3-max-velocity must be > 0", file=sys.stderr)
+            log.error("lvs demo: --j3-max-velocity must be > 0")
             return 2
         plan = J3Plan(math.radians(args.j3_goal), back=args.j3_back, max_velocity=args.j3_max_velocity,
                       feed_forward=args.feed_forward)
     cfg = DemoConfig(robot=args.robot, rate_hz=args.rate, seconds=args.seconds, hold=args.hold,
                      startup_timeout=args.startup_timeout, log_dir=args.log_dir,
-                     progress=args.progress and sys.stdout.isatty(),
+                     progress=args.progress and sys.stderr.isatty() and log.isEnabledFor(logging.INFO),
                      realtime=args.realtime, overrides=overrides, j3=plan, gaze=args.gaze)
     try:
         results = run_demo(runs, model, cfg, bags)
     except RuntimeError as exc:
-        print(f"lvs demo: failed: {exc}", file=sys.stderr)
+        log.error(f"lvs demo: failed: {exc}")
         return 1
     models = []
     if plan is not None:
@@ -207,7 +210,7 @@ def run(args) -> int:
                    "adaptive_gain": args.adaptive_gain, "parameters": overrides, "gaze": args.gaze,
                    "clock": "realtime" if args.realtime else "lockstep"})
     plot_trajectories(results, pathlib.Path(args.plot))
-    print(f"wrote {args.summary} and {args.plot}")
+    log.info(f"wrote {args.summary} and {args.plot}")
     return 0 if all(r.converged for r in results) else 1
 
 

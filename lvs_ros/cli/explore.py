@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import pathlib
-import sys
 
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -65,11 +67,11 @@ def run(args) -> int:
     try:
         summary = run_explore(cfg, out)
     except (TableError, UrdfError, WorkspaceError, ValueError) as exc:
-        print(f"lvs explore: error: {exc}", file=sys.stderr)
+        log.error(f"lvs explore: error: {exc}")
         return 1
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(summary, indent=1) + "\n")
-    print(f"  next: lvs fit --from-bag {out} --out TABLE")
+    log.info(f"  next: lvs fit --from-bag {out} --out TABLE")
     return 0
 
 

@@ -4,6 +4,7 @@ its URDF: no kinematic model."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
@@ -17,6 +18,8 @@ from ..core.urdf_model import load_robot
 from ..experiments.fitting import (fit_from_bag, fit_table, plot_coefficients, plot_linearity, plot_residuals,
                                    report_json)
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
 PAPER_R = fit.PAPER_R_EQ4
@@ -98,13 +101,13 @@ def main_from_bag(args) -> int:
         table, result, counts = fit_from_bag(args.from_bag, args.robot, math.radians(args.j3_tol_deg),
                                              args.min_samples, args.all_frames)
     except (OSError, TableError, ValueError, BagError) as exc:
-        print(f"lvs fit: error: {exc}", file=sys.stderr)
+        log.error(f"lvs fit: error: {exc}")
         return 1
     print(f"bag {args.from_bag} (sha256 {table.bag_sha256[:12]})")
     report_bag_fit(table, result, counts, reference)
     out = pathlib.Path(args.output)
     save_table(out, table)
-    print(f"  wrote {out}")
+    log.info(f"  wrote {out}")
     return 0
 
 
@@ -157,25 +160,25 @@ def run(args) -> int:
         report_3dof(result3, args.step_deg, robot=args.robot)
         if args.json:
             report_json(result3, args.step_deg, pathlib.Path(args.json))
-            print(f"  wrote {args.json}")
+            log.info(f"  wrote {args.json}")
         if plots:
-            print(f"  wrote {plot_linearity(result3, plots, args.robot)}")
-            print(f"  wrote {plot_residuals(result3, plots, args.robot)}")
+            log.info(f"  wrote {plot_linearity(result3, plots, args.robot)}")
+            log.info(f"  wrote {plot_residuals(result3, plots, args.robot)}")
     if args.no_table:
         return 0
     try:
         table, result4 = fit_table(model, args.robot, args.r_scale, args.r_step, args.angle_step_deg,
                                    (args.j3_min_deg, args.j3_max_deg, args.j3_step_deg), args.progress)
     except WorkspaceError as exc:
-        print(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
+        log.warning(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
         return 0
     report_4dof(result4, scale=table.meta["region"]["r_scale"])
     out = pathlib.Path(args.output or f"config/{args.robot}_lvs_table.yaml")
     save_table(out, table)
-    print(f"  wrote {out}")
+    log.info(f"  wrote {out}")
     if plots:
         for path in plot_coefficients(result4, plots, args.robot):
-            print(f"  wrote {path}")
+            log.info(f"  wrote {path}")
     return 0
 
 

@@ -14,6 +14,7 @@ node's name, then the parameter's ROS name, dotted for a backend's parameter:
 from __future__ import annotations
 
 import argparse
+import logging
 import pathlib
 import time
 
@@ -22,6 +23,8 @@ import yaml
 from ..process import EXECUTORS
 from . import scene_args
 from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
 def parse_overrides(items) -> dict[str, dict]:
@@ -61,7 +64,7 @@ def run(args) -> int:
         return run_graph(args.graph, log_dir, overrides, realtime=args.realtime,
                          executor=args.executor, gaze=args.gaze)
     except LaunchError as exc:
-        print(f"lvs launch: {exc}")
+        log.error(f"lvs launch: {exc}")
         return 2
 
 

@@ -1,5 +1,6 @@
 """The `lvs` command: one argparse tree, a subcommand per job (`lvs --help` lists them, `lvs
-COMMAND --help` gives a command's options).
+COMMAND --help` gives a command's options). -v/--verbose and -q/--quiet set how much of the
+diagnostics and progress (logging, on stderr) is shown; results go to stdout.
 
 Each command is a module of lvs_ros.cli with `add_arguments(parser)` and `run(args)`; the tree
 below names the modules and their one-line help, and imports only the module of the command
@@ -9,8 +10,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import re
 import sys
+
+log = logging.getLogger("lvs_ros.cli")
 
 # "-6,30,70": a comma-separated list that starts with a minus. argparse takes it for an option
 # ("expected one argument") when it follows its option after a space; joined as --opt=-6,30,70.
@@ -52,6 +56,45 @@ COMMANDS = {
 ROS_ARGS_COMMANDS = ("lvs_ros.cli.record", "lvs_ros.cli.play")
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A handler on the sys.stderr of the moment (a redirect, pytest's capture), not on the one
+    of the time it was made."""
+
+    def __init__(self):
+        super().__init__(sys.stderr)
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):
+        pass
+
+
+def configure_logging(verbosity: int = 0) -> None:
+    """The diagnostics and progress of every lvs_ros module (logging.getLogger(__name__)) on
+    stderr, as bare messages: INFO and above by default, WARNING and above with -q (verbosity
+    < 0), DEBUG with -v (> 0). Results (tables, JSON, report lines) are printed to stdout."""
+    logger = logging.getLogger("lvs_ros")
+    for handler in [h for h in logger.handlers if isinstance(h, _StderrHandler)]:
+        logger.removeHandler(handler)
+    handler = _StderrHandler()
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(logging.WARNING if verbosity < 0 else logging.DEBUG if verbosity > 0 else logging.INFO)
+
+
+def add_verbosity(parser: argparse.ArgumentParser, default=0) -> None:
+    """-v/--verbose and -q/--quiet (before or after the command: the subcommands' default is
+    argparse.SUPPRESS, so that they do not undo the value given before)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=1, default=default,
+                       help="also the debug messages")
+    group.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=-1, default=default,
+                       help="only warnings and errors (no progress)")
+
+
 def _first_word(argv: list[str]) -> str | None:
     """The first argument that is not an option: the command (global options take no value)."""
     return next((a for a in argv if not a.startswith("-")), None)
@@ -74,6 +117,7 @@ def _add_commands(subparsers, tree: dict, argv: list[str] | None) -> None:
         if argv is None or name == word:
             module = importlib.import_module(first)
             module.add_arguments(sub)
+            add_verbosity(sub, default=argparse.SUPPRESS)
             sub.set_defaults(run=module.run, parser=sub, module=first,
                              argv=[] if argv is None else argv[argv.index(name) + 1:])
 
@@ -84,6 +128,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lvs", description="Linear visual servoing of a humanoid leg on ROS 2: the commands.",
         epilog="`lvs COMMAND --help` gives a command's options, e.g. `lvs demo --help`, `lvs bag info --help`.")
+    add_verbosity(parser)
     commands = parser.add_subparsers(title="commands", metavar="COMMAND", dest="command")
     _add_commands(commands, COMMANDS, argv)
     return parser
@@ -95,8 +140,11 @@ def standalone(add_arguments, run, prog: str, argv=None, takes_ros_args: bool = 
     argv = join_negative_lists(list(sys.argv[1:] if argv is None else argv))
     parser = argparse.ArgumentParser(prog=prog)
     add_arguments(parser)
+    add_verbosity(parser)
     parser.set_defaults(parser=parser, argv=split_ros_args(argv)[0])
-    return int(run(parse(parser, argv, lambda args: takes_ros_args)) or 0)
+    args = parse(parser, argv, lambda args: takes_ros_args)
+    configure_logging(args.verbosity)
+    return int(run(args) or 0)
 
 
 def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
@@ -128,6 +176,9 @@ def main(argv=None) -> int:
     if not hasattr(args, "run"):
         parser.print_help(sys.stderr)
         return 2
+    configure_logging(args.verbosity)
+    log.debug(f"{args.parser.prog}: " + ", ".join(f"{k}={v!r}" for k, v in sorted(vars(args).items())
+                                                  if k not in ("parser", "run", "module")))
     try:
         return int(args.run(args) or 0)
     except KeyboardInterrupt:

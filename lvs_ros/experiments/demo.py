@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import math
 import pathlib
 import sys
@@ -26,6 +27,8 @@ from ..process import Process, module_command
 from . import plotting
 from .graph_session import GraphSession, RunResult
 from .scenarios import RunSpec
+
+log = logging.getLogger(__name__)
 
 # --bag: what a run's bag holds (docs/bags.md, "Recording a demo run").
 BAG_TOPICS = ("/stereo/left/image_raw", "/stereo/right/image_raw", "/stereo/left/camera_info",
@@ -279,10 +282,9 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                       startup_timeout=cfg.startup_timeout, realtime=cfg.realtime, gaze=cfg.gaze) as session:
         publish_goal = j3_goal_publisher(session, cfg.startup_timeout) if cfg.j3 is not None else None
         for i, (spec, bag) in enumerate(zip(runs, bags)):
-            print(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
-                  f"target {np.round(spec.target_xyz, 4).tolist()} m"
-                  + (f", cameras start on {np.round(spec.fixate_xyz, 4).tolist()} m" if spec.fixate_xyz else ""),
-                  file=out, flush=True)
+            log.info(f"run {i + 1}/{len(runs)} {spec.label}: start {np.degrees(spec.start).round(1).tolist()} deg, "
+                     f"target {np.round(spec.target_xyz, 4).tolist()} m"
+                     + (f", cameras start on {np.round(spec.fixate_xyz, 4).tolist()} m" if spec.fixate_xyz else ""))
             recording = BagRecording(pathlib.Path(bag), pathlib.Path(cfg.log_dir) / f"run{i + 1}",
                                      sim_time=not cfg.realtime) if bag is not None else None
 
@@ -292,8 +294,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                     unseen = [f"{name} in the {side} image" for name, found in
                               (("tip", f.tip_found), ("target", f.target_found))
                               for side, ok in zip(("left", "right"), found) if not ok]
-                    print(f"  at the start: {'not found: ' + ', '.join(unseen) if unseen else 'both found in both images'}",
-                          file=out, flush=True)
+                    log.info(f"  at the start: {'not found: ' + ', '.join(unseen) if unseen else 'both found in both images'}")
                 if recording is None:
                     return
                 session.wait_until(lambda: not recording.missing(session.node), cfg.startup_timeout,
@@ -308,7 +309,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                 extra = cfg.j3.extra_time(measured_j3)
                 seconds, hold = seconds + extra, hold + extra
 
-            bar = ProgressBar(spec.label, seconds, out, cfg.progress)
+            bar = ProgressBar(spec.label, seconds, sys.stderr, cfg.progress)
 
             def step(t, status):
                 if sequencer is not None:
@@ -318,7 +319,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
             try:
                 r = session.run(spec, model, seconds, hold, before_start=recorder_ready, progress=step)
                 if recording is not None:
-                    print(f"  {recording.stop(spin=session.spin)}", file=out, flush=True)
+                    log.info(f"  {recording.stop(spin=session.spin)}")
                     r.bag = str(bag)
             finally:
                 bar.close()
@@ -326,7 +327,7 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                     try:
                         recording.stop()
                     except RuntimeError as exc:
-                        print(f"  {exc}", file=sys.stderr)
+                        log.warning(f"  {exc}")
             if sequencer is not None:
                 r.j3_phases = [excursion(ph, r.trajectory, r.image_errors, r.target_xyz_m)
                                for ph in sequencer.phases]
@@ -337,8 +338,8 @@ def run_demo(runs: list[RunSpec], model: LegEyeModel, cfg: DemoConfig,
                           f"tip excursion {ph['max_error_mm']:.2f} mm, {ph['max_error_px']:.2f} px "
                           f"(tracked), {ph['lost_frames']} frames without both blobs", file=out, flush=True)
                 if len(r.j3_phases) < len(sequencer.goals):
-                    print(f"  j3: only {len(r.j3_phases)} of {len(sequencer.goals)} goals sent "
-                          "(the tip did not converge first?)", file=out, flush=True)
+                    log.warning(f"  j3: only {len(r.j3_phases)} of {len(sequencer.goals)} goals sent "
+                                "(the tip did not converge first?)")
             results.append(r)
             ttc = f"{r.time_to_converge_s:.2f} s" if r.converged else "not converged"
             halts = ", ".join(f"{k} x{v}" for k, v in r.halts.items()) or "none"

@@ -19,6 +19,7 @@ cameras and encoders of the simulated robot report.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import pathlib
 import sys
@@ -30,6 +31,8 @@ import numpy as np
 from ..core.kinematics import LEG_JOINTS, REDUNDANT_JOINT, LegEyeModel, WorkspaceError
 from ..core.urdf_model import axis_angle_matrix, load_robot, rpy_matrix
 from .demo import BagRecording
+
+log = logging.getLogger(__name__)
 
 EXPLORE_TOPICS = ("/lvs/binocular", "/joint_states")
 
@@ -112,8 +115,8 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                                     np.random.default_rng(cfg.seed), cfg.min_visible)
     sim_robot = cfg.sim_robot or cfg.robot
     overrides = {"hoap1_bridge": {"robot": sim_robot}, "stereo_camera": {"robot": sim_robot}}
-    print(f"lvs explore: {len(poses)} poses ({len(j3_values)} j3 x {cfg.points}), simulated robot {sim_robot}, "
-          f"recording {', '.join(EXPLORE_TOPICS)} to {out_bag}", file=out, flush=True)
+    log.info(f"lvs explore: {len(poses)} poses ({len(j3_values)} j3 x {cfg.points}), simulated robot {sim_robot}, "
+             f"recording {', '.join(EXPLORE_TOPICS)} to {out_bag}")
     log_dir = pathlib.Path(cfg.log_dir)
     wall0 = time.monotonic()
     seen = {"stamp": -1, "pose_at": None}
@@ -161,7 +164,7 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                 session.wait_until(lambda: seen["stamp"] >= last, cfg.pose_timeout,
                                    f"{cfg.frames_per_pose} frames of pose {k + 1}")
                 if (k + 1) % 20 == 0 or k + 1 == len(poses):
-                    print(f"  {k + 1}/{len(poses)} poses, wall {time.monotonic() - wall0:.0f} s", file=out, flush=True)
+                    log.info(f"  {k + 1}/{len(poses)} poses, wall {time.monotonic() - wall0:.0f} s")
             # the last pose's frames after `last` still count for it (pair_samples' settle_after)
             if last is not None:
                 session.wait_until(lambda: seen["stamp"] >= last + 2 * period_ns, cfg.pose_timeout, "the last frames")
@@ -171,9 +174,8 @@ def run_explore(cfg: ExploreConfig, out_bag: pathlib.Path, out=sys.stdout) -> di
                 try:
                     recording.stop()
                 except RuntimeError as exc:
-                    print(f"  {exc}", file=sys.stderr)
-    print(f"  {wrote}" + (f"; {len(refused)} resets refused (first: {refused[0]})" if refused else ""),
-          file=out, flush=True)
+                    log.warning(f"  {exc}")
+    log.info(f"  {wrote}" + (f"; {len(refused)} resets refused (first: {refused[0]})" if refused else ""))
     return {"bag": str(out_bag), "poses": len(poses), "resets_refused": len(refused),
             "j3_deg": np.degrees(j3_values).round(4).tolist(),
             "points": cfg.points, "seed": cfg.seed, "robot": cfg.robot, "sim_robot": sim_robot,

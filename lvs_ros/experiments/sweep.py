@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import json
+import logging
 import math
 import multiprocessing
 import os
@@ -23,6 +24,8 @@ from ..core.lvs_table import load_table
 from ..core.urdf_model import load_robot, share_dir
 from ..core.visibility import TipVisibility
 from . import plotting
+
+log = logging.getLogger(__name__)
 
 KINDS = ("cam_diff", "cam_common", "joint_all", "joint_alt")
 KIND_TITLES = {
@@ -383,13 +386,13 @@ def _select_tasks(args, tasks: list, pairs_doc: list) -> tuple[list, list]:
 
 
 def _progress_bar(args, n_runs: int):
-    """tqdm over the runs on stderr (a terminal, or --progress); None without tqdm."""
+    """tqdm over the runs on stderr (a terminal, or --progress; never with -q); None without tqdm."""
     try:
         from tqdm import tqdm
     except ImportError:  # pragma: no cover
         return None
     return tqdm(total=n_runs, desc="sweep", unit="run", smoothing=0.05,
-                disable=not sys.stderr.isatty() and not args.progress)
+                disable=(not sys.stderr.isatty() and not args.progress) or not log.isEnabledFor(logging.INFO))
 
 
 def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: LegEyeModel,
@@ -445,8 +448,8 @@ def _print_totals(doc: dict, args, conds: list[Condition], out: pathlib.Path, wa
         ok = sum(pooled[(m, c.name)]["converged"] for c in conds)
         n = sum(pooled[(m, c.name)]["n"] for c in conds)
         print(f"  {m.upper():5s} converged {ok}/{n} ({100 * ok / n:.1f} %)")
-    print(f"  wrote {out / 'sweep.json'}, {out / 'report.md'}"
-          + ("" if args.no_plots else f" and {len(doc['meta']['plots'])} plots") + f" in {wall:.1f} s")
+    log.info(f"  wrote {out / 'sweep.json'}, {out / 'report.md'}"
+             + ("" if args.no_plots else f" and {len(doc['meta']['plots'])} plots") + f" in {wall:.1f} s")
 
 
 def run_sweep(args, command: str) -> int:
@@ -470,8 +473,8 @@ def run_sweep(args, command: str) -> int:
                 "noise_px": args.noise_px, "round": args.round, "adaptive_gain": args.adaptive_gain}
     tasks, pairs_doc = _select_tasks(args, tasks, pairs_doc)
     n_runs = len(tasks) * len(conds) * len(args.methods)
-    print(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
-          f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)", flush=True)
+    log.info(f"lvs sweep: {len(args.j3)} j3 x {args.pairs} pairs x {len(conds)} conditions x "
+             f"{len(args.methods)} methods = {n_runs} runs, {args.jobs} job(s)")
     runs = _run_all(args, tasks, conds, settings, model, table_path, out, _progress_bar(args, n_runs))
     wall = time.monotonic() - t_start
 

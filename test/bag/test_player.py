@@ -53,7 +53,7 @@ def test_talker_plays_to_a_subscriber(ros_node):
     rc, out, err = finish(p)
     assert rc == 0, err
     assert got == [f"Hello, world! {i}" for i in range(10)]
-    assert "published 10 messages" in out
+    assert "published 10 messages" in err      # the summary is a log line (stderr)
 
 
 def test_cdr_test_plays_with_its_fields_intact(ros_node):
@@ -83,7 +83,7 @@ def test_wrong_serialization_format_is_refused_by_name():
     rc, out, err = finish(play(ROSBAG2 / "wrong_rmw_test"))
     assert rc != 0
     assert "serialization format 'wrong_format'" in err
-    assert "published" not in out
+    assert "published" not in out + err
 
 
 def test_a_cut_copy_plays_its_readable_part_then_fails_clearly(ros_node, tmp_path):
@@ -106,7 +106,7 @@ def test_a_cut_copy_plays_its_readable_part_then_fails_clearly(ros_node, tmp_pat
     assert rc == 1
     assert "readable up to byte" in err and "cdr_test_0.mcap" in err
     assert len(got) == readable
-    assert f"published {readable} messages" in out
+    assert f"published {readable} messages" in err
 
 
 def test_an_unknown_message_type_is_named(tmp_path):
@@ -158,7 +158,7 @@ def test_clock_publishes_the_bag_time_for_use_sim_time_nodes(ros_node, tmp_path)
     assert spin_until(ros_node, lambda: len(got) >= 6, timeout=30), got
     rc, out, err = finish(p)
     assert rc == 0, err
-    assert "/clock at 50 Hz" in out
+    assert "/clock at 50 Hz" in err
     assert got == [f"m{k}" for k in range(6)]
     assert len(set(clocks)) >= 2, clocks
     assert clocks == sorted(clocks)

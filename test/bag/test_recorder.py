@@ -70,7 +70,7 @@ def test_a_signal_closes_the_bag_properly(ros_node, tmp_path, sig):
     rc, out, err = _stop(p, sig)
     assert rc == 0, err
     assert "Traceback" not in err
-    assert f"wrote {2 * N} messages on 2 topics" in out
+    assert f"wrote {2 * N} messages on 2 topics" in err     # the summary is a log line (stderr)
 
     info = BagReader(bag).info()
     assert info.from_metadata and not info.notes and info.files[0].complete
@@ -129,7 +129,7 @@ def test_duration_ends_the_recording_with_a_valid_empty_bag(tmp_path):
                         "/lvs_bag_test/nobody", "--duration", "0.5"],
                        capture_output=True, text=True, env=_env(), timeout=30)
     assert p.returncode == 0, p.stderr
-    assert "wrote 0 messages on 0 topics" in p.stdout
+    assert "wrote 0 messages on 0 topics" in p.stderr
     info = BagReader(bag).info()
     assert info.from_metadata and info.message_count == 0 and info.files[0].complete
     with Reader(bag) as r:

@@ -1,5 +1,6 @@
 """The `lvs` argparse tree: every command listed with its help, every command's --help, unknown
 commands and arguments as argparse errors, and a command's own module only imported for it."""
+import pathlib
 import subprocess
 import sys
 
@@ -88,3 +89,29 @@ def test_help_imports_no_command_module():
             " and m != 'lvs_ros.cli'), 'numpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip().splitlines()[-1] == "[] False", out.stderr
+
+
+def _talker(tmp_path):
+    import shutil
+    src = pathlib.Path(__file__).resolve().parents[1] / "data" / "rosbag2" / "talker"
+    return shutil.copytree(src, tmp_path / "talker")
+
+
+@pytest.mark.parametrize("flags, logged", [([], True), (["-q"], False), (["-v"], True)],
+                         ids=["default", "quiet", "verbose"])
+def test_results_on_stdout_diagnostics_through_logging_on_stderr(tmp_path, capsys, flags, logged):
+    bag = _talker(tmp_path)
+    assert lvs.main([*flags, "bag", "reindex", str(bag)]) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and ("wrote" in err) == logged
+    assert lvs.main(["bag", "info", str(bag), *flags]) == 0          # -q/-v after the command too
+    out, err = capsys.readouterr()
+    assert "Messages:" in out and "CRCs match" in out
+    # -v: the parsed arguments as a debug message; otherwise nothing on stderr
+    assert ("summary_only=False" in err) if flags == ["-v"] else err == ""
+
+
+def test_errors_are_shown_even_when_quiet(tmp_path, capsys):
+    assert lvs.main(["-q", "bag", "info", str(tmp_path / "none")]) == 1
+    out, err = capsys.readouterr()
+    assert out == "" and "lvs bag info: error:" in err and "does not exist" in err

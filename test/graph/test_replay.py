@@ -228,7 +228,7 @@ def test_replayed_images_regenerate_the_recorded_commands(launch_node, ros_node)
             bad.append(f"  {stamp}: recorded {u_rec} ({st_rec.state_name}, j3 {st_rec.j3:.6f}), "
                        f"replayed {u} ({st.state_name}, j3 {st.j3:.6f}): |du| {du:.3g} rad/s "
                        f"(limit {tol:.3g}), |d(V - V_d)| {d_err:.3g} rad")
-    paced = [line for line in out.splitlines() if "paced on" in line]
+    paced = [line for line in err.splitlines() if "paced on" in line]
     summary = (f"{agree}/{len(steps)} recorded servo steps regenerated and agreeing "
                f"({same_j3} with the same j3); max |du| {worst:.3g} rad/s, at most "
                f"{use:.0%} of its limit; {paced}")
