@@ -10,11 +10,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import re
 import sys
-
-log = logging.getLogger("lvs_ros.cli")
 
 # "-6,30,70": a comma-separated list that starts with a minus. argparse takes it for an option
 # ("expected one argument") when it follows its option after a space; joined as --opt=-6,30,70.
@@ -54,35 +51,6 @@ COMMANDS = {
 }
 # the commands that pass `--ros-args ...` (everything from it on) to their rclpy node
 ROS_ARGS_COMMANDS = ("lvs_ros.cli.record", "lvs_ros.cli.play")
-
-
-class _StderrHandler(logging.StreamHandler):
-    """A handler on the sys.stderr of the moment (a redirect, pytest's capture), not on the one
-    of the time it was made."""
-
-    def __init__(self):
-        super().__init__(sys.stderr)
-
-    @property
-    def stream(self):
-        return sys.stderr
-
-    @stream.setter
-    def stream(self, value):
-        pass
-
-
-def configure_logging(verbosity: int = 0) -> None:
-    """The diagnostics and progress of every lvs_ros module (logging.getLogger(__name__)) on
-    stderr, as bare messages: INFO and above by default, WARNING and above with -q (verbosity
-    < 0), DEBUG with -v (> 0). Results (tables, JSON, report lines) are printed to stdout."""
-    logger = logging.getLogger("lvs_ros")
-    for handler in [h for h in logger.handlers if isinstance(h, _StderrHandler)]:
-        logger.removeHandler(handler)
-    handler = _StderrHandler()
-    handler.setFormatter(logging.Formatter("%(message)s"))
-    logger.addHandler(handler)
-    logger.setLevel(logging.WARNING if verbosity < 0 else logging.DEBUG if verbosity > 0 else logging.INFO)
 
 
 def add_verbosity(parser: argparse.ArgumentParser, default=0) -> None:
@@ -143,6 +111,7 @@ def standalone(add_arguments, run, prog: str, argv=None, takes_ros_args: bool = 
     add_verbosity(parser)
     parser.set_defaults(parser=parser, argv=split_ros_args(argv)[0])
     args = parse(parser, argv, lambda args: takes_ros_args)
+    from .logs import configure_logging
     configure_logging(args.verbosity)
     return int(run(args) or 0)
 
@@ -176,9 +145,9 @@ def main(argv=None) -> int:
     if not hasattr(args, "run"):
         parser.print_help(sys.stderr)
         return 2
+    from .logs import configure_logging, log_arguments
     configure_logging(args.verbosity)
-    log.debug(f"{args.parser.prog}: " + ", ".join(f"{k}={v!r}" for k, v in sorted(vars(args).items())
-                                                  if k not in ("parser", "run", "module")))
+    log_arguments(args)
     try:
         return int(args.run(args) or 0)
     except KeyboardInterrupt:

@@ -82,13 +82,13 @@ def test_bench_tracking_hands_its_arguments_to_its_own_parser(monkeypatch):
     assert seen["argv"] == ["--poses", "2", "--json", "x.json"]
 
 
-def test_help_imports_no_command_module():
+def test_help_imports_no_command_module_and_no_logging():
     code = ("import sys; from lvs_ros.cli import main\n"
             "try:\n    main.main(['--help'])\nexcept SystemExit:\n    pass\n"
             "print(sorted(m for m in sys.modules if m.startswith('lvs_ros.') and m != 'lvs_ros.cli.main'"
-            " and m != 'lvs_ros.cli'), 'numpy' in sys.modules)")
+            " and m != 'lvs_ros.cli'), 'numpy' in sys.modules, 'logging' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert out.stdout.strip().splitlines()[-1] == "[] False", out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[] False False", out.stderr
 
 
 def _talker(tmp_path):
