@@ -5,6 +5,17 @@ Crash safety: MCAP chunks are small (chunk_size, 1 MiB by default) and each chun
 file in one unbuffered write as soon as it is full or flush() is called, so a process killed
 with SIGKILL leaves a file that is readable up to its last complete chunk; metadata.yaml is
 written when the bag is opened and when a topic is added, and rewritten at close().
+
+The MCAP records are the mcap library's (mcap.writer); only the rosbag2 layout around them is
+written here. rosbags' rosbag2 Writer (pinned, used by the tests to read bags back) does not
+write the same bag, so the recorder does not use it:
+- it keeps the chunk in progress in memory and writes metadata.yaml only at close(), so a killed
+  recording leaves nothing readable (test/bag/test_writer.py shows both);
+- it writes every message with publish_time = log_time and sequence 0 (the recorder stores the
+  publisher's send time and sequence);
+- its chunks carry no CRC (lvs bag info checks them), and it offers zstd but not lz4;
+- it names the file DIR/DIR.mcap, not rosbag2's DIR/DIR_0.mcap, writes ros_distro "rosbags",
+  and leaves out the channels' topic_type_hash that Jazzy's rosbag2 writes.
 """
 from __future__ import annotations
 

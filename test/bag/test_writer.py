@@ -155,3 +155,86 @@ def test_an_existing_output_is_refused(tmp_path):
         BagWriter(tmp_path / "bag")
     with pytest.raises(BagError, match="unknown compression"):
         BagWriter(tmp_path / "other", compression="bz2")
+
+
+def test_anyreader_the_projects_reader_and_lvs_bag_info_read_it(tmp_path, capsys):
+    from rosbags.highlevel import AnyReader
+
+    from lvs_ros.bag.reader import BagReader
+    from lvs_ros.cli import bag_info
+    bag = tmp_path / "bag"
+    msgs = _write(bag, "zstd")
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([bag], default_typestore=store) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == \
+            {"/chatter": 5, "/joint_states": 5, "/lvs/features": 3}
+        chatter = [reader.deserialize(raw, c.msgtype).data
+                   for c, _, raw in reader.messages() if c.topic == "/chatter"]
+    assert chatter == [m.data for t, _, m in msgs if t == "/chatter"]
+    info = BagReader(bag).info()
+    assert info.from_metadata and info.message_count == 13 and info.files[0].complete
+    assert bag_info.main([str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert "Messages:          13" in out and "CRCs match" in out
+    # what the recorder keeps that rosbags' writer does not: the publisher's send time and
+    # the sequence number beside the receive time
+    with open(bag / "bag_0.mcap", "rb") as f:
+        stored = [m for _, _, m in make_reader(f).iter_messages(log_time_order=True)]
+    assert [m.publish_time for m in stored] == [5 + i for i in range(13)]
+
+
+# rosbags' rosbag2 Writer (pinned) keeps the chunk in progress in memory and writes
+# metadata.yaml only at close(): a recording killed before close leaves nothing readable.
+ROSBAGS_WRITER = """
+import sys
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+store = get_typestore(Stores.ROS2_JAZZY)
+w = Writer(sys.argv[1], version=9, storage_plugin=StoragePlugin.MCAP)
+w.open()
+c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+String = store.types["std_msgs/msg/String"]
+for i in range(50):
+    w.write(c, 1_000_000_000 + i, store.serialize_cdr(String(data=f"hello {i}"), "std_msgs/msg/String"))
+print("written", flush=True)
+sys.stdin.read()
+"""
+OUR_WRITER = """
+import sys
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+from lvs_ros.bag.writer import BagWriter
+w = BagWriter(sys.argv[1])
+w.add_topic("/chatter", "std_msgs/msg/String")
+for i in range(50):
+    w.write("/chatter", serialize_message(String(data=f"hello {i}")), 1_000_000_000 + i)
+w.flush()
+print("written", flush=True)
+sys.stdin.read()
+"""
+
+
+@pytest.mark.parametrize("writer, readable", [(ROSBAGS_WRITER, 0), (OUR_WRITER, 50)], ids=["rosbags", "ours"])
+def test_why_the_recorder_has_its_own_writer_a_killed_recording(tmp_path, writer, readable):
+    import signal
+    import subprocess
+    import sys
+
+    from lvs_ros.bag.reader import BagReader
+    bag = tmp_path / "bag"
+    p = subprocess.Popen([sys.executable, "-c", writer, str(bag)], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "written"
+    finally:
+        p.send_signal(signal.SIGKILL)
+        p.communicate(timeout=30)
+    if readable == 0:
+        assert not (bag / "metadata.yaml").exists() and (bag / "bag.mcap").stat().st_size == 0
+        with pytest.raises(BagError):
+            BagReader(bag).info()
+    else:
+        got = []
+        with pytest.raises(BagError, match="recording was not closed"):
+            got.extend(BagReader(bag).messages())
+        assert len(got) == readable
