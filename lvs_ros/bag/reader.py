@@ -37,6 +37,8 @@ from lvs_ros.bag.format import (METADATA_FILE, METADATA_VERSION, PROFILE, ROS_DI
                                 write_text_atomic)
 from lvs_ros.bag.writer import COMPRESSION
 
+CHUNK_CRC_END = 28      # bytes of a chunk record up to the end of its uncompressed CRC
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_RECORD_SIZE = 1 + 8 + 8 + 8 + 4
 
@@ -334,12 +336,13 @@ class McapFile:
                     count += 1
                     yield rec
 
-    def verify(self) -> tuple[int, int]:
+    def verify(self) -> tuple[int, int, int]:
         """Read every record of the file in file order, decompressing every chunk and checking
-        its CRC: (messages, chunks) read; BagError naming the first corrupt chunk (its byte
-        offset) or where the readable part ends."""
+        its CRC: (messages, chunks, chunks without a CRC) read (MCAP's CRC 0: not computed by
+        the writer, so not checked); BagError naming the first corrupt chunk (its byte offset)
+        or where the readable part ends."""
         comps: set = set()
-        chunks = 0
+        chunks = without_crc = 0
         count = 0
         with open(self.path, "rb") as f:      # the chunk count, from the records' headers
             f.seek(MAGIC_SIZE)
@@ -350,11 +353,18 @@ class McapFile:
                 opcode, length = struct.unpack("<BQ", head)
                 if opcode in (Opcode.FOOTER, Opcode.DATA_END):
                     break
-                chunks += opcode == Opcode.CHUNK
-                f.seek(length, 1)
+                if opcode == Opcode.CHUNK and length >= CHUNK_CRC_END:
+                    chunks += 1
+                    # message start and end time, uncompressed size (u64 each), uncompressed CRC (u32)
+                    crc = f.read(CHUNK_CRC_END)[CHUNK_CRC_END - 4:]
+                    without_crc += crc == bytes(4)
+                    f.seek(length - CHUNK_CRC_END, 1)
+                else:
+                    chunks += opcode == Opcode.CHUNK
+                    f.seek(length, 1)
         for rec in self._records({}, comps):
             count += isinstance(rec, Message)
-        return count, chunks
+        return count, chunks, without_crc
 
     def repair(self) -> tuple[int, str | None]:
         """Rewrite a file that was not closed properly as a finished MCAP file holding its
@@ -595,14 +605,14 @@ class BagReader:
 
     # -- reindex
 
-    def verify(self) -> tuple[int, int]:
-        """McapFile.verify of every file: (messages, chunks) in all; BagError at the first
-        corrupt chunk."""
-        messages = chunks = 0
+    def verify(self) -> tuple[int, int, int]:
+        """McapFile.verify of every file: (messages, chunks, chunks without a CRC) in all;
+        BagError at the first corrupt chunk."""
+        messages = chunks = without_crc = 0
         for f in self.files:
-            m, c = f.verify()
-            messages, chunks = messages + m, chunks + c
-        return messages, chunks
+            m, c, w = f.verify()
+            messages, chunks, without_crc = messages + m, chunks + c, without_crc + w
+        return messages, chunks, without_crc
 
     def computed_metadata(self) -> dict:
         """rosbag2_bagfile_information (version 9) computed from the files."""

@@ -26,8 +26,10 @@ def run(args) -> int:
         reader = BagReader(args.path)
         print(format_info(reader.info()))
         if not args.summary_only:
-            messages, chunks = reader.verify()
-            print(f"{'Verified:':<19}{chunks} chunks, {messages} messages read, CRCs match")
+            messages, chunks, without_crc = reader.verify()
+            crcs = "CRCs match" if not without_crc else \
+                f"CRCs match in {chunks - without_crc}; {without_crc} chunks carry no CRC (not checked)"
+            print(f"{'Verified:':<19}{chunks} chunks, {messages} messages read, {crcs}")
     except BagError as exc:
         log.error(f"lvs bag info: error: {exc}")
         return 1

@@ -238,3 +238,23 @@ def test_why_the_recorder_has_its_own_writer_a_killed_recording(tmp_path, writer
         with pytest.raises(BagError, match="recording was not closed"):
             got.extend(BagReader(bag).messages())
         assert len(got) == readable
+
+
+def test_bag_info_says_when_chunks_carry_no_crc(tmp_path, capsys):
+    """rosbags' writer leaves the chunk CRC 0 (not computed): lvs bag info reads the bag but
+    does not claim to have checked it."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from lvs_ros.cli import bag_info
+    store = get_typestore(Stores.ROS2_JAZZY)
+    String = store.types["std_msgs/msg/String"]
+    with Writer(tmp_path / "rb", version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+        for i in range(3):
+            w.write(c, 1_000_000_000 + i, store.serialize_cdr(String(data=f"hello {i}"), "std_msgs/msg/String"))
+    assert bag_info.main([str(tmp_path / "rb")]) == 0
+    out = capsys.readouterr().out
+    assert "1 chunks, 3 messages read, CRCs match in 0; 1 chunks carry no CRC (not checked)" in out
+    _write(tmp_path / "ours")
+    assert bag_info.main([str(tmp_path / "ours")]) == 0
+    assert "messages read, CRCs match\n" in capsys.readouterr().out
