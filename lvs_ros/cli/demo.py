@@ -42,52 +42,6 @@ def triple(text: str) -> tuple:
     return tuple(values)
 
 
-# --gaze: how far beyond the image border [px] the centre of the point out of view starts, the
-# largest first: a tip and target close together (Fig. 13's run, 10 cm apart) have no start
-# fixation that puts one of them 40 px out while the other stays in both images.
-GAZE_OUTSIDE_PX = (40.0, 30.0)
-
-
-def gaze_start(model, spec):
-    """spec with the cameras starting away from the midpoint (--gaze), so that the tip or the
-    target is outside the images; spec unchanged (the midpoint) where no such start is found."""
-    import dataclasses
-
-    import numpy as np
-
-    from ..core.simulate import default_intrinsics
-    from ..experiments.gaze import out_of_view_fixation
-    for outside_px in GAZE_OUTSIDE_PX:
-        found = out_of_view_fixation(model, default_intrinsics(), spec.start_tip(model), np.asarray(spec.target_xyz),
-                                     np.random.default_rng(0), outside_px=outside_px, tries=1000)
-        if found is not None:
-            return dataclasses.replace(spec, fixate_xyz=tuple(map(float, found[0])))
-    return spec
-
-
-def j3_outside_table(j3_deg, table, robot: str, model) -> str:
-    """Why --j3 cannot be servoed: outside the R(j3) table's j3 range by more than the
-    controller's j3_margin (where lvs_controller halts, HALTED_LIMIT), with the range and what
-    to do; "" when it can (or no --j3)."""
-    if j3_deg is None:
-        return ""
-    from ..core.control import ServoParams
-    from ..core.lvs_table import TableError, load_table
-    from ..core.urdf_model import share_dir
-    path = pathlib.Path(table) if table else share_dir() / "config" / f"{robot}_lvs_table.yaml"
-    try:
-        lo, hi = load_table(path, model.robot.sha256).j3_range
-    except (OSError, TableError, ValueError) as exc:
-        return f"the R(j3) table: {exc}"
-    margin = ServoParams().j3_margin
-    if lo - margin <= math.radians(j3_deg) <= hi + margin:
-        return ""
-    return (f"--j3 {j3_deg:g} deg is outside the R(j3) table's range, {math.degrees(lo):g} to "
-            f"{math.degrees(hi):g} deg ({path}; the controller uses the table's end up to "
-            f"{math.degrees(margin):.1f} deg beyond it): choose --j3 in that range, or fit a table that covers it "
-            "(lvs fit --j3-min-deg MIN --j3-max-deg MAX --out TABLE, then --table TABLE)")
-
-
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     ap.add_argument("--robot", default="hoap1",
@@ -141,10 +95,11 @@ def run(args) -> int:
     from ..core.kinematics import LegEyeModel, WorkspaceError
     from ..core.urdf_model import load_robot
     from ..experiments import scenarios
+    from ..experiments.gaze import start_looking_away
     from ..experiments.demo import DemoConfig, J3Plan, bag_paths, model_j3_run, plot_trajectories, run_demo, write_summary
     ap = args.parser
     model = LegEyeModel(load_robot(args.robot))
-    problem = j3_outside_table(args.j3, args.table, args.robot, model)
+    problem = scenarios.j3_outside_table(args.j3, args.table, args.robot, model)
     if problem:
         log.error(f"lvs demo: {problem}")
         return 2
@@ -161,7 +116,7 @@ def run(args) -> int:
     cam, joint = math.radians(args.camera_error), math.radians(args.joint_error)
     runs = [scenarios.with_errors(r, (cam, -cam, cam), (joint,) * 4) for r in runs]
     if args.gaze:
-        runs = [gaze_start(model, r) for r in runs]
+        runs = [start_looking_away(model, r) for r in runs]
     bags = bag_paths(args.bag, len(runs)) if args.bag else None
     for b in bags or []:
         if b.exists() and (not b.is_dir() or any(b.iterdir())):

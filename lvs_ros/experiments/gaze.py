@@ -100,6 +100,24 @@ def out_of_view_fixation(model: LegEyeModel, K: Intrinsics, start_tip, target, r
     return None
 
 
+# start_looking_away: how far beyond the image border [px] the centre of the point out of view
+# starts, the largest first: a tip and target close together (Fig. 13's run, 10 cm apart) have
+# no start fixation that puts one of them 40 px out while the other stays in both images.
+GAZE_OUTSIDE_PX = (40.0, 30.0)
+
+
+def start_looking_away(model: LegEyeModel, spec: RunSpec) -> RunSpec:
+    """spec with the cameras starting away from the midpoint (`lvs demo --gaze`), so that the
+    tip or the target is outside the images (out_of_view_fixation, seed 0); spec unchanged (the
+    midpoint) where no such start is found."""
+    for outside_px in GAZE_OUTSIDE_PX:
+        found = out_of_view_fixation(model, simulate.default_intrinsics(), spec.start_tip(model), np.asarray(spec.target_xyz),
+                                     np.random.default_rng(0), outside_px=outside_px, tries=1000)
+        if found is not None:
+            return dataclasses.replace(spec, fixate_xyz=tuple(map(float, found[0])))
+    return spec
+
+
 def gaze_pairs(model: LegEyeModel, n: int, seed: int, j3_deg: float, K: Intrinsics) -> list[tuple[RunSpec, dict]]:
     """n runs (RunSpec with fixate_xyz) and what each camera sees of each point at the start."""
     rng = np.random.default_rng([seed, int(round(j3_deg * 1000))])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 
 import numpy as np
 
@@ -80,3 +81,26 @@ def custom_run(model: LegEyeModel, j3_deg: float | None = None, start_deg=None, 
 def with_errors(spec: RunSpec, camera_bias=(0.0, 0.0, 0.0), joint_offsets=(0.0, 0.0, 0.0, 0.0)) -> RunSpec:
     return dataclasses.replace(spec, camera_bias=tuple(map(float, camera_bias)),
                                joint_offsets=tuple(map(float, joint_offsets)))
+
+
+def j3_outside_table(j3_deg: float | None, table, robot: str, model: LegEyeModel) -> str:
+    """Why `lvs demo --j3` cannot be servoed: outside the R(j3) table's j3 range by more than the
+    controller's j3_margin (where lvs_controller halts, HALTED_LIMIT), with the range and what
+    to do; "" when it can (or no --j3)."""
+    if j3_deg is None:
+        return ""
+    from ..core.control import ServoParams
+    from ..core.lvs_table import TableError, load_table
+    from ..core.urdf_model import share_dir
+    path = pathlib.Path(table) if table else share_dir() / "config" / f"{robot}_lvs_table.yaml"
+    try:
+        lo, hi = load_table(path, model.robot.sha256).j3_range
+    except (OSError, TableError, ValueError) as exc:
+        return f"the R(j3) table: {exc}"
+    margin = ServoParams().j3_margin
+    if lo - margin <= math.radians(j3_deg) <= hi + margin:
+        return ""
+    return (f"--j3 {j3_deg:g} deg is outside the R(j3) table's range, {math.degrees(lo):g} to "
+            f"{math.degrees(hi):g} deg ({path}; the controller uses the table's end up to "
+            f"{math.degrees(margin):.1f} deg beyond it): choose --j3 in that range, or fit a table that covers it "
+            "(lvs fit --j3-min-deg MIN --j3-max-deg MAX --out TABLE, then --table TABLE)")
