@@ -42,7 +42,7 @@ COMMANDS = {
     "sweep": ("lvs_ros.cli.sweep", "robustness sweep: LVS, IBVS and PBVS under calibration errors"),
     "calibrate": ("lvs_ros.cli.calibrate",
                   "stereo calibration from chessboard views (folders, videos, a bag, live, --sim)"),
-    "bag": ("bags: describe, record, replay, rebuild metadata", {
+    "bag": ("bags: describe one, record, replay, rebuild metadata.yaml", {
         "info": ("lvs_ros.cli.bag_info", "describe a bag and check every chunk"),
         "record": ("lvs_ros.cli.record", "record topics into a rosbag2-layout MCAP bag (as lvs record)"),
         "play": ("lvs_ros.cli.play", "replay a bag onto live topics (as lvs play)"),
@@ -74,7 +74,7 @@ def _add_commands(subparsers, tree: dict, argv: list[str] | None) -> None:
     word = None if argv is None else _first_word(argv)
     for name, (first, second) in tree.items():
         if isinstance(second, dict):
-            sub = subparsers.add_parser(name, help=first, description=f"lvs {name}: {first}")
+            sub = subparsers.add_parser(name, help=first, description=f"`lvs {name} COMMAND`: {first}")
             if argv is None or name == word:
                 rest = None if argv is None else argv[argv.index(name) + 1:]
                 group = sub.add_subparsers(title="commands", metavar="COMMAND", dest=f"{name}_command",
