@@ -14,17 +14,19 @@ from the rendered views and reports the errors against that truth."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
 
-from ..experiments import calibrate as cal
 from .cameras import coefficients
+from .main import standalone
+
+log = logging.getLogger(__name__)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs calibrate", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--left", help="left images: a folder (paired with --right by sorted name) or a video file")
     src.add_argument("--bag", help="a bag with both image topics (lvs record, rosbag2 MCAP)")
@@ -50,14 +52,18 @@ def main(argv=None) -> int:
     ap.add_argument("--vertical-fov", type=float, default=1.0, help="--sim: [rad]")
     ap.add_argument("--supersample", type=int, default=2, help="--sim: rendered this many times finer, then averaged")
     ap.add_argument("--seed", type=int, default=0, help="--sim: seed of the board poses")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    from ..experiments import calibrate as cal
+    ap = args.parser
     try:
         board = cal.Board.parse(args.board, args.square)
     except ValueError as exc:
         ap.error(str(exc))
     if args.views < 3 or args.every < 1:
         ap.error("--views must be at least 3 and --every at least 1")
-    extra = {"source": " ".join(sys.argv[1:] if argv is None else argv), "board": [board.cols, board.rows],
+    extra = {"source": " ".join(args.argv), "board": [board.cols, board.rows],
              "square_m": board.square}
     if args.left:
         if not args.right:
@@ -77,11 +83,11 @@ def main(argv=None) -> int:
         distortion = parse_distortion(args.distortion)
         pairs = cal.sim_pairs(args.robot, K, distortion, board, args.views, args.seed, args.supersample)
     def progress(name, ok):
-        print(f"  {name}: {'board in both' if ok else 'skipped'}", flush=True)
+        log.info(f"  {name}: {'board in both' if ok else 'skipped'}")
     try:
         result = cal.calibrate(pairs, board, progress=progress)
     except (ValueError, RuntimeError) as exc:
-        print(f"lvs calibrate: {exc}", file=sys.stderr)
+        log.error(f"lvs calibrate: {exc}")
         return 1
     if args.sim:
         extra["truth"] = cal.truth_errors(result, K, distortion)
@@ -92,8 +98,13 @@ def main(argv=None) -> int:
           f"right {report['rms_px']['right']:.3f} px, stereo {report['stereo_rms_px']:.3f} px")
     for side, err in extra.get("truth", {}).items():
         print(f"  {side}: K within {err['K_max_rel'] * 100:.3f} %, D within {err['D_max_abs']:.4f} of the truth")
-    print(f"wrote {args.out}/left.yaml, right.yaml, report.md, report.json, coverage.png")
+    log.info(f"wrote {args.out}/left.yaml, right.yaml, report.md, report.json, coverage.png")
     return 0
+
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs calibrate", argv)
 
 
 if __name__ == "__main__":

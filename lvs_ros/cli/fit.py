@@ -4,6 +4,7 @@ its URDF: no kinematic model."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import pathlib
 import sys
@@ -16,6 +17,9 @@ from ..core.lvs_table import LvsTable, TableError, load_table, save_table
 from ..core.urdf_model import load_robot
 from ..experiments.fitting import (fit_from_bag, fit_table, plot_coefficients, plot_linearity, plot_residuals,
                                    report_json)
+from .main import standalone
+
+log = logging.getLogger(__name__)
 
 # The paper's eq. 4-5 (degrees for C; R is dimensionless), printed beside the reproduction.
 PAPER_R = fit.PAPER_R_EQ4
@@ -97,18 +101,18 @@ def main_from_bag(args) -> int:
         table, result, counts = fit_from_bag(args.from_bag, args.robot, math.radians(args.j3_tol_deg),
                                              args.min_samples, args.all_frames)
     except (OSError, TableError, ValueError, BagError) as exc:
-        print(f"lvs fit: error: {exc}", file=sys.stderr)
+        log.error(f"lvs fit: error: {exc}")
         return 1
     print(f"bag {args.from_bag} (sha256 {table.bag_sha256[:12]})")
     report_bag_fit(table, result, counts, reference)
     out = pathlib.Path(args.output)
     save_table(out, table)
-    print(f"  wrote {out}")
+    log.info(f"  wrote {out}")
     return 0
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs fit", description=__doc__)
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.description = __doc__
     ap.add_argument("--robot", default="hoap1", help="URDF preset (paper, hoap1) or a .urdf path")
     ap.add_argument("--step-deg", type=float, default=fit.PAPER_GRID_STEP_DEG,
                     help="3-DOF joint grid step [deg] (the paper's: 10)")
@@ -135,7 +139,10 @@ def main(argv=None) -> int:
     ap.add_argument("--no-3dof", action="store_true", help="skip the section 2.3 fit")
     ap.add_argument("--no-table", action="store_true", help="skip the section 3.1 table")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even without a tty")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    ap = args.parser
     if args.from_bag:
         if not args.output:
             ap.error("--from-bag needs --out TABLE")
@@ -153,23 +160,27 @@ def main(argv=None) -> int:
         report_3dof(result3, args.step_deg, robot=args.robot)
         if args.json:
             report_json(result3, args.step_deg, pathlib.Path(args.json))
-            print(f"  wrote {args.json}")
+            log.info(f"  wrote {args.json}")
         if plots:
-            print(f"  wrote {plot_linearity(result3, plots, args.robot)}")
-            print(f"  wrote {plot_residuals(result3, plots, args.robot)}")
+            log.info(f"  wrote {plot_linearity(result3, plots, args.robot)}")
+            log.info(f"  wrote {plot_residuals(result3, plots, args.robot)}")
     if args.no_table:
         return 0
     try:
         table, result4 = fit_table(model, args.robot, args.r_scale, args.r_step, args.angle_step_deg,
                                    (args.j3_min_deg, args.j3_max_deg, args.j3_step_deg), args.progress)
     except WorkspaceError as exc:
-        print(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
+        log.warning(f"4-DOF table not fitted for {args.robot}: Table 2's region is not reachable ({exc})")
         return 0
     report_4dof(result4, scale=table.meta["region"]["r_scale"])
     out = pathlib.Path(args.output or f"config/{args.robot}_lvs_table.yaml")
     save_table(out, table)
-    print(f"  wrote {out}")
+    log.info(f"  wrote {out}")
     if plots:
         for path in plot_coefficients(result4, plots, args.robot):
-            print(f"  wrote {path}")
+            log.info(f"  wrote {path}")
     return 0
+
+
+def main(argv=None) -> int:
+    return standalone(add_arguments, run, "lvs fit", argv)

@@ -26,9 +26,9 @@ from .parameters import Check, ParamSpec, Range, Schema, specs_from_dataclass
 DEFAULT_ROBOT = "hoap1"   # URDF preset: urdf/<name>.urdf
 POSITIVE = Range.gt(0)
 NON_NEGATIVE = Range.ge(0)
-# OpenCV 8-bit HSV: h 0..179 (degrees / 2), s and v 0..255
-HSV = (Range.closed(0, 179), Range.closed(0, 255), Range.closed(0, 255))
-HSV_TEXT = "OpenCV HSV (h 0..179, s 0..255, v 0..255)"
+# OpenCV 8-bit HSV per element, as core.tracking.HSV_LIMITS states it (the one statement)
+HSV = tuple(Range.closed(lo, hi) for lo, hi in tracking.HSV_LIMITS)
+HSV_TEXT = tracking.HSV_TEXT
 LEG_AND_J3 = len(LEG_JOINTS) + 1
 
 
@@ -208,6 +208,18 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("debug_image", "bool", False,
               "publish ~/debug_image: left | right side by side (rgb8) with the tracked points, the "
               "windows, the confidences and the reason for a loss"),
+    ParamSpec("tip_prior_radius", "double", 0.0,
+              "robust: the tip marker is searched within this distance of where the joint angles "
+              "(joint_states at or just before the image) and the URDF put it in each image (through "
+              "its CameraInfo K and D); candidates farther away are not the marker. Without a usable "
+              "joint state or CameraInfo there is no prior and tip_detail says why. 0: no prior",
+              unit="px", range=NON_NEGATIVE),
+    ParamSpec("tip_prior_max_age", "double", 0.1,
+              "robust, tip_prior_radius > 0: a joint state taken longer than this before the image "
+              "gives no prior", unit="s", range=POSITIVE),
+    ParamSpec("robot", "string", DEFAULT_ROBOT,
+              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior "
+              "(read only when it is > 0)", not_empty=True),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 
