@@ -29,8 +29,7 @@ How a feature is decided, per stereo frame:
    the fit on their band alone, when it agrees, _band_ring). A ring whose beads merged (blur, JPEG)
    may instead be found by its outline (ring_outline: a band of pixels round a circle with an
    empty hole), a coarser point taken only when the other eye's ring is an outline too, of
-   about its radius (`max_outline_ratio`); a ring found by its beads in one eye and by its
-   outline in the other is paired by both outlines (Candidate.as_outline). A blob: solid and compact as a sphere.
+   about its radius (`max_outline_ratio`). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -102,8 +101,6 @@ class Candidate:
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
-    # a ring found by its beads: the same ring by its outline (a Candidate), or None
-    as_outline: "Candidate | None" = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -400,15 +397,11 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
         return Candidate(Blob(True, outline[0] + x, outline[1] + y, float(np.count_nonzero(sub))),
                          (bx + x, by + y, bw, bh), outline[2])
-    whole = sub
     blob, sub = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None
-    outline = ring_outline(whole, width, config) if config.ring_outline else None
-    alt = None if outline is None else Candidate(Blob(True, outline[0] + x, outline[1] + y, float(np.count_nonzero(whole))),
-                                                 (bx + x, by + y, bw, bh), outline[2])
-    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh), as_outline=alt)
+    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
 
 
 def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
@@ -579,13 +572,6 @@ class StereoTracker:
             self.last[name] = None
             return StereoFeature.lost(f"a {kind} in the {'left' if left else 'right'} image only")
         pairs = [(a, b) for a in left for b in right if consistent(a, b, cfg)]
-        if not pairs:
-            # a ring found by its beads in one eye and by its outline in the other: both by
-            # their outlines
-            pairs = [(a, b) for a in left for b in right
-                     if (a.outline > 0) != (b.outline > 0) and
-                     consistent(a if a.outline else a.as_outline or a, b if b.outline else b.as_outline or b, cfg)]
-            pairs = [(a if a.outline else a.as_outline, b if b.outline else b.as_outline) for a, b in pairs]
         if not pairs:
             self.last[name] = None
             return StereoFeature.lost(f"the {kind}s of the two images disagree (rows or sizes)")

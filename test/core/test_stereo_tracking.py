@@ -206,27 +206,6 @@ def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
     assert stereo_tracking.ring_outline(ring, 320, config) == pytest.approx((150, 120, 30), abs=0.5)
 
 
-def test_a_ring_found_by_its_beads_in_one_eye_and_by_its_outline_in_the_other_pairs_by_outlines():
-    import cv2
-    config = stereo_tracking.StereoTrackerConfig(ring_beads=18)
-    left = np.full((240, 320, 3), 255, np.uint8)   # sharp: its beads hold the bead fit
-    for k in range(18):
-        a = 2 * np.pi * k / 18
-        cv2.circle(left, (int(round((150.3 + 30 * np.cos(a)) * 16)), int(round((120.6 + 30 * np.sin(a)) * 16))),
-                   64, RED, -1, cv2.LINE_AA, 4)
-    right = blurred_ring(156.8, 120.4)          # blurred and JPEG: its outline only
-    found = [stereo_tracking.candidates("ring", tracking.to_hsv(im), im, tracking.TARGET_HSV, config)
-             for im in (left, right)]
-    assert [len(f) for f in found] == [1, 1]
-    assert found[0][0].outline == 0 and found[0][0].as_outline is not None and found[1][0].outline > 0
-    assert not stereo_tracking.consistent(found[0][0], found[1][0], config)
-    # the beads' point and the outline's are not one kind of point: both eyes' outlines
-    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}, config).track(left, right)["target"]
-    assert out.found
-    assert (out.left.u, out.left.v) == (found[0][0].as_outline.blob.u, found[0][0].as_outline.blob.v)
-    assert (out.left.u, out.left.v, out.right.u, out.right.v) == pytest.approx((150.3, 120.6, 156.8, 120.4), abs=0.5)
-
-
 def test_the_known_bead_count_is_the_simulated_targets():
     from lvs_ros.sim import scene
     assert stereo_tracking.TARGET_RING_BEADS == scene.RING_BEADS
