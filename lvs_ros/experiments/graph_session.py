@@ -31,7 +31,7 @@ from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
 CONVERGE_HOLD = 0.3      # [s]
-START_FRAMES = 3         # frames after the unpause to wait for the servo's first running answer
+START_FRAMES = 3         # frames after the unpause took effect to wait for the servo's first running answer
 
 
 @dataclasses.dataclass
@@ -337,6 +337,9 @@ class GraphSession:
         self.on_joints, self.on_command = record.true_joints, record.command
         try:
             self.pause(False)
+            # only now is the servo surely running: the graph ran on, free, while the request
+            # was in flight, for a number of frames that depends on the machine's load
+            record.unpaused(_ns(self.features.header.stamp))
             while True:
                 self._spin_once(0.05)
                 if record.held(hold) or record.t >= seconds:
@@ -346,6 +349,11 @@ class GraphSession:
                 self.check_alive()
                 if progress is not None:
                     progress(record.t, self.status)
+            # the run ends at its last counted frame, not where the graph is once the pause
+            # comes back (it runs on meanwhile, for as long as the request takes): no frame is
+            # counted from here, and the true tip of that frame may still be on its way
+            self.on_frame = self.on_state = None
+            self.wait_until(record.tip_known, stall_timeout, "the true tip of the run's last frame")
         finally:
             self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
 
@@ -353,10 +361,10 @@ class GraphSession:
         """The run's RunResult: the record's counts, the graph's final state."""
         target = np.asarray(spec.target_xyz, float)
         e_px0, tip0 = record.initial()
+        e_px, tip = record.final()
         return RunResult(
             label=spec.label, j3_deg=math.degrees(spec.j3), converged=record.converged_at is not None,
-            final_error_px=image_error_px(self.features),
-            final_error_mm=float(np.linalg.norm(self.tip - target) * 1000.0),
+            final_error_px=e_px, final_error_mm=float(np.linalg.norm(tip - target) * 1000.0),
             time_to_converge_s=record.converged_at, duration_s=record.t, frames=record.frames,
             final_state=record.last_state or "none", halts=record.halts,
             initial_error_px=e_px0, initial_error_mm=float(np.linalg.norm(tip0 - target) * 1000.0),
@@ -400,8 +408,9 @@ class _RunRecord:
     The run's origin t0 is the frame the servo first answered running: the frame current at
     the unpause may still have been answered paused (the controller can take it before the
     unpause request), and then the servo starts one frame later. Frames are kept (pending)
-    until t0 is known; without a running answer within START_FRAMES frames (a servo that halts
-    at once), t0 is the frame current at the unpause."""
+    until t0 is known; without a running answer within START_FRAMES frames of the frame current
+    when the unpause request came back (unpaused: a servo that halts at once), t0 is the frame
+    current at the unpause. The run ends at its last counted frame (final)."""
 
     def __init__(self, unpause_ns: int, period_ns: int, error_px: float, tip_ns: int, tip,
                  model, converge_px: float, converge_hold: float):
@@ -411,6 +420,8 @@ class _RunRecord:
         self.error_at = {unpause_ns: error_px}     # stamp [ns] -> tracked error [px]
         self.tip_at = {tip_ns: tip}                # stamp [ns] -> true tip [m]
         self.t0: int | None = None                 # [ns], once known
+        self.unpaused_ns: int | None = None        # [ns] frame current when the unpause came back
+        self.last_ns: int | None = None            # [ns] the last counted frame
         self.pending: list = []                    # (stamp [ns], error [px]) before t0 is known
         self.frames = 0
         self.t = 0.0                               # simulated [s] since t0
@@ -431,6 +442,16 @@ class _RunRecord:
         return b is not None and self.converged_at is not None and \
             self.t - b >= self.converge_hold + hold - 1e-9
 
+    def unpaused(self, stamp_ns: int) -> None:
+        """The unpause request came back at the frame stamped stamp_ns [ns]: the servo runs
+        from a frame after it at the latest; before it, a paused answer proves nothing."""
+        self.unpaused_ns = stamp_ns
+
+    def _waited_enough(self, stamp_ns: int) -> bool:
+        """No running answer yet although the frame stamped stamp_ns [ns] is START_FRAMES past
+        the one current when the unpause took effect."""
+        return self.unpaused_ns is not None and stamp_ns >= self.unpaused_ns + START_FRAMES * self.period_ns
+
     def begin(self, t0_ns: int) -> None:
         self.t0 = t0_ns
         for stamp_ns, e in self.pending:
@@ -443,6 +464,7 @@ class _RunRecord:
             return
         t = (stamp_ns - self.t0) * 1e-9
         self.frames += 1
+        self.last_ns = stamp_ns
         self.t = t
         self.image_errors.append([t, e])
         if e < self.converge_px:       # NaN (a blob lost) is not below
@@ -464,7 +486,7 @@ class _RunRecord:
             self.count(stamp_ns, e)
             return
         self.pending.append((stamp_ns, e))
-        if stamp_ns >= self.unpause_ns + START_FRAMES * self.period_ns:
+        if self._waited_enough(stamp_ns):
             self.begin(self.unpause_ns)
 
     def state(self, msg) -> None:
@@ -509,6 +531,22 @@ class _RunRecord:
         t0 = self.origin()
         return (self.error_at.get(t0, self.error_at[self.unpause_ns]),
                 self.tip_at.get(t0, self.tip_at[min(self.tip_at)]))
+
+    def _last(self) -> int:
+        """The stamp [ns] of the run's last counted frame (the frame current at the unpause
+        where none was counted)."""
+        return self.last_ns if self.last_ns is not None else self.unpause_ns
+
+    def tip_known(self) -> bool:
+        """A true tip stamped at or after the last counted frame came (final can be read)."""
+        return max(self.tip_at) >= self._last()
+
+    def final(self) -> tuple[float, np.ndarray]:
+        """The tracked image error [px] and the true tip [m] of the run's last counted frame:
+        the tip of the newest stamp at or before it (or the oldest kept)."""
+        last = self._last()
+        before = [s for s in self.tip_at if s <= last]
+        return self.error_at[last], self.tip_at[max(before) if before else min(self.tip_at)]
 
     def trajectory_from_t0(self) -> list:
         """[t [s] from t0, x, y, z] of the true tip after t0."""

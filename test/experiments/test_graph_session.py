@@ -7,6 +7,7 @@ import pathlib
 import signal
 import subprocess
 import sys
+import types
 
 import pytest
 
@@ -103,3 +104,69 @@ def test_a_ctrl_c_that_a_finalizer_swallows_is_raised_by_the_next_spin():
     finally:
         signal.signal(signal.SIGINT, old)
         graph_session._PENDING.clear()
+
+
+# _RunRecord, fed as GraphSession's monitor feeds it: the frames, commands and true tips of a
+# run, in an order a busy machine may give them (no graph)
+PERIOD_NS = 33_333_333
+
+
+def record_at_unpause(unpause_ns: int = 10 * PERIOD_NS):
+    from lvs_ros.experiments import graph_session
+    model = types.SimpleNamespace(robot=types.SimpleNamespace(joints={}))
+    return graph_session._RunRecord(unpause_ns, PERIOD_NS, 5.0, unpause_ns, [0.0, 0.0, 0.0], model,
+                                    converge_px=0.5, converge_hold=0.1)
+
+
+def header(k: int):
+    """The header of frame k (of period PERIOD_NS)."""
+    stamp_ns = k * PERIOD_NS
+    return types.SimpleNamespace(stamp=types.SimpleNamespace(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9))
+
+
+def true_tip(k: int, x: float):
+    """The true tip of frame k at (x, 0, 0) [m]."""
+    return types.SimpleNamespace(header=header(k), point=types.SimpleNamespace(x=x, y=0.0, z=0.0))
+
+
+def feed(record, k: int, error_px: float, command: float, tip_x: float = 0.0) -> None:
+    """Frame k with its tracked error [px], its command (j0) and its true tip."""
+    d = error_px / 2 ** 0.5
+    record.tip(true_tip(k, tip_x))
+    record.frame(types.SimpleNamespace(header=header(k), tip_found=[True, True], target_found=[True, True],
+                                       tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0]))
+    record.command(types.SimpleNamespace(header=header(k), name=["j0"], velocity=[command]))
+
+
+def test_the_run_starts_at_the_servos_first_running_answer_however_long_the_unpause_took():
+    # the graph runs on, paused (zero commands), for 6 frames while the unpause request is in
+    # flight (a busy machine); then the servo answers frame 16 running
+    record = record_at_unpause()
+    for k in range(11, 17):
+        feed(record, k, 5.0, 0.0)
+    assert record.t0 is None
+    record.unpaused(16 * PERIOD_NS)
+    for k, e in zip(range(17, 23), (5.0, 0.4, 0.3, 0.3, 0.3, 0.3)):
+        feed(record, k, e, 0.1)
+    assert record.t0 == 17 * PERIOD_NS
+    assert record.frames == 5 and record.converged_at == pytest.approx(PERIOD_NS * 1e-9)
+
+
+def test_without_a_running_answer_the_run_starts_at_the_unpause():
+    record = record_at_unpause()
+    record.unpaused(11 * PERIOD_NS)
+    for k in range(11, 15):
+        feed(record, k, 5.0, 0.0)
+    assert record.t0 == 10 * PERIOD_NS and record.frames == 4
+
+
+def test_the_final_error_is_the_last_counted_frames_not_a_later_one():
+    record = record_at_unpause()
+    record.unpaused(10 * PERIOD_NS)
+    for k in range(11, 15):
+        feed(record, k, 5.0 - k * 0.1, 0.1, tip_x=0.001 * k)
+    record.tip(true_tip(20, 0.5))        # the graph ran on while the pause was in flight
+    assert record.tip_known()
+    error_px, tip = record.final()
+    assert error_px == pytest.approx(5.0 - 1.4) and tip[0] == pytest.approx(0.014)
+
