@@ -31,7 +31,7 @@ from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
 CONVERGE_HOLD = 0.3      # [s]
-START_FRAMES = 3         # frames after the unpause took effect to wait for the servo's first running answer
+START_FRAMES = 3         # commands after the servo's first unpaused status to wait for its first running answer
 
 
 @dataclasses.dataclass
@@ -336,13 +336,11 @@ class GraphSession:
         self.on_frame, self.on_state, self.on_tip = record.frame, record.state, record.tip
         self.on_joints, self.on_command = record.true_joints, record.command
         try:
+            record.ends(hold, seconds)
             self.pause(False)
-            # only now is the servo surely running: the graph ran on, free, while the request
-            # was in flight, for a number of frames that depends on the machine's load
-            record.unpaused(_ns(self.features.header.stamp))
             while True:
                 self._spin_once(0.05)
-                if record.held(hold) or record.t >= seconds:
+                if record.done:
                     break
                 if time.monotonic() - record.last_new > stall_timeout:
                     raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
@@ -408,9 +406,12 @@ class _RunRecord:
     The run's origin t0 is the frame the servo first answered running: the frame current at
     the unpause may still have been answered paused (the controller can take it before the
     unpause request), and then the servo starts one frame later. Frames are kept (pending)
-    until t0 is known; without a running answer within START_FRAMES frames of the frame current
-    when the unpause request came back (unpaused: a servo that halts at once), t0 is the frame
-    current at the unpause. The run ends at its last counted frame (final)."""
+    until t0 is known. The graph runs on, free, while the unpause request is in flight, for as
+    many frames as the machine's load makes it, and the monitor takes the topics each at its
+    own pace: without a running answer within START_FRAMES commands after its first status
+    that is not WAITING (a servo that halts at once), t0 is the frame current at the unpause.
+    The run ends at the first frame where it held or ran out of time (ends, done), whatever
+    the monitor takes later; its final figures are that frame's (final)."""
 
     def __init__(self, unpause_ns: int, period_ns: int, error_px: float, tip_ns: int, tip,
                  model, converge_px: float, converge_hold: float):
@@ -420,8 +421,11 @@ class _RunRecord:
         self.error_at = {unpause_ns: error_px}     # stamp [ns] -> tracked error [px]
         self.tip_at = {tip_ns: tip}                # stamp [ns] -> true tip [m]
         self.t0: int | None = None                 # [ns], once known
-        self.unpaused_ns: int | None = None        # [ns] frame current when the unpause came back
+        self.newest_command_ns = unpause_ns        # [ns] the newest command's stamp
+        self.free_from: int | None = None          # [ns] newest command at the first unpaused status
         self.last_ns: int | None = None            # [ns] the last counted frame
+        self.hold, self.seconds = 0.0, math.inf    # ends()
+        self.done = False                          # the run held for hold, or ran `seconds`
         self.pending: list = []                    # (stamp [ns], error [px]) before t0 is known
         self.frames = 0
         self.t = 0.0                               # simulated [s] since t0
@@ -442,15 +446,9 @@ class _RunRecord:
         return b is not None and self.converged_at is not None and \
             self.t - b >= self.converge_hold + hold - 1e-9
 
-    def unpaused(self, stamp_ns: int) -> None:
-        """The unpause request came back at the frame stamped stamp_ns [ns]: the servo runs
-        from a frame after it at the latest; before it, a paused answer proves nothing."""
-        self.unpaused_ns = stamp_ns
-
-    def _waited_enough(self, stamp_ns: int) -> bool:
-        """No running answer yet although the frame stamped stamp_ns [ns] is START_FRAMES past
-        the one current when the unpause took effect."""
-        return self.unpaused_ns is not None and stamp_ns >= self.unpaused_ns + START_FRAMES * self.period_ns
+    def ends(self, hold: float, seconds: float) -> None:
+        """The run is done once it converged and held for hold [s], or ran `seconds` [s]."""
+        self.hold, self.seconds = hold, seconds
 
     def begin(self, t0_ns: int) -> None:
         self.t0 = t0_ns
@@ -460,7 +458,7 @@ class _RunRecord:
 
     def count(self, stamp_ns: int, e: float) -> None:
         """One tracked frame of the run, with its image error e [px]."""
-        if stamp_ns <= self.t0:
+        if stamp_ns <= self.t0 or self.done:
             return
         t = (stamp_ns - self.t0) * 1e-9
         self.frames += 1
@@ -474,6 +472,7 @@ class _RunRecord:
                 self.converged_at = self.below_since
         else:
             self.below_since = None
+        self.done = self.held(self.hold) or self.t >= self.seconds
 
     def frame(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)
@@ -486,10 +485,12 @@ class _RunRecord:
             self.count(stamp_ns, e)
             return
         self.pending.append((stamp_ns, e))
-        if self._waited_enough(stamp_ns):
-            self.begin(self.unpause_ns)
+        if stamp_ns - self.unpause_ns >= self.seconds * 1e9:
+            self.begin(self.unpause_ns)     # never unpaused (WAITING throughout): ran out of time
 
     def state(self, msg) -> None:
+        if self.free_from is None and msg.state_name != "WAITING":
+            self.free_from = self.newest_command_ns      # unpaused (paused, the servo is WAITING)
         if msg.state_name != self.last_state and msg.state_name.startswith("HALTED"):
             self.halts[msg.state_name] = self.halts.get(msg.state_name, 0) + 1
         self.last_state = msg.state_name
@@ -519,8 +520,14 @@ class _RunRecord:
 
     def command(self, msg) -> None:
         self.max_command_ratio = max(self.max_command_ratio, self._ratio(msg, msg.velocity))
-        if self.t0 is None and _ns(msg.header.stamp) >= self.unpause_ns and any(msg.velocity):
-            self.begin(_ns(msg.header.stamp))
+        stamp_ns = _ns(msg.header.stamp)
+        self.newest_command_ns = max(self.newest_command_ns, stamp_ns)
+        if self.t0 is not None or stamp_ns < self.unpause_ns:
+            return
+        if any(msg.velocity):
+            self.begin(stamp_ns)
+        elif self.free_from is not None and stamp_ns >= self.free_from + START_FRAMES * self.period_ns:
+            self.begin(self.unpause_ns)     # unpaused, and still no running answer
 
     def origin(self) -> int:
         """t0 [ns], or the frame current at the unpause where the servo never ran."""

@@ -129,44 +129,69 @@ def true_tip(k: int, x: float):
     return types.SimpleNamespace(header=header(k), point=types.SimpleNamespace(x=x, y=0.0, z=0.0))
 
 
-def feed(record, k: int, error_px: float, command: float, tip_x: float = 0.0) -> None:
-    """Frame k with its tracked error [px], its command (j0) and its true tip."""
+def frame(k: int, error_px: float):
+    """The features of frame k with a tracked image error of error_px [px] in both images."""
     d = error_px / 2 ** 0.5
+    return types.SimpleNamespace(header=header(k), tip_found=[True, True], target_found=[True, True],
+                                 tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0])
+
+
+def feed(record, k: int, error_px: float, velocity: float, tip_x: float = 0.0, state: str = "RUNNING") -> None:
+    """Frame k, in order: its true tip, its tracked error [px], its status and command (j0)."""
     record.tip(true_tip(k, tip_x))
-    record.frame(types.SimpleNamespace(header=header(k), tip_found=[True, True], target_found=[True, True],
-                                       tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0]))
-    record.command(types.SimpleNamespace(header=header(k), name=["j0"], velocity=[command]))
+    record.frame(frame(k, error_px))
+    record.state(status(state))
+    record.command(command(k, velocity))
 
 
-def test_the_run_starts_at_the_servos_first_running_answer_however_long_the_unpause_took():
+def status(state_name: str):
+    return types.SimpleNamespace(state_name=state_name)
+
+
+def command(k: int, velocity: float):
+    return types.SimpleNamespace(header=header(k), name=["j0"], velocity=[velocity])
+
+
+def test_the_run_starts_at_the_servos_first_running_answer_however_late_the_monitor_takes_it():
     # the graph runs on, paused (zero commands), for 6 frames while the unpause request is in
-    # flight (a busy machine); then the servo answers frame 16 running
+    # flight (a busy machine); the servo answers frame 17 running, and the monitor takes the
+    # features of frames 11..22 before the statuses and commands of the same frames
     record = record_at_unpause()
-    for k in range(11, 17):
-        feed(record, k, 5.0, 0.0)
-    assert record.t0 is None
-    record.unpaused(16 * PERIOD_NS)
-    for k, e in zip(range(17, 23), (5.0, 0.4, 0.3, 0.3, 0.3, 0.3)):
-        feed(record, k, e, 0.1)
+    record.ends(hold=0.0, seconds=10.0)
+    for k, e in zip(range(11, 23), (5.0,) * 7 + (0.4, 0.3, 0.3, 0.3, 0.3)):
+        record.tip(true_tip(k, 0.0))
+        record.frame(frame(k, e))
+    for k in range(11, 23):
+        record.state(status("WAITING" if k < 17 else "RUNNING"))
+        record.command(command(k, 0.0 if k < 17 else 0.1))
     assert record.t0 == 17 * PERIOD_NS
-    assert record.frames == 5 and record.converged_at == pytest.approx(PERIOD_NS * 1e-9)
+    assert record.frames == 4 and record.converged_at == pytest.approx(PERIOD_NS * 1e-9)
 
 
 def test_without_a_running_answer_the_run_starts_at_the_unpause():
     record = record_at_unpause()
-    record.unpaused(11 * PERIOD_NS)
+    record.ends(hold=0.0, seconds=10.0)
     for k in range(11, 15):
-        feed(record, k, 5.0, 0.0)
+        feed(record, k, 5.0, 0.0, state="HALTED_FEATURE_LOST")
     assert record.t0 == 10 * PERIOD_NS and record.frames == 4
 
 
-def test_the_final_error_is_the_last_counted_frames_not_a_later_one():
+def test_a_servo_that_never_runs_ends_its_run_at_the_time_limit():
     record = record_at_unpause()
-    record.unpaused(10 * PERIOD_NS)
-    for k in range(11, 15):
-        feed(record, k, 5.0 - k * 0.1, 0.1, tip_x=0.001 * k)
+    record.ends(hold=0.0, seconds=0.25)
+    for k in range(11, 30):
+        feed(record, k, 5.0, 0.0, state="WAITING")
+    assert record.done and record.t0 == 10 * PERIOD_NS and record.frames == 8
+
+
+def test_the_run_ends_at_the_frame_it_held_and_its_final_error_is_that_frames():
+    record = record_at_unpause()
+    record.ends(hold=0.0, seconds=10.0)
+    errors = (5.0, 0.4, 0.3, 0.3, 0.3, 0.2, 0.1)     # held from frame 12 at frame 15
+    for k, e in zip(range(11, 18), errors):
+        feed(record, k, e, 0.1, tip_x=0.001 * k)
     record.tip(true_tip(20, 0.5))        # the graph ran on while the pause was in flight
+    assert record.done and record.last_ns == 15 * PERIOD_NS and record.frames == 4
     assert record.tip_known()
     error_px, tip = record.final()
-    assert error_px == pytest.approx(5.0 - 1.4) and tip[0] == pytest.approx(0.014)
-
+    assert error_px == pytest.approx(0.3) and tip[0] == pytest.approx(0.015)
