@@ -315,45 +315,41 @@ class GraphSession:
         (e.g. to check that a recorder is ready)."""
         wall0 = time.monotonic()
         reset_after = self.reset_to(spec, model)
-        self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
-                        stall_timeout, "the first frame after the reset")
-        if before_start is not None:
-            before_start()
-        # The frame current before the unpause; every later frame, command and true tip is
-        # followed from here, also while the unpause request is in flight (the graph runs on
-        # meanwhile: reading the state after the request came back was 1-2 frames late at times)
-        record = _RunRecord(_ns(self.features.header.stamp), int(round(1e9 / self.rate_hz)),
-                            image_error_px(self.features), self.tip_stamp_ns, self.tip.copy(),
-                            model, converge_px, converge_hold)
-        self._follow(record, seconds, hold, stall_timeout, progress)
-        self.pause(True)
-        return self._result(spec, record, wall0)
-
-    def _follow(self, record: "_RunRecord", seconds: float, hold: float, stall_timeout: float,
-                progress) -> None:
-        """Unpause the servo and spin until the run converged and held for hold [s], or ran
-        `seconds` [s] of simulated time; RuntimeError when the frames stop or a node died."""
+        # Every frame, command and true tip of the new pose is followed, also while the unpause
+        # request is in flight (the graph runs on meanwhile), and the servo's first running
+        # answer may be to a frame older than the newest this monitor has seen
+        record = _RunRecord(reset_after, int(round(1e9 / self.rate_hz)), model, converge_px, converge_hold)
+        record.ends(hold, seconds)
         self.on_frame, self.on_state, self.on_tip = record.frame, record.state, record.tip
         self.on_joints, self.on_command = record.true_joints, record.command
         try:
-            record.ends(hold, seconds)
-            self.pause(False)
-            while True:
-                self._spin_once(0.05)
-                if record.done:
-                    break
-                if time.monotonic() - record.last_new > stall_timeout:
-                    raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
-                self.check_alive()
-                if progress is not None:
-                    progress(record.t, self.status)
-            # the run ends at its last counted frame, not where the graph is once the pause
-            # comes back (it runs on meanwhile, for as long as the request takes): no frame is
-            # counted from here, and the true tip of that frame may still be on its way
-            self.on_frame = self.on_state = None
-            self.wait_until(record.tip_known, stall_timeout, "the true tip of the run's last frame")
+            self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after
+                            and self.tip_stamp_ns > reset_after, stall_timeout, "the first frame after the reset")
+            if before_start is not None:
+                before_start()
+            record.unpausing(_ns(self.features.header.stamp))
+            self._follow(record, stall_timeout, progress)
         finally:
             self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
+        self.pause(True)
+        return self._result(spec, record, wall0)
+
+    def _follow(self, record: "_RunRecord", stall_timeout: float, progress) -> None:
+        """Unpause the servo and spin until the record is done (it converged and held, or ran
+        out of simulated time: record.ends); RuntimeError when the frames stop or a node died."""
+        self.pause(False)
+        while not record.done:
+            self._spin_once(0.05)
+            if time.monotonic() - record.last_new > stall_timeout:
+                raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
+            self.check_alive()
+            if progress is not None:
+                progress(record.t, self.status)
+        # the run ends at its last counted frame, not where the graph is once the pause comes
+        # back (it runs on meanwhile, for as long as the request takes): no frame is counted
+        # from here, and the true tip of that frame may still be on its way
+        self.on_frame = self.on_state = None
+        self.wait_until(record.tip_known, stall_timeout, "the true tip of the run's last frame")
 
     def _result(self, spec: RunSpec, record: "_RunRecord", wall0: float) -> RunResult:
         """The run's RunResult: the record's counts, the graph's final state."""
@@ -400,29 +396,29 @@ class GraphSession:
 
 
 class _RunRecord:
-    """What GraphSession.run follows of one run, from the frame current at the unpause
-    (unpause_ns) on: the monitor's callbacks (frame, state, tip, true_joints, command) feed it.
+    """What GraphSession.run follows of one run, from the first frame after the reset (after
+    after_ns) on: the monitor's callbacks (frame, state, tip, true_joints, command) feed it.
 
     The run's origin t0 is the frame the servo first answered running: the frame current at
     the unpause may still have been answered paused (the controller can take it before the
     unpause request), and then the servo starts one frame later. Frames are kept (pending)
     until t0 is known. The graph runs on, free, while the unpause request is in flight, for as
     many frames as the machine's load makes it, and the monitor takes the topics each at its
-    own pace: without a running answer within START_FRAMES commands after its first status
-    that is not WAITING (a servo that halts at once), t0 is the frame current at the unpause.
+    own pace: t0 is read from the commands' stamps only. Without a running answer within
+    START_FRAMES frames after the one the servo's first status that is not WAITING can answer
+    (a servo that halts at once), t0 is the frame current at the unpause (unpausing).
     The run ends at the first frame where it held or ran out of time (ends, done), whatever
     the monitor takes later; its final figures are that frame's (final)."""
 
-    def __init__(self, unpause_ns: int, period_ns: int, error_px: float, tip_ns: int, tip,
-                 model, converge_px: float, converge_hold: float):
-        self.unpause_ns, self.period_ns = unpause_ns, period_ns
+    def __init__(self, after_ns: int, period_ns: int, model, converge_px: float, converge_hold: float):
+        self.after_ns, self.period_ns = after_ns, period_ns
+        self.unpause_ns: int | None = None         # [ns] the frame current at the unpause
         self.converge_px, self.converge_hold = converge_px, converge_hold
         self.joints = {j.name: j for j in model.robot.joints.values() if j.movable}
-        self.error_at = {unpause_ns: error_px}     # stamp [ns] -> tracked error [px]
-        self.tip_at = {tip_ns: tip}                # stamp [ns] -> true tip [m]
+        self.error_at: dict = {}                   # stamp [ns] -> tracked error [px]
+        self.tip_at: dict = {}                     # stamp [ns] -> true tip [m]
         self.t0: int | None = None                 # [ns], once known
-        self.newest_command_ns = unpause_ns        # [ns] the newest command's stamp
-        self.free_from: int | None = None          # [ns] newest command at the first unpaused status
+        self.free_from: int | None = None          # [ns] newest frame the first unpaused status can answer
         self.last_ns: int | None = None            # [ns] the last counted frame
         self.hold, self.seconds = 0.0, math.inf    # ends()
         self.done = False                          # the run held for hold, or ran `seconds`
@@ -445,6 +441,10 @@ class _RunRecord:
         b = self.below_since
         return b is not None and self.converged_at is not None and \
             self.t - b >= self.converge_hold + hold - 1e-9
+
+    def unpausing(self, stamp_ns: int) -> None:
+        """The servo is unpaused now; the newest frame seen is stamped stamp_ns [ns]."""
+        self.unpause_ns = stamp_ns
 
     def ends(self, hold: float, seconds: float) -> None:
         """The run is done once it converged and held for hold [s], or ran `seconds` [s]."""
@@ -476,7 +476,7 @@ class _RunRecord:
 
     def frame(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)
-        if stamp_ns <= self.unpause_ns:
+        if stamp_ns <= self.after_ns:
             return
         self.last_new = time.monotonic()
         e = image_error_px(msg)
@@ -485,19 +485,21 @@ class _RunRecord:
             self.count(stamp_ns, e)
             return
         self.pending.append((stamp_ns, e))
-        if stamp_ns - self.unpause_ns >= self.seconds * 1e9:
+        if self.unpause_ns is not None and stamp_ns - self.unpause_ns >= self.seconds * 1e9:
             self.begin(self.unpause_ns)     # never unpaused (WAITING throughout): ran out of time
 
     def state(self, msg) -> None:
-        if self.free_from is None and msg.state_name != "WAITING":
-            self.free_from = self.newest_command_ns      # unpaused (paused, the servo is WAITING)
+        if self.free_from is None and self.unpause_ns is not None and msg.state_name != "WAITING":
+            # unpaused (paused, the servo is WAITING); a status is stamped with the servo's
+            # clock, at most one frame past the frame it answers (lockstep d >= 1)
+            self.free_from = _ns(msg.header.stamp) + self.period_ns
         if msg.state_name != self.last_state and msg.state_name.startswith("HALTED"):
             self.halts[msg.state_name] = self.halts.get(msg.state_name, 0) + 1
         self.last_state = msg.state_name
 
     def tip(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)
-        if stamp_ns > self.unpause_ns:
+        if stamp_ns > self.after_ns:
             self.tip_at[stamp_ns] = np.array([msg.point.x, msg.point.y, msg.point.z])
             self.trajectory.append([stamp_ns, msg.point.x, msg.point.y, msg.point.z])
 
@@ -511,7 +513,7 @@ class _RunRecord:
         return out
 
     def true_joints(self, msg) -> None:
-        if _ns(msg.header.stamp) <= self.unpause_ns:
+        if _ns(msg.header.stamp) <= self.after_ns:
             return
         self.max_velocity_ratio = max(self.max_velocity_ratio, self._ratio(msg, msg.velocity))
         past = [n for n, q in zip(msg.name, msg.position) if n in self.joints
@@ -521,8 +523,7 @@ class _RunRecord:
     def command(self, msg) -> None:
         self.max_command_ratio = max(self.max_command_ratio, self._ratio(msg, msg.velocity))
         stamp_ns = _ns(msg.header.stamp)
-        self.newest_command_ns = max(self.newest_command_ns, stamp_ns)
-        if self.t0 is not None or stamp_ns < self.unpause_ns:
+        if self.t0 is not None or stamp_ns <= self.after_ns or self.unpause_ns is None:
             return
         if any(msg.velocity):
             self.begin(stamp_ns)
@@ -536,8 +537,12 @@ class _RunRecord:
     def initial(self) -> tuple[float, np.ndarray]:
         """The tracked image error [px] and the true tip [m] of frame t0."""
         t0 = self.origin()
-        return (self.error_at.get(t0, self.error_at[self.unpause_ns]),
-                self.tip_at.get(t0, self.tip_at[min(self.tip_at)]))
+        return self.error_at.get(t0, self.error_at.get(self.unpause_ns, math.nan)), self.tip_until(t0)
+
+    def tip_until(self, stamp_ns: int) -> np.ndarray:
+        """The true tip [m] of the newest stamp at or before stamp_ns (the oldest kept if none)."""
+        before = [s for s in self.tip_at if s <= stamp_ns]
+        return self.tip_at[max(before) if before else min(self.tip_at)]
 
     def _last(self) -> int:
         """The stamp [ns] of the run's last counted frame (the frame current at the unpause
@@ -549,11 +554,9 @@ class _RunRecord:
         return max(self.tip_at) >= self._last()
 
     def final(self) -> tuple[float, np.ndarray]:
-        """The tracked image error [px] and the true tip [m] of the run's last counted frame:
-        the tip of the newest stamp at or before it (or the oldest kept)."""
+        """The tracked image error [px] and the true tip [m] of the run's last counted frame."""
         last = self._last()
-        before = [s for s in self.tip_at if s <= last]
-        return self.error_at[last], self.tip_at[max(before) if before else min(self.tip_at)]
+        return self.error_at.get(last, math.nan), self.tip_until(last)
 
     def trajectory_from_t0(self) -> list:
         """[t [s] from t0, x, y, z] of the true tip after t0."""

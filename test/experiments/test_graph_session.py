@@ -111,11 +111,12 @@ def test_a_ctrl_c_that_a_finalizer_swallows_is_raised_by_the_next_spin():
 PERIOD_NS = 33_333_333
 
 
-def record_at_unpause(unpause_ns: int = 10 * PERIOD_NS):
+def record_after_reset(after_ns: int = 10 * PERIOD_NS, hold: float = 0.0, seconds: float = 10.0):
     from lvs_ros.experiments import graph_session
     model = types.SimpleNamespace(robot=types.SimpleNamespace(joints={}))
-    return graph_session._RunRecord(unpause_ns, PERIOD_NS, 5.0, unpause_ns, [0.0, 0.0, 0.0], model,
-                                    converge_px=0.5, converge_hold=0.1)
+    record = graph_session._RunRecord(after_ns, PERIOD_NS, model, converge_px=0.5, converge_hold=0.1)
+    record.ends(hold, seconds)
+    return record
 
 
 def header(k: int):
@@ -136,58 +137,68 @@ def frame(k: int, error_px: float):
                                  tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0])
 
 
-def feed(record, k: int, error_px: float, velocity: float, tip_x: float = 0.0, state: str = "RUNNING") -> None:
-    """Frame k, in order: its true tip, its tracked error [px], its status and command (j0)."""
-    record.tip(true_tip(k, tip_x))
-    record.frame(frame(k, error_px))
-    record.state(status(state))
-    record.command(command(k, velocity))
-
-
-def status(state_name: str):
-    return types.SimpleNamespace(state_name=state_name)
+def status(k: int, state_name: str):
+    """A servo status stamped by the servo's clock at frame k."""
+    return types.SimpleNamespace(header=header(k), state_name=state_name)
 
 
 def command(k: int, velocity: float):
     return types.SimpleNamespace(header=header(k), name=["j0"], velocity=[velocity])
 
 
+def feed(record, k: int, error_px: float, velocity: float, tip_x: float = 0.0, state: str = "RUNNING") -> None:
+    """Frame k, in order: its true tip, its tracked error [px], its status and command (j0)."""
+    record.tip(true_tip(k, tip_x))
+    record.frame(frame(k, error_px))
+    record.state(status(k + 1, state))
+    record.command(command(k, velocity))
+
+
 def test_the_run_starts_at_the_servos_first_running_answer_however_late_the_monitor_takes_it():
-    # the graph runs on, paused (zero commands), for 6 frames while the unpause request is in
-    # flight (a busy machine); the servo answers frame 17 running, and the monitor takes the
-    # features of frames 11..22 before the statuses and commands of the same frames
-    record = record_at_unpause()
-    record.ends(hold=0.0, seconds=10.0)
-    for k, e in zip(range(11, 23), (5.0,) * 7 + (0.4, 0.3, 0.3, 0.3, 0.3)):
+    # the monitor has seen frame 16 when it unpauses the servo, which is still at frame 15 and
+    # answers it running; the graph runs on while the request is in flight, and the monitor
+    # takes the features before the statuses and commands of the same frames
+    record = record_after_reset()
+    errors = dict(zip(range(11, 23), (5.0,) * 6 + (0.4, 0.3, 0.3, 0.3, 0.3, 0.3)))
+    for k in range(11, 17):
         record.tip(true_tip(k, 0.0))
-        record.frame(frame(k, e))
-    for k in range(11, 23):
-        record.state(status("WAITING" if k < 17 else "RUNNING"))
-        record.command(command(k, 0.0 if k < 17 else 0.1))
-    assert record.t0 == 17 * PERIOD_NS
-    assert record.frames == 4 and record.converged_at == pytest.approx(PERIOD_NS * 1e-9)
+        record.frame(frame(k, errors[k]))
+    for k in range(11, 15):
+        record.state(status(k + 1, "WAITING"))
+        record.command(command(k, 0.0))
+    record.unpausing(16 * PERIOD_NS)
+    for k in range(17, 23):
+        record.tip(true_tip(k, 0.0))
+        record.frame(frame(k, errors[k]))
+    for k in range(15, 23):
+        record.state(status(k + 1, "RUNNING"))
+        record.command(command(k, 0.1))
+    assert record.t0 == 15 * PERIOD_NS
+    assert record.done and record.frames == 5 and record.converged_at == pytest.approx(2 * PERIOD_NS * 1e-9)
+    assert record.initial()[0] == 5.0
 
 
 def test_without_a_running_answer_the_run_starts_at_the_unpause():
-    record = record_at_unpause()
-    record.ends(hold=0.0, seconds=10.0)
-    for k in range(11, 15):
+    record = record_after_reset()
+    feed(record, 11, 5.0, 0.0, state="WAITING")
+    record.unpausing(11 * PERIOD_NS)
+    for k in range(12, 20):
         feed(record, k, 5.0, 0.0, state="HALTED_FEATURE_LOST")
-    assert record.t0 == 10 * PERIOD_NS and record.frames == 4
+    assert record.t0 == 11 * PERIOD_NS and record.frames == 8
 
 
 def test_a_servo_that_never_runs_ends_its_run_at_the_time_limit():
-    record = record_at_unpause()
-    record.ends(hold=0.0, seconds=0.25)
+    record = record_after_reset(seconds=0.25)
+    record.unpausing(10 * PERIOD_NS)
     for k in range(11, 30):
         feed(record, k, 5.0, 0.0, state="WAITING")
     assert record.done and record.t0 == 10 * PERIOD_NS and record.frames == 8
 
 
 def test_the_run_ends_at_the_frame_it_held_and_its_final_error_is_that_frames():
-    record = record_at_unpause()
-    record.ends(hold=0.0, seconds=10.0)
-    errors = (5.0, 0.4, 0.3, 0.3, 0.3, 0.2, 0.1)     # held from frame 12 at frame 15
+    record = record_after_reset()
+    record.unpausing(10 * PERIOD_NS)
+    errors = (5.0, 0.4, 0.3, 0.3, 0.3, 0.2, 0.1)     # from frame 11 (t0): held from 12 at 15
     for k, e in zip(range(11, 18), errors):
         feed(record, k, e, 0.1, tip_x=0.001 * k)
     record.tip(true_tip(20, 0.5))        # the graph ran on while the pause was in flight
