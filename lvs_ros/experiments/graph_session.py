@@ -419,6 +419,7 @@ class _RunRecord:
         self.tip_at: dict = {}                     # stamp [ns] -> true tip [m]
         self.t0: int | None = None                 # [ns], once known
         self.free_from: int | None = None          # [ns] newest frame the first unpaused status can answer
+        self.newest_command_ns = -1                # [ns] the newest command's stamp
         self.last_ns: int | None = None            # [ns] the last counted frame
         self.hold, self.seconds = 0.0, math.inf    # ends()
         self.done = False                          # the run held for hold, or ran `seconds`
@@ -523,9 +524,13 @@ class _RunRecord:
     def command(self, msg) -> None:
         self.max_command_ratio = max(self.max_command_ratio, self._ratio(msg, msg.velocity))
         stamp_ns = _ns(msg.header.stamp)
+        # a command answers a new frame only with a newer stamp: the servo's watchdog repeats
+        # its last frame's stamp, and running again that repeat is not taken (hoap1_bridge)
+        new_frame = stamp_ns > self.newest_command_ns
+        self.newest_command_ns = max(self.newest_command_ns, stamp_ns)
         if self.t0 is not None or stamp_ns <= self.after_ns or self.unpause_ns is None:
             return
-        if any(msg.velocity):
+        if any(msg.velocity) and new_frame:
             self.begin(stamp_ns)
         elif self.free_from is not None and stamp_ns >= self.free_from + START_FRAMES * self.period_ns:
             self.begin(self.unpause_ns)     # unpaused, and still no running answer

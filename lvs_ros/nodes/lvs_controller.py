@@ -11,7 +11,11 @@ holds the leg for another reason (lvs/bridge_hold: HALTED_COMMAND_CONFLICT; WAIT
 ros2_control bridge is disarmed), while another node writes the commands or the status, or a
 second node publishes joint_states (a second hoap1_bridge: HALTED_COMMAND_CONFLICT, graph
 introspection, ros/writers.py), and when the run makes no progress (HALTED_NO_PROGRESS,
-core.control.ProgressMonitor)."""
+core.control.ProgressMonitor).
+
+Each step takes j3 (R(j3)) from the newest joint state stamped at or before the binocular
+state it answers (core.history), as binocular_space pairs the camera angles with the image:
+the newest joint state may already be a frame newer."""
 from __future__ import annotations
 
 import math
@@ -25,6 +29,7 @@ from std_msgs.msg import Bool, Float64
 from std_srvs.srv import SetBool
 
 from ..core.control import LinearVisualServo, ServoInputs, ServoParams, ServoState
+from ..core.history import StampedHistory
 from ..core.kinematics import LegEyeModel
 from ..core.lvs_table import TableError, implausible, load_table
 from ..core.urdf_model import load_robot, share_dir
@@ -58,6 +63,7 @@ class LvsController(Node):
         self.servo = LinearVisualServo(table, params)
         self.servo.paused = v.start_paused
         self.inputs = ServoInputs()
+        self.j3_history = StampedHistory()    # (stamp [s], j3 [rad]): the j3 an image was taken at
         self.last_step = -math.inf
         self.source_stamp = None     # stamp of the newest binocular state: what a command answers
         self.last_state: ServoState | None = None
@@ -102,6 +108,10 @@ class LvsController(Node):
             return
         self.inputs.j3 = float(validation.joint_values(msg, [self.j3_name])[0])
         self.inputs.j3_stamp = common.stamp_to_sec(msg.header.stamp)
+        newest = self.j3_history.newest()
+        if newest is not None and self.inputs.j3_stamp <= newest[0]:
+            self.j3_history.clear()         # the gate let an older stamp in: the clock went back
+        self.j3_history.add(self.inputs.j3_stamp, self.inputs.j3)
 
     def on_binocular(self, msg: BinocularState) -> None:
         if not self.rejects.accept(common.BINOCULAR, self.gates["binocular"].admit(msg.header.stamp, self.now())):
@@ -117,6 +127,12 @@ class LvsController(Node):
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
         i.tip_detail, i.target_detail = msg.tip_detail, msg.target_detail
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
+        # j3 of the newest joint state at or before the image, as binocular_space pairs the
+        # camera angles: the newest can already be a frame newer (in lockstep, depending on the
+        # machine's load), and R(j3) would differ by the held joint's tremor
+        found = self.j3_history.at(i.visual_stamp)
+        if found is not None:
+            i.j3_stamp, i.j3 = found
         self.step()
 
     def on_j3_goal(self, msg: Float64) -> None:

@@ -178,6 +178,18 @@ def test_the_run_starts_at_the_servos_first_running_answer_however_late_the_moni
     assert record.initial()[0] == 5.0
 
 
+def test_a_watchdog_repeat_running_is_not_the_servos_first_running_answer():
+    # the servo answered frame 12 paused, was unpaused, and its watchdog repeated that answer
+    # (frame 12's stamp) running before frame 13 came: the bridge does not take the repeat
+    record = record_after_reset()
+    feed(record, 11, 5.0, 0.0, state="WAITING")
+    record.unpausing(11 * PERIOD_NS)
+    feed(record, 12, 5.0, 0.0, state="WAITING")
+    record.command(command(12, 0.1))
+    feed(record, 13, 5.0, 0.1)
+    assert record.t0 == 13 * PERIOD_NS
+
+
 def test_without_a_running_answer_the_run_starts_at_the_unpause():
     record = record_after_reset()
     feed(record, 11, 5.0, 0.0, state="WAITING")
