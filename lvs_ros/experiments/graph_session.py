@@ -564,6 +564,6 @@ class _RunRecord:
         return self.error_at.get(last, math.nan), self.tip_until(last)
 
     def trajectory_from_t0(self) -> list:
-        """[t [s] from t0, x, y, z] of the true tip after t0."""
-        t0 = self.origin()
-        return [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in self.trajectory if stamp > t0]
+        """[t [s] from t0, x, y, z] of the true tip after t0, up to the run's last counted frame."""
+        t0, last = self.origin(), self._last()
+        return [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in self.trajectory if t0 < stamp <= last]

@@ -318,9 +318,14 @@ class Hoap1Bridge(Node):
         # the command is due (d - 1) frames later, and the timeout runs from then. On the wall
         # clock, from the arrival (the stamp may come from another host's clock).
         stamp = common.stamp_to_ns(msg.header.stamp)
-        if self.lockstep is not None and self.lockstep.jitter_frames > 0 and stamp > self.newest_command_ns:
+        # In lockstep a command acts from frame k + d (+ jitter) on, k the frame it answers. A
+        # step that waits for no answer (the frames n < d after a reset) is taken at a timer
+        # tick or the next answer's arrival, so the answer to frame n itself may already be
+        # here: it waits (step_frame) instead of acting a frame early, on the machine's load.
+        if self.lockstep is not None and stamp > self.newest_command_ns and (
+                self.lockstep.jitter_frames > 0 or self.lockstep.effect_frame(stamp) > self.lockstep.frame):
             self.newest_command_ns = stamp
-            self.pending.append((stamp, u))     # in effect from its jittered frame (step_frame)
+            self.pending.append((stamp, u))     # in effect from its (jittered) frame (step_frame)
         elif stamp == 0 or stamp > self.newest_command_ns or not np.any(u):
             self.newest_command_ns = max(self.newest_command_ns, stamp)
             self.guard.set(self.received_at(stamp), u)
@@ -465,9 +470,9 @@ class Hoap1Bridge(Node):
             self.step_frame(missed=False)
 
     def take_effective_command(self) -> None:
-        """Lockstep jitter: the newest pending command whose jittered frame has come goes to the
-        guard, its timeout running from one frame before it came into effect (as without
-        jitter: from the frame before a command is due)."""
+        """Lockstep: the newest pending command whose (jittered) frame has come goes to the
+        guard, its timeout running from one frame before it came into effect (as for a
+        command that came in time: from the frame before it is due)."""
         ready = [(s, u) for s, u in self.pending if self.lockstep.effect_frame(s) <= self.lockstep.frame]
         if not ready:
             return
