@@ -160,19 +160,21 @@ def test_the_run_starts_at_the_servos_first_running_answer_however_late_the_moni
     # takes the features before the statuses and commands of the same frames
     record = record_after_reset()
     errors = dict(zip(range(11, 23), (5.0,) * 6 + (0.4, 0.3, 0.3, 0.3, 0.3, 0.3)))
-    for k in range(11, 17):
-        record.tip(true_tip(k, 0.0))
-        record.frame(frame(k, errors[k]))
-    for k in range(11, 15):
-        record.state(status(k + 1, "WAITING"))
-        record.command(command(k, 0.0))
+
+    def frames(ks):
+        for k in ks:
+            record.tip(true_tip(k, 0.0))
+            record.frame(frame(k, errors[k]))
+
+    def answers(ks, state, velocity):
+        for k in ks:
+            record.state(status(k + 1, state))
+            record.command(command(k, velocity))
+    frames(range(11, 17))
+    answers(range(11, 15), "WAITING", 0.0)
     record.unpausing(16 * PERIOD_NS)
-    for k in range(17, 23):
-        record.tip(true_tip(k, 0.0))
-        record.frame(frame(k, errors[k]))
-    for k in range(15, 23):
-        record.state(status(k + 1, "RUNNING"))
-        record.command(command(k, 0.1))
+    frames(range(17, 23))
+    answers(range(15, 23), "RUNNING", 0.1)
     assert record.t0 == 15 * PERIOD_NS
     assert record.done and record.frames == 5 and record.converged_at == pytest.approx(2 * PERIOD_NS * 1e-9)
     assert record.initial()[0] == 5.0
