@@ -31,7 +31,7 @@ from .scenarios import RunSpec
 
 CONVERGE_PX = 0.5        # [px] in both images, as the in-process model (core.simulate)
 CONVERGE_HOLD = 0.3      # [s]
-START_FRAMES = 3         # frames after the unpause to wait for the servo's first running answer
+START_FRAMES = 3         # commands after the servo's first unpaused status to wait for its first running answer
 
 
 @dataclasses.dataclass
@@ -315,48 +315,50 @@ class GraphSession:
         (e.g. to check that a recorder is ready)."""
         wall0 = time.monotonic()
         reset_after = self.reset_to(spec, model)
-        self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after and self.tip_stamp_ns > reset_after,
-                        stall_timeout, "the first frame after the reset")
-        if before_start is not None:
-            before_start()
-        # The frame current before the unpause; every later frame, command and true tip is
-        # followed from here, also while the unpause request is in flight (the graph runs on
-        # meanwhile: reading the state after the request came back was 1-2 frames late at times)
-        record = _RunRecord(_ns(self.features.header.stamp), int(round(1e9 / self.rate_hz)),
-                            image_error_px(self.features), self.tip_stamp_ns, self.tip.copy(),
-                            model, converge_px, converge_hold)
-        self._follow(record, seconds, hold, stall_timeout, progress)
-        self.pause(True)
-        return self._result(spec, record, wall0)
-
-    def _follow(self, record: "_RunRecord", seconds: float, hold: float, stall_timeout: float,
-                progress) -> None:
-        """Unpause the servo and spin until the run converged and held for hold [s], or ran
-        `seconds` [s] of simulated time; RuntimeError when the frames stop or a node died."""
+        # Every frame, command and true tip of the new pose is followed, also while the unpause
+        # request is in flight (the graph runs on meanwhile), and the servo's first running
+        # answer may be to a frame older than the newest this monitor has seen
+        record = _RunRecord(reset_after, int(round(1e9 / self.rate_hz)), model, converge_px, converge_hold)
+        record.ends(hold, seconds)
         self.on_frame, self.on_state, self.on_tip = record.frame, record.state, record.tip
         self.on_joints, self.on_command = record.true_joints, record.command
         try:
-            self.pause(False)
-            while True:
-                self._spin_once(0.05)
-                if record.held(hold) or record.t >= seconds:
-                    break
-                if time.monotonic() - record.last_new > stall_timeout:
-                    raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
-                self.check_alive()
-                if progress is not None:
-                    progress(record.t, self.status)
+            self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after
+                            and self.tip_stamp_ns > reset_after, stall_timeout, "the first frame after the reset")
+            if before_start is not None:
+                before_start()
+            record.unpausing(_ns(self.features.header.stamp))
+            self._follow(record, stall_timeout, progress)
         finally:
             self.on_frame = self.on_state = self.on_tip = self.on_joints = self.on_command = None
+        self.pause(True)
+        return self._result(spec, record, wall0)
+
+    def _follow(self, record: "_RunRecord", stall_timeout: float, progress) -> None:
+        """Unpause the servo and spin until the record is done (it converged and held, or ran
+        out of simulated time: record.ends); RuntimeError when the frames stop or a node died."""
+        self.pause(False)
+        while not record.done:
+            self._spin_once(0.05)
+            if time.monotonic() - record.last_new > stall_timeout:
+                raise RuntimeError(f"no new frame for {stall_timeout:g} s (simulated t = {record.t:.2f} s)")
+            self.check_alive()
+            if progress is not None:
+                progress(record.t, self.status)
+        # the run ends at its last counted frame, not where the graph is once the pause comes
+        # back (it runs on meanwhile, for as long as the request takes): no frame is counted
+        # from here, and the true tip of that frame may still be on its way
+        self.on_frame = self.on_state = None
+        self.wait_until(record.tip_known, stall_timeout, "the true tip of the run's last frame")
 
     def _result(self, spec: RunSpec, record: "_RunRecord", wall0: float) -> RunResult:
         """The run's RunResult: the record's counts, the graph's final state."""
         target = np.asarray(spec.target_xyz, float)
         e_px0, tip0 = record.initial()
+        e_px, tip = record.final()
         return RunResult(
             label=spec.label, j3_deg=math.degrees(spec.j3), converged=record.converged_at is not None,
-            final_error_px=image_error_px(self.features),
-            final_error_mm=float(np.linalg.norm(self.tip - target) * 1000.0),
+            final_error_px=e_px, final_error_mm=float(np.linalg.norm(tip - target) * 1000.0),
             time_to_converge_s=record.converged_at, duration_s=record.t, frames=record.frames,
             final_state=record.last_state or "none", halts=record.halts,
             initial_error_px=e_px0, initial_error_mm=float(np.linalg.norm(tip0 - target) * 1000.0),
@@ -394,23 +396,33 @@ class GraphSession:
 
 
 class _RunRecord:
-    """What GraphSession.run follows of one run, from the frame current at the unpause
-    (unpause_ns) on: the monitor's callbacks (frame, state, tip, true_joints, command) feed it.
+    """What GraphSession.run follows of one run, from the first frame after the reset (after
+    after_ns) on: the monitor's callbacks (frame, state, tip, true_joints, command) feed it.
 
     The run's origin t0 is the frame the servo first answered running: the frame current at
     the unpause may still have been answered paused (the controller can take it before the
     unpause request), and then the servo starts one frame later. Frames are kept (pending)
-    until t0 is known; without a running answer within START_FRAMES frames (a servo that halts
-    at once), t0 is the frame current at the unpause."""
+    until t0 is known. The graph runs on, free, while the unpause request is in flight, for as
+    many frames as the machine's load makes it, and the monitor takes the topics each at its
+    own pace: t0 is read from the commands' stamps only. Without a running answer within
+    START_FRAMES frames after the one the servo's first status that is not WAITING can answer
+    (a servo that halts at once), t0 is the frame current at the unpause (unpausing).
+    The run ends at the first frame where it held or ran out of time (ends, done), whatever
+    the monitor takes later; its final figures are that frame's (final)."""
 
-    def __init__(self, unpause_ns: int, period_ns: int, error_px: float, tip_ns: int, tip,
-                 model, converge_px: float, converge_hold: float):
-        self.unpause_ns, self.period_ns = unpause_ns, period_ns
+    def __init__(self, after_ns: int, period_ns: int, model, converge_px: float, converge_hold: float):
+        self.after_ns, self.period_ns = after_ns, period_ns
+        self.unpause_ns: int | None = None         # [ns] the frame current at the unpause
         self.converge_px, self.converge_hold = converge_px, converge_hold
         self.joints = {j.name: j for j in model.robot.joints.values() if j.movable}
-        self.error_at = {unpause_ns: error_px}     # stamp [ns] -> tracked error [px]
-        self.tip_at = {tip_ns: tip}                # stamp [ns] -> true tip [m]
+        self.error_at: dict = {}                   # stamp [ns] -> tracked error [px]
+        self.tip_at: dict = {}                     # stamp [ns] -> true tip [m]
         self.t0: int | None = None                 # [ns], once known
+        self.free_from: int | None = None          # [ns] newest frame the first unpaused status can answer
+        self.newest_command_ns = -1                # [ns] the newest command's stamp
+        self.last_ns: int | None = None            # [ns] the last counted frame
+        self.hold, self.seconds = 0.0, math.inf    # ends()
+        self.done = False                          # the run held for hold, or ran `seconds`
         self.pending: list = []                    # (stamp [ns], error [px]) before t0 is known
         self.frames = 0
         self.t = 0.0                               # simulated [s] since t0
@@ -431,6 +443,14 @@ class _RunRecord:
         return b is not None and self.converged_at is not None and \
             self.t - b >= self.converge_hold + hold - 1e-9
 
+    def unpausing(self, stamp_ns: int) -> None:
+        """The servo is unpaused now; the newest frame seen is stamped stamp_ns [ns]."""
+        self.unpause_ns = stamp_ns
+
+    def ends(self, hold: float, seconds: float) -> None:
+        """The run is done once it converged and held for hold [s], or ran `seconds` [s]."""
+        self.hold, self.seconds = hold, seconds
+
     def begin(self, t0_ns: int) -> None:
         self.t0 = t0_ns
         for stamp_ns, e in self.pending:
@@ -439,10 +459,11 @@ class _RunRecord:
 
     def count(self, stamp_ns: int, e: float) -> None:
         """One tracked frame of the run, with its image error e [px]."""
-        if stamp_ns <= self.t0:
+        if stamp_ns <= self.t0 or self.done:
             return
         t = (stamp_ns - self.t0) * 1e-9
         self.frames += 1
+        self.last_ns = stamp_ns
         self.t = t
         self.image_errors.append([t, e])
         if e < self.converge_px:       # NaN (a blob lost) is not below
@@ -452,10 +473,11 @@ class _RunRecord:
                 self.converged_at = self.below_since
         else:
             self.below_since = None
+        self.done = self.held(self.hold) or self.t >= self.seconds
 
     def frame(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)
-        if stamp_ns <= self.unpause_ns:
+        if stamp_ns <= self.after_ns:
             return
         self.last_new = time.monotonic()
         e = image_error_px(msg)
@@ -464,17 +486,21 @@ class _RunRecord:
             self.count(stamp_ns, e)
             return
         self.pending.append((stamp_ns, e))
-        if stamp_ns >= self.unpause_ns + START_FRAMES * self.period_ns:
-            self.begin(self.unpause_ns)
+        if self.unpause_ns is not None and stamp_ns - self.unpause_ns >= self.seconds * 1e9:
+            self.begin(self.unpause_ns)     # never unpaused (WAITING throughout): ran out of time
 
     def state(self, msg) -> None:
+        if self.free_from is None and self.unpause_ns is not None and msg.state_name != "WAITING":
+            # unpaused (paused, the servo is WAITING); a status is stamped with the servo's
+            # clock, at most one frame past the frame it answers (lockstep d >= 1)
+            self.free_from = _ns(msg.header.stamp) + self.period_ns
         if msg.state_name != self.last_state and msg.state_name.startswith("HALTED"):
             self.halts[msg.state_name] = self.halts.get(msg.state_name, 0) + 1
         self.last_state = msg.state_name
 
     def tip(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)
-        if stamp_ns > self.unpause_ns:
+        if stamp_ns > self.after_ns:
             self.tip_at[stamp_ns] = np.array([msg.point.x, msg.point.y, msg.point.z])
             self.trajectory.append([stamp_ns, msg.point.x, msg.point.y, msg.point.z])
 
@@ -488,7 +514,7 @@ class _RunRecord:
         return out
 
     def true_joints(self, msg) -> None:
-        if _ns(msg.header.stamp) <= self.unpause_ns:
+        if _ns(msg.header.stamp) <= self.after_ns:
             return
         self.max_velocity_ratio = max(self.max_velocity_ratio, self._ratio(msg, msg.velocity))
         past = [n for n, q in zip(msg.name, msg.position) if n in self.joints
@@ -497,8 +523,17 @@ class _RunRecord:
 
     def command(self, msg) -> None:
         self.max_command_ratio = max(self.max_command_ratio, self._ratio(msg, msg.velocity))
-        if self.t0 is None and _ns(msg.header.stamp) >= self.unpause_ns and any(msg.velocity):
-            self.begin(_ns(msg.header.stamp))
+        stamp_ns = _ns(msg.header.stamp)
+        # a command answers a new frame only with a newer stamp: the servo's watchdog repeats
+        # its last frame's stamp, and running again that repeat is not taken (hoap1_bridge)
+        new_frame = stamp_ns > self.newest_command_ns
+        self.newest_command_ns = max(self.newest_command_ns, stamp_ns)
+        if self.t0 is not None or stamp_ns <= self.after_ns or self.unpause_ns is None:
+            return
+        if any(msg.velocity) and new_frame:
+            self.begin(stamp_ns)
+        elif self.free_from is not None and stamp_ns >= self.free_from + START_FRAMES * self.period_ns:
+            self.begin(self.unpause_ns)     # unpaused, and still no running answer
 
     def origin(self) -> int:
         """t0 [ns], or the frame current at the unpause where the servo never ran."""
@@ -507,10 +542,28 @@ class _RunRecord:
     def initial(self) -> tuple[float, np.ndarray]:
         """The tracked image error [px] and the true tip [m] of frame t0."""
         t0 = self.origin()
-        return (self.error_at.get(t0, self.error_at[self.unpause_ns]),
-                self.tip_at.get(t0, self.tip_at[min(self.tip_at)]))
+        return self.error_at.get(t0, self.error_at.get(self.unpause_ns, math.nan)), self.tip_until(t0)
+
+    def tip_until(self, stamp_ns: int) -> np.ndarray:
+        """The true tip [m] of the newest stamp at or before stamp_ns (the oldest kept if none)."""
+        before = [s for s in self.tip_at if s <= stamp_ns]
+        return self.tip_at[max(before) if before else min(self.tip_at)]
+
+    def _last(self) -> int:
+        """The stamp [ns] of the run's last counted frame (the frame current at the unpause
+        where none was counted)."""
+        return self.last_ns if self.last_ns is not None else self.unpause_ns
+
+    def tip_known(self) -> bool:
+        """A true tip stamped at or after the last counted frame came (final can be read)."""
+        return max(self.tip_at) >= self._last()
+
+    def final(self) -> tuple[float, np.ndarray]:
+        """The tracked image error [px] and the true tip [m] of the run's last counted frame."""
+        last = self._last()
+        return self.error_at.get(last, math.nan), self.tip_until(last)
 
     def trajectory_from_t0(self) -> list:
-        """[t [s] from t0, x, y, z] of the true tip after t0."""
-        t0 = self.origin()
-        return [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in self.trajectory if stamp > t0]
+        """[t [s] from t0, x, y, z] of the true tip after t0, up to the run's last counted frame."""
+        t0, last = self.origin(), self._last()
+        return [[(stamp - t0) * 1e-9, x, y, z] for stamp, x, y, z in self.trajectory if t0 < stamp <= last]

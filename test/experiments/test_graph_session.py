@@ -7,6 +7,7 @@ import pathlib
 import signal
 import subprocess
 import sys
+import types
 
 import pytest
 
@@ -103,3 +104,119 @@ def test_a_ctrl_c_that_a_finalizer_swallows_is_raised_by_the_next_spin():
     finally:
         signal.signal(signal.SIGINT, old)
         graph_session._PENDING.clear()
+
+
+# _RunRecord, fed as GraphSession's monitor feeds it: the frames, commands and true tips of a
+# run, in an order a busy machine may give them (no graph)
+PERIOD_NS = 33_333_333
+
+
+def record_after_reset(after_ns: int = 10 * PERIOD_NS, hold: float = 0.0, seconds: float = 10.0):
+    from lvs_ros.experiments import graph_session
+    model = types.SimpleNamespace(robot=types.SimpleNamespace(joints={}))
+    record = graph_session._RunRecord(after_ns, PERIOD_NS, model, converge_px=0.5, converge_hold=0.1)
+    record.ends(hold, seconds)
+    return record
+
+
+def header(k: int):
+    """The header of frame k (of period PERIOD_NS)."""
+    stamp_ns = k * PERIOD_NS
+    return types.SimpleNamespace(stamp=types.SimpleNamespace(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9))
+
+
+def true_tip(k: int, x: float):
+    """The true tip of frame k at (x, 0, 0) [m]."""
+    return types.SimpleNamespace(header=header(k), point=types.SimpleNamespace(x=x, y=0.0, z=0.0))
+
+
+def frame(k: int, error_px: float):
+    """The features of frame k with a tracked image error of error_px [px] in both images."""
+    d = error_px / 2 ** 0.5
+    return types.SimpleNamespace(header=header(k), tip_found=[True, True], target_found=[True, True],
+                                 tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0])
+
+
+def status(k: int, state_name: str):
+    """A servo status stamped by the servo's clock at frame k."""
+    return types.SimpleNamespace(header=header(k), state_name=state_name)
+
+
+def command(k: int, velocity: float):
+    return types.SimpleNamespace(header=header(k), name=["j0"], velocity=[velocity])
+
+
+def feed(record, k: int, error_px: float, velocity: float, tip_x: float = 0.0, state: str = "RUNNING") -> None:
+    """Frame k, in order: its true tip, its tracked error [px], its status and command (j0)."""
+    record.tip(true_tip(k, tip_x))
+    record.frame(frame(k, error_px))
+    record.state(status(k + 1, state))
+    record.command(command(k, velocity))
+
+
+def test_the_run_starts_at_the_servos_first_running_answer_however_late_the_monitor_takes_it():
+    # the monitor has seen frame 16 when it unpauses the servo, which is still at frame 15 and
+    # answers it running; the graph runs on while the request is in flight, and the monitor
+    # takes the features before the statuses and commands of the same frames
+    record = record_after_reset()
+    errors = dict(zip(range(11, 23), (5.0,) * 6 + (0.4, 0.3, 0.3, 0.3, 0.3, 0.3)))
+
+    def frames(ks):
+        for k in ks:
+            record.tip(true_tip(k, 0.0))
+            record.frame(frame(k, errors[k]))
+
+    def answers(ks, state, velocity):
+        for k in ks:
+            record.state(status(k + 1, state))
+            record.command(command(k, velocity))
+    frames(range(11, 17))
+    answers(range(11, 15), "WAITING", 0.0)
+    record.unpausing(16 * PERIOD_NS)
+    frames(range(17, 23))
+    answers(range(15, 23), "RUNNING", 0.1)
+    assert record.t0 == 15 * PERIOD_NS
+    assert record.done and record.frames == 5 and record.converged_at == pytest.approx(2 * PERIOD_NS * 1e-9)
+    assert record.initial()[0] == 5.0
+
+
+def test_a_watchdog_repeat_running_is_not_the_servos_first_running_answer():
+    # the servo answered frame 12 paused, was unpaused, and its watchdog repeated that answer
+    # (frame 12's stamp) running before frame 13 came: the bridge does not take the repeat
+    record = record_after_reset()
+    feed(record, 11, 5.0, 0.0, state="WAITING")
+    record.unpausing(11 * PERIOD_NS)
+    feed(record, 12, 5.0, 0.0, state="WAITING")
+    record.command(command(12, 0.1))
+    feed(record, 13, 5.0, 0.1)
+    assert record.t0 == 13 * PERIOD_NS
+
+
+def test_without_a_running_answer_the_run_starts_at_the_unpause():
+    record = record_after_reset()
+    feed(record, 11, 5.0, 0.0, state="WAITING")
+    record.unpausing(11 * PERIOD_NS)
+    for k in range(12, 20):
+        feed(record, k, 5.0, 0.0, state="HALTED_FEATURE_LOST")
+    assert record.t0 == 11 * PERIOD_NS and record.frames == 8
+
+
+def test_a_servo_that_never_runs_ends_its_run_at_the_time_limit():
+    record = record_after_reset(seconds=0.25)
+    record.unpausing(10 * PERIOD_NS)
+    for k in range(11, 30):
+        feed(record, k, 5.0, 0.0, state="WAITING")
+    assert record.done and record.t0 == 10 * PERIOD_NS and record.frames == 8
+
+
+def test_the_run_ends_at_the_frame_it_held_and_its_final_error_is_that_frames():
+    record = record_after_reset()
+    record.unpausing(10 * PERIOD_NS)
+    errors = (5.0, 0.4, 0.3, 0.3, 0.3, 0.2, 0.1)     # from frame 11 (t0): held from 12 at 15
+    for k, e in zip(range(11, 18), errors):
+        feed(record, k, e, 0.1, tip_x=0.001 * k)
+    record.tip(true_tip(20, 0.5))        # the graph ran on while the pause was in flight
+    assert record.done and record.last_ns == 15 * PERIOD_NS and record.frames == 4
+    assert record.tip_known()
+    error_px, tip = record.final()
+    assert error_px == pytest.approx(0.3) and tip[0] == pytest.approx(0.015)
