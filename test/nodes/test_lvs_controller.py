@@ -99,7 +99,9 @@ def test_the_bridges_hold_halts_by_its_reason_not_its_words(controller, ros_node
                                   (BridgeHold.COMMAND_CONFLICT, "second writer /x", "HALTED_COMMAND_CONFLICT"),
                                   (BridgeHold.NONE, "emergency stop", "RUNNING")):
         pub.publish(BridgeHold(reason=reason, detail=detail))
-        cmd, status = controller(V, Vd, until=lambda s: s.state_name == state)
+        # the first WAITING may still be the startup's ("waiting for ..."): wait for the hold's own
+        expected = "" if reason == BridgeHold.NONE else detail
+        cmd, status = controller(V, Vd, until=lambda s: s.state_name == state and expected in s.detail)
         if reason == BridgeHold.NONE:
             assert np.any(np.array(cmd.velocity) != 0.0) and not status.detail
         else:
