@@ -36,6 +36,7 @@ from ..core.fit import region_centre
 from ..core.kinematics import BASE_LINK
 from ..core.urdf_model import UrdfError, urdf_path
 from ..ros import camera_info, common, cdr, parameters, schemas, validation
+from ..sim.capture_skew import CaptureSkew
 
 
 
@@ -54,14 +55,13 @@ class StereoCamera(Node):
         self.rendered_ns = -1           # trigger joint_states: newest stamp rendered
         self.q: dict[str, float] | None = None
         self.scene = self.cameras = None
-        self.velocity: dict[str, float] = {}    # capture skew: the joints' velocities [rad/s]
         self.captures: dict[str, cv2.VideoCapture] = {}
         self.files = False  # opencv: the sources are video files, not live devices
         self.timer = None
         self.intrinsics = Intrinsics.from_vertical_fov(v.width, v.height, v.vertical_fov)
         lenses = parse_distortion(v.pybullet.distortion) if self.backend == "pybullet" else {}
         reported = lenses if v.pybullet.report_distortion else {}
-        self.skew_ns = int(round(v.pybullet.capture_skew * 1e9))
+        self.skew = CaptureSkew(v.pybullet.capture_skew)
         urls = {"left": v.left_camera_info_url, "right": v.right_camera_info_url}
         # CalibrationError (a ValueError) for a bad file: one line naming it, exit 1
         self.calibrations = {side: camera_info.eye_calibration(
@@ -126,17 +126,15 @@ class StereoCamera(Node):
     def render(self, stamp) -> tuple[dict, dict[str, np.ndarray]]:
         """(stamps, images): both images of the scene at the current joints and the sim time of
         `stamp`, through the lenses and the camera effects, and each image's stamp. With a
-        capture skew the right eye sees the scene skew later (the joints moved on at their
-        reported velocities) and its image and CameraInfo carry that later stamp."""
+        capture skew the right eye sees the scene skew later (sim.capture_skew: the joints moved
+        on at their reported velocities) and its image and CameraInfo carry that later stamp."""
         t = common.stamp_to_ns(stamp) * 1e-9
         stamps = {"left": stamp, "right": stamp}
-        if not self.skew_ns:
+        if not self.skew:
             left, right = self.cameras.render(self.q, t=t)
         else:
-            dt = self.skew_ns * 1e-9
-            later = {n: a + self.velocity.get(n, 0.0) * dt for n, a in self.q.items()}
-            left, right = self.cameras.render(self.q, later, t=t, t_right=t + dt)
-            stamps["right"] = common.stamp_from_ns(common.stamp_to_ns(stamp) + self.skew_ns)
+            left, right = self.cameras.render(self.q, self.skew.right_pose(self.q), t=t, t_right=t + self.skew.seconds)
+            stamps["right"] = common.stamp_from_ns(self.skew.right_stamp_ns(common.stamp_to_ns(stamp)))
         times = {side: common.stamp_to_ns(s) * 1e-9 for side, s in stamps.items()}
         images = {"left": left, "right": right}
         return stamps, {side: self.effects.apply(rgb, side, times[side]) for side, rgb in images.items()}
@@ -150,8 +148,8 @@ class StereoCamera(Node):
             self.q = {}
             self.get_logger().info("first joint_states: rendering")
         self.q.update(zip(msg.name, map(float, msg.position)))
-        if self.skew_ns:
-            self.velocity = dict(zip(msg.name, map(float, msg.velocity))) if len(msg.velocity) == len(msg.name) else {}
+        if self.skew:
+            self.skew.observe(msg.name, msg.velocity)
         if self.trigger == "joint_states":
             stamp = common.stamp_to_ns(msg.header.stamp)
             if stamp > self.rendered_ns:
