@@ -147,3 +147,46 @@ def test_stereo_image_vector_undistorts_found_points_and_keeps_nan():
     (u, v), = calibration.undistort_points([[20.5, 15.0]], lensed)
     assert I[0] == pytest.approx(u - K.cx) and I[2] == pytest.approx(v - K.cy)
     assert np.isnan(I[1]) and np.isnan(I[3])
+
+
+# a fisheye file as cameracalibrator --fisheye writes one (OpenCV's cv2.fisheye model: k1..k4)
+FISHEYE_D = (-0.02, 0.004, -0.0015, 0.0002)
+FISHEYE_FILE = (ROS_FILE.replace("distortion_model: plumb_bob", "distortion_model: equidistant")
+                .replace("  cols: 5\n  data: [-0.25, 0.07, 0.001, -0.0005, -0.01]",
+                         "  cols: 4\n  data: [-0.02, 0.004, -0.0015, 0.0002]"))
+
+
+def test_a_fisheye_file_reads_and_round_trips(tmp_path):
+    assert "equidistant" in FISHEYE_FILE and "cols: 4" in FISHEYE_FILE
+    path = tmp_path / "fisheye.yaml"
+    path.write_text(FISHEYE_FILE)
+    cal = calibration.read(path)
+    assert cal.distortion_model == "equidistant" and cal.d == FISHEYE_D and cal.k == tuple(K.k)
+    again = calibration.read(calibration.write(tmp_path / "again.yaml", cal))
+    assert again == cal
+    assert yaml.safe_load((tmp_path / "again.yaml").read_text()) == yaml.safe_load(FISHEYE_FILE)
+    assert Intrinsics.from_k(cal.width, cal.height, cal.k, cal.d, cal.distortion_model).distortion_model == "equidistant"
+
+
+def test_a_fisheye_file_needs_four_coefficients(tmp_path):
+    path = tmp_path / "fisheye.yaml"
+    path.write_text(FISHEYE_FILE.replace("  cols: 4\n  data: [-0.02, 0.004, -0.0015, 0.0002]",
+                                         "  cols: 5\n  data: [-0.02, 0.004, -0.0015, 0.0002, 0.0]"))
+    with pytest.raises(CalibrationError, match="distortion_coefficients has 5 values, equidistant needs 4"):
+        calibration.read(path)
+
+
+def test_undistort_points_inverts_the_fisheye_lens():
+    """equidistant: the points undistorted by cv2.fisheye's model, projected back through the
+    fisheye lens, land where they were; read as plumb_bob the same four numbers would not."""
+    uv = np.array([[3.0, 4.0], [600.5, 450.25], [321.5, 238.25], [100.0, 400.0]])
+    fisheye = Intrinsics.from_k(640, 480, K.k, FISHEYE_D, "equidistant")
+    ideal = calibration.undistort_points(uv, fisheye)
+    Km = np.array(K.k).reshape(3, 3)
+    rays = np.c_[ideal, np.ones(len(uv))] @ np.linalg.inv(Km).T
+    back, _ = cv2.fisheye.projectPoints(rays.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), Km, np.array(FISHEYE_D))
+    assert back.reshape(-1, 2) == pytest.approx(uv, abs=1e-6)
+    assert ideal[2] == pytest.approx(uv[2], abs=1e-9)          # the principal point stays
+    assert np.abs(ideal - uv).max() > 50                        # an equidistant lens: far from a pinhole
+    as_plumb_bob = calibration.undistort_points(uv, Intrinsics.from_k(640, 480, K.k, FISHEYE_D))
+    assert np.abs(as_plumb_bob - ideal).max() > 50

@@ -8,7 +8,7 @@ import pytest
 from ros_helpers import spin_until
 
 
-def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -0.03, 0.9), d=()):
+def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -0.03, 0.9), d=(), model="plumb_bob"):
     from sensor_msgs.msg import CameraInfo, JointState
     from lvs_interfaces.msg import StereoFeatures
     pubs = {
@@ -18,7 +18,7 @@ def publish_inputs(node, features, fx=250.0, cx=159.5, cy=119.5, angles=(0.05, -
         "f": node.create_publisher(StereoFeatures, "lvs/features", 10),
     }
     info = CameraInfo(width=320, height=240, k=[fx, 0.0, cx, 0.0, fx, cy, 0.0, 0.0, 1.0],
-                      distortion_model="plumb_bob" if d else "", d=list(d))
+                      distortion_model=model if d else "", d=list(d))
     js = JointState(name=["left_camera_pan", "right_camera_pan", "camera_tilt", "j3_hip_rotation"],
                     position=[*angles, 0.0])
 
@@ -73,17 +73,18 @@ def test_zero_distortion_gives_exactly_the_pinhole_V(ros_node, launch_node):
         assert list(getattr(msg, name)) == expected.tolist()
 
 
-def test_distorted_points_are_undistorted_before_eq2(ros_node, launch_node):
+@pytest.mark.parametrize("model, d", [("plumb_bob", (-0.25, 0.05, 0.001, -0.002, 0.0)),
+                                      ("equidistant", (-0.02, 0.004, -0.0015, 0.0002))])     # a fisheye
+def test_distorted_points_are_undistorted_before_eq2(ros_node, launch_node, model, d):
     import numpy as np
     from lvs_interfaces.msg import StereoFeatures
     from lvs_ros.core.binocular import binocular_from_image, image_vector
     from lvs_ros.core.calibration import undistort_points
     from lvs_ros.core.camera import Intrinsics
-    d = (-0.25, 0.05, 0.001, -0.002, 0.0)
     f = StereoFeatures(tip=[20.5, 300.0, 15.0, 220.0], tip_found=[True, True], tip_area=[30.0, 30.0],
                        target=[159.5, 159.5, 119.5, 119.5], target_found=[True, True], target_area=[9.0, 9.0])
-    msg = run(ros_node, launch_node, f, d=d)
-    K = Intrinsics.from_k(320, 240, [250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0], d)
+    msg = run(ros_node, launch_node, f, d=d, model=model)
+    K = Intrinsics.from_k(320, 240, [250.0, 0.0, 159.5, 0.0, 250.0, 119.5, 0.0, 0.0, 1.0], d, model)
     (ul, vl), (ur, vr) = undistort_points([[20.5, 15.0], [300.0, 220.0]], K)
     expected = binocular_from_image((0.05, -0.03, -0.9), *image_vector(ul, ur, vl, vr, 159.5, 159.5, 119.5, 119.5),
                                     f=250.0)

@@ -273,20 +273,25 @@ def lensed_projection(model, side, q, K, point, d):
     return uv.reshape(2)
 
 
-def write_calibrations(tmp_path, size=(W, H)):
+def write_calibrations(tmp_path, size=(W, H), fisheye=False):
+    """Two calibration files (plumb_bob, or for fisheye equidistant: cv2.fisheye's k1..k4)."""
     from lvs_ros.core import calibration
     from lvs_ros.core.calibration import CameraCalibration
-    cals = {"left": CameraCalibration(*size, (130.0, 0, 80.5, 0, 131.0, 60.25, 0, 0, 1), (-0.2, 0.05, 0.001, 0.0, 0.0),
+    d = ({"left": (-0.02, 0.004, -0.0015, 0.0002), "right": (0.01, -0.003, 0.0, 0.0005)} if fisheye else
+         {"left": (-0.2, 0.05, 0.001, 0.0, 0.0), "right": (-0.1, 0.0, 0.0, 0.002, 0.01)})
+    model = "equidistant" if fisheye else "plumb_bob"
+    cals = {"left": CameraCalibration(*size, (130.0, 0, 80.5, 0, 131.0, 60.25, 0, 0, 1), d["left"], model,
                                       camera_name="left"),
-            "right": CameraCalibration(*size, (128.0, 0, 79.0, 0, 129.0, 59.0, 0, 0, 1), (-0.1, 0.0, 0.0, 0.002, 0.01),
+            "right": CameraCalibration(*size, (128.0, 0, 79.0, 0, 129.0, 59.0, 0, 0, 1), d["right"], model,
                                        camera_name="right")}
     return cals, {side: calibration.write(tmp_path / f"{side}.yaml", cal) for side, cal in cals.items()}
 
 
-def test_calibration_files_are_published_as_the_camera_info(ros_node, launch_node, tmp_path):
+@pytest.mark.parametrize("fisheye", [False, True])
+def test_calibration_files_are_published_as_the_camera_info(ros_node, launch_node, tmp_path, fisheye):
     from lvs_ros.ros.camera_info import from_camera_info
     urdf = marker_only_urdf(tmp_path)
-    cals, paths = write_calibrations(tmp_path)
+    cals, paths = write_calibrations(tmp_path, fisheye=fisheye)
     frames = Frames(ros_node)
     proc = launch_node("stereo_camera", params={
         "robot": str(urdf), "width": W, "height": H, "rate_hz": 15.0,
@@ -295,6 +300,7 @@ def test_calibration_files_are_published_as_the_camera_info(ros_node, launch_nod
     frame = wait_frame(ros_node, frames, lambda f: True, joint_state_publisher(ros_node, q))
     for side in ("left", "right"):
         got = from_camera_info(frame[f"{side}_info"])
+        assert got.distortion_model == ("equidistant" if fisheye else "plumb_bob")
         assert got == dataclasses_replace(cals[side], camera_name=f"{side}_camera_optical_frame")
     assert proc.stop() == 0
 
