@@ -131,9 +131,14 @@ def main(argv=None) -> int:
         return 2
     table = (compare(graph, model) + "\n\n" + limits_record(graph) + "\n\nRuns that differ or fail:\n\n"
              + differences(graph, model, load_pairs(args.graph) or load_pairs(args.model)))
-    print(table)
-    if args.md:
-        pathlib.Path(args.md).write_text(table + "\n")
+    return report(table, args.md)
+
+
+def report(text: str, md=None) -> int:
+    """Print the tables, and write them to the file md too when given; exit status 0."""
+    print(text)
+    if md:
+        pathlib.Path(md).write_text(text + "\n")
     return 0
 
 
