@@ -59,9 +59,9 @@ def pairs_for(model, K: Intrinsics, poses: int, seed: int):
     return out
 
 
-def make_tracker(kind: str, finders: dict):
+def make_tracker(kind: str, finders: dict, ring_outline: bool = False):
     if kind == "robust":
-        return stereo_tracking.StereoTracker(finders)
+        return stereo_tracking.StereoTracker(finders, stereo_tracking.StereoTrackerConfig(ring_outline=ring_outline))
     windows = [tracking.WindowTracker(finders) for _ in range(2)]
 
     def track(left, right):
@@ -110,7 +110,7 @@ def run(args) -> dict:
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
             scene.set_target(pair.target_xyz)
             goal = m.inverse_kinematics(pair.target_xyz, j3)
-            track = make_tracker(args.tracker, finders)
+            track = make_tracker(args.tracker, finders, args.ring_outline)
             steps = max(1, args.steps)
             for k in range(steps + 1):
                 j = pair.start_joints + (goal - pair.start_joints) * k / steps
@@ -148,7 +148,8 @@ def run(args) -> dict:
             "reasons": reasons,
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
-                    "height": args.height, "hsv": args.hsv, "tip_prior_px": args.tip_prior, "steps": args.steps, "seed": args.seed,
+                    "height": args.height, "hsv": args.hsv,
+                    "ring_outline": args.ring_outline, "tip_prior_px": args.tip_prior, "steps": args.steps, "seed": args.seed,
                     "distractors": args.distractors, "camera_effects": args.camera_effects},
             "rows": rows}
 
@@ -167,6 +168,9 @@ def main(argv=None) -> int:
     ap.add_argument("--tip-prior", type=float, default=0.0, metavar="PX",
                     help="robust: the tip searched within PX (at 320 px width) of its projection from the "
                          "joint angles and the URDF (0: no prior)")
+    ap.add_argument("--ring-outline", action="store_true",
+                    help="robust: a ring whose beads merged may be found by its outlines (coarse, "
+                         "core.stereo_tracking ring_outline)")
     ap.add_argument("--robot", default="hoap1")
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)

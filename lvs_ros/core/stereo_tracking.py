@@ -27,9 +27,10 @@ How a feature is decided, per stereo frame:
    RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
    px: fur joined to the beads pulls their centres; pixels spread beyond the beads' box:
    the fit on their band alone, when it agrees, _band_ring). A ring whose beads merged (blur, JPEG)
-   may instead be found by its outline (ring_outline: a band of pixels round a circle with an
-   empty hole), a coarser point taken only when the other eye's ring is an outline too, of
-   about its radius (`max_outline_ratio`). A blob: solid and compact as a sphere.
+   may instead be found by its outline when `ring_outline` is on (off by default: a band of
+   pixels round a circle with an empty hole), a coarser point taken only when the other eye's
+   ring is an outline too, of about its radius (`max_outline_ratio`), and reported coarse
+   (below). A blob: solid and compact as a sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -44,7 +45,9 @@ How a feature is decided, per stereo frame:
 
 Confidence: 1 for a unique consistent pair, 0 when lost; the window's confidence decays
 (x `confidence_decay` per frame) while the chosen pair has a rival within
-2 `min_separation`.
+2 `min_separation`. A ring found by its outlines is at most OUTLINE_CONFIDENCE, detail
+"coarse: ring outline": the point triangulated from two outline centres is millimetres off
+the ring's centre (docs/tracking.md), too coarse for the servo to converge on.
 """
 from __future__ import annotations
 
@@ -89,8 +92,9 @@ class StereoTrackerConfig:
     # a bead pulled by clutter can make a wrong N fit within the rms, the centre px off)
     ring_beads: int = TARGET_RING_BEADS
     # a ring whose beads merged may be found by its outline (ring_outline), from both eyes
-    # only, their radii within max_outline_ratio (x or /)
-    ring_outline: bool = True
+    # only, their radii within max_outline_ratio (x or /); off: its point is a few mm off in
+    # 3-D and the controller does not yet refuse to converge on a coarse feature
+    ring_outline: bool = False
     max_outline_ratio: float = 1.1
 
 
@@ -344,6 +348,8 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
 OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
 OUTLINE_MAX_BAND = 0.25            # the band's half width (95 % of its pixels) over its radius
 OUTLINE_HOLE = 0.6                 # no pixel within this x its radius of the centre
+OUTLINE_CONFIDENCE = 0.5           # the largest confidence of a ring found by its outlines
+OUTLINE_DETAIL = "coarse: ring outline"
 
 
 def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
@@ -601,6 +607,9 @@ class StereoTracker:
         return self._take(name, best, confidence, detail)
 
     def _take(self, name, pair, confidence, detail="") -> StereoFeature:
+        if pair[0].outline > 0:
+            confidence = min(confidence, OUTLINE_CONFIDENCE)
+            detail = f"{OUTLINE_DETAIL}, {detail}" if detail else OUTLINE_DETAIL
         self.last[name] = pair
         self.confidence[name] = confidence
         return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)

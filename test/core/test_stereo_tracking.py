@@ -176,20 +176,38 @@ def blurred_ring(cu, cv, sigma=1.5, quality=30, ring=30.0, bead=4.5):
     return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
 
 
-def test_a_blurred_jpeg_ring_is_found_by_its_outline_from_both_eyes_only():
+def test_a_blurred_jpeg_ring_is_found_by_its_outline_from_both_eyes_only_when_asked_and_coarse():
     left, right = blurred_ring(150.3, 120.6), blurred_ring(156.8, 120.4)
     finders = {"target": (tracking.TARGET_HSV, "ring")}
     assert tracking.ring_bead_fit(tracking.threshold(tracking.to_hsv(left), tracking.TARGET_HSV)) is None
-    beads_only = stereo_tracking.StereoTracker(finders, stereo_tracking.StereoTrackerConfig(ring_outline=False))
-    assert not beads_only.track(left, right)["target"].found
-    out = stereo_tracking.StereoTracker(finders).track(left, right)["target"]
+    # off by default: a point triangulated from two outline centres is millimetres off the
+    # ring's centre, too coarse to converge on (docs/tracking.md)
+    default = stereo_tracking.StereoTracker(finders).track(left, right)["target"]
+    assert not default.found
+    outlines = stereo_tracking.StereoTrackerConfig(ring_outline=True)
+    out = stereo_tracking.StereoTracker(finders, outlines).track(left, right)["target"]
     assert out.found
     assert (out.left.u, out.left.v, out.right.u, out.right.v) == pytest.approx((150.3, 120.6, 156.8, 120.4), abs=0.5)
+    # found, but reported coarse: confidence below 1 and the reason
+    assert max(out.confidence) == stereo_tracking.OUTLINE_CONFIDENCE < 1.0
+    assert out.detail == "coarse: ring outline"
     # an outline is no bead fit: it pairs only with an outline of about its size in the other eye
-    other = stereo_tracking.StereoTracker(finders).track(left, blurred_ring(156.8, 120.4, ring=36.0))["target"]
+    other = stereo_tracking.StereoTracker(finders, outlines).track(left, blurred_ring(156.8, 120.4, ring=36.0))["target"]
     assert not other.found and "disagree" in other.detail
     one_eyed = np.full_like(right, (40, 50, 110))
-    assert not stereo_tracking.StereoTracker(finders).track(left, one_eyed)["target"].found
+    assert not stereo_tracking.StereoTracker(finders, outlines).track(left, one_eyed)["target"].found
+
+
+def test_a_ring_found_by_its_beads_is_not_reported_coarse():
+    import cv2
+    image = np.full((240, 320, 3), 255, np.uint8)
+    for k in range(16):
+        a = 2 * np.pi * k / 16
+        cv2.circle(image, (int(round((150.3 + 30 * np.cos(a)) * 16)), int(round((120.6 + 30 * np.sin(a)) * 16))),
+                   64, RED, -1, cv2.LINE_AA, 4)
+    config = stereo_tracking.StereoTrackerConfig(ring_outline=True)
+    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}, config).track(image, image)["target"]
+    assert out.found and out.confidence == (1.0, 1.0) and out.detail == ""
 
 
 def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
