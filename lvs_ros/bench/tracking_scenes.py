@@ -11,6 +11,9 @@ points (the tip marker's sphere_image_centre, the target's core.camera.project):
   lost     a feature reported lost (and nothing found more than 5 px off)
   wrong    a feature found more than 5 px off in either image (the servo would follow it)
   worst_px the largest error of a found feature
+  target_mm the 3-D error [mm] of the target triangulated from its two found points with the
+           true cameras (what the servo converges to), per row and its largest, beside the
+           number of scored frames where it was found by its outlines (coarse, --ring-outline)
 
 --background, --distractors, --camera-effects: the scene's options (sim.dressing, a photo wall
 with true parallax, decoys; sim.camera_effects, applied per eye at the frame's time; docs/scenes.md).
@@ -30,6 +33,7 @@ import cv2
 import numpy as np
 
 from ..core import debug_view, stereo_tracking, tip_prior, tracking
+from ..core.baselines import pixel_ray
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
 from ..core.simulate import sample_pairs
@@ -88,6 +92,17 @@ def score(result: dict, truth: dict) -> tuple[str, float]:
     return ("correct" if worst <= CORRECT_PX else "off"), worst
 
 
+def triangulation_error(poses, K: Intrinsics, feature, xyz) -> float:
+    """[mm] from xyz of the midpoint of the viewing rays through a found feature's left and
+    right points, cameras at their true poses (base_link -> optical)."""
+    (o1, d1), (o2, d2) = (pixel_ray(T, K, b.u - K.cx, b.v - K.cy)
+                          for T, b in zip(poses, (feature.left, feature.right)))
+    w, b = o1 - o2, float(d1 @ d2)
+    s = (b * (d2 @ w) - d1 @ w) / (1.0 - b * b)
+    t = ((d2 @ w) - b * (d1 @ w)) / (1.0 - b * b)
+    return 1e3 * float(np.linalg.norm(0.5 * (o1 + s * d1 + o2 + t * d2) - xyz))
+
+
 def run(args) -> dict:
     K = Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov)
     dressing = SceneDressing(background="" if args.background in ("", "white") else args.background,
@@ -99,6 +114,7 @@ def run(args) -> dict:
     finders = {"tip": (tip_hsv, "sphere"), "target": (target_hsv, "ring")}
     counts = {"correct": 0, "lost": 0, "wrong": 0, "off": 0}
     rows, worst, reasons = [], 0.0, {}
+    target_mm, outline_frames = [], 0
     images_dir = pathlib.Path(args.images) if args.images else None
     if images_dir:
         images_dir.mkdir(parents=True, exist_ok=True)
@@ -132,6 +148,11 @@ def run(args) -> dict:
                 truth = {"tip": [sphere_image_centre(T, K, tip, scene.marker_radius) for T in poses],
                          "target": [project(T, K, pair.target_xyz)[:2] for T in poses]}
                 verdict, err = score(result, truth)
+                mm = triangulation_error(poses, K, result["target"], pair.target_xyz) \
+                    if result["target"].found else None
+                if mm is not None:
+                    target_mm.append(mm)
+                    outline_frames += result["target"].detail.startswith(stereo_tracking.OUTLINE_DETAIL)
                 counts[verdict] += 1
                 worst = max(worst, err)
                 for name, f in result.items():
@@ -139,12 +160,14 @@ def run(args) -> dict:
                         reasons[f.detail] = reasons.get(f.detail, 0) + 1
                 label = f"{index:03d}_{'start' if k == 0 else 'converged'}"
                 rows.append({"pose": label, "j3_deg": round(math.degrees(j3), 3), "verdict": verdict,
-                             "worst_px": err, **{f"{n}_detail": f.detail for n, f in result.items()}})
+                             "worst_px": err, "target_mm": mm, **{f"{n}_detail": f.detail for n, f in result.items()}})
                 if images_dir:
                     picture = debug_view.draw(left, right, result, truth=truth)
                     cv2.imwrite(str(images_dir / f"{label}_{verdict}.png"), picture[..., ::-1])
     return {"poses": len(rows), "correct": counts["correct"], "lost": counts["lost"],
             "wrong": counts["wrong"], "off_2_to_5_px": counts["off"], "worst_px": worst,
+            "target_mm_max": max(target_mm, default=None),
+            "target_over_3_mm": sum(m > 3.0 for m in target_mm), "target_found_by_outline": outline_frames,
             "reasons": reasons,
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
@@ -180,7 +203,8 @@ def main(argv=None) -> int:
     ap.add_argument("--images", help="write the annotated scored frames into this directory")
     args = ap.parse_args(argv)
     doc = run(args)
-    summary = {k: doc[k] for k in ("poses", "correct", "lost", "wrong", "off_2_to_5_px", "worst_px")}
+    summary = {k: doc[k] for k in ("poses", "correct", "lost", "wrong", "off_2_to_5_px", "worst_px",
+                                   "target_mm_max", "target_over_3_mm", "target_found_by_outline")}
     print(json.dumps(summary), json.dumps(doc["reasons"]), json.dumps(doc["tracker_ms_per_pair"]))
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps(doc, indent=1))

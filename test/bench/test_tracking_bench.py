@@ -16,6 +16,11 @@ def test_keys_counts_and_pictures(tmp_path):
     assert {"poses", "correct", "lost", "wrong", "worst_px"} <= set(doc)
     assert doc["poses"] == 2 and doc["correct"] + doc["lost"] + doc["wrong"] + doc["off_2_to_5_px"] == 2
     assert len(list((tmp_path / "pictures").glob("*.png"))) == 2
+    # the target's 3-D error from its found points with the true cameras: a bead fit on the
+    # white scene is well under a millimetre; no outline finds (off by default)
+    found = [r["target_mm"] for r in doc["rows"] if r["target_mm"] is not None]
+    assert found and max(found) == doc["target_mm_max"] < 1.0, doc["rows"]
+    assert doc["target_over_3_mm"] == 0 and doc["target_found_by_outline"] == 0
 
 
 def test_on_a_photo_todays_tracker_is_wrong_and_the_robust_one_is_not(tmp_path):
