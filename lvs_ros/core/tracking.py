@@ -404,7 +404,8 @@ def bead_centres(mask: np.ndarray) -> np.ndarray:
 
 
 def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """3x3 H (DLT, least squares) with dst ~ H src for N >= 4 point pairs (N x 2 each)."""
+    """3x3 H (DLT, least squares) with dst ~ H src for N >= 4 point pairs (N x 2 each).
+    Not cv2.findHomography: the bead-influence test refits from these same rows, N at once."""
     A = dlt_rows(src, dst)
     # the right singular vector of the smallest singular value: eigenvector of A^T A
     return np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3)
@@ -426,7 +427,8 @@ def dlt_rows(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
 
 
 def _affine(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """3x3 affine H (least squares) with dst = H src for N >= 3 point pairs (N x 2 each)."""
+    """3x3 affine H (least squares) with dst = H src for N >= 3 point pairs (N x 2 each).
+    Not cv2.estimateAffine2D: that one samples (RANSAC); outliers are the caller's residual loop."""
     A = np.column_stack([src, np.ones(len(src))])
     M = np.linalg.lstsq(A, dst, rcond=None)[0]   # 3 x 2
     return np.vstack([M.T, [0.0, 0.0, 1.0]])
