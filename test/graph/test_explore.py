@@ -15,8 +15,10 @@ def test_explore_records_pairs_that_fit_a_table(tmp_path):
                              "--log-dir", str(tmp_path / "logs")]) == 0
     binocular, joints = fitting.read_bag_samples(bag)
     V, q, counts = fitting.pair_samples(binocular, joints)
-    # the 20 sampled poses and the bridge's start pose, each once, at the two j3 values
-    assert counts["pairs"] == 21 and counts["tip_invalid"] == 0
+    # the 20 sampled poses each once, at the two j3 values; the bridge's start pose counts too
+    # when the recorder saw enough of its frames before the first reset (a wall-clock matter)
+    assert counts["pairs"] in (20, 21) and counts["tip_invalid"] == 0
+    assert len(np.unique(np.round(q, 4), axis=0)) == counts["pairs"]
     assert sorted(set(np.round(np.degrees(q[:, 3]), 6))) == [0.0, 30.0]
     out = tmp_path / "table.yaml"
     assert fit_cli.main(["--from-bag", str(bag), "--out", str(out)]) == 0
