@@ -16,10 +16,13 @@ class StampedHistory:
             raise ValueError(f"history size {size!r} must be a positive integer")
         self._items: collections.deque = collections.deque(maxlen=size)
 
-    def add(self, stamp: float, value) -> None:
-        """ValueError for a stamp that is not finite or not newer than the newest kept."""
+    def add(self, stamp: float, value, restart: bool = False) -> None:
+        """ValueError for a stamp that is not finite or not newer than the newest kept; with
+        restart, such a stamp (a clock that went back: a simulation reset) starts it again."""
         if not math.isfinite(stamp):
             raise ValueError(f"stamp {stamp} is not finite")
+        if restart and self._items and stamp <= self._items[-1][0]:
+            self._items.clear()
         if self._items and stamp <= self._items[-1][0]:
             raise ValueError(f"stamp {stamp} is not newer than the newest, {self._items[-1][0]}")
         self._items.append((float(stamp), value))

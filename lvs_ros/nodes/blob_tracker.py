@@ -210,11 +210,9 @@ class BlobTracker(Node):
         if not check:
             self.rejects.accept(common.JOINT_STATES, check)
         newest = history.newest()
-        if newest is not None and stamp <= newest[0]:
-            if stamp == newest[0]:
-                return
-            history.clear()
-        history.add(stamp, value)
+        if newest is not None and stamp == newest[0]:
+            return
+        history.add(stamp, value, restart=True)
 
     def joints_at(self, stamp: float) -> tuple[dict | None, str]:
         """(the prior's joint angles at `stamp` [s], '') or (None, why there are none): the

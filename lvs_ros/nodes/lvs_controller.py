@@ -108,10 +108,8 @@ class LvsController(Node):
             return
         self.inputs.j3 = float(validation.joint_values(msg, [self.j3_name])[0])
         self.inputs.j3_stamp = common.stamp_to_sec(msg.header.stamp)
-        newest = self.j3_history.newest()
-        if newest is not None and self.inputs.j3_stamp <= newest[0]:
-            self.j3_history.clear()         # the gate let an older stamp in: the clock went back
-        self.j3_history.add(self.inputs.j3_stamp, self.inputs.j3)
+        # the gate lets an older stamp in when the clock went back: the history starts again
+        self.j3_history.add(self.inputs.j3_stamp, self.inputs.j3, restart=True)
 
     def on_binocular(self, msg: BinocularState) -> None:
         if not self.rejects.accept(common.BINOCULAR, self.gates["binocular"].admit(msg.header.stamp, self.now())):

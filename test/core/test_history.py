@@ -28,3 +28,13 @@ def test_refuses_stamps_out_of_order_or_not_finite_and_bad_sizes():
     for size in (0, -1, 2.5):
         with pytest.raises(ValueError):
             StampedHistory(size)
+
+
+def test_restart_starts_again_on_a_clock_that_went_back():
+    h = StampedHistory()
+    h.add(1.0, "a")
+    h.add(2.0, "b")
+    with pytest.raises(ValueError):
+        h.add(1.5, "c")
+    h.add(1.5, "c", restart=True)
+    assert len(h) == 1 and h.newest() == (1.5, "c")
