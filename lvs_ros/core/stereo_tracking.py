@@ -62,7 +62,7 @@ from . import tracking
 from .tracking import Blob, HsvRange
 
 SIDES = ("left", "right")
-TARGET_RING_BEADS = 16   # the beads of the simulation's ring target (sim.scene.RING_BEADS)
+TARGET_RING_BEADS = 16   # the beads of the ring target (the simulation builds its ring with these)
 
 
 @dataclasses.dataclass(frozen=True)

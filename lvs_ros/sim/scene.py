@@ -35,6 +35,7 @@ import numpy as np
 import pybullet as p
 
 from ..core.camera import Intrinsics
+from ..core.stereo_tracking import TARGET_RING_BEADS
 from ..core.fit import reach, region_centre
 from ..core.kinematics import BASE_LINK, OPTICAL_FRAMES, TIP_LINK, LegEyeModel
 from ..core.urdf_model import RobotModel
@@ -112,7 +113,7 @@ def sphere_image_centre(T_base_optical: np.ndarray, K: Intrinsics, centre, radiu
     return float(K.fx * x + K.cx), float(K.fy * y + K.cy)
 
 
-RING_BEADS = 16          # spheres on the ring target's circle
+RING_BEADS = TARGET_RING_BEADS   # spheres on the ring target's circle (the tracker's model of it)
 RING_BEAD_FRACTION = 0.4  # bead radius / tip marker radius
 
 
