@@ -67,5 +67,13 @@ blob_tracker:
     tip_prior_radius: 0.0  #: double, >= 0 [px], finite; read at start
     # a joint state taken longer than this [s] before the image gives no prior
     tip_prior_max_age: 0.1  #: double, > 0 [s], finite; read at start
-    # URDF preset or .urdf path of the prior's leg and cameras (read only with a prior)
+    # robust: the target does not jump. Once found with confidence 1, a find farther than
+    # this [px] from its last confident position in either image (a decoy ring found from
+    # scratch while the true one is lost) is not taken: lost, with the distance, until
+    # ~/reset_tracking (std_srvs/Trigger) is called (a target moved on purpose). When the
+    # cameras move (active gaze) that position moves with them (joint_states and the URDF).
+    # 0: off
+    target_max_jump: 0.0  #: double, >= 0 [px], finite; read at start
+    # URDF preset or .urdf path of the prior's leg and cameras and of target_max_jump's camera
+    # moves (read only when one of them is > 0)
     robot: hoap1  #: string, not empty; read at start

@@ -96,15 +96,22 @@ class StereoTrackerConfig:
     # 3-D and the controller does not yet refuse to converge on a coarse feature
     ring_outline: bool = False
     max_outline_ratio: float = 1.1
+    # the target does not jump: once found with confidence 1, a later find farther than this
+    # [px] (in either eye) from its last confident position is not taken (lost, the reason
+    # says how far), until reset() or a confident find near it again; the cameras' moves are
+    # followed through track's `view` (0: off)
+    target_max_jump: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
     """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
-    outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise."""
+    outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise; cut:
+    a marker that passed cut_sphere's test only (the prior's looser one)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
+    cut: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,6 +171,44 @@ def hidden_sphere(found, width: int, config: StereoTrackerConfig) -> bool:
     r = fit.radius / width
     return fit.free >= 0.6 * fit.points and fit.free_arc >= tracking.SPHERE_MIN_FREE_ARC and \
         config.sphere_radius[0] <= r <= config.sphere_radius[1]
+
+
+CUT_SIZE_TOLERANCE = 0.25   # a cut marker's circle: its radius within this fraction of the prior's
+CUT_MIN_FREE = 0.4          # of its boundary points on that circle (hidden_sphere: 0.6)
+CUT_MIN_VISIBLE = 0.3       # its visible pixels over the expected disc's area
+CUT_MAX_HOLE = 0.02         # pixels enclosed by the blob but not of it, over its pixels
+CUT_DETAIL = "partly hidden: the circle of its free contour"
+
+
+def cut_sphere(found, prior) -> bool:
+    """A blob of the marker's colour that fails the sphere's shape tests (compact,
+    hidden_sphere) but is the marker cut by something in front of it (a ring's beads and the
+    shank together), given the tip prior of its image, (u, v) [px], the search radius [px] and
+    the image radius [px] the URDF's marker has at the prior's distance: the circle through
+    the free part of its boundary (core.tracking.free_circle) lies within the search radius
+    of (u, v), its radius within CUT_SIZE_TOLERANCE of the expected one, at least
+    CUT_MIN_FREE of the boundary and SPHERE_MIN_FREE_ARC of the circle free and at least
+    SPHERE_MIN_OCCLUDED points hidden (so that its centre is that circle's, as
+    core.tracking's sphere finder takes it, not the centroid of what is left), and its
+    pixels a part of that disc: within it, at least CUT_MIN_VISIBLE of its area, with no hole
+    (what hides a disc cuts it from its rim: a ring of the marker's colour is no cut marker)."""
+    (pu, pv), search, expected = prior
+    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+    if fit is None or not math.isfinite(fit.radius) or not expected > 0:
+        return False
+    component, (x, y, w, h) = found
+    area = float(np.count_nonzero(component))
+    disc = math.pi * (fit.radius + tracking.SPHERE_INNER_TOL) ** 2
+    if not (math.hypot(fit.u - pu, fit.v - pv) <= search and
+            abs(fit.radius / expected - 1.0) <= CUT_SIZE_TOLERANCE and
+            fit.free >= CUT_MIN_FREE * fit.points and fit.free_arc >= tracking.SPHERE_MIN_FREE_ARC and
+            fit.points - fit.free >= tracking.SPHERE_MIN_OCCLUDED and
+            CUT_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
+        return False
+    box = component[y:y + h, x:x + w].view(np.uint8)
+    contours, _ = cv2.findContours(box, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    filled = cv2.drawContours(np.zeros_like(box), contours, -1, 1, thickness=cv2.FILLED)
+    return np.count_nonzero(filled) - np.count_nonzero(box) <= CUT_MAX_HOLE * area
 
 
 def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> list[np.ndarray]:
@@ -411,10 +456,13 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
 
 
 def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
-               config: StereoTrackerConfig, origin=(0, 0), width: int | None = None) -> list[Candidate]:
+               config: StereoTrackerConfig, origin=(0, 0), width: int | None = None,
+               cut=None) -> list[Candidate]:
     """The blobs of the ranges in hsv (a crop of the image at origin (u, v)) that pass the
     shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates; width: the
-    full image's width [px] (the size tests' scale; default the crop's)."""
+    full image's width [px] (the size tests' scale; default the crop's). cut: a sphere's
+    prior ((u, v), search radius, expected image radius) [px, full image]: a blob that fails
+    the shape tests may still pass cut_sphere's (Candidate.cut)."""
     mask = tracking.threshold(hsv, ranges)
     ox, oy = origin
     width = width or hsv.shape[1]
@@ -453,15 +501,19 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         x1, y1 = min(int(x + w) + 6, binary.shape[1]), min(int(y + h) + 6, binary.shape[0])
         component = labels[y0:y1, x0:x1] == k
         found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
+        is_cut = False
         if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
                 not (kind == "sphere" and hidden_sphere(found, width, config)):
-            continue
+            if not (kind == "sphere" and cut is not None and
+                    cut_sphere(found, ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2]))):
+                continue
+            is_cut = True
         crop = image[y0:y1, x0:x1]
         blob = tracking._sphere_blob(found, config.min_area, crop) if kind == "sphere" else \
             tracking._component_blob(found, config.min_area, crop)
         if blob.found:
             out.append(Candidate(Blob(True, blob.u + x0 + ox, blob.v + y0 + oy, blob.area),
-                                 (int(x) + ox, int(y) + oy, int(w), int(h))))
+                                 (int(x) + ox, int(y) + oy, int(w), int(h)), cut=is_cut))
     return out
 
 
@@ -488,7 +540,7 @@ class StereoTracker:
     where to look instead of letting it guess)."""
 
     def __init__(self, finders: dict, config: StereoTrackerConfig | None = None,
-                 rois: dict | None = None):
+                 rois: dict | None = None, reproject=None):
         for name, (_, kind) in finders.items():
             if kind not in ("sphere", "blob", "ring"):
                 raise ValueError(f"{name}: kind must be 'sphere', 'blob' or 'ring', got {kind!r}")
@@ -498,10 +550,19 @@ class StereoTracker:
         self.last: dict[str, tuple[Candidate, Candidate] | None] = {n: None for n in finders}
         self.confidence: dict[str, float] = {n: 0.0 for n in finders}
         self.full_searches = 0   # searches outside a window (not tracked, or the window failed)
+        # the target's last confident image points and the view (track's `view`) they were
+        # seen from; reproject(points, view_then, view_now) -> the points now, or None (see track)
+        self.anchor: tuple | None = None
+        self.reproject = reproject
+        self._view = None
 
-    def reset(self) -> None:
+    def reset(self, windows_only: bool = False) -> None:
+        """Forget where the features were: the windows and (unless windows_only) the target's
+        last confident position (target_max_jump's anchor): a target moved on purpose."""
         for name in self.last:
             self.last[name] = None
+        if not windows_only:
+            self.anchor = None
 
     def windows(self, name: str) -> list[tuple[int, int, int, int]] | None:
         """The (x0, y0, x1, y1) windows (left, right) of a tracked feature, None when not tracked."""
@@ -517,53 +578,86 @@ class StereoTracker:
         return out
 
     def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8",
-              priors: dict | None = None) -> dict[str, StereoFeature]:
+              priors: dict | None = None, view=None) -> dict[str, StereoFeature]:
         """name -> StereoFeature of one stereo frame (HxWx3 uint8 images). priors: name ->
-        (((u_L, v_L), (u_R, v_R)), radius [px]): where a model puts the feature (the tip from
-        the joint angles and the URDF); candidates farther than radius from it are not the
-        feature. Only a prior: the point itself is still the image's."""
+        (((u_L, v_L), (u_R, v_R)), radius [px][, (r_L, r_R) [px]]): where a model puts the
+        feature (the tip from the joint angles and the URDF); candidates farther than radius
+        from it are not the feature. Only a prior: the point itself is still the image's. With
+        the feature's expected image radius in each eye (a sphere: the URDF's marker at the
+        prior's distance) a sphere cut by something in front of it may pass cut_sphere's
+        looser test within the radius (detail CUT_DETAIL); the stereo test still holds.
+
+        view: the cameras' angles of this frame (a tuple of floats; None: not known). The
+        target's last confident position (target_max_jump) is kept with the view it was seen
+        from; a frame from another view moves it by reproject(points, view_then, view_now)
+        (None, or no reproject: the position is forgotten and the next confident find is
+        the new one), so that a rule for still cameras does not stop cameras that move."""
         images = (np.asarray(left), np.asarray(right))
         full_hsv: list[np.ndarray | None] = [None, None]
+        priors = priors or {}
+        self._follow_view(view)
 
         def search(i, name, region):
             ranges, kind = self.finders[name]
             image = images[i]
             H, W = image.shape[:2]
+            prior = priors.get(name) if kind == "sphere" else None
+            cut = None if prior is None or len(prior) < 3 else (prior[0][i], prior[1], prior[2][i])
             if region is None:
                 if full_hsv[i] is None:
                     full_hsv[i] = tracking.to_hsv(image, encoding)
-                return candidates(kind, full_hsv[i], image, ranges, self.config)
+                return candidates(kind, full_hsv[i], image, ranges, self.config, cut=cut)
             x0, y0, x1, y1 = max(region[0], 0), max(region[1], 0), min(region[2], W), min(region[3], H)
             if x1 - x0 < 1 or y1 - y0 < 1:
                 return []
             crop = image[y0:y1, x0:x1]
-            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0), W)
-
-        priors = priors or {}
+            return candidates(kind, tracking.to_hsv(crop, encoding), crop, ranges, self.config, (x0, y0), W, cut)
 
         def near_prior(name, found):
             if name not in priors:
                 return found
-            points, radius = priors[name]
+            points, radius = priors[name][:2]
             return [[c for c in cs if math.hypot(c.blob.u - p[0], c.blob.v - p[1]) <= radius]
                     for cs, p in zip(found, points)]
+
+        jumped: list[float] = []   # [px] how far the target's candidates dropped by target_max_jump were
+
+        def near_anchor(name, found):
+            """The target's candidates within target_max_jump of its last confident position."""
+            if name != "target" or self.anchor is None or not self.config.target_max_jump > 0:
+                return found
+            kept = []
+            for cs, p in zip(found, self.anchor[0]):
+                d = [math.hypot(c.blob.u - p[0], c.blob.v - p[1]) for c in cs]
+                kept.append([c for c, x in zip(cs, d) if x <= self.config.target_max_jump])
+                jumped.extend(x for x in d if x > self.config.target_max_jump)
+            return kept
+
+        def candidates_in(name, regions):
+            return near_anchor(name, near_prior(name, [search(i, name, regions[i]) for i in range(2)]))
 
         out = {}
         for name in self.finders:
             windows = self.windows(name)
             result = None
             if windows is not None:
-                result = self._decide(name, near_prior(name, [search(i, name, windows[i]) for i in range(2)]), True)
+                result = self._decide(name, candidates_in(name, windows), True)
                 if not result.found and not result.detail.startswith("ambiguous"):
                     result = None   # gone from its window: look where it is searched from scratch
             if result is None:
                 self.full_searches += 1
                 roi = self.rois.get(name)
                 region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
-                result = self._decide(name, near_prior(name, [search(i, name, region) for i in range(2)]), False)
+                jumped.clear()
+                result = self._decide(name, candidates_in(name, (region, region)), False)
                 if not result.found and name in priors and "in view" in result.detail:
                     result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
                                                 f"{priors[name][1]:g} px of where the joint angles put it")
+                if not result.found and jumped:
+                    why = (f"a {self.finders[name][1]} {min(jumped):.0f} px from the target's last position "
+                           f"(target_max_jump {self.config.target_max_jump:g} px)")
+                    # nothing left near it: that is the reason; else one more
+                    result = StereoFeature.lost(why if result.detail.startswith("no ") else f"{result.detail}; {why}")
             out[name] = result
         return out
 
@@ -610,9 +704,28 @@ class StereoTracker:
         if pair[0].outline > 0:
             confidence = min(confidence, OUTLINE_CONFIDENCE)
             detail = f"{OUTLINE_DETAIL}, {detail}" if detail else OUTLINE_DETAIL
+        if pair[0].cut or pair[1].cut:
+            detail = f"{CUT_DETAIL}, {detail}" if detail else CUT_DETAIL
+        if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
+            self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)
         self.last[name] = pair
         self.confidence[name] = confidence
         return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)
+
+    def _follow_view(self, view) -> None:
+        """The target's anchor seen from `view`: unchanged when the view is the anchor's (or
+        either is not known), reprojected when it moved, forgotten when it cannot be."""
+        self._view = view
+        if self.anchor is None or view is None or self.anchor[1] is None:
+            return
+        then = self.anchor[1]
+        if len(then) == len(view) and max((abs(a - b) for a, b in zip(then, view)), default=0.0) <= VIEW_TOLERANCE:
+            return
+        points = self.reproject(self.anchor[0], then, view) if self.reproject is not None else None
+        self.anchor = None if points is None else (tuple(tuple(p) for p in points), view)
+
+
+VIEW_TOLERANCE = 1e-4   # [rad] camera angles this close are one view (0.03 px at f = 300 px)
 
 
 def _distinct(pairs, distance, separation):

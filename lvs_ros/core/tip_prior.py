@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .camera import Intrinsics, project
-from .kinematics import LegEyeModel
+from .kinematics import TIP_LINK, LegEyeModel
 
 SIDES = ("left", "right")
 
@@ -70,3 +70,52 @@ def tip_image_points(model: LegEyeModel, q: dict[str, float], left: Intrinsics,
             return None, f"the tip is not in front of the {side} camera"
         points.append(uv)
     return (points[0], points[1]), ""
+
+
+def marker_radius(model: LegEyeModel) -> float:
+    """[m] the radius of the tip marker's sphere visual in the URDF (kinematics.TIP_LINK).
+    ValueError when that link has no sphere visual."""
+    link = TIP_LINK
+    spheres = [v for v in model.robot.visuals if v.link == link and v.shape == "sphere"]
+    if not spheres:
+        raise ValueError(f"{model.robot.path}: the tip link {link!r} has no sphere visual (the marker)")
+    return float(spheres[0].size[0])
+
+
+def tip_image_radii(model: LegEyeModel, q: dict[str, float], left: Intrinsics, right: Intrinsics,
+                    radius: float) -> tuple[float, float] | None:
+    """(r_L, r_R) [px]: the image radius of a sphere of `radius` [m] at the tip for the joint
+    angles q (every joint of prior_joints, finite): f r / sqrt(d^2 - r^2), d its distance from
+    each eye's optical centre (exact on the optical axis, within a few per cent across the
+    image). None when the tip is not in front of an eye."""
+    tip = model.leg.forward(q)[:3, 3]
+    out = []
+    for side, K in zip(SIDES, (left, right)):
+        pc = np.linalg.solve(model.camera_pose(side, q), np.append(tip, 1.0))[:3]
+        d2 = float(pc @ pc) - radius * radius
+        if not (pc[2] > 0 and d2 > 0):
+            return None
+        out.append(0.5 * (K.fx + K.fy) * radius / math.sqrt(d2))
+    return out[0], out[1]
+
+
+def reproject(model: LegEyeModel, left: Intrinsics, right: Intrinsics, points, q_then: dict[str, float],
+              q_now: dict[str, float]) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """((u_L, v_L), (u_R, v_R)) [px]: where a point that stays still in base_link and was seen
+    at `points` from the cameras at the joint angles q_then is seen from the cameras at q_now
+    (the midpoint of the two viewing rays then, projected now; lens distortion is not undone,
+    a fraction of a pixel near the image centre). None when the rays are parallel or the point
+    is not in front of an eye now. What a target's last image position becomes when the eyes
+    move (core.stereo_tracking, target_max_jump)."""
+    from .baselines import pixel_ray
+    rays = [pixel_ray(model.camera_pose(side, q_then), K, p[0] - K.cx, p[1] - K.cy)
+            for side, K, p in zip(SIDES, (left, right), points)]
+    (o1, d1), (o2, d2) = rays
+    w, b = o1 - o2, float(d1 @ d2)
+    if 1.0 - b * b < 1e-12:
+        return None
+    s = (b * (d2 @ w) - d1 @ w) / (1.0 - b * b)
+    t = ((d2 @ w) - b * (d1 @ w)) / (1.0 - b * b)
+    point = 0.5 * (o1 + s * d1 + o2 + t * d2)
+    out = [project_distorted(model.camera_pose(side, q_now), K, point) for side, K in zip(SIDES, (left, right))]
+    return None if None in out else (out[0], out[1])

@@ -150,7 +150,7 @@ class GraphSession:
         from lvs_interfaces.msg import ServoStatus, StereoFeatures
         from rcl_interfaces.srv import SetParameters
         from lvs_interfaces.srv import Reset
-        from std_srvs.srv import SetBool
+        from std_srvs.srv import SetBool, Trigger
         from ..ros import common
         from sensor_msgs.msg import JointState
         from ..nodes.hoap1_bridge import JOINTS_TRUTH, TIP_TRUTH
@@ -201,6 +201,8 @@ class GraphSession:
                               lambda m: self.on_command and self.on_command(m), common.RECORD_QOS)
         self.pause_client = n.create_client(SetBool, "/lvs_controller/pause")
         self.reset_client = n.create_client(Reset, "/hoap1_bridge/reset")
+        # the robust blob_tracker's: a new run's target is a target moved on purpose
+        self.tracking_client = n.create_client(Trigger, "/blob_tracker/reset_tracking")
         self.param_clients = {exe: n.create_client(SetParameters, f"/{exe}/set_parameters")
                               for exe in ("hoap1_bridge", "stereo_camera", "binocular_space")
                               + (("active_gaze",) if gaze else ())}
@@ -325,6 +327,11 @@ class GraphSession:
         try:
             self.wait_until(lambda: _ns(self.features.header.stamp) > reset_after
                             and self.tip_stamp_ns > reset_after, stall_timeout, "the first frame after the reset")
+            if self.tracking_client.service_is_ready():
+                # only frames of the new pose reach blob_tracker from here: the old target's
+                # last position (target_max_jump) must not hold the new one
+                from std_srvs.srv import Trigger
+                self.call(self.tracking_client, Trigger.Request(), "blob_tracker reset_tracking")
             if before_start is not None:
                 before_start()
             record.unpausing(_ns(self.features.header.stamp))

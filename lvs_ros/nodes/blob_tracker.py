@@ -23,7 +23,15 @@ tip_prior_max_age before it) and the URDF put it in each image (core.tip_prior, 
 eye's CameraInfo K and D); candidates farther than the radius are not the marker. No usable
 joint state or CameraInfo (none yet, stale, rejected as NaN, all newer than the image): no
 prior for that frame, tip_detail says why ("no tip prior: ...") and /diagnostics counts the
-frame (frames_without_tip_prior).
+frame (frames_without_tip_prior). With the prior a marker cut by something in front of it (a ring's
+beads and the shank) that fails the sphere's shape tests may still be taken within the radius:
+a circle of the marker's expected image size there (the URDF's marker radius at the prior's
+distance), its centre that circle's (core.stereo_tracking.cut_sphere).
+
+With `target_max_jump` > 0 the target does not jump: a find farther than that from its last
+confident position is not taken (lost, with the distance); the camera joints of joint_states
+move that position as the eyes move (core.tip_prior.reproject). ~/reset_tracking
+(std_srvs/Trigger) forgets it and every window: call it after moving the target on purpose.
 
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
@@ -40,13 +48,16 @@ from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
 from ..core import debug_view, stereo_tracking, tip_prior, tracking
 from ..core.history import StampedHistory
+from ..core.kinematics import CAMERA_JOINTS, NECK_JOINTS
 from ..ros import common, cdr, parameters, schemas, validation
 from ..ros.pairing import StereoPairing
 
 ENCODINGS = ("rgb8", "bgr8")
+CAMERA_VIEW_JOINTS = (*CAMERA_JOINTS, *NECK_JOINTS)   # what moves the cameras' view
 
 
 def image_error(msg) -> str | None:
@@ -93,7 +104,8 @@ def _roi(values) -> tuple[int, int, int, int] | None:
 def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
     """The robust tracker's thresholds from the node's parameter values."""
     return stereo_tracking.StereoTrackerConfig(min_area=float(v.min_area), row_tolerance=float(v.row_tolerance),
-                                               min_separation=float(v.min_separation))
+                                               min_separation=float(v.min_separation),
+                                               target_max_jump=float(v.target_max_jump))
 
 
 def finders(v) -> dict:
@@ -143,25 +155,39 @@ class BlobTracker(Node):
             self.create_subscription(CameraInfo, info, validation.guarded(
                 lambda raw, s=side, r=reader: self.on_info(s, *r.read(raw)), self.rejects, info),
                 common.CAMERA_INFO_QOS, raw=True)
-        self.prior = self.make_prior(v)
+        self.joint_model = self.make_joint_model(v)
+        self.prior = None if self.joint_model is None or v.tip_prior_radius <= 0 else \
+            {**self.joint_model, "radius": float(v.tip_prior_radius)}
+        if v.robust:
+            self.create_service(Trigger, "~/reset_tracking", self.on_reset_tracking)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
-    def make_prior(self, v) -> dict | None:
-        """The tip prior's model, joint names, radius and age limit, and its joint_states
-        subscription; None when tip_prior_radius is 0 (or the tracker is not robust)."""
-        if v.tip_prior_radius <= 0:
+    def make_joint_model(self, v) -> dict | None:
+        """The model, joint names, marker radius, age limit and joint_states history that the
+        tip prior and target_max_jump's camera moves read, with its joint_states subscription;
+        None when neither is on (or the tracker is not robust)."""
+        if v.tip_prior_radius <= 0 and v.target_max_jump <= 0:
             return None
         if not v.robust:
-            self.get_logger().warn("tip_prior_radius is only used by the robust tracker (robust: false)")
+            self.get_logger().warn("tip_prior_radius and target_max_jump are only used by the robust "
+                                   "tracker (robust: false)")
             return None
         from ..core.kinematics import LegEyeModel
         from ..core.urdf_model import load_robot
         model = LegEyeModel(load_robot(v.robot))     # a missing URDF stops the node here
-        prior = {"model": model, "joints": tip_prior.prior_joints(model), "radius": float(v.tip_prior_radius),
-                 "max_age": float(v.tip_prior_max_age), "history": StampedHistory()}
+        joints = {"model": model, "joints": tip_prior.prior_joints(model), "marker": tip_prior.marker_radius(model),
+                  "max_age": float(v.tip_prior_max_age), "history": StampedHistory()}
         self.create_subscription(JointState, common.JOINT_STATES, validation.guarded(
             self.on_joints, self.rejects, common.JOINT_STATES), common.STREAM_QOS)
-        return prior
+        return joints
+
+    def on_reset_tracking(self, request, response):
+        """~/reset_tracking: forget where the features were (the windows and the target's last
+        confident position): the next frame searches both from scratch."""
+        self.windows["stereo"].reset()
+        response.success, response.message = True, "tracking reset: both features searched from scratch"
+        self.get_logger().info(response.message)
+        return response
 
     # ---------- parameters ----------
     def apply_parameters(self, values, changed) -> None:
@@ -175,7 +201,8 @@ class BlobTracker(Node):
     def make_windows(self) -> dict:
         """One window tracker per camera for the current finders, or (robust) one stereo tracker."""
         if self.use_robust:
-            return {"stereo": stereo_tracking.StereoTracker(self.finders, self.stereo_config, self.rois)}
+            return {"stereo": stereo_tracking.StereoTracker(self.finders, self.stereo_config, self.rois,
+                                                            self.reproject)}
         return {side: tracking.WindowTracker(self.finders, self.min_area) for side in ("left", "right")}
 
     def full_searches(self) -> int:
@@ -202,10 +229,10 @@ class BlobTracker(Node):
         """A joint state of the prior's joints, kept by its stamp: the angles, or why they
         cannot be used (a frame imaged after it has no prior); a stamp older than the newest
         kept (a simulation reset) starts the history again, a repeated one is dropped."""
-        history = self.prior["history"]
+        history, joints = self.joint_model["history"], self.joint_model["joints"]
         stamp = common.stamp_to_sec(msg.header.stamp)
-        check = validation.joint_state(msg, self.prior["joints"], position=True)
-        value = dict(zip(self.prior["joints"], validation.joint_values(msg, self.prior["joints"]))) if check \
+        check = validation.joint_state(msg, joints, position=True)
+        value = dict(zip(joints, validation.joint_values(msg, joints))) if check \
             else f"joint_states rejected: {check.reason}"
         if not check:
             self.rejects.accept(common.JOINT_STATES, check)
@@ -217,7 +244,7 @@ class BlobTracker(Node):
     def joints_at(self, stamp: float) -> tuple[dict | None, str]:
         """(the prior's joint angles at `stamp` [s], '') or (None, why there are none): the
         newest joint state at or before it, at most tip_prior_max_age older."""
-        p = self.prior
+        p = self.joint_model
         found = p["history"].at(stamp)
         if found is None:
             return None, "no joint_states yet"
@@ -239,7 +266,7 @@ class BlobTracker(Node):
         for side in ("left", "right"):
             if side not in self.intrinsics:
                 return None, self.info_fault.get(side, f"no {side} CameraInfo yet")
-        points = []
+        points, sizes = [], []
         for i, stamp in enumerate(stamps):
             q, why = self.joints_at(stamp)
             if q is None:
@@ -248,7 +275,28 @@ class BlobTracker(Node):
             if both is None:
                 return None, why
             points.append(both[i])
-        return {"tip": (tuple(points), p["radius"])}, ""
+            sizes.append(tip_prior.tip_image_radii(p["model"], q, self.intrinsics["left"], self.intrinsics["right"],
+                                                   p["marker"])[i])
+        return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
+
+    # ---------- the cameras' moves (target_max_jump) ----------
+    def view_at(self, stamp: float):
+        """The camera and neck angles of the joint state at `stamp` [s] (joints_at) as
+        StereoTracker's view, None without a usable one (or with target_max_jump off)."""
+        if self.joint_model is None or self.stereo_config.target_max_jump <= 0:
+            return None
+        q, _ = self.joints_at(stamp)
+        if q is None:
+            return None
+        return tuple((name, q[name]) for name in CAMERA_VIEW_JOINTS if name in q)
+
+    def reproject(self, points, then, now):
+        """StereoTracker's reproject: the target's last image points seen from view `then`, as
+        the cameras at view `now` see them (core.tip_prior.reproject); None without CameraInfo."""
+        if "left" not in self.intrinsics or "right" not in self.intrinsics:
+            return None
+        return tip_prior.reproject(self.joint_model["model"], self.intrinsics["left"], self.intrinsics["right"],
+                                   points, dict(then), dict(now))
 
     def size_error(self, side: str, msg) -> str | None:
         """Why an image of a valid layout is not to be tracked, from its header alone (before
@@ -334,11 +382,11 @@ class BlobTracker(Node):
         if self.use_robust:
             tracker = self.windows["stereo"]
             if not self.use_window:
-                tracker.reset()
+                tracker.reset(windows_only=True)
             priors, why = self.tip_priors(tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right)))
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                left.encoding, priors)
+                                left.encoding, priors, self.view_at(left.stamp_sec + left.stamp_nanosec * 1e-9))
             if why:
                 self.no_prior += 1
                 tip = out["tip"]

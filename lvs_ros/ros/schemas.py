@@ -217,9 +217,14 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_prior_max_age", "double", 0.1,
               "robust, tip_prior_radius > 0: a joint state taken longer than this before the image "
               "gives no prior", unit="s", range=POSITIVE),
+    ParamSpec("target_max_jump", "double", stereo_tracking.StereoTrackerConfig.target_max_jump,
+              "robust: once the target was found with confidence 1, a find farther than this from its "
+              "last confident position in either image is not taken (lost, with the distance) until "
+              "~/reset_tracking is called; the cameras' moves (joint_states and the URDF) move that "
+              "position with them. 0: off", unit="px", range=NON_NEGATIVE),
     ParamSpec("robot", "string", DEFAULT_ROBOT,
-              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior "
-              "(read only when it is > 0)", not_empty=True),
+              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior and of "
+              "target_max_jump's camera moves (read only when one is > 0)", not_empty=True),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 

@@ -250,3 +250,118 @@ def test_a_ring_with_fur_across_its_beads_is_fitted_on_its_band():
     out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(*images)["target"]
     assert out.found
     assert max(math.hypot(b.u - DEMO60_TRUTH[s][0], b.v - DEMO60_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)) < 0.3
+
+
+# Crops (48 x 48 px at (140, 89)) of the two eyes of a graph demo frame (`lvs demo --j3 0
+# --background skimage:astronaut --distractors default --camera-effects realistic`, robust,
+# tight ranges, tip prior 25 px, t = 2.467 s): the marker in front of the ring's beads, its
+# yellow cut by their red and by the shank in the right eye. The sphere's true image centres,
+# the prior (the tip's projection from the joint angles) and the URDF marker's image radii:
+CUT_TRUTH = {"left": (164.073, 113.166), "right": (163.259, 112.846)}
+CUT_PRIOR = ((164.054, 113.192), (163.242, 112.876))
+CUT_RADII = (14.095, 14.804)
+TIGHT_TIP = (tracking.HsvRange((21, 190, 100), (33, 255, 255)),)
+
+
+def cut_frames():
+    import cv2
+    images = []
+    for side in SIDES:
+        frame = np.full((240, 320, 3), 255, np.uint8)
+        path = pathlib.Path(__file__).parent.parent / "data" / f"tip_cut_astronaut_{side}.png"
+        frame[89:137, 140:188] = cv2.imread(str(path))[..., ::-1]
+        images.append(frame)
+    return images
+
+
+def test_a_marker_cut_by_red_beads_is_taken_within_the_prior_at_its_circle():
+    images = cut_frames()
+    tracker = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")})
+    # the right eye's blob fails the sphere's shape tests: without its size the prior cannot help
+    out = tracker.track(*images, priors={"tip": (CUT_PRIOR, 25.0)})["tip"]
+    assert not out.found and out.detail == "a sphere in the left image only"
+    # with the marker's expected image size: the circle of its free contour, within 0.2 px (the
+    # left eye's blob passes the usual tests: its circle, 0.69 px off, the blur and the red
+    # beside it thin its tight-range pixels on that side)
+    out = tracker.track(*images, priors={"tip": (CUT_PRIOR, 25.0, CUT_RADII)})["tip"]
+    assert out.found and out.detail == stereo_tracking.CUT_DETAIL and out.confidence == (1.0, 1.0)
+    error = [math.hypot(b.u - CUT_TRUTH[s][0], b.v - CUT_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)]
+    assert error[1] < 0.2 and error[0] < 0.8
+
+
+@pytest.mark.parametrize("prior", [
+    (CUT_PRIOR, 25.0, (2.0 * CUT_RADII[0], 2.0 * CUT_RADII[1])),             # twice the marker's size
+    (CUT_PRIOR, 25.0, (0.6 * CUT_RADII[0], 0.6 * CUT_RADII[1])),             # too small
+    (((134.0, 113.0), (133.0, 113.0)), 25.0, CUT_RADII),                     # the prior 30 px aside
+], ids=["too large", "too small", "beyond the radius"])
+def test_a_cut_blob_is_not_the_marker_unless_of_its_size_within_the_prior(prior):
+    out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}).track(*cut_frames(), priors={"tip": prior})["tip"]
+    assert not out.found
+
+
+def test_the_looser_test_is_for_a_disc_cut_not_for_any_blob_of_the_colour():
+    import cv2
+
+    def star(image, inner):
+        points = [(100 + r * math.cos(a), 100 + r * math.sin(a))
+                  for a, r in zip(np.linspace(0, 2 * math.pi, 16, endpoint=False), [14, inner] * 8)]
+        cv2.fillPoly(image, [np.array(points, np.int32)], YELLOW)
+    # stars and a ring of the marker's colour and size where the prior puts the marker: no marker
+    for draw in (lambda im: star(im, 4), lambda im: star(im, 8),
+                 lambda im: (cv2.circle(im, (100, 100), 14, YELLOW, -1), cv2.circle(im, (100, 100), 10, (255,) * 3, -1))):
+        image = np.full((240, 320, 3), 255, np.uint8)
+        draw(image)
+        out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}).track(
+            image, image, priors={"tip": (((100.0, 100.0), (100.0, 100.0)), 25.0, (14.0, 14.0))})["tip"]
+        assert not out.found and out.detail.startswith("no sphere")
+
+
+JUMP = dataclasses.replace(stereo_tracking.StereoTrackerConfig(), target_max_jump=30.0)
+
+
+def test_the_target_does_not_jump_to_a_decoy_found_while_it_is_lost():
+    t = stereo_tracking.StereoTracker(FINDERS, JUMP)
+    assert t.track(*[scene([(60, 50, 8)], [(140, 90, 9)])] * 2)["target"].found
+    # the true target gone, a decoy of its shape 80 px away: lost, with the distance
+    decoy = scene([(60, 50, 8)], [(60, 110, 9)])
+    out = t.track(decoy, decoy)["target"]
+    assert not out.found
+    assert out.detail == "a blob 82 px from the target's last position (target_max_jump 30 px)"
+    assert not t.track(decoy, decoy)["target"].found          # every frame, not once
+    # the true target back: found again
+    back = scene([(60, 50, 8)], [(141, 90, 9), (60, 110, 9)])
+    out = t.track(back, back)["target"]
+    assert out.found and out.left.u == pytest.approx(141.0, abs=0.5)
+    # moved on purpose: reset() forgets where it was
+    t.track(decoy, decoy)
+    t.reset()
+    out = t.track(decoy, decoy)["target"]
+    assert out.found and out.left.u == pytest.approx(60.0, abs=0.5)
+    # off (the default): the decoy is taken at once
+    t = stereo_tracking.StereoTracker(FINDERS)
+    t.track(*[scene([(60, 50, 8)], [(140, 90, 9)])] * 2)
+    assert t.track(decoy, decoy)["target"].found
+
+
+def test_when_the_cameras_move_the_targets_last_position_moves_with_them():
+    moved = []
+
+    def reproject(points, then, now):
+        moved.append((then, now))
+        shift = 100.0 * (now[0] - then[0])    # a pan of 0.4 rad moves the image 40 px left
+        return [(u - shift, v) for u, v in points]
+    t = stereo_tracking.StereoTracker(FINDERS, JUMP, reproject=reproject)
+    assert t.track(*[scene([(60, 50, 8)], [(140, 90, 9)])] * 2, view=(0.0,))["target"].found
+    # the eyes panned: the target is 40 px left where reproject puts it; a decoy that stayed
+    # at the old image position is 40 px from there
+    panned = scene([(60, 50, 8)], [(100, 90, 9)])
+    out = t.track(panned, panned, view=(0.4,))["target"]
+    assert out.found and out.left.u == pytest.approx(100.0, abs=0.5) and moved == [((0.0,), (0.4,))]
+    assert t.track(panned, panned, view=(0.4,))["target"].found and len(moved) == 1   # same view: not moved again
+    decoy = scene([(60, 50, 8)], [(140, 90, 9)])
+    t.track(decoy, decoy, view=(0.4,))
+    assert not t.track(decoy, decoy, view=(0.4,))["target"].found
+    # a move it cannot follow (no reproject, or reproject says None): the position is forgotten
+    t = stereo_tracking.StereoTracker(FINDERS, JUMP)
+    t.track(*[scene([(60, 50, 8)], [(140, 90, 9)])] * 2, view=(0.0,))
+    assert t.track(panned, panned, view=(0.4,))["target"].found

@@ -62,3 +62,30 @@ def test_no_prior_when_the_tip_is_behind_an_eye(model):
     q["left_camera_pan"] += np.pi          # the left eye looks away
     points, why = tip_prior.tip_image_points(model, q, K, K)
     assert points is None and why == "the tip is not in front of the left camera"
+
+
+def test_the_markers_image_radius_is_the_urdf_spheres_at_its_distance(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    q = pose(model)
+    assert tip_prior.marker_radius(model) == 0.018
+    radii = tip_prior.tip_image_radii(model, q, K, K, 0.018)
+    tip = model.tip_position([q[n] for n in LEG_JOINTS], q[REDUNDANT_JOINT])
+    for side, r in zip(("left", "right"), radii):
+        # the silhouette of the sphere: its rim's rays at asin(R / d) from its centre's
+        T = model.camera_pose(side, q)
+        d = float(np.linalg.norm(tip - T[:3, 3]))
+        assert r == pytest.approx(K.fx * math.tan(math.asin(0.018 / d)), rel=1e-9)
+        assert 5.0 < r < 30.0
+
+
+def test_a_still_point_is_reprojected_where_the_moved_cameras_see_it(model):
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
+    q = pose(model)
+    point = model.tip_position([q[n] for n in LEG_JOINTS], q[REDUNDANT_JOINT]) + np.array([0.01, -0.02, 0.005])
+    seen = [project(model.camera_pose(s, q), K, point)[:2] for s in ("left", "right")]
+    assert np.ravel(tip_prior.reproject(model, K, K, seen, q, q)) == pytest.approx(np.ravel(seen), abs=1e-6)
+    moved = {**q, **model.camera_angles(*model.fixation_angles(point + np.array([0.06, 0.04, -0.02])))}
+    now = tip_prior.reproject(model, K, K, seen, q, moved)
+    truth = [project(model.camera_pose(s, moved), K, point)[:2] for s in ("left", "right")]
+    assert np.ravel(now) == pytest.approx(np.ravel(truth), abs=1e-6)
+    assert max(abs(a - b) for p, t in zip(seen, truth) for a, b in zip(p, t)) > 5.0   # the image did move
