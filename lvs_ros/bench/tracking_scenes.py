@@ -138,7 +138,9 @@ def run(args) -> dict:
                 priors = None
                 if args.tip_prior > 0:
                     points, _ = tip_prior.tip_image_points(m, q, K, K)
-                    priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0)}
+                    # as blob_tracker's: with the marker's expected image radii (a cut marker's test)
+                    priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0,
+                                                                  tip_prior.tip_image_radii(m, q, K, K, scene.marker_radius))}
                 result = track.track(left, right, priors=priors) if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:

@@ -234,14 +234,22 @@ def test_the_known_bead_count_is_the_simulated_targets():
 DEMO60_TRUTH = {"left": (129.597, 139.456), "right": (129.026, 139.616)}
 
 
-def test_a_ring_with_fur_across_its_beads_is_fitted_on_its_band():
+def framed(name: str, x: int, y: int) -> list[np.ndarray]:
+    """The left and right crops test/data/<name>_<side>.png back at (x, y) in white 320 x 240
+    frames (the size tests are fractions of the width)."""
     import cv2
     images = []
     for side in SIDES:
+        crop = cv2.imread(str(pathlib.Path(__file__).parent.parent / "data" / f"{name}_{side}.png"))[..., ::-1]
         frame = np.full((240, 320, 3), 255, np.uint8)
-        path = pathlib.Path(__file__).parent.parent / "data" / f"ring_chelsea_demo60_{side}.png"
-        frame[86:206, 44:164] = cv2.imread(str(path))[..., ::-1]
+        frame[y:y + crop.shape[0], x:x + crop.shape[1]] = crop
         images.append(frame)
+    return images
+
+
+def test_a_ring_with_fur_across_its_beads_is_fitted_on_its_band():
+    import cv2
+    images = framed("ring_chelsea_demo60", 44, 86)
     # the fur: the left ring's pixels spread beyond RING_BOX_SLACK x its bead centres' box
     mask = tracking.threshold(tracking.to_hsv(images[0]), tracking.TARGET_HSV)
     _, centres = tracking.ring_bead_fit(mask, beads=stereo_tracking.TARGET_RING_BEADS)
@@ -264,14 +272,7 @@ TIGHT_TIP = (tracking.HsvRange((21, 190, 100), (33, 255, 255)),)
 
 
 def cut_frames():
-    import cv2
-    images = []
-    for side in SIDES:
-        frame = np.full((240, 320, 3), 255, np.uint8)
-        path = pathlib.Path(__file__).parent.parent / "data" / f"tip_cut_astronaut_{side}.png"
-        frame[89:137, 140:188] = cv2.imread(str(path))[..., ::-1]
-        images.append(frame)
-    return images
+    return framed("tip_cut_astronaut", 140, 89)
 
 
 def test_a_marker_cut_by_red_beads_is_taken_within_the_prior_at_its_circle():

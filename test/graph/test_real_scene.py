@@ -5,6 +5,7 @@ CameraInfo) tells a decoy ball from the marker where it lies outside the prior's
 decoy ring put beside the target mid-run is never followed, and with blob_tracker's default
 (wider) colour ranges no run ends converged off the target."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -177,3 +178,133 @@ def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_targ
         assert r["final_state"] == "CONVERGED" or r["final_state"].startswith("HALTED"), r
         if r["final_state"] == "CONVERGED":
             assert r["final_error_mm"] < 3.0, r
+
+
+def tip_truth(model, joint_state, info):
+    """The tip marker's true image centre (u, v) [px] in each eye (left, right) at a joint state,
+    through the CameraInfo K (no distortion here)."""
+    from lvs_ros.core.camera import Intrinsics
+    from lvs_ros.sim.scene import sphere_image_centre
+    from lvs_ros.core import tip_prior
+    q = dict(zip(joint_state.name, joint_state.position))
+    K = Intrinsics(width=info.width, height=info.height, fx=info.k[0], fy=info.k[4], cx=info.k[2], cy=info.k[5])
+    tip = model.leg.forward(q)[:3, 3]
+    return [sphere_image_centre(model.camera_pose(s, q), K, tip, tip_prior.marker_radius(model)) for s in ("left", "right")]
+
+
+def test_a_marker_cut_by_a_red_ring_behind_it_is_tracked_with_the_prior_at_its_centre(tmp_path, ros_node):
+    """The j3 = 0 deg run's start with a red bead ring of the target's size 2.5 cm behind the
+    marker, its beads along the marker's rim in both eyes, through the `realistic` camera
+    effects: the blur turns the yellow beside the red orange, and the marker's blob fails the
+    sphere's shape tests (18 of 20 noisy frames offline). With the tip prior it is the cut
+    disc of the marker's image size there: found in every frame that has a prior, at its
+    circle's centre within 1 px of the sphere's true image centre in both eyes."""
+    from lvs_interfaces.msg import StereoFeatures
+    from sensor_msgs.msg import CameraInfo, JointState
+    from lvs_ros.core import stereo_tracking
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    from lvs_ros.experiments.scenarios import default_runs
+    model = LegEyeModel(load_robot("hoap1"))
+    run = default_runs(model)[0]
+    start, target = np.array(run.start), np.array(run.target_xyz)
+    fixate = run.fixation_point(model)
+    q = {**model.leg_angles(start, run.j3), **model.camera_angles(*model.fixation_angles(fixate))}
+    tip = model.tip_position(start, run.j3)
+    eyes = 0.5 * (model.camera_pose("left", q)[:3, 3] + model.camera_pose("right", q)[:3, 3])
+    # behind the marker, its centre 3.6 cm above it as the right eye sees it (one ring radius)
+    ring = tip - 0.025 * (eyes - tip) / np.linalg.norm(eyes - tip) - 0.036 * model.camera_pose("right", q)[:3, 1]
+    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), run.j3],
+                                  "pybullet.fixate_point": fixate.tolist()},
+                 "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
+                                   "pybullet.camera_effects": "realistic",
+                                   "pybullet.distractors": f"[{{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
+                                                           f"xyz: {np.round(ring, 4).tolist()}}}]"},
+                 "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX}}
+    features, joints, info = [], [], []
+    ros_node.create_subscription(StereoFeatures, "lvs/features", features.append, 50)
+    ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
+    ros_node.create_subscription(CameraInfo, "stereo/left/camera_info", info.append, 10)
+    with Graph("sim", tmp_path / "logs", overrides) as graph:
+        with_prior = lambda: [f for f in features if "no tip prior" not in f.tip_detail]  # noqa: E731
+        assert spin_until(ros_node, lambda: len(with_prior()) >= 30 or bool(graph.dead()), 120.0), \
+            [graph.tail(p) for p in graph.procs]
+        assert info and not graph.dead()
+    frames = with_prior()
+    stamps = [j.header.stamp.sec + j.header.stamp.nanosec * 1e-9 for j in joints]
+    # every frame with a prior: the tip found; the cut test is what found it in some of them
+    assert all(f.tip_found[0] and f.tip_found[1] for f in frames), sorted({f.tip_detail for f in frames})
+    assert sum(f.tip_detail.startswith(stereo_tracking.CUT_DETAIL) for f in frames) >= 3, \
+        sorted({f.tip_detail for f in frames})
+    errors = []
+    for f in frames:
+        t = f.header.stamp.sec + f.header.stamp.nanosec * 1e-9
+        before = [k for k, s in enumerate(stamps) if s <= t + 1e-9]
+        if not before or t - stamps[before[-1]] > 0.04:
+            continue        # no joint state of the frame's step received: not scored
+        truth = tip_truth(model, joints[before[-1]], info[-1])
+        errors.append(max(math.hypot(f.tip[0] - truth[0][0], f.tip[2] - truth[0][1]),
+                          math.hypot(f.tip[1] - truth[1][0], f.tip[3] - truth[1][1])))
+    assert len(errors) >= 10 and max(errors) < 1.0, errors
+
+
+def test_a_target_that_vanishes_beside_a_decoy_ring_halts_the_servo_which_never_follows_the_decoy(tmp_path, ros_node):
+    """target_max_jump 30 px: as soon as the servo runs a red bead ring of the target's size
+    appears 12 cm beside the target, then the true target is taken out of view. The decoy is
+    then the one ring in view, found from scratch some 80 px from the target's last confident
+    position: not taken. The servo halts "target lost: a ring N px from the target's last
+    position" and the tip does not move toward the decoy. ~/reset_tracking (a target moved on
+    purpose) then lets the tracker take the decoy as the target."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+    from lvs_interfaces.msg import ServoStatus
+    from geometry_msgs.msg import PointStamped
+    model, j3, start, target, fixate, side = run_geometry()
+    decoy_xyz = target - 0.12 * side
+    decoy = tmp_path / "ring.yaml"
+    decoy.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, xyz: {decoy_xyz.tolist()}}}\n")
+    overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
+                                  "pybullet.fixate_point": fixate.tolist()},
+                 "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea"},
+                 "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX, "target_max_jump": 30.0}}
+    status, tips, marks = [], [], []     # marks: how many true tips had come with each status
+    ros_node.create_subscription(ServoStatus, "lvs/servo_status", lambda m: (status.append(m), marks.append(len(tips))), 50)
+    ros_node.create_subscription(PointStamped, "lvs/sim/tip_position", tips.append, 50)
+    with Graph("sim", tmp_path / "logs", overrides) as graph:
+        client = ros_node.create_client(SetParameters, "/stereo_camera/set_parameters")
+        reset = ros_node.create_client(Trigger, "/blob_tracker/reset_tracking")
+        assert client.wait_for_service(timeout_sec=60.0) and reset.wait_for_service(timeout_sec=60.0)
+
+        def set_camera(name, value):
+            future = client.call_async(SetParameters.Request(parameters=[Parameter(name=name, value=value)]))
+            assert spin_until(ros_node, future.done, 20.0) and future.result().results[0].successful
+        assert spin_until(ros_node, lambda: any(s.state_name == "RUNNING" for s in status) or bool(graph.dead()),
+                          90.0), [(s.state_name, s.detail) for s in status[-3:]]
+        set_camera("pybullet.distractors", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(decoy)))
+        # the true target out of every view (behind the head)
+        set_camera("pybullet.target_xyz", ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                                                         double_array_value=[-0.5, 0.0, 0.5]))
+        n = len(status)
+        assert spin_until(ros_node, lambda: sum(s.state_name == "HALTED_FEATURE_LOST" for s in status[n:]) >= 20, 90.0), \
+            sorted({(s.state_name, s.detail) for s in status[n:]})
+        spin_until(ros_node, lambda: False, 2.0)
+        halted = [s for s in status[n:] if s.state_name == "HALTED_FEATURE_LOST"]
+        first = status.index(halted[0])
+        after = status[first:]
+        # from the first halt on: halted, the reason the jump, never a step
+        assert {s.state_name for s in after} == {"HALTED_FEATURE_LOST"}, sorted({(s.state_name, s.detail) for s in after})
+        assert all("target lost: a ring" in s.detail and "px from the target's last position" in s.detail
+                   for s in after[5:]), sorted({s.detail for s in after})
+        assert all(list(s.command) == [0.0, 0.0, 0.0] for s in after)
+        # the tip stood still from the first halt on: not one step toward the decoy
+        distance = [float(np.linalg.norm(np.array([p.point.x, p.point.y, p.point.z]) - decoy_xyz)) for p in tips]
+        held = distance[max(marks[first] - 1, 0):]
+        assert len(held) >= 10 and max(held) - min(held) < 1e-3, (min(held), max(held))
+        # a target moved on purpose: the user says so, the decoy is the target now
+        future = reset.call_async(Trigger.Request())
+        assert spin_until(ros_node, future.done, 20.0) and future.result().success
+        m = len(status)
+        assert spin_until(ros_node, lambda: any(s.state_name == "RUNNING" for s in status[m:]), 60.0), \
+            sorted({(s.state_name, s.detail) for s in status[m:]})
+        assert not graph.dead()
