@@ -281,14 +281,15 @@ class BlobTracker(Node):
 
     # ---------- the cameras' moves (target_max_jump) ----------
     def view_at(self, stamp: float):
-        """The camera and neck angles of the joint state at `stamp` [s] (joints_at) as
-        StereoTracker's view, None without a usable one (or with target_max_jump off)."""
+        """The camera and neck angles (CAMERA_VIEW_JOINTS' order) of the joint state at `stamp`
+        [s] (joints_at) as StereoTracker's view, None without a usable one (or with
+        target_max_jump off)."""
         if self.joint_model is None or self.stereo_config.target_max_jump <= 0:
             return None
         q, _ = self.joints_at(stamp)
         if q is None:
             return None
-        return tuple((name, q[name]) for name in CAMERA_VIEW_JOINTS if name in q)
+        return tuple(float(q[name]) for name in CAMERA_VIEW_JOINTS)
 
     def reproject(self, points, then, now):
         """StereoTracker's reproject: the target's last image points seen from view `then`, as
@@ -296,7 +297,7 @@ class BlobTracker(Node):
         if "left" not in self.intrinsics or "right" not in self.intrinsics:
             return None
         return tip_prior.reproject(self.joint_model["model"], self.intrinsics["left"], self.intrinsics["right"],
-                                   points, dict(then), dict(now))
+                                   points, dict(zip(CAMERA_VIEW_JOINTS, then)), dict(zip(CAMERA_VIEW_JOINTS, now)))
 
     def size_error(self, side: str, msg) -> str | None:
         """Why an image of a valid layout is not to be tracked, from its header alone (before

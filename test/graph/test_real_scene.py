@@ -92,7 +92,7 @@ def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros
         # it stays halted: it never picks one of the two
         spin_until(ros_node, lambda: False, 3.0)
         assert {s.state_name for s in status[-20:]} == {"HALTED_FEATURE_LOST"}, [s.detail for s in status[-20:]]
-        assert not graph.dead()
+        assert not graph.dead(), [graph.tail(p) for p in graph.dead()]
 
 
 def test_the_tip_prior_tells_the_decoy_ball_from_the_marker_and_the_servo_converges(tmp_path, ros_node):
@@ -118,7 +118,7 @@ def test_the_tip_prior_tells_the_decoy_ball_from_the_marker_and_the_servo_conver
         assert tip_error(model, joints, target) < 3e-3
         running = [f for f in features if f.tip_found[0]]
         assert running and not [f.tip_detail for f in running if "no tip prior" in f.tip_detail]
-        assert not graph.dead()
+        assert not graph.dead(), [graph.tail(p) for p in graph.dead()]
 
 
 def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, ros_node):
@@ -160,7 +160,7 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
         assert after[0] == ("RUNNING", "") and {a for a, _ in after} == {"RUNNING", "CONVERGED"}, sorted(set(after))
         assert status[-1].state_name == "CONVERGED"
         assert tip_error(model, joints, target) < 3e-3, tip_error(model, joints, target)
-        assert not graph.dead()
+        assert not graph.dead(), [graph.tail(p) for p in graph.dead()]
 
 
 def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_target(tmp_path):
@@ -180,14 +180,14 @@ def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_targ
             assert r["final_error_mm"] < 3.0, r
 
 
-def tip_truth(model, joint_state, info):
+def tip_truth(model, joint_state):
     """The tip marker's true image centre (u, v) [px] in each eye (left, right) at a joint state,
-    through the CameraInfo K (no distortion here)."""
+    through stereo_camera's default pinhole (320 x 240, vertical_fov 1 rad; no distortion)."""
     from lvs_ros.core.camera import Intrinsics
     from lvs_ros.sim.scene import sphere_image_centre
     from lvs_ros.core import tip_prior
     q = dict(zip(joint_state.name, joint_state.position))
-    K = Intrinsics(width=info.width, height=info.height, fx=info.k[0], fy=info.k[4], cx=info.k[2], cy=info.k[5])
+    K = Intrinsics.from_vertical_fov(320, 240, 1.0)
     tip = model.leg.forward(q)[:3, 3]
     return [sphere_image_centre(model.camera_pose(s, q), K, tip, tip_prior.marker_radius(model)) for s in ("left", "right")]
 
@@ -200,7 +200,7 @@ def test_a_marker_cut_by_a_red_ring_behind_it_is_tracked_with_the_prior_at_its_c
     disc of the marker's image size there: found in every frame that has a prior, at its
     circle's centre within 1 px of the sphere's true image centre in both eyes."""
     from lvs_interfaces.msg import StereoFeatures
-    from sensor_msgs.msg import CameraInfo, JointState
+    from sensor_msgs.msg import JointState
     from lvs_ros.core import stereo_tracking
     from lvs_ros.core.kinematics import LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
@@ -214,22 +214,21 @@ def test_a_marker_cut_by_a_red_ring_behind_it_is_tracked_with_the_prior_at_its_c
     eyes = 0.5 * (model.camera_pose("left", q)[:3, 3] + model.camera_pose("right", q)[:3, 3])
     # behind the marker, its centre 3.6 cm above it as the right eye sees it (one ring radius)
     ring = tip - 0.025 * (eyes - tip) / np.linalg.norm(eyes - tip) - 0.036 * model.camera_pose("right", q)[:3, 1]
+    distractors = tmp_path / "ring.yaml"
+    distractors.write_text(f"- {{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, xyz: {np.round(ring, 4).tolist()}}}\n")
     overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), run.j3],
                                   "pybullet.fixate_point": fixate.tolist()},
                  "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
-                                   "pybullet.camera_effects": "realistic",
-                                   "pybullet.distractors": f"[{{shape: ring, rgba: [1.0, 0.0, 0.0, 1.0], size: 0.036, "
-                                                           f"xyz: {np.round(ring, 4).tolist()}}}]"},
+                                   "pybullet.camera_effects": "realistic", "pybullet.distractors": str(distractors)},
                  "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX}}
-    features, joints, info = [], [], []
+    features, joints = [], []
     ros_node.create_subscription(StereoFeatures, "lvs/features", features.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
-    ros_node.create_subscription(CameraInfo, "stereo/left/camera_info", info.append, 10)
     with Graph("sim", tmp_path / "logs", overrides) as graph:
         with_prior = lambda: [f for f in features if "no tip prior" not in f.tip_detail]  # noqa: E731
         assert spin_until(ros_node, lambda: len(with_prior()) >= 30 or bool(graph.dead()), 120.0), \
             [graph.tail(p) for p in graph.procs]
-        assert info and not graph.dead()
+        assert not graph.dead(), [graph.tail(p) for p in graph.dead()]
     frames = with_prior()
     stamps = [j.header.stamp.sec + j.header.stamp.nanosec * 1e-9 for j in joints]
     # every frame with a prior: the tip found; the cut test is what found it in some of them
@@ -242,7 +241,7 @@ def test_a_marker_cut_by_a_red_ring_behind_it_is_tracked_with_the_prior_at_its_c
         before = [k for k, s in enumerate(stamps) if s <= t + 1e-9]
         if not before or t - stamps[before[-1]] > 0.04:
             continue        # no joint state of the frame's step received: not scored
-        truth = tip_truth(model, joints[before[-1]], info[-1])
+        truth = tip_truth(model, joints[before[-1]])
         errors.append(max(math.hypot(f.tip[0] - truth[0][0], f.tip[2] - truth[0][1]),
                           math.hypot(f.tip[1] - truth[1][0], f.tip[3] - truth[1][1])))
     assert len(errors) >= 10 and max(errors) < 1.0, errors
@@ -307,4 +306,4 @@ def test_a_target_that_vanishes_beside_a_decoy_ring_halts_the_servo_which_never_
         m = len(status)
         assert spin_until(ros_node, lambda: any(s.state_name == "RUNNING" for s in status[m:]), 60.0), \
             sorted({(s.state_name, s.detail) for s in status[m:]})
-        assert not graph.dead()
+        assert not graph.dead(), [graph.tail(p) for p in graph.dead()]
