@@ -53,6 +53,15 @@ blob_tracker:
     # robust: candidates closer than this [px] are one; a rival farther than this from the
     # tracked point and about as near its last position makes it ambiguous (a float)
     min_separation: 20.0  #: double, > 0 [px], finite; read at start
+    # robust: the ring target's bead count (the simulation's ring has 16); the bead fit takes
+    # that count only. 0: the count that fits best (clutter can make a wrong one fit)
+    ring_beads: 16  #: int, >= 0; read at start
+    # robust: a ring whose beads merged (blur, JPEG) may be found by its outline in both
+    # images, the image of its centre from its band's two edge ellipses, reported coarse
+    # (confidence 0.5): over a millimetre off in 3-D in the median (docs/tracking.md)
+    ring_outline: false  #: bool; read at start
+    # robust, ring_outline: the largest eigen-gap of the two edge ellipses (0: concentric)
+    max_conic_gap: 0.2  #: double, > 0, finite; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image
     tip_roi: [0, 0, 0, 0]  #: int_array, 4 elements, each >= 0 [px]; read at start

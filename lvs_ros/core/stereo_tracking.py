@@ -28,9 +28,12 @@ How a feature is decided, per stereo frame:
    px: fur joined to the beads pulls their centres; pixels spread beyond the beads' box:
    the fit on their band alone, when it agrees, _band_ring). A ring whose beads merged (blur, JPEG)
    may instead be found by its outline when `ring_outline` is on (off by default: a band of
-   pixels round a circle with an empty hole), a coarser point taken only when the other eye's
-   ring is an outline too, of about its radius (`max_outline_ratio`), and reported coarse
-   (below). A blob: solid and compact as a sphere.
+   pixels round a circle with an empty hole): its point is the image of the ring's centre
+   from the ellipses of the band's outer and inner edges (ring_conic_centre: concentric
+   circles, exact under perspective, refused when the two ellipses are not concentric within
+   `max_conic_gap`), taken only when the other eye's ring is an outline too, of about its
+   radius (`max_outline_ratio`), and reported coarse (below). A blob: solid and compact as a
+   sphere.
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
@@ -46,8 +49,9 @@ How a feature is decided, per stereo frame:
 Confidence: 1 for a unique consistent pair, 0 when lost; the window's confidence decays
 (x `confidence_decay` per frame) while the chosen pair has a rival within
 2 `min_separation`. A ring found by its outlines is at most OUTLINE_CONFIDENCE, detail
-"coarse: ring outline": the point triangulated from two outline centres is millimetres off
-the ring's centre (docs/tracking.md), too coarse for the servo to converge on.
+"coarse: ring outline": the point triangulated from two outlines' centres is still more than
+a millimetre off the ring's centre in the median (bead fits: under 0.75 mm; docs/tracking.md),
+too coarse for the servo to end converged on.
 """
 from __future__ import annotations
 
@@ -92,10 +96,13 @@ class StereoTrackerConfig:
     # a bead pulled by clutter can make a wrong N fit within the rms, the centre px off)
     ring_beads: int = TARGET_RING_BEADS
     # a ring whose beads merged may be found by its outline (ring_outline), from both eyes
-    # only, their radii within max_outline_ratio (x or /); off: its point is a few mm off in
-    # 3-D and the controller does not yet refuse to converge on a coarse feature
+    # only, their radii within max_outline_ratio (x or /); off: its point is over a mm off in
+    # 3-D (the median), so it is reported with confidence OUTLINE_CONFIDENCE
     ring_outline: bool = False
     max_outline_ratio: float = 1.1
+    # an outline's point is the image of the ring's centre from the ellipses of its band's two
+    # edges (ring_conic_centre), taken when their eigen-gap is at most this (0: concentric)
+    max_conic_gap: float = 0.2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -359,8 +366,8 @@ def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
     OUTLINE_MAX_BAND x the radius of the circle), round it (no gap over OUTLINE_MAX_GAP), with
     its hole empty (no pixel within OUTLINE_HOLE x the radius of the centre) and of a ring's
     size; None otherwise. Under perspective the circle's centre is not the image of the ring's
-    centre (up to ~0.8 px for the simulation's ring, core.tracking.bead_ring_centre): a
-    coarser point than the bead fit's, which StereoTracker takes only from both eyes."""
+    centre (up to ~0.8 px for the simulation's ring, core.tracking.bead_ring_centre): the
+    candidate's point is ring_conic_centre's, which starts from this circle."""
     points = cv2.findNonZero(sub)
     if points is None or len(points) < 4 * config.min_area:
         return None
@@ -377,8 +384,84 @@ def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
     return cu, cv, radius
 
 
-def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int) -> Candidate | None:
-    """The ring candidate of a mask holding one group's pixels (origin: its top-left)."""
+# The concentric-conic centre of a ring found by its outline (ring_conic_centre)
+CONIC_MAX_RMS = 0.8           # [px] rms distance of each edge's kept points from its ellipse
+CONIC_MIN_KEPT = 0.6          # the fraction of each edge's points its ellipse must keep
+CONIC_MAX_OFF = 0.1           # the centre's distance from the outline circle's over its radius
+CONIC_MARGIN = 8              # [px] of colour about the mask read for its edges
+CONIC_RATIO = (0.5, 0.9)      # inner over outer edge radius in the ring's plane (the band)
+CONIC_CLOSING = 2.0           # the grey closing's disk radius over the band's half width
+CONIC_MAX_RADIAL = 0.5        # an edge point whose contour runs more radially than this
+                              # (|cos| of tangent to radius) is an occluder's edge
+
+
+def ring_edges(rgb: np.ndarray, mask: np.ndarray, centre, radius: float):
+    """(outer, inner) sub-pixel edge points (N x 2 each, mask coordinates) of a ring's band:
+    the 0.5 contour of core.tracking.coverage (each border pixel's unmixed fraction of the
+    ring's colour against its local background, so that a dark or a light background shifts
+    no edge) closed by a bead-sized disk (grey closing: the dips between beads filled, the band's
+    envelopes), its points split by their distance from centre about radius (the
+    outline's circle); points where the contour runs across the band (an occluder's edge)
+    are left out. None when there are no points."""
+    from skimage import measure   # scikit-image (pinned); imported only with ring_outline on
+    pad = 2
+    m = np.pad((mask > 0).view(np.uint8), pad)
+    img = np.pad(rgb, ((pad, pad), (pad, pad), (0, 0)), mode="edge")
+    size = 2 * int(math.ceil(CONIC_CLOSING * cv2.distanceTransform(m, cv2.DIST_L2, 5).max())) + 1
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    weight = cv2.morphologyEx(tracking.coverage(img, m > 0).astype(np.float32), cv2.MORPH_CLOSE, disk)
+    c = np.asarray(centre, dtype=np.float64) + pad
+    outer, inner = [], []
+    for contour in measure.find_contours(weight, 0.5):
+        p = contour[:, ::-1]
+        if len(p) < 3:
+            continue
+        tangent = np.gradient(p, axis=0)
+        radial = p - c
+        r = np.hypot(radial[:, 0], radial[:, 1])
+        cos = np.abs(np.einsum("ij,ij->i", tangent, radial)) / np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]) * r, 1e-9)
+        along = cos <= CONIC_MAX_RADIAL
+        outer.append(p[along & (r > radius)])
+        inner.append(p[along & (r <= radius)])
+    if not outer:
+        return None
+    return np.concatenate(outer) - pad, np.concatenate(inner) - pad
+
+
+def ring_conic_centre(rgb: np.ndarray, mask: np.ndarray, centre, radius: float,
+                      max_gap: float = 0.2):
+    """((u, v) [px, mask coordinates], '') of the image of a ring's centre from the ellipses of
+    its band's outer and inner edges (ring_edges; core.tracking.fit_conic,
+    concentric_centre): exact under perspective, where the outline circle's centre is not.
+    (None, why) when an edge has too few points, its ellipse leaves more than 1 -
+    CONIC_MIN_KEPT of them or a gap over OUTLINE_MAX_GAP or fits them worse than
+    CONIC_MAX_RMS, or the two ellipses are no images of concentric circles of a ring's
+    band (eigen-gap over max_gap, radius ratio outside CONIC_RATIO), or the centre lies
+    farther than CONIC_MAX_OFF x radius from the outline circle's centre."""
+    edges = ring_edges(rgb, mask, centre, radius)
+    if edges is None:
+        return None, "no edges"
+    fits = [tracking.fit_conic(e) for e in edges]
+    for name, fit in zip(("outer", "inner"), fits):
+        if fit is None:
+            return None, f"no {name} ellipse"
+        if fit.kept < CONIC_MIN_KEPT * fit.points or fit.gap > OUTLINE_MAX_GAP or fit.rms > CONIC_MAX_RMS:
+            return None, f"{name} edge off its ellipse"
+    found = tracking.concentric_centre(fits[0].conic, fits[1].conic)
+    if found is None:
+        return None, "no concentric centre"
+    point, ratio, gap = found
+    if gap > max_gap or not CONIC_RATIO[0] <= ratio <= CONIC_RATIO[1]:
+        return None, "not concentric"
+    if math.dist(point, centre) > CONIC_MAX_OFF * radius:
+        return None, "centre off the outline"
+    return point, ""
+
+
+def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
+                    image: np.ndarray, local=(0, 0)) -> Candidate | None:
+    """The ring candidate of a mask holding one group's pixels (origin: its top-left in the
+    full image; local: in image, the colour crop searched)."""
     found = _clean_ring(sub, config)
     if found is None:
         # beads touching a thicker red thing (a ball, a patch): take away what is thicker
@@ -400,8 +483,19 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
         outline = ring_outline(sub, width, config) if config.ring_outline else None
         if outline is None:
             return None
+        # the image of the ring's centre from its band's edges, in the colour about the mask
+        lx, ly = local
+        x0, y0 = max(lx - CONIC_MARGIN, 0), max(ly - CONIC_MARGIN, 0)
+        x1, y1 = min(lx + sub.shape[1] + CONIC_MARGIN, image.shape[1]), min(ly + sub.shape[0] + CONIC_MARGIN, image.shape[0])
+        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        mask[ly - y0:ly - y0 + sub.shape[0], lx - x0:lx - x0 + sub.shape[1]] = sub
+        dx, dy = lx - x0, ly - y0
+        point, _ = ring_conic_centre(image[y0:y1, x0:x1], mask, (outline[0] + dx, outline[1] + dy), outline[2],
+                                     config.max_conic_gap)
+        if point is None:
+            return None
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
-        return Candidate(Blob(True, outline[0] + x, outline[1] + y, float(np.count_nonzero(sub))),
+        return Candidate(Blob(True, point[0] - dx + x, point[1] - dy + y, float(np.count_nonzero(sub))),
                          (bx + x, by + y, bw, bh), outline[2])
     blob, sub = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
@@ -430,11 +524,11 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
                                                    width, config.ring_radius):
                 continue
             sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-            found = _ring_candidate(sub, (x + ox, y + oy), config, width)
+            found = _ring_candidate(sub, (x + ox, y + oy), config, width, image, (x, y))
             if found is not None:
                 out.append(found)
         for sub in _bead_groups(mask, config, width):
-            found = _ring_candidate(sub, (ox, oy), config, width)
+            found = _ring_candidate(sub, (ox, oy), config, width, image)
             if found is not None and all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0
                                          for c in out):
                 out.append(found)

@@ -516,6 +516,102 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
     return None
 
 
+def ellipse_conic(ellipse) -> np.ndarray:
+    """The 3x3 symmetric conic C (x^T C x = 0 for x = (u, v, 1) on it) of cv2.fitEllipse's
+    ((u, v), (width, height), angle [deg]), scaled so that C[2, 2] - c^T Q c = -1 (inside < 0)."""
+    (cu, cv), (w, h), angle = ellipse
+    t = math.radians(angle)
+    R = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    Q = R @ np.diag([4.0 / (w * w), 4.0 / (h * h)]) @ R.T
+    c = np.array([cu, cv], dtype=np.float64)
+    C = np.empty((3, 3))
+    C[:2, :2] = Q
+    C[:2, 2] = C[2, :2] = -Q @ c
+    C[2, 2] = c @ Q @ c - 1.0
+    return C
+
+
+def conic_distance(C: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The Sampson distance [px] of each point (N x 2) from conic C: x^T C x over the length
+    of its gradient, the geometric distance to first order (signed: negative inside)."""
+    x = np.column_stack([points, np.ones(len(points))])
+    Cx = x @ C
+    return np.einsum("ij,ij->i", Cx, x) / np.maximum(2.0 * np.hypot(Cx[:, 0], Cx[:, 1]), 1e-12)
+
+
+@dataclasses.dataclass(frozen=True)
+class ConicFit:
+    """An ellipse fitted to edge points: its conic C, the rms Sampson distance [px] of the
+    points kept, how many of them were kept of how many, and the largest angle [rad] about its
+    centre without a kept point."""
+    conic: np.ndarray
+    rms: float
+    kept: int
+    points: int
+    gap: float
+
+
+def fit_conic(points: np.ndarray, max_distance: float = 1.5, iterations: int = 3) -> ConicFit | None:
+    """The ellipse (cv2.fitEllipseDirect, Fitzgibbon's least squares) through edge points
+    (N x 2 [px]) with the points farther than max_distance [px] from it (an occluder's edge,
+    clutter) dropped and the fit redone, at most `iterations` times. None with fewer than 8
+    points (kept) or no ellipse."""
+    p = np.asarray(points, dtype=np.float64)
+    keep = np.ones(len(p), bool)
+    for it in range(iterations + 1):
+        if keep.sum() < 8:
+            return None
+        ellipse = cv2.fitEllipseDirect(p[keep].astype(np.float32))
+        (cu, cv), (w, h), _ = ellipse
+        if not (math.isfinite(cu + cv + w + h) and w > 0 and h > 0):
+            return None
+        C = ellipse_conic(ellipse)
+        d = conic_distance(C, p)
+        new = np.abs(d) <= max_distance * (2.0 if it == 0 else 1.0)
+        if np.array_equal(new, keep):
+            break
+        keep = new
+    if keep.sum() < 8:
+        return None
+    kept = p[keep]
+    gaps = _circular_gaps(np.sort(np.arctan2(kept[:, 1] - ellipse[0][1], kept[:, 0] - ellipse[0][0])))
+    rms = math.sqrt(float(np.mean(d[keep] ** 2)))
+    return ConicFit(C, rms, int(keep.sum()), len(p), float(gaps.max()))
+
+
+def concentric_centre(outer: np.ndarray, inner: np.ndarray):
+    """((u, v), radius ratio, eigen-gap) of the image of the common centre of two concentric
+    circles from their images, the conics outer and inner (3x3).
+
+    For circles of radii r1, r2 about one point of a plane, in coordinates on it with that
+    point at the origin, C1 = diag(1, 1, -r1^2) and C2 = diag(1, 1, -r2^2): inv(C1) C2 =
+    diag(1, 1, (r2 / r1)^2), whose distinct eigenvalue's eigenvector (0, 0, 1) is the centre.
+    An image is x = H X for a homography H, and its conics are H^-T C H^-1: inv(C1') C2' =
+    H inv(C1) C2 H^-1, the same eigenvalues and the eigenvectors H e. So the eigenvector of
+    the distinct eigenvalue is the image of the centre under any perspective, whatever the
+    radii; the ratio of the distinct eigenvalue to the double one is (r2 / r1)^2 (its root is
+    returned), and the eigen-gap, |difference of the two closest eigenvalues| over the
+    distance of the third from their mean, is 0 for images of concentric circles (the
+    quality test: two unrelated ellipses have no double eigenvalue). None when the
+    eigenvalues are not real and positive-ratioed or the centre is at infinity."""
+    M = np.linalg.solve(outer, inner)
+    w, V = np.linalg.eig(M)
+    if np.abs(w.imag).max() > 1e-9 * np.abs(w).max():
+        return None   # complex: the conics of concentric circles have three real eigenvalues
+    w, V = w.real, V.real
+    pairs = [(abs(w[i] - w[j]), i, j) for i, j in ((0, 1), (0, 2), (1, 2))]
+    diff, i, j = min(pairs)
+    k = 3 - i - j
+    double = 0.5 * (w[i] + w[j])
+    spread = abs(w[k] - double)
+    if spread == 0.0 or double == 0.0 or w[k] / double <= 0.0:
+        return None
+    e = V[:, k]
+    if abs(e[2]) < 1e-12 * np.abs(e).max():
+        return None
+    return (float(e[0] / e[2]), float(e[1] / e[2])), math.sqrt(w[k] / double), diff / spread
+
+
 def find_ring_hsv(hsv: np.ndarray, ranges: Sequence[HsvRange], min_area: float = MIN_AREA,
                   beads: bool = True) -> Blob:
     """The centre of a ring-shaped target, the centre of a least-squares ellipse

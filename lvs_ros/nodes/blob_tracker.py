@@ -93,7 +93,9 @@ def _roi(values) -> tuple[int, int, int, int] | None:
 def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
     """The robust tracker's thresholds from the node's parameter values."""
     return stereo_tracking.StereoTrackerConfig(min_area=float(v.min_area), row_tolerance=float(v.row_tolerance),
-                                               min_separation=float(v.min_separation))
+                                               min_separation=float(v.min_separation),
+                                               ring_beads=int(v.ring_beads), ring_outline=bool(v.ring_outline),
+                                               max_conic_gap=float(v.max_conic_gap))
 
 
 def finders(v) -> dict:

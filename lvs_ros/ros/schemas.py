@@ -201,6 +201,20 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "robust: candidates closer than this are one; a rival farther than this from the "
               "tracked one and as near its last position makes the feature ambiguous", unit="px",
               range=POSITIVE),
+    ParamSpec("ring_beads", "int", stereo_tracking.StereoTrackerConfig.ring_beads,
+              "robust: the ring target's bead count; its bead fit takes that count only (a bead "
+              "that clutter pulls can make another count fit, its centre pixels off); 0: the count "
+              "that fits best", range=Range.ge(0)),
+    ParamSpec("ring_outline", "bool", stereo_tracking.StereoTrackerConfig.ring_outline,
+              "robust: a ring whose beads merged (blur, JPEG) may be found by its outline, in both "
+              "images: the image of its centre from the ellipses of its band's outer and inner "
+              f"edges, reported with confidence {stereo_tracking.OUTLINE_CONFIDENCE:g} and the detail "
+              f"'{stereo_tracking.OUTLINE_DETAIL}' (more than a millimetre off in 3-D in the median, "
+              "docs/tracking.md); false: such a ring is lost"),
+    ParamSpec("max_conic_gap", "double", stereo_tracking.StereoTrackerConfig.max_conic_gap,
+              "robust, ring_outline: an outline's two edge ellipses are taken as concentric "
+              "circles when the eigen-gap of inv(C_outer) C_inner is at most this (0: exactly "
+              "concentric; two unrelated ellipses give ~0.3 and more)", range=POSITIVE),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

@@ -250,3 +250,74 @@ def test_a_ring_with_fur_across_its_beads_is_fitted_on_its_band():
     out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}).track(*images)["target"]
     assert out.found
     assert max(math.hypot(b.u - DEMO60_TRUTH[s][0], b.v - DEMO60_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)) < 0.3
+
+
+def perspective_ring(H, ring=30.0, bead=5.0, sigma=1.5, quality=30, bg=(40, 50, 110), S=4):
+    """A 16-bead ring about (160, 120) of a plane, imaged by the homography H (plane pixels to
+    image pixels), supersampled S x, blurred and JPEG-compressed; and the true image of its centre."""
+    import cv2
+    canvas = np.full((240 * S, 320 * S, 3), bg, np.uint8)
+    shift = (S - 1) / 2.0   # pixel centres: image x is canvas S x + shift
+    for k in range(16):
+        a = 2 * np.pi * k / 16
+        centre = (S * (160.0 + ring * np.cos(a)) + shift, S * (120.0 + ring * np.sin(a)) + shift)
+        cv2.circle(canvas, (int(round(centre[0] * 16)), int(round(centre[1] * 16))), int(bead * S * 16), RED, -1, cv2.LINE_AA, 4)
+    T = np.array([[S, 0, shift], [0, S, shift], [0, 0, 1.0]])
+    warped = cv2.warpPerspective(canvas, T @ H @ np.linalg.inv(T), (320 * S, 240 * S), flags=cv2.INTER_LINEAR, borderValue=bg)
+    image = cv2.GaussianBlur(cv2.resize(warped, (320, 240), interpolation=cv2.INTER_AREA), (0, 0), sigma)
+    _, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+    t = H @ [160.0, 120.0, 1.0]
+    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]), t[:2] / t[2]
+
+
+def tilted(tilt, du, f=250.0):
+    """The homography of the plane of a 320 x 240 frontal image turned by tilt [rad] about its
+    vertical axis through (160, 120), moved du px right, seen by a camera of focal length f px."""
+    K = np.array([[f, 0, 160], [0, f, 120], [0, 0, 1.0]])
+    R = np.array([[math.cos(tilt), 0, math.sin(tilt)], [0, 1, 0], [-math.sin(tilt), 0, math.cos(tilt)]])
+    A = np.array([[1 / f, 0, -160 / f], [0, 1 / f, -120 / f], [0, 0, 0]])
+    return K @ (R @ A + np.array([[0, 0, du / f], [0, 0, 0.0], [0, 0, 1.0]]))
+
+
+def test_a_merged_ring_seen_at_a_slant_is_found_by_its_concentric_edges_not_its_circle():
+    # blur and JPEG merge the beads (no bead homography); turned by 0.6 and 0.5 rad the
+    # outline circle's centre is pixels off the image of the ring's centre, the centre from the
+    # ellipses of the band's two edges (core.tracking.concentric_centre) is not
+    (left, l_truth), (right, r_truth) = perspective_ring(tilted(0.6, 30.0)), perspective_ring(tilted(0.5, 20.0))
+    config = stereo_tracking.StereoTrackerConfig(ring_outline=True)
+    for image, truth in ((left, l_truth), (right, r_truth)):
+        mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
+        assert tracking.ring_bead_fit(mask) is None
+        circle = stereo_tracking.ring_outline(mask, 320, config)
+        assert math.dist(circle[:2], truth) > 1.0
+        point, why = stereo_tracking.ring_conic_centre(image, mask, circle[:2], circle[2])
+        assert why == "" and math.dist(point, truth) < 0.5
+    out = stereo_tracking.StereoTracker({"target": (tracking.TARGET_HSV, "ring")}, config).track(left, right)["target"]
+    assert out.found and out.detail == "coarse: ring outline" and max(out.confidence) < 1.0
+    assert math.dist((out.left.u, out.left.v), l_truth) < 0.5 and math.dist((out.right.u, out.right.v), r_truth) < 0.5
+
+
+def test_a_disc_a_c_or_two_unrelated_ellipses_have_no_concentric_ring_centre():
+    import cv2
+    image = np.full((240, 320, 3), (40, 50, 110), np.uint8)
+
+    def refused(mask):
+        rgb = image.copy()
+        rgb[mask > 0] = RED
+        rgb = cv2.GaussianBlur(rgb, (0, 0), 1.0)
+        return stereo_tracking.ring_conic_centre(rgb, mask, (150.0, 120.0), 30.0)
+    disc = np.zeros((240, 320), np.uint8)
+    cv2.circle(disc, (150, 120), 34, 255, -1)
+    c_shape = np.zeros((240, 320), np.uint8)
+    cv2.ellipse(c_shape, (150, 120), (30, 30), 0, 140, 360, 255, 8)     # a gap of 140 deg
+    unrelated = np.zeros((240, 320), np.uint8)
+    cv2.ellipse(unrelated, (150, 120), (40, 34), 0, 0, 360, 255, -1)
+    cv2.ellipse(unrelated, (154, 118), (31, 25), 25, 0, 360, 0, -1)    # a hole of another centre
+    for mask, why in ((disc, "no inner"), (c_shape, "edge off its ellipse"), (unrelated, "not concentric")):
+        point, reason = refused(mask)
+        assert point is None and why in reason, reason
+    # the same band, concentric: taken
+    ring = np.zeros((240, 320), np.uint8)
+    cv2.circle(ring, (150, 120), 30, 255, 10)
+    point, reason = refused(ring)
+    assert reason == "" and point == pytest.approx((150, 120), abs=0.1)

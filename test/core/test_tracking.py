@@ -385,3 +385,43 @@ def test_window_tracker_follows_blobs_with_the_full_image_result():
     assert full_searches == [2, 0, 0, 0, 0, 0, 2, 2, 2], full_searches
     with pytest.raises(ValueError):
         tracking.WindowTracker({"tip": (tracking.TIP_HSV, "square")})
+
+
+def _circle_image(H, centre, radius, n=360):
+    """Points of the image under the homography H of a circle (centre, radius) of the plane."""
+    a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    X = np.column_stack([centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), np.ones(n)])
+    x = X @ np.asarray(H).T
+    return x[:, :2] / x[:, 2:]
+
+
+def test_the_concentric_conic_centre_is_the_image_of_the_circles_centre_under_a_homography():
+    # a strong perspective: the ellipses' own centres are more than a pixel off the centre's image
+    H = np.array([[1.2, 0.15, 160.0], [-0.05, 0.9, 120.0], [0.0012, -0.0009, 1.0]])
+    truth = H @ [3.0, -2.0, 1.0]
+    truth = truth[:2] / truth[2]
+    outer, inner = (tracking.fit_conic(_circle_image(H, (3.0, -2.0), r)) for r in (40.0, 25.0))
+    assert outer.rms < 1e-3 and inner.rms < 1e-3 and outer.kept == outer.points
+    point, ratio, gap = tracking.concentric_centre(outer.conic, inner.conic)
+    assert point == pytest.approx(truth, abs=1e-3)
+    assert ratio == pytest.approx(25.0 / 40.0, abs=1e-5) and gap < 1e-4
+    import cv2
+    ellipse = cv2.fitEllipseDirect(_circle_image(H, (3.0, -2.0), 40.0).astype(np.float32))
+    assert math.dist(ellipse[0], truth) > 1.0
+
+
+def test_two_unrelated_ellipses_have_no_concentric_centre():
+    a = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
+    one = tracking.fit_conic(np.column_stack([100 + 40 * np.cos(a), 100 + 30 * np.sin(a)]))
+    other = tracking.fit_conic(np.column_stack([110 + 20 * np.cos(a + 0.3), 95 + 12 * np.sin(a)]))
+    found = tracking.concentric_centre(one.conic, other.conic)
+    assert found is None or found[2] > 0.3
+
+
+def test_a_conic_fit_drops_an_occluders_edge():
+    a = np.linspace(0.0, 2.0 * np.pi, 300, endpoint=False)
+    circle = np.column_stack([50 + 20 * np.cos(a), 60 + 20 * np.sin(a)])
+    chord = np.column_stack([np.full(30, 62.0), np.linspace(45, 75, 30)])   # a straight cut
+    fit = tracking.fit_conic(np.vstack([circle, chord]))
+    assert fit.kept <= 300 + 5 and fit.rms < 0.1
+    assert tracking.conic_distance(fit.conic, np.array([[70.0, 60.0]]))[0] == pytest.approx(0.0, abs=0.05)

@@ -489,3 +489,16 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_tip_prior", 0) >= 3,
                       10.0), counts.latest
     assert proc.proc.poll() is None, proc.log()
+
+
+def test_the_ring_parameters_reach_the_robust_tracker():
+    import types
+    from lvs_ros.core import stereo_tracking
+    from lvs_ros.nodes import blob_tracker
+    from lvs_ros.ros.schemas import BLOB_TRACKER
+    values = {spec.name: spec.default for spec in BLOB_TRACKER}
+    # the schema's defaults are the tracker's
+    assert blob_tracker.stereo_config(types.SimpleNamespace(**values)) == stereo_tracking.StereoTrackerConfig()
+    values.update(ring_beads=18, ring_outline=True, max_conic_gap=0.05)
+    config = blob_tracker.stereo_config(types.SimpleNamespace(**values))
+    assert (config.ring_beads, config.ring_outline, config.max_conic_gap) == (18, True, 0.05)
