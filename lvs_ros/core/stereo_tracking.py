@@ -355,33 +355,55 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
 OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
 OUTLINE_MAX_BAND = 0.25            # the band's half width (95 % of its pixels) over its radius
 OUTLINE_HOLE = 0.6                 # no pixel within this x its radius of the centre
+OUTLINE_CLUTTER = 0.3              # pixels farther than this x its radius from the circle: clutter
 OUTLINE_CONFIDENCE = 0.5           # the largest confidence of a ring found by its outlines
 OUTLINE_DETAIL = "coarse: ring outline"
 
 
 def ring_outline(sub: np.ndarray, width: int, config: StereoTrackerConfig):
-    """(u, v, radius) [px, sub's coordinates] of a ring whose beads merged (blur, JPEG: no
-    bead homography holds), from its outline: the circle fitted to its pixels
-    (core.tracking.fit_circle), kept only when they form a ring's band about it (95 % within
-    OUTLINE_MAX_BAND x the radius of the circle), round it (no gap over OUTLINE_MAX_GAP), with
-    its hole empty (no pixel within OUTLINE_HOLE x the radius of the centre) and of a ring's
-    size; None otherwise. Under perspective the circle's centre is not the image of the ring's
-    centre (up to ~0.8 px for the simulation's ring, core.tracking.bead_ring_centre): the
-    candidate's point is ring_conic_centre's, which starts from this circle."""
+    """(u, v, radius, band) [px, sub's coordinates; band: sub without the pixels off the
+    ring's band] of a ring whose beads merged (blur, JPEG: no bead homography holds), from its
+    outline: the circle fitted to its pixels (core.tracking.fit_circle), refitted without the
+    pixels farther than OUTLINE_CLUTTER x its radius from it (other things of its colour joined
+    to the ring: at most RING_MAX_CLUTTER of them), kept only when the rest form a ring's band
+    about it (95 % within OUTLINE_MAX_BAND x the radius of the circle), round it (no gap over
+    OUTLINE_MAX_GAP), with its hole empty (no pixel at all within OUTLINE_HOLE x the radius of
+    the centre) and of a ring's size; None otherwise. Under perspective the circle's centre is not
+    the image of the ring's centre (up to ~0.8 px for the simulation's ring,
+    core.tracking.bead_ring_centre): the candidate's point is ring_conic_centre's, which
+    starts from this circle."""
     points = cv2.findNonZero(sub)
     if points is None or len(points) < 4 * config.min_area:
         return None
     p = points.reshape(-1, 2).astype(np.float64)
-    cu, cv, radius = tracking.fit_circle(p)
-    if not (math.isfinite(radius) and config.ring_radius[0] * width <= radius <= config.ring_radius[1] * width):
+    keep = np.ones(len(p), bool)
+    for _ in range(8):
+        cu, cv, radius = tracking.fit_circle(p[keep])
+        if not math.isfinite(radius):
+            return None
+        near = np.abs(np.hypot(p[:, 0] - cu, p[:, 1] - cv) - radius) <= OUTLINE_CLUTTER * radius
+        if np.array_equal(near, keep) or near.sum() < 4 * config.min_area:
+            break
+        keep = near
+    if not keep.all():
+        cu, cv, radius = tracking.fit_circle(p[keep])
+    if keep.sum() < (1.0 - RING_MAX_CLUTTER) * len(p) or not \
+            (math.isfinite(radius) and config.ring_radius[0] * width <= radius <= config.ring_radius[1] * width):
         return None
-    d = np.hypot(p[:, 0] - cu, p[:, 1] - cv)
-    if d.min() < OUTLINE_HOLE * radius or np.percentile(np.abs(d - radius), 95) > OUTLINE_MAX_BAND * radius:
+    q = p[keep]
+    d = np.hypot(q[:, 0] - cu, q[:, 1] - cv)
+    # the hole holds no pixel of the colour at all (a disc is no ring, clutter or not)
+    if np.hypot(p[:, 0] - cu, p[:, 1] - cv).min() < OUTLINE_HOLE * radius or \
+            np.percentile(np.abs(d - radius), 95) > OUTLINE_MAX_BAND * radius:
         return None
-    gaps = tracking._circular_gaps(np.sort(np.arctan2(p[:, 1] - cv, p[:, 0] - cu)))
+    gaps = tracking._circular_gaps(np.sort(np.arctan2(q[:, 1] - cv, q[:, 0] - cu)))
     if gaps.max() > OUTLINE_MAX_GAP:
         return None
-    return cu, cv, radius
+    band = sub
+    if not keep.all():
+        band = np.zeros_like(sub)
+        band[q[:, 1].astype(int), q[:, 0].astype(int)] = 255
+    return cu, cv, radius, band
 
 
 # The concentric-conic centre of a ring found by its outline (ring_conic_centre)
@@ -488,7 +510,7 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
         x0, y0 = max(lx - CONIC_MARGIN, 0), max(ly - CONIC_MARGIN, 0)
         x1, y1 = min(lx + sub.shape[1] + CONIC_MARGIN, image.shape[1]), min(ly + sub.shape[0] + CONIC_MARGIN, image.shape[0])
         mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        mask[ly - y0:ly - y0 + sub.shape[0], lx - x0:lx - x0 + sub.shape[1]] = sub
+        mask[ly - y0:ly - y0 + sub.shape[0], lx - x0:lx - x0 + sub.shape[1]] = outline[3]
         dx, dy = lx - x0, ly - y0
         point, _ = ring_conic_centre(image[y0:y1, x0:x1], mask, (outline[0] + dx, outline[1] + dy), outline[2],
                                      config.max_conic_gap)

@@ -221,7 +221,7 @@ def test_an_arc_or_a_disc_of_the_ring_colour_is_no_outline():
     cv2.circle(ring, (150, 120), 30, 255, 8)
     assert stereo_tracking.ring_outline(arc, 320, config) is None
     assert stereo_tracking.ring_outline(disc, 320, config) is None
-    assert stereo_tracking.ring_outline(ring, 320, config) == pytest.approx((150, 120, 30), abs=0.5)
+    assert stereo_tracking.ring_outline(ring, 320, config)[:3] == pytest.approx((150, 120, 30), abs=0.5)
 
 
 def test_the_known_bead_count_is_the_simulated_targets():
@@ -321,3 +321,16 @@ def test_a_disc_a_c_or_two_unrelated_ellipses_have_no_concentric_ring_centre():
     cv2.circle(ring, (150, 120), 30, 255, 10)
     point, reason = refused(ring)
     assert reason == "" and point == pytest.approx((150, 120), abs=0.1)
+
+
+def test_an_outline_leaves_out_a_patch_of_its_colour_joined_to_the_ring():
+    import cv2
+    image, truth = perspective_ring(tilted(0.3, 0.0))
+    # a red patch touching the ring's lower side (a photo's red joined to the ring's pixels)
+    cv2.rectangle(image, (152, 146), (168, 178), RED, -1)
+    mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
+    outline = stereo_tracking.ring_outline(mask, 320, stereo_tracking.StereoTrackerConfig())
+    assert outline is not None and np.count_nonzero(outline[3]) < np.count_nonzero(mask)
+    assert math.dist(outline[:2], truth) < 2.5
+    point, why = stereo_tracking.ring_conic_centre(image, outline[3], outline[:2], outline[2])
+    assert why == "" and math.dist(point, truth) < 0.5
