@@ -26,7 +26,7 @@ import sys
 from ..experiments.cameras import merged
 from . import scene_args
 from .cameras import add_camera_arguments, overrides_from
-from .launch import parse_overrides
+from .launch import add_param_argument, parse_overrides
 from .main import standalone
 
 log = logging.getLogger(__name__)
@@ -72,9 +72,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--realtime", action="store_true",
                     help="the wall-clock graph (lvs launch sim --realtime) instead of lockstep: "
                          "the outcome then depends on the machine's load")
-    ap.add_argument("-p", "--param", action="append", metavar="NODE.PARAM:=VALUE",
-                    help="a node parameter for every run, e.g. "
-                         "hoap1_bridge.pybullet.lockstep_delay_frames:=3")
+    add_param_argument(ap, "hoap1_bridge.pybullet.lockstep_delay_frames:=3")
     ap.add_argument("--startup-timeout", type=float, default=90.0, help="[s, wall]")
     ap.add_argument("--summary", default="out/demo/summary.json",
                     help="JSON summary of every run (default: %(default)s)")

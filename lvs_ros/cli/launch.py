@@ -36,16 +36,23 @@ def parse_overrides(items) -> dict[str, dict]:
             key, value = item.split(":=", 1)
             node, param = key.split(".", 1)
         except ValueError:
-            raise SystemExit(f"lvs launch: -p takes NODE.PARAM:=VALUE, got {item!r}") from None
+            raise SystemExit(f"-p takes NODE.PARAM:=VALUE, got {item!r}") from None
         out.setdefault(node, {})[param] = yaml.safe_load(value)
     return out
+
+
+def add_param_argument(ap: argparse.ArgumentParser, example: str) -> None:
+    """The -p NODE.PARAM:=VALUE option of lvs launch, lvs demo and lvs sweep (parse_overrides
+    reads it)."""
+    ap.add_argument("-p", "--param", action="append", metavar="NODE.PARAM:=VALUE",
+                    help=f"a node parameter for every node start, e.g. {example} (VALUE is YAML)")
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.description, ap.formatter_class = __doc__, argparse.RawDescriptionHelpFormatter
     ap.add_argument("graph", help="graph name: sim")
     ap.add_argument("--log-dir", help="per-node logs (default log/launch/<graph>-<time>)")
-    ap.add_argument("-p", "--param", action="append", help="NODE.PARAM:=VALUE override")
+    add_param_argument(ap, "hoap1_bridge.pybullet.real_time_factor:=0.0")
     ap.add_argument("--realtime", action="store_true",
                     help="wall clock instead of the lockstep simulated clock")
     ap.add_argument("--gaze", action="store_true",

@@ -17,7 +17,9 @@ aggregates, the set-up), report.md and PNG plots into --out.
 
 --graph runs LVS through the real node graph instead (lvs_ros/experiments/graph_session.py:
 the nodes started once, simulated time in lockstep, each run reset through the bridge): the
-same pairs, conditions, JSON and report, so the two can be compared pair by pair."""
+same pairs, conditions, JSON and report, so the two can be compared pair by pair. With --graph,
+-p NODE.PARAM:=VALUE sets a node's parameter as in `lvs demo` (e.g. -p blob_tracker.robust:=true);
+it wins over what the sweep's own options set, and sweep.json keeps every override."""
 from __future__ import annotations
 
 import argparse
@@ -25,6 +27,7 @@ import sys
 
 from . import scene_args
 from .cameras import add_camera_arguments, overrides_from
+from .launch import add_param_argument, parse_overrides
 from .main import standalone
 
 
@@ -74,6 +77,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--by-pair", action="store_true",
                     help="run pair 0 at every j3, then pair 1, ...: a sweep stopped early (its "
                          "runs.jsonl) covers every j3 alike")
+    add_param_argument(ap, "blob_tracker.robust:=true")
     add_camera_arguments(ap)
     scene_args.add_arguments(ap)
 
@@ -92,6 +96,9 @@ def run(args) -> int:
     args.stereo_scene = scene_args.stereo_parameters(args, ap)
     if args.stereo_scene and not args.graph:
         ap.error("--background, --distractors and --camera-effects render a scene: they go with --graph")
+    if args.param and not args.graph:
+        ap.error("-p sets a node's parameter: it goes with --graph (the in-process model runs no node)")
+    args.param_overrides = parse_overrides(args.param)
     if args.out is None:
         args.out = "out/sweep_graph" if args.graph else "out/sweep"
     if args.graph:

@@ -3,13 +3,18 @@ no lens): per case the convergence rate, the time to converge and the final 3-D 
 the runs every case has; then each case against the first, pair by pair.
 
     python -m lvs_ros.experiments.cases --case calibrated DIR... --case uncalibrated DIR... \
-        [--md OUT]
+        [--converged-mm MM] [--runs] [--md OUT]
 
 Each case is one or more directories of `lvs sweep` outputs (searched recursively, sweep.json
 or the runs.jsonl of a sweep stopped early; experiments.compare.load_runs); runs are matched by
 (j3, pair, condition) and only the runs present in every case are counted, so that a sweep
 stopped early compares like with like. Times and errors are over each case's converged runs:
 median [q1, q3], the 90th percentile and the largest.
+
+Then how each run ended: converged in the image within --converged-mm (3 mm) of the target in
+3-D, **converged in the image but farther** (a wrong or coarse feature: with how many of those
+the servo itself reported CONVERGED), halted (the servo's HALTED_* state and its reason), or
+timed out; --runs adds one row per run with the servo's last state and its detail (the reason).
 """
 from __future__ import annotations
 
@@ -42,6 +47,71 @@ def _failures(rows) -> str:
         if not r["converged"]:
             counts[r["reason"]] = counts.get(r["reason"], 0) + 1
     return ", ".join(f"{n} {c}" for c, n in sorted(counts.items())) or "-"
+
+
+CONVERGED_MM = 3.0      # [mm] a run converged in the image farther than this from the target is wrong
+
+
+def servo_state(row: dict) -> str:
+    """The servo's last state of a run ('' where the sweep did not record it)."""
+    if row.get("servo_state"):
+        return row["servo_state"]
+    return "HALTED_FEATURE_LOST" if row["reason"] == "feature_lost" else ""
+
+
+def outcome(row: dict, mm: float = CONVERGED_MM) -> str:
+    """converged | converged far (converged in the image, more than mm [mm] from the target in
+    3-D) | halted (the servo's last state is a HALTED_* one) | timeout."""
+    if row["converged"]:
+        return "converged" if row["final_error_mm"] <= mm else "converged far"
+    return "halted" if servo_state(row).startswith("HALTED") else "timeout"
+
+
+def _halts(rows) -> str:
+    counts: dict = {}
+    for r in rows:
+        if outcome(r) == "halted":
+            counts[servo_state(r)] = counts.get(servo_state(r), 0) + 1
+    return ", ".join(f"{n} {state}" for state, n in sorted(counts.items())) or "-"
+
+
+def outcomes(cases: dict[str, dict], keys: list, mm: float = CONVERGED_MM) -> str:
+    """One row per case and j3 (then all j3): how the runs ended (outcome), the runs that
+    converged in the image farther than mm from the target with how many of them the servo
+    reported CONVERGED, the halts by state (run_rows gives each one's reason)."""
+    lines = [f"| case | j3 [deg] | runs | converged, <= {mm:g} mm | **converged, > {mm:g} mm** (servo CONVERGED) | "
+             "halted | timed out | halts by state |", "|---|---:|---:|---:|---:|---:|---:|---|"]
+    j3s = sorted({k[0] for k in keys})
+    for name, runs in cases.items():
+        for j3 in [*j3s, "all"] if len(j3s) > 1 else j3s:
+            rows = [runs[k] for k in keys if j3 == "all" or k[0] == j3]
+            ends = [outcome(r, mm) for r in rows]
+            far = [r for r, e in zip(rows, ends) if e == "converged far"]
+            said = sum(servo_state(r) == "CONVERGED" for r in far)
+            label = j3 if j3 == "all" else f"{j3:g}"
+            lines.append(f"| {name} | {label} | {len(rows)} | {ends.count('converged')} | **{len(far)}** ({said}) | "
+                         f"{ends.count('halted')} | {ends.count('timeout')} | {_halts(rows)} |")
+    return "\n".join(lines)
+
+
+def _number(value, fmt: str) -> str:
+    return "-" if value is None else fmt.format(value)
+
+
+def run_rows(cases: dict[str, dict], keys: list, mm: float = CONVERGED_MM) -> str:
+    """One row per case and run: its outcome, final image and 3-D errors, the servo's last
+    state and detail."""
+    lines = ["| case | j3 [deg] | pair | condition | outcome | final image error [px] | final 3-D error [mm] | "
+             "servo's last state: detail |", "|---|---:|---:|---|---|---:|---:|---|"]
+    for name, runs in cases.items():
+        for k in keys:
+            r = runs[k]
+            end = outcome(r, mm)
+            state = servo_state(r) + (f": {r['servo_detail']}" if r.get("servo_detail") else "")
+            lines.append(f"| {name} | {k[0]:g} | {k[1]} | {k[2]} | {'**' + end + '**' if end == 'converged far' else end} | "
+                         f"{_number(r['final_error_px'], '{:.2f}')} | {_number(r['final_error_mm'], '{:.2f}')} | "
+                         f"{state or '-'} |")
+    return "\n".join(lines)
 
 
 def summary(cases: dict[str, dict], keys: list) -> str:
@@ -85,6 +155,10 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", nargs="+", action="append", required=True, metavar=("NAME", "DIR"),
                     help="a case's name and its sweep directories")
+    ap.add_argument("--converged-mm", type=float, default=CONVERGED_MM,
+                    help="a run converged in the image farther than this from the target [mm] is "
+                         "counted apart (default: %(default)s)")
+    ap.add_argument("--runs", action="store_true", help="one row per run too")
     ap.add_argument("--md", help="write the tables here too")
     args = ap.parse_args(argv)
     cases = {}
@@ -99,7 +173,12 @@ def main(argv=None) -> int:
     if not keys:
         print("no runs shared by every case", file=sys.stderr)
         return 2
-    text = summary(cases, keys) + ("\n\n" + against_first(cases, keys) if len(cases) > 1 else "")
+    tables = [summary(cases, keys), outcomes(cases, keys, args.converged_mm)]
+    if len(cases) > 1:
+        tables.append(against_first(cases, keys))
+    if args.runs:
+        tables.append(run_rows(cases, keys, args.converged_mm))
+    text = "\n\n".join(tables)
     return report(text, args.md)
 
 

@@ -45,6 +45,7 @@ class RunResult:
     duration_s: float               # simulated [s]
     frames: int                     # tracked stereo frames of the run
     final_state: str                # the controller's last ServoStatus state
+    final_detail: str               # its detail (why it halted, why it does not converge)
     halts: dict                     # HALTED_* state: how many times the servo entered it
     initial_error_px: float
     initial_error_mm: float
@@ -360,7 +361,7 @@ class GraphSession:
             label=spec.label, j3_deg=math.degrees(spec.j3), converged=record.converged_at is not None,
             final_error_px=e_px, final_error_mm=float(np.linalg.norm(tip - target) * 1000.0),
             time_to_converge_s=record.converged_at, duration_s=record.t, frames=record.frames,
-            final_state=record.last_state or "none", halts=record.halts,
+            final_state=record.last_state or "none", final_detail=record.last_detail, halts=record.halts,
             initial_error_px=e_px0, initial_error_mm=float(np.linalg.norm(tip0 - target) * 1000.0),
             start_deg=np.degrees(spec.start).round(3).tolist(), target_xyz_m=target.round(5).tolist(),
             camera_bias_deg=np.degrees(spec.camera_bias).round(3).tolist(),
@@ -430,6 +431,7 @@ class _RunRecord:
         self.converged_at: float | None = None     # [s], the start of the first hold
         self.halts: dict = {}                      # HALTED_* state: how many times entered
         self.last_state: str | None = None
+        self.last_detail = ""                      # the detail of the last status
         self.trajectory: list = []                 # [stamp ns, x, y, z] true tip
         self.image_errors: list = []               # [t, tracked error px]
         self.last_new = time.monotonic()           # wall time of the newest frame
@@ -496,7 +498,7 @@ class _RunRecord:
             self.free_from = _ns(msg.header.stamp) + self.period_ns
         if msg.state_name != self.last_state and msg.state_name.startswith("HALTED"):
             self.halts[msg.state_name] = self.halts.get(msg.state_name, 0) + 1
-        self.last_state = msg.state_name
+        self.last_state, self.last_detail = msg.state_name, msg.detail
 
     def tip(self, msg) -> None:
         stamp_ns = _ns(msg.header.stamp)

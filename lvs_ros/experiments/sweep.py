@@ -143,7 +143,8 @@ def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit:
             "feature_lost" if r.final_state == "HALTED_FEATURE_LOST" else "timeout")
         row = result_row(j3_deg, pair_index, cond.name, "lvs", r, reason, None if r.converged else
                          f"final state {r.final_state}, image error {r.final_error_px:.2f} px")
-        row.update({"halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2),
+        row.update({"servo_state": r.final_state, "servo_detail": r.final_detail,
+                    "halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2),
                     "max_velocity_ratio": round(r.max_velocity_ratio, 5),
                     "max_command_ratio": round(r.max_command_ratio, 5),
                     "limit_violations": r.limit_violations})
@@ -408,8 +409,9 @@ def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: L
                                         "adaptive_gain": bool(args.adaptive_gain)}}
         if getattr(args, "stereo_scene", None):    # the scene options (cli.scene_args)
             overrides["stereo_camera"] = dict(args.stereo_scene)
-        from .cameras import merged     # the camera options (cli.cameras)
-        overrides = merged(overrides, getattr(args, "camera_overrides", {}))
+        from .cameras import merged     # the camera options (cli.cameras), then -p's (they win)
+        overrides = merged(getattr(args, "param_overrides", {}), merged(overrides, getattr(args, "camera_overrides", {})))
+        args.graph_parameters = overrides
         session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=overrides)
         results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
     elif args.jobs == 1:
@@ -491,6 +493,7 @@ def run_sweep(args, command: str) -> int:
         "noise_px": args.noise_px, "round": args.round, "sim": sim,
         "adaptive_gain": bool(args.adaptive_gain),
         "loop": "node graph, lockstep simulated time" if args.graph else "in-process model",
+        "parameters": getattr(args, "graph_parameters", None),
         "conditions": [dataclasses.asdict(c) for c in conds]},
         "pairs": pairs_doc, "summary": aggregate(runs), "runs": runs}
     if not args.no_plots:

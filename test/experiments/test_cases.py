@@ -38,10 +38,41 @@ def test_only_the_runs_of_every_case_and_their_statistics(tmp_path, capsys):
     assert "| b | 7 | +0.050, +0.050 | +0.000, +0.000 | j3 0 pair 3 (a) |" in diff
     assert cases.main(["--case", "a", str(tmp_path / "a0"), str(tmp_path / "a1"), "--case", "b", str(tmp_path / "b0"),
                        "--md", str(tmp_path / "out.md")]) == 0
-    assert capsys.readouterr().out.strip() == (tmp_path / "out.md").read_text().strip() == f"{table}\n\n{diff}"
+    outcomes = cases.outcomes(runs, keys)
+    assert "| a | 0 | 8 | 8 | **0** (0) | 0 | 0 | - |" in outcomes and "| b | 0 | 8 | 7 | **0** (0) | 0 | 1 | - |" in outcomes
+    assert capsys.readouterr().out.strip() == (tmp_path / "out.md").read_text().strip() == \
+        f"{table}\n\n{outcomes}\n\n{diff}"
 
 
 def test_cases_that_share_no_run(tmp_path):
     _write(tmp_path / "a", [_row(0.0, 0, True)])
     _write(tmp_path / "b", [_row(0.0, 1, True)])
     assert cases.main(["--case", "a", str(tmp_path / "a"), "--case", "b", str(tmp_path / "b")]) == 2
+
+
+def test_how_each_run_ended_converged_near_or_far_halted_or_timed_out(tmp_path, capsys):
+    rows = [_row(0.0, 0, True, mm=0.8),
+            dict(_row(0.0, 1, True, mm=5.5), servo_state="RUNNING",
+                 servo_detail="not converged: target confidence 0.50 (below 1): coarse: ring outline"),
+            dict(_row(0.0, 2, True, mm=3.2), servo_state="CONVERGED"),
+            dict(_row(0.0, 3, False), reason="feature_lost", servo_state="HALTED_FEATURE_LOST",
+                 servo_detail="target lost: ambiguous: 2 rings match in both images"),
+            dict(_row(0.0, 4, False), servo_state="HALTED_NO_PROGRESS", servo_detail="the error did not fall"),
+            _row(0.0, 5, False),                                          # an older sweep's row
+            dict(_row(0.0, 6, False), reason="feature_lost")]             # the same, halted
+    _write(tmp_path / "a", rows)
+    runs = {"a": cases.load_runs(tmp_path / "a")}
+    keys = cases.shared(runs)
+    assert [cases.outcome(runs["a"][k]) for k in keys] == [
+        "converged", "converged far", "converged far", "halted", "halted", "timeout", "halted"]
+    assert cases.outcome(runs["a"][keys[2]], mm=4.0) == "converged"
+    table = cases.outcomes(runs, keys)
+    assert "| a | 0 | 7 | 1 | **2** (1) | 3 | 1 | 2 HALTED_FEATURE_LOST, 1 HALTED_NO_PROGRESS |" in table
+    each = cases.run_rows(runs, keys)
+    assert ("| a | 0 | 1 | none | **converged far** | 0.10 | 5.50 | RUNNING: not converged: target "
+            "confidence 0.50 (below 1): coarse: ring outline |") in each
+    assert "| a | 0 | 3 | none | halted | 0.10 | 0.50 | HALTED_FEATURE_LOST: target lost: ambiguous" in each
+    assert "| a | 0 | 5 | none | timeout | 0.10 | 0.50 | - |" in each
+    assert cases.main(["--case", "a", str(tmp_path / "a"), "--runs", "--converged-mm", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "**converged, > 6 mm**" in out and "| a | 0 | 7 | 3 | **0** (0) |" in out and each.splitlines()[2] in out
