@@ -396,6 +396,19 @@ def _progress_bar(args, n_runs: int):
                 disable=(not sys.stderr.isatty() and not args.progress) or not log.isEnabledFor(logging.INFO))
 
 
+def graph_overrides(args, table_path: pathlib.Path) -> dict[str, dict]:
+    """{node: {parameter: value}} of a graph sweep: the controller's gain, table and adaptive
+    gain, the scene options (cli.scene_args), the camera options (cli.cameras), then -p's
+    NODE.PARAM:=VALUE, which win over all the others."""
+    from .cameras import merged
+    overrides = {"lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
+                                    "adaptive_gain": bool(args.adaptive_gain)}}
+    if getattr(args, "stereo_scene", None):
+        overrides["stereo_camera"] = dict(args.stereo_scene)
+    overrides = merged(overrides, getattr(args, "camera_overrides", {}))
+    return merged(getattr(args, "param_overrides", {}), overrides)
+
+
 def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: LegEyeModel,
              table_path: pathlib.Path, out: pathlib.Path, bar) -> list[dict]:
     """Every run's row: through the node graph (--graph), in this process (--jobs 1) or in a
@@ -405,14 +418,8 @@ def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: L
     session = pool = None
     if args.graph:
         from ..experiments.graph_session import GraphSession
-        overrides = {"lvs_controller": {"gain": args.lvs_gain, "table": str(table_path),
-                                        "adaptive_gain": bool(args.adaptive_gain)}}
-        if getattr(args, "stereo_scene", None):    # the scene options (cli.scene_args)
-            overrides["stereo_camera"] = dict(args.stereo_scene)
-        from .cameras import merged     # the camera options (cli.cameras), then -p's (they win)
-        overrides = merged(getattr(args, "param_overrides", {}), merged(overrides, getattr(args, "camera_overrides", {})))
-        args.graph_parameters = overrides
-        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=overrides)
+        args.graph_parameters = graph_overrides(args, table_path)
+        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=args.graph_parameters)
         results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
     elif args.jobs == 1:
         _init_worker(settings)
