@@ -60,6 +60,12 @@ lvs_controller:
     progress_frames: 90  #: int, >= 0 [frames]; read at start
     progress_ratio: 0.95  #: double, in (0, 1], finite; read at start
     oscillation_reversals: 4  #: int, >= 1; read at start
+    # CONVERGED only on features the tracker is sure of: with the tip's or the target's
+    # confidence (BinocularState, the smaller of the two images') below this, an error under
+    # converge_threshold does not start the hold; the servo keeps servoing and says why in
+    # ServoStatus.detail ("not converged: target confidence 0.50 (below 1): coarse: ring
+    # outline"). A ring found by its outlines is 3.5-11 mm off in 3-D (docs/tracking.md)
+    min_converge_confidence: 1.0  #: double, in [0, 1], finite; read at start
     # start with zero commands (state WAITING) until the service ~/pause (std_srvs/SetBool)
     # is called with data: false; data: true pauses again
     start_paused: false  #: bool; read at start

@@ -14,5 +14,8 @@ float64[3] camera_angles # (alpha_L, alpha_R, alpha_D) used, after any injected 
                          # them as the camera joints' positions (docs/model.md, "Frames, units,
                          # signs": the tilt joint's position is alpha_D when its URDF axis
                          # turns the cameras up for positive angles)
+float64 tip_confidence   # how sure blob_tracker is of the tip: the smaller of StereoFeatures'
+                         # tip_confidence (left, right), 0..1; 0 when tip_valid is false
+float64 target_confidence  # the same for the target
 string tip_detail        # why tip_valid is false or the tip unsure (blob_tracker's reason); empty when fine
 string target_detail     # the same for the target

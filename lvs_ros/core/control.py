@@ -196,6 +196,8 @@ SERVO_BOUNDS = {
     "slope_at_zero": (0.0, None, True, True), "j3_goal": (-math.pi, math.pi, True, True),
     "j3_max_velocity": (0.0, None, False, True), "progress_frames": (0, None, True, True),
     "progress_ratio": (0.0, 1.0, False, True), "oscillation_reversals": (1, None, True, True),
+    # a confidence is the tracker's, in [0, 1]; 0: any found feature may end a run converged
+    "min_converge_confidence": (0.0, 1.0, True, True),
 }
 
 
@@ -240,8 +242,10 @@ class ServoInputs:
     V_d: np.ndarray | None = None       # target [rad]
     tip_valid: bool = False
     target_valid: bool = False
-    tip_detail: str = ""                # why the tip is not valid (the tracker's reason)
+    tip_detail: str = ""                # why the tip is not valid or unsure (the tracker's reason)
     target_detail: str = ""
+    tip_confidence: float = 1.0         # how sure the tracker is of the tip, in both images, 0..1
+    target_confidence: float = 1.0      # the same for the target
     visual_stamp: float = -math.inf
     j3: float | None = None             # [rad]
     j3_stamp: float = -math.inf
@@ -282,6 +286,7 @@ class ServoParams:
     progress_frames: int = 90                           # frames; 0: no progress rule
     progress_ratio: float = 0.95                        # the error must fall below this x its value
     oscillation_reversals: int = 4                      # saturated reversals within progress_frames
+    min_converge_confidence: float = 1.0                # features less sure than this never end a run CONVERGED
 
     def gain_for(self, error_norm: float) -> float:
         """lambda [1/s] for an error |V - V_d| [rad]: constant, or ViSP's adaptive form."""
@@ -351,6 +356,17 @@ class ProgressMonitor:
                 return (f"the error did not fall in {self.frames} frames: {best:.4f} rad at best, "
                         f"{start:.4f} rad at the start (it must fall below {self.ratio:g} x that)")
         return ""
+
+
+def unsure_features(inp: ServoInputs, min_confidence: float) -> str:
+    """Why an error under the threshold is not a convergence: each feature the tracker is less
+    sure of than min_confidence, with its confidence and the tracker's reason ("not converged:
+    target confidence 0.50 (below 1): coarse: ring outline"); '' when both are sure enough."""
+    unsure = [f"{name} confidence {c:.2f} (below {min_confidence:g})" + (f": {why}" if why else "")
+              for name, c, why in (("tip", inp.tip_confidence, inp.tip_detail),
+                                   ("target", inp.target_confidence, inp.target_detail))
+              if not c >= min_confidence]     # NaN is not sure (ros.validation refuses it first)
+    return "not converged: " + "; ".join(unsure) if unsure else ""
 
 
 class LinearVisualServo:
@@ -474,7 +490,10 @@ class LinearVisualServo:
                                                  p.gain_for(norm), p)
         else:
             command = saturate(lvs_control_law(R, inp.V, inp.V_d, p.gain_for(norm)), p.max_velocity)
-        if norm < p.converge_threshold:
+        # converged: |V - V_d| under the threshold for the hold, on features the tracker is sure
+        # of (a coarse find is millimetres off: the servo keeps servoing on it, never converged)
+        unsure = unsure_features(inp, p.min_converge_confidence) if norm < p.converge_threshold else ""
+        if norm < p.converge_threshold and not unsure:
             if self._below_since is None:
                 self._below_since = inp.visual_stamp
             held = inp.visual_stamp - self._below_since >= p.converge_hold - 1e-9
@@ -488,4 +507,4 @@ class LinearVisualServo:
             if reason:
                 self._no_progress = (reason, np.array(inp.V_d, dtype=float))
                 return halt(ServoState.HALTED_NO_PROGRESS, reason, error)
-        return ServoOutput(command, state, error, norm, j3, j3_command=j3_command)
+        return ServoOutput(command, state, error, norm, j3, unsure, j3_command=j3_command)

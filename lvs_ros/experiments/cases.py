@@ -14,7 +14,8 @@ median [q1, q3], the 90th percentile and the largest.
 Then how each run ended: converged in the image within --converged-mm (3 mm) of the target in
 3-D, **converged in the image but farther** (a wrong or coarse feature: with how many of those
 the servo itself reported CONVERGED), halted (the servo's HALTED_* state and its reason), or
-timed out; --runs adds one row per run with the servo's last state and its detail (the reason).
+timed out, and how many ended farther from the target than they started (the servo followed
+something else); --runs adds one row per run with the servo's last state and its detail (the reason).
 """
 from __future__ import annotations
 
@@ -67,6 +68,16 @@ def outcome(row: dict, mm: float = CONVERGED_MM) -> str:
     return "halted" if servo_state(row).startswith("HALTED") else "timeout"
 
 
+MOVED_AWAY_MM = 1.0     # [mm] past the tracker's sub-millimetre jitter and the rows' rounding
+
+
+def moved_away(row: dict) -> bool:
+    """The run ended more than MOVED_AWAY_MM farther from the target in 3-D than it started:
+    the servo followed something else."""
+    start, end = row.get("initial_error_mm"), row["final_error_mm"]
+    return start is not None and end is not None and end > start + MOVED_AWAY_MM
+
+
 def _halts(rows) -> str:
     counts: dict = {}
     for r in rows:
@@ -78,9 +89,11 @@ def _halts(rows) -> str:
 def outcomes(cases: dict[str, dict], keys: list, mm: float = CONVERGED_MM) -> str:
     """One row per case and j3 (then all j3): how the runs ended (outcome), the runs that
     converged in the image farther than mm from the target with how many of them the servo
-    reported CONVERGED, the halts by state (run_rows gives each one's reason)."""
+    reported CONVERGED, the runs that ended farther from the target than they started
+    (moved_away), the halts by state (run_rows gives each one's reason)."""
     lines = [f"| case | j3 [deg] | runs | converged, <= {mm:g} mm | **converged, > {mm:g} mm** (servo CONVERGED) | "
-             "halted | timed out | halts by state |", "|---|---:|---:|---:|---:|---:|---:|---|"]
+             f"halted | timed out | **ended > {MOVED_AWAY_MM:g} mm farther than it started** | halts by state |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     j3s = sorted({k[0] for k in keys})
     for name, runs in cases.items():
         for j3 in [*j3s, "all"] if len(j3s) > 1 else j3s:
@@ -90,7 +103,8 @@ def outcomes(cases: dict[str, dict], keys: list, mm: float = CONVERGED_MM) -> st
             said = sum(servo_state(r) == "CONVERGED" for r in far)
             label = j3 if j3 == "all" else f"{j3:g}"
             lines.append(f"| {name} | {label} | {len(rows)} | {ends.count('converged')} | **{len(far)}** ({said}) | "
-                         f"{ends.count('halted')} | {ends.count('timeout')} | {_halts(rows)} |")
+                         f"{ends.count('halted')} | {ends.count('timeout')} | **{sum(map(moved_away, rows))}** | "
+                         f"{_halts(rows)} |")
     return "\n".join(lines)
 
 

@@ -147,6 +147,9 @@ class BinocularSpace(Node):
             out.camera_angles = self.angles.tolist()
             out.tip, out.tip_valid = self.point(msg.tip, msg.tip_found)
             out.target, out.target_valid = self.point(msg.target, msg.target_found)
+            # the tracker's confidence in both images: the smaller of the two (0 when not valid)
+            out.tip_confidence = float(min(msg.tip_confidence)) if out.tip_valid else 0.0
+            out.target_confidence = float(min(msg.target_confidence)) if out.target_valid else 0.0
         out.tip_detail, out.target_detail = msg.tip_detail, msg.target_detail
         self.pub.publish(out)
         self.published += 1

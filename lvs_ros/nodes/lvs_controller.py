@@ -124,6 +124,7 @@ class LvsController(Node):
         i.V, i.V_d = np.array(msg.tip), np.array(msg.target)
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
         i.tip_detail, i.target_detail = msg.tip_detail, msg.target_detail
+        i.tip_confidence, i.target_confidence = msg.tip_confidence, msg.target_confidence
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
         # j3 of the newest joint state at or before the image, as binocular_space pairs the
         # camera angles: the newest can already be a frame newer (in lockstep, depending on the

@@ -299,6 +299,12 @@ SERVO = specs_from_dataclass(
     oscillation_reversals=dict(description="saturated commands reversing direction this many times "
                                            "within progress_frames halt the servo (HALTED_NO_PROGRESS)",
                                range=_servo_range("oscillation_reversals")),
+    min_converge_confidence=dict(description="CONVERGED only while the tracker's confidence in the tip "
+                                             "and in the target (BinocularState) is at least this; "
+                                             "below it the servo keeps servoing, RUNNING with the "
+                                             "reason ('not converged: target confidence 0.50 ...'); "
+                                             "0: any found feature may converge",
+                                 range=_servo_range("min_converge_confidence")),
 )
 
 

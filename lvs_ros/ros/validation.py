@@ -282,6 +282,16 @@ def camera_info(msg) -> Check:
     return OK
 
 
+def _confidences(values, what: str, n: int) -> tuple[np.ndarray | None, str]:
+    """n tracker confidences, each in [0, 1] (NaN is not), or None and the reason."""
+    c, reason = _floats(values, what, n)
+    if c is None:
+        return None, reason
+    if not np.all((c >= 0.0) & (c <= 1.0)):
+        return None, f"{what} {_fmt(c)} must be in [0, 1]"
+    return c, ""
+
+
 # ---------- lvs_interfaces/StereoFeatures ----------
 
 @_never_raises
@@ -302,11 +312,9 @@ def stereo_features(msg, image_sizes=None) -> Check:
             return bad(reason)
         if not np.all(np.isfinite(area)) or np.any(area < 0):
             return bad(f"{name}_area {_fmt(area)} must be finite and >= 0")
-        confidence, reason = _floats(getattr(msg, f"{name}_confidence"), f"{name}_confidence", 2)
+        confidence, reason = _confidences(getattr(msg, f"{name}_confidence"), f"{name}_confidence", 2)
         if confidence is None:
             return bad(reason)
-        if not np.all((confidence >= 0.0) & (confidence <= 1.0)):
-            return bad(f"{name}_confidence {_fmt(confidence)} must be in [0, 1]")
         for s, side in enumerate(("left", "right")):
             if not found[s]:
                 continue
@@ -327,7 +335,7 @@ def stereo_features(msg, image_sizes=None) -> Check:
 @_never_raises
 def binocular_state(msg) -> Check:
     """A BinocularState whose tip, target and camera_angles are 3 numbers, valid flags
-    booleans, a point flagged valid finite with every angle in [-pi, pi], and the camera
+    booleans, confidences in [0, 1], a point flagged valid finite with every angle in [-pi, pi], and the camera
     angles finite whenever a point is valid (a state with no valid point may be all NaN)."""
     valid = {}
     for name in ("tip", "target"):
@@ -342,6 +350,9 @@ def binocular_state(msg) -> Check:
             return bad(f"{name} is flagged valid but is not finite: {_fmt(V)}")
         if flag and np.any(np.abs(V) > math.pi):
             return bad(f"{name} {_fmt(V)} rad has an angle beyond pi")
+        confidence, reason = _confidences([getattr(msg, f"{name}_confidence")], f"{name}_confidence", 1)
+        if confidence is None:
+            return bad(reason)
     angles, reason = _floats(msg.camera_angles, "camera_angles", 3)
     if angles is None:
         return bad(reason)

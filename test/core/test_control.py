@@ -372,3 +372,52 @@ def test_feature_lost_halt_carries_the_trackers_reason():
     out = servo().step(10.0, inputs(10.0, tip_valid=False, target_valid=False, tip_detail="no sphere"))
     assert out.detail == "tip lost: no sphere; target not seen in both images"
     assert servo().step(10.0, inputs(10.0, tip_valid=False)).detail == "tip not seen in both images"
+
+
+# ---------- convergence only on features the tracker is sure of ----------
+NEAR = dict(V_d=np.array([0.2, 0.1, 0.905]))       # |V - V_d| = 0.005 rad
+
+
+def test_a_coarse_target_never_converges_the_servo_keeps_servoing_and_says_why():
+    s = servo(converge_threshold=0.01, converge_hold=0.2)
+    coarse = dict(NEAR, target_confidence=0.5, target_detail="coarse: ring outline")
+    for t in np.arange(1.0, 3.0, 1 / 30):
+        out = s.step(t, inputs(t, **coarse))
+        assert out.state == ServoState.RUNNING
+        assert out.detail == "not converged: target confidence 0.50 (below 1): coarse: ring outline"
+        np.testing.assert_array_equal(out.command, servo().step(t, inputs(t, **NEAR)).command)
+    # sure again: the hold starts then, not from the coarse frames
+    assert s.step(3.0, inputs(3.0, **NEAR)).state == ServoState.RUNNING
+    assert s.step(3.1, inputs(3.1, **NEAR)).detail == ""
+    assert s.step(3.2, inputs(3.2, **NEAR)).state == ServoState.CONVERGED
+
+
+def test_an_unsure_feature_mid_hold_restarts_it_and_names_both_features():
+    s = servo(converge_threshold=0.01, converge_hold=0.2)
+    assert s.step(1.0, inputs(1.0, **NEAR)).state == ServoState.RUNNING
+    out = s.step(1.1, inputs(1.1, **NEAR, tip_confidence=0.25, target_confidence=0.5,
+                             tip_detail="a rival nearby"))
+    assert out.detail == ("not converged: tip confidence 0.25 (below 1): a rival nearby; "
+                          "target confidence 0.50 (below 1)")
+    assert s.step(1.25, inputs(1.25, **NEAR)).state == ServoState.RUNNING   # 0.2 s not since 1.1
+    assert s.step(1.45, inputs(1.45, **NEAR)).state == ServoState.CONVERGED
+
+
+def test_far_from_the_target_an_unsure_feature_is_plain_running():
+    out = servo(converge_threshold=0.01).step(1.0, inputs(1.0, target_confidence=0.5))
+    assert out.state == ServoState.RUNNING and out.detail == ""
+
+
+@pytest.mark.parametrize("minimum, confidence, converged", [
+    (1.0, 1.0, True), (1.0, 0.999, False), (0.5, 0.5, True), (0.5, 0.49, False), (0.0, 0.0, True),
+    (0.0, math.nan, False)])     # NaN is never sure (the node refuses it before: ros.validation)
+def test_min_converge_confidence_is_the_line(minimum, confidence, converged):
+    s = servo(converge_threshold=0.01, converge_hold=0.0, min_converge_confidence=minimum)
+    out = s.step(1.0, inputs(1.0, **NEAR, target_confidence=confidence))
+    assert (out.state == ServoState.CONVERGED) == converged
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, math.nan, math.inf])
+def test_min_converge_confidence_outside_0_1_is_refused(value):
+    with pytest.raises(ValueError, match="min_converge_confidence"):
+        ServoParams(min_converge_confidence=value)

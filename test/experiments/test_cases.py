@@ -39,7 +39,8 @@ def test_only_the_runs_of_every_case_and_their_statistics(tmp_path, capsys):
     assert cases.main(["--case", "a", str(tmp_path / "a0"), str(tmp_path / "a1"), "--case", "b", str(tmp_path / "b0"),
                        "--md", str(tmp_path / "out.md")]) == 0
     outcomes = cases.outcomes(runs, keys)
-    assert "| a | 0 | 8 | 8 | **0** (0) | 0 | 0 | - |" in outcomes and "| b | 0 | 8 | 7 | **0** (0) | 0 | 1 | - |" in outcomes
+    assert "| a | 0 | 8 | 8 | **0** (0) | 0 | 0 | **0** | - |" in outcomes
+    assert "| b | 0 | 8 | 7 | **0** (0) | 0 | 1 | **0** | - |" in outcomes
     assert capsys.readouterr().out.strip() == (tmp_path / "out.md").read_text().strip() == \
         f"{table}\n\n{outcomes}\n\n{diff}"
 
@@ -58,8 +59,8 @@ def test_how_each_run_ended_converged_near_or_far_halted_or_timed_out(tmp_path, 
             dict(_row(0.0, 3, False), reason="feature_lost", servo_state="HALTED_FEATURE_LOST",
                  servo_detail="target lost: ambiguous: 2 rings match in both images"),
             dict(_row(0.0, 4, False), servo_state="HALTED_NO_PROGRESS", servo_detail="the error did not fall"),
-            _row(0.0, 5, False),                                          # an older sweep's row
-            dict(_row(0.0, 6, False), reason="feature_lost")]             # the same, halted
+            dict(_row(0.0, 5, False, mm=1.8), initial_error_mm=0.7),     # an older sweep's row: moved away
+            dict(_row(0.0, 6, False, mm=1.7), reason="feature_lost", initial_error_mm=0.7)]   # halted, 1 mm
     _write(tmp_path / "a", rows)
     runs = {"a": cases.load_runs(tmp_path / "a")}
     keys = cases.shared(runs)
@@ -67,12 +68,12 @@ def test_how_each_run_ended_converged_near_or_far_halted_or_timed_out(tmp_path, 
         "converged", "converged far", "converged far", "halted", "halted", "timeout", "halted"]
     assert cases.outcome(runs["a"][keys[2]], mm=4.0) == "converged"
     table = cases.outcomes(runs, keys)
-    assert "| a | 0 | 7 | 1 | **2** (1) | 3 | 1 | 2 HALTED_FEATURE_LOST, 1 HALTED_NO_PROGRESS |" in table
+    assert "| a | 0 | 7 | 1 | **2** (1) | 3 | 1 | **1** | 2 HALTED_FEATURE_LOST, 1 HALTED_NO_PROGRESS |" in table
     each = cases.run_rows(runs, keys)
     assert ("| a | 0 | 1 | none | **converged far** | 0.10 | 5.50 | RUNNING: not converged: target "
             "confidence 0.50 (below 1): coarse: ring outline |") in each
     assert "| a | 0 | 3 | none | halted | 0.10 | 0.50 | HALTED_FEATURE_LOST: target lost: ambiguous" in each
-    assert "| a | 0 | 5 | none | timeout | 0.10 | 0.50 | - |" in each
+    assert "| a | 0 | 5 | none | timeout | 0.10 | 1.80 | - |" in each
     assert cases.main(["--case", "a", str(tmp_path / "a"), "--runs", "--converged-mm", "6"]) == 0
     out = capsys.readouterr().out
     assert "**converged, > 6 mm**" in out and "| a | 0 | 7 | 3 | **0** (0) |" in out and each.splitlines()[2] in out

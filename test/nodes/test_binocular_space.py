@@ -106,6 +106,20 @@ def test_camera_bias_and_lost_target(ros_node, launch_node):
     assert not msg.target_valid and all(math.isnan(v) for v in msg.target)
 
 
+def test_the_trackers_confidence_passes_on_as_the_smaller_of_the_two_images(ros_node, launch_node):
+    from lvs_interfaces.msg import StereoFeatures
+    nan = float("nan")
+    f = StereoFeatures(tip=[169.5, 149.5, 129.5, 139.5], tip_found=[True, True], tip_area=[30.0, 30.0],
+                       tip_confidence=[0.25, 1.0], tip_detail="a rival nearby",
+                       target=[nan, 159.5, nan, 119.5], target_found=[False, True], target_area=[0.0, 9.0],
+                       target_confidence=[0.0, 0.5], target_detail="a ring in the right image only")
+    msg = run(ros_node, launch_node, f)
+    assert msg.tip_valid and msg.tip_confidence == 0.25 and msg.tip_detail == "a rival nearby"
+    # a point that is not valid has no confidence, whatever one image says
+    assert not msg.target_valid and msg.target_confidence == 0.0
+    assert msg.target_detail == "a ring in the right image only"
+
+
 # ---------- malformed inputs over the topics ----------
 
 GOOD_TIP = [169.5, 149.5, 129.5, 139.5]

@@ -23,7 +23,8 @@ def controller(ros_node, launch_node):
     pub_j = ros_node.create_publisher(JointState, "joint_states", 10)
     proc = launch_node("lvs_controller", params={"gain": GAIN, "max_velocity": [50.0, 50.0, 50.0]})
 
-    def drive(V, Vd, j3=0.3, tip_valid=True, age=0.0, until=lambda s: True, timeout=30.0):
+    def drive(V, Vd, j3=0.3, tip_valid=True, age=0.0, until=lambda s: True, timeout=30.0, target_confidence=1.0,
+              target_detail=""):
         got["cmd"].clear()
         got["status"].clear()
 
@@ -41,7 +42,9 @@ def controller(ros_node, launch_node):
             js = JointState(name=["j3_hip_rotation"], position=[j3])
             js.header.stamp = now.to_msg()
             pub_j.publish(js)
-            b = BinocularState(tip=list(V), target=list(Vd), tip_valid=tip_valid, target_valid=True)
+            b = BinocularState(tip=list(V), target=list(Vd), tip_valid=tip_valid, target_valid=True,
+                               tip_confidence=float(tip_valid), target_confidence=target_confidence,
+                               target_detail=target_detail)
             b.header.stamp = (now - rclpy_duration(age)).to_msg()
             pub_b.publish(b)
             return bool(got["status"]) and until(got["status"][-1])
@@ -84,6 +87,29 @@ def test_halts_on_lost_feature_stale_stamp_and_nan_then_resumes(controller):
         assert list(cmd.velocity) == [0.0, 0.0, 0.0] and status.state_name == state and status.detail
     cmd, status = controller(V, Vd, until=lambda s: s.state_name == "RUNNING")
     assert np.any(np.array(cmd.velocity) != 0.0)
+
+
+def test_a_coarse_target_is_never_converged_on_and_the_status_says_why(controller):
+    """A target the tracker is not sure of (a ring found by its outline, confidence 0.5) with
+    the tip on it: the servo keeps servoing, RUNNING with the reason, for 1.5 s of frames
+    (5 x converge_hold); the same target found sure converges."""
+    V, Vd = [0.20, 0.05, 1.10], [0.2005, 0.05, 1.1005]      # |V - V_d| = 0.0007 rad < 0.003
+    seen = {}
+
+    def frames(s):      # every distinct status of the servo's steps on a frame
+        seen[(s.header.stamp.sec, s.header.stamp.nanosec)] = s
+        return sum(x.detail.startswith("not converged") for x in seen.values()) >= 45
+    controller(V, Vd, target_confidence=0.5, target_detail="coarse: ring outline", until=frames)
+    states = [s.state_name for s in seen.values() if s.state_name != "WAITING"]
+    assert states and set(states) == {"RUNNING"}, states
+    assert {s.detail for s in seen.values() if s.state_name == "RUNNING"} == {
+        "not converged: target confidence 0.50 (below 1): coarse: ring outline"}
+    cmd, status = controller(V, Vd, until=lambda s: s.state_name == "CONVERGED")
+    assert status.detail == ""
+    # a confidence that is not one is refused at the door: a safe halt, with the reason
+    cmd, status = controller(V, Vd, target_confidence=math.nan, until=lambda s: s.state_name == "HALTED_NOT_FINITE")
+    assert list(cmd.velocity) == [0.0, 0.0, 0.0]
+    assert "target_confidence [nan] must be in [0, 1]" in status.detail
 
 
 def test_the_bridges_hold_halts_by_its_reason_not_its_words(controller, ros_node):

@@ -364,9 +364,10 @@ def test_features_that_cannot_come_over_the_wire(msg, word):
 # ---------- BinocularState ----------
 
 def bino(tip=(0.16, 0.01, 0.96), tip_valid=True, target=(0.08, 0.01, 0.9), target_valid=True,
-         camera_angles=(0.05, -0.03, 0.9)):
+         camera_angles=(0.05, -0.03, 0.9), tip_confidence=1.0, target_confidence=1.0):
     return BinocularState(tip=list(tip), tip_valid=tip_valid, target=list(target),
-                          target_valid=target_valid, camera_angles=list(camera_angles))
+                          target_valid=target_valid, camera_angles=list(camera_angles),
+                          tip_confidence=tip_confidence, target_confidence=target_confidence)
 
 
 def test_good_binocular_states_pass():
@@ -384,19 +385,28 @@ def test_good_binocular_states_pass():
     (bino(target=(-7.0, 0.0, 0.0)), "beyond pi"),
     (bino(camera_angles=(NAN, 0.0, 0.9)), "camera_angles are not finite"),
     (bino(tip_valid=False, camera_angles=(0.0, INF, 0.9)), "camera_angles"),
+    (bino(target_confidence=NAN), "target_confidence [nan] must be in [0, 1]"),
+    (bino(tip_confidence=1.5), "tip_confidence [1.5] must be in [0, 1]"),
+    (bino(tip_confidence=-0.1), "must be in [0, 1]"),
+    (bino(tip_valid=False, tip=(NAN,) * 3, tip_confidence=INF), "must be in [0, 1]"),
 ])
 def test_malformed_binocular_states(msg, word):
     r = v.binocular_state(msg)
     assert not r and word in r.reason, r.reason
 
 
+SURE = dict(tip_confidence=1.0, target_confidence=1.0)
+
+
 @pytest.mark.parametrize("msg, word", [
-    (ns(tip=[0.1, 0.2], tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3), "tip has 2"),
-    (ns(tip=[0.1] * 3, tip_valid=1, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3), "boolean"),
-    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid="no", camera_angles=[0.0] * 3), "boolean"),
-    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 4),
+    (ns(tip=[0.1, 0.2], tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3, **SURE), "tip has 2"),
+    (ns(tip=[0.1] * 3, tip_valid=1, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3, **SURE), "boolean"),
+    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid="no", camera_angles=[0.0] * 3, **SURE), "boolean"),
+    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 4, **SURE),
      "camera_angles has 4"),
     (ns(tip=[0.1] * 3, tip_valid=True), "malformed"),
+    (ns(tip=[0.1] * 3, tip_valid=True, target=[0.1] * 3, target_valid=True, camera_angles=[0.0] * 3,
+        tip_confidence="1", target_confidence=1.0), "tip_confidence is not a list of numbers"),
 ])
 def test_binocular_states_that_cannot_come_over_the_wire(msg, word):
     r = v.binocular_state(msg)
