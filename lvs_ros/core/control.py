@@ -373,7 +373,9 @@ class LinearVisualServo:
     """Stale-input and convergence rules are in the inputs' own time: an input is stale once
     it is older than stale_frames camera periods (the period as the stamps show it), so that a
     slower camera or a busy machine does not need other settings; a late frame holds the leg
-    (zero command) without restarting the convergence hold, which counts input time."""
+    (zero command) without restarting the convergence hold, which counts input time. The hold
+    counts only frames whose features the tracker is sure of (unsure_features,
+    min_converge_confidence): a coarse feature keeps the servo RUNNING with the reason."""
 
     def __init__(self, table: LvsTable, params: ServoParams):
         self.table = table

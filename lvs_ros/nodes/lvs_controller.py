@@ -11,7 +11,9 @@ holds the leg for another reason (lvs/bridge_hold: HALTED_COMMAND_CONFLICT; WAIT
 ros2_control bridge is disarmed), while another node writes the commands or the status, or a
 second node publishes joint_states (a second hoap1_bridge: HALTED_COMMAND_CONFLICT, graph
 introspection, ros/writers.py), and when the run makes no progress (HALTED_NO_PROGRESS,
-core.control.ProgressMonitor).
+core.control.ProgressMonitor). It reports CONVERGED only on features the tracker is sure of
+(BinocularState's tip_confidence and target_confidence at least min_converge_confidence): under
+it the servo keeps servoing, RUNNING with the reason in the status's detail.
 
 Each step takes j3 (R(j3)) from the newest joint state stamped at or before the binocular
 state it answers (core.history), as binocular_space pairs the camera angles with the image:

@@ -137,9 +137,9 @@ def frame(k: int, error_px: float):
                                  tip=[d, 0.0, d, 0.0], target=[0.0, 0.0, 0.0, 0.0])
 
 
-def status(k: int, state_name: str):
+def status(k: int, state_name: str, detail: str = ""):
     """A servo status stamped by the servo's clock at frame k."""
-    return types.SimpleNamespace(header=header(k), state_name=state_name)
+    return types.SimpleNamespace(header=header(k), state_name=state_name, detail=detail)
 
 
 def command(k: int, velocity: float):
@@ -207,6 +207,9 @@ def test_a_servo_that_never_runs_ends_its_run_at_the_time_limit():
     for k in range(11, 30):
         feed(record, k, 5.0, 0.0, state="WAITING")
     assert record.done and record.t0 == 10 * PERIOD_NS and record.frames == 8
+    # the servo's last state and its detail are the run's (RunResult.final_state, final_detail)
+    record.state(status(31, "HALTED_FEATURE_LOST", "target lost: a ring in the left image only"))
+    assert (record.last_state, record.last_detail) == ("HALTED_FEATURE_LOST", "target lost: a ring in the left image only")
 
 
 def test_the_run_ends_at_the_frame_it_held_and_its_final_error_is_that_frames():
