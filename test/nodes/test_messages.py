@@ -18,7 +18,8 @@ PUBLISHER = textwrap.dedent("""
                                          tip_area=[10.0, 0.0], target=[5.0, 6.0, 7.0, 8.0],
                                          target_found=[True, True], target_area=[20.0, 21.0]),
         "BinocularState": BinocularState(tip=[0.1, 0.2, 0.3], tip_valid=True, target=[0.4, 0.5, 0.6],
-                                         target_valid=False, camera_angles=[0.01, -0.01, 0.9]),
+                                         target_valid=False, camera_angles=[0.01, -0.01, 0.9],
+                                         tip_confidence=0.5, target_detail="coarse: ring outline"),
         "ServoStatus": ServoStatus(state=ServoStatus.HALTED_STALE_INPUT, state_name="HALTED_STALE_INPUT",
                                    error=[0.1, -0.2, 0.3], error_norm=0.374, gain=5.0, j3=0.5,
                                    command=[0.0, 0.0, 0.0], detail="stale"),
@@ -53,5 +54,6 @@ def test_custom_messages_round_trip_between_processes(ros_node):
     assert list(f.target_area) == [20.0, 21.0]
     assert list(b.tip) == pytest.approx([0.1, 0.2, 0.3]) and b.tip_valid and not b.target_valid
     assert list(b.camera_angles) == pytest.approx([0.01, -0.01, 0.9])
+    assert b.tip_confidence == 0.5 and b.target_confidence == 0.0 and b.target_detail == "coarse: ring outline"
     assert s.state == ServoStatus.HALTED_STALE_INPUT and s.state_name == "HALTED_STALE_INPUT"
     assert s.error_norm == pytest.approx(0.374) and s.detail == "stale" and math.isfinite(s.j3)
