@@ -335,8 +335,9 @@ def stereo_features(msg, image_sizes=None) -> Check:
 @_never_raises
 def binocular_state(msg) -> Check:
     """A BinocularState whose tip, target and camera_angles are 3 numbers, valid flags
-    booleans, confidences in [0, 1], a point flagged valid finite with every angle in [-pi, pi], and the camera
-    angles finite whenever a point is valid (a state with no valid point may be all NaN)."""
+    booleans, confidences in [0, 1], a point flagged valid finite with every angle in [-pi,
+    pi], and the camera angles finite whenever a point is valid (a state with no valid point
+    may be all NaN)."""
     valid = {}
     for name in ("tip", "target"):
         flag = getattr(msg, f"{name}_valid")
