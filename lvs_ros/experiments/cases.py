@@ -12,7 +12,7 @@ stopped early compares like with like. Times and errors are over each case's con
 median [q1, q3], the 90th percentile and the largest.
 
 Then how each run ended: converged in the image within --converged-mm (3 mm) of the target in
-3-D, **converged in the image but farther** (a wrong or coarse feature: with how many of those
+3-D, converged in the image but farther (a wrong or coarse feature: with how many of those
 the servo itself reported CONVERGED), halted (the servo's HALTED_* state and its reason), or
 timed out, and how many ended farther from the target than they started (the servo followed
 something else); --runs adds one row per run with the servo's last state and its detail (the reason).
