@@ -23,10 +23,10 @@ tip_prior_max_age before it) and the URDF put it in each image (core.tip_prior, 
 eye's CameraInfo K and D); candidates farther than the radius are not the marker. No usable
 joint state or CameraInfo (none yet, stale, rejected as NaN, all newer than the image): no
 prior for that frame, tip_detail says why ("no tip prior: ...") and /diagnostics counts the
-frame (frames_without_tip_prior). With the prior a marker cut by something in front of it (a ring's
-beads and the shank) that fails the sphere's shape tests may still be taken within the radius:
-a circle of the marker's expected image size there (the URDF's marker radius at the prior's
-distance), its centre that circle's (core.stereo_tracking.cut_sphere).
+frame (frames_without_tip_prior). With the prior a marker cut by what is in front of it (a
+ring's beads and the shank) that fails the sphere's shape tests may still be taken within the
+radius: a disc of the marker's expected image size there (the URDF's marker radius at the
+prior's distance), its point that circle's centre (core.stereo_tracking.cut_sphere).
 
 With `target_max_jump` > 0 the target does not jump: a find farther than that from its last
 confident position is not taken (lost, with the distance); the camera joints of joint_states
