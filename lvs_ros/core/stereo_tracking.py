@@ -170,7 +170,7 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) linked
     to neighbours of about their size within four of their sizes: a ring whose beads touch
     other red things only through gaps the dilation closes."""
-    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    n, labels, stats, centroids = tracking.components(mask)
     beads = [k for k in range(1, n) if stats[k, 4] >= 3 and max(stats[k, 2], stats[k, 3]) <=
              config.ring_radius[1] * width and min(stats[k, 2], stats[k, 3]) >= 0.5 * max(stats[k, 2], stats[k, 3])
              and stats[k, 4] >= 0.5 * stats[k, 2] * stats[k, 3]]
@@ -196,7 +196,9 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     for g in set(group.tolist()):
         members = [beads[i] for i in np.nonzero(group == g)[0]]
         if len(members) >= tracking.RING_MIN_BEADS:
-            out.append(np.isin(labels, members).view(np.uint8) * 255)
+            lut = np.zeros(n, np.uint8)   # a table lookup: np.isin sorts the labels
+            lut[members] = 255
+            out.append(lut[labels])
     return out
 
 
@@ -422,7 +424,7 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
     if kind == "ring":
         grown = mask if config.ring_join <= 0 else \
             cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+        n, labels, stats, _ = tracking.components(grown)
         for k in range(1, n):
             x, y, w, h, area = stats[k]
             # too small or too large for a ring (its box grown by ring_join on every side)
@@ -439,8 +441,7 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
                                          for c in out):
                 out.append(found)
         return out
-    binary = (mask > 0).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    n, labels, stats, _ = tracking.components(mask)
     for k in range(1, n):
         x, y, w, h, area = stats[k]
         if area < config.min_area:
@@ -450,7 +451,7 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         # the component about its box only, with the 5 px the sub-pixel refinement reads
         # (a full-image mask per component costs the image's size for every blob of a photo)
         x0, y0 = max(int(x) - 6, 0), max(int(y) - 6, 0)
-        x1, y1 = min(int(x + w) + 6, binary.shape[1]), min(int(y + h) + 6, binary.shape[0])
+        x1, y1 = min(int(x + w) + 6, mask.shape[1]), min(int(y + h) + 6, mask.shape[0])
         component = labels[y0:y1, x0:x1] == k
         found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
         if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \

@@ -109,6 +109,33 @@ def threshold(hsv: np.ndarray, ranges: Sequence[HsvRange]) -> np.ndarray:
     return np.zeros(hsv.shape[:2], dtype=np.uint8) if mask is None else mask
 
 
+def components(mask: np.ndarray):
+    """cv2.connectedComponentsWithStats(mask, connectivity=8) of a uint8 mask: (n, labels
+    (int32, the mask's shape), stats, centroids) with the same labels and, for every
+    component (label >= 1), the same stats (x, y, w, h, area) and centroids (to rounding:
+    OpenCV sums them over the box below); the background's row 0 is not computed (zeros).
+    Two things make it cheaper: the labelling runs on the mask's bounding box only, its
+    corner rounded down to even coordinates, so that OpenCV's 2 x 2 block scan numbers the
+    components in the same order as on the whole mask; and it is the block-based algorithm
+    (CCL_BBDT) with statistics, which gives the default algorithm's labels at a fraction of
+    its statistics pass (4-5 ms per 640x480 mask against ~1 ms, docs/bench.md)."""
+    H, W = mask.shape[:2]
+    labels = np.zeros((H, W), np.int32)
+    x, y, w, h = cv2.boundingRect(mask)
+    if w == 0:
+        return 1, labels, np.zeros((1, 5), np.int32), np.zeros((1, 2))
+    x0, y0 = x & ~1, y & ~1
+    n, sub, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
+        mask[y0:y + h, x0:x + w], 8, cv2.CV_32S, cv2.CCL_BBDT)
+    labels[y0:y + h, x0:x + w] = sub
+    stats[0] = 0
+    stats[1:, 0] += x0
+    stats[1:, 1] += y0
+    centroids[0] = 0.0
+    centroids[1:] += (x0, y0)
+    return n, labels, stats, centroids
+
+
 def largest_component(mask: np.ndarray):
     """(component mask, bounding box x, y, w, h) of the largest 8-connected component of a
     binary mask, or None when the mask is empty. The labels only (cv2.connectedComponents):

@@ -385,3 +385,33 @@ def test_window_tracker_follows_blobs_with_the_full_image_result():
     assert full_searches == [2, 0, 0, 0, 0, 0, 2, 2, 2], full_searches
     with pytest.raises(ValueError):
         tracking.WindowTracker({"tip": (tracking.TIP_HSV, "square")})
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_components_are_opencvs_connected_components_with_stats(threads):
+    # the labels, boxes, areas and centroids of cv2.connectedComponentsWithStats (8-connected),
+    # on sparse blobs, dense noise and masks whose bounding box starts at odd coordinates
+    rng = np.random.default_rng(3)
+    masks = [np.zeros((48, 64), np.uint8)]
+    for p in (0.002, 0.05, 0.3, 0.6):
+        masks.append((rng.random((97, 131)) < p).astype(np.uint8) * 255)
+    blobs = np.zeros((120, 160), np.uint8)
+    for u, v, r in ((31, 17, 5), (33, 29, 3), (90, 61, 12), (141, 103, 7), (7, 111, 2)):
+        cv2.circle(blobs, (u, v), r, 255, -1)
+    masks += [blobs, blobs[1:, 3:].copy(), blobs[5:99, 1:150]]
+    for _ in range(200):   # small discs, the mask's box often at odd rows (OpenCV numbers by 2 x 2 blocks)
+        mask = np.zeros((40, 50), np.uint8)
+        for u, v, r in zip(rng.integers(3, 47, 4), rng.integers(3, 37, 4), rng.integers(1, 4, 4)):
+            cv2.circle(mask, (int(u), int(v)), int(r), 255, -1)
+        masks.append(mask)
+    old = cv2.getNumThreads()
+    cv2.setNumThreads(threads)
+    try:
+        for mask in masks:
+            n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            m, ours, our_stats, our_centroids = tracking.components(mask)
+            assert m == n and ours.dtype == np.int32 and np.array_equal(ours, labels)
+            assert np.array_equal(our_stats[1:], stats[1:])
+            np.testing.assert_allclose(our_centroids[1:], centroids[1:], rtol=0, atol=1e-9)
+    finally:
+        cv2.setNumThreads(old)
