@@ -118,6 +118,8 @@ class PipelineSpec:
     tracker: str = "track"           # track | robust (blob_tracker's robust: true) | frozen
                                      # (bench.frozen_tracker: no tracking)
     scene: tuple = ()                # (stereo_camera parameter, value) pairs: cli.scene_args
+    params: tuple = ()               # (node, parameter, value): -p NODE.PARAM:=VALUE, set after
+                                     # the bench's own overrides
 
     @property
     def label(self) -> str:
@@ -129,6 +131,7 @@ class PipelineSpec:
                 + (" transport-only" if self.mode == "transport" else "") + probe
                 + (f" {self.tracker}-tracker" if self.tracker != "track" else "")
                 + "".join(f" {k.rpartition('.')[2]}={v}" for k, v in self.scene)
+                + "".join(f" {node}.{name}={v}" for node, name, v in self.params)
                 + "".join(f" {k}={v}" for k, v in self.extra_env))
 
     @property
@@ -217,6 +220,8 @@ def run_pipeline(spec: PipelineSpec, work_dir, progress=None) -> dict:
     }
     if spec.tracker == "robust":
         overrides["blob_tracker"] = {"robust": True}
+    for node, name, value in spec.params:
+        overrides.setdefault(node, {})[name] = value
     if spec.mode not in ("pipeline", "transport"):
         raise ValueError(f"mode must be 'pipeline' or 'transport', got {spec.mode!r}")
     only = ("hoap1_bridge", "stereo_camera") if spec.mode == "transport" else None
@@ -312,7 +317,9 @@ def quick_summary(r: dict) -> dict:
     run = {"ok": ok, "label": r.get("label"), "width": spec.get("width"), "height": spec.get("height"),
            "rate_hz": spec.get("rate_hz"), "seconds": spec.get("seconds"), "camera": spec.get("camera"),
            "tracker": spec.get("tracker"), "transport": spec.get("transport"),
-           "scene": dict(spec.get("scene") or ()), "frames_expected": r.get("expected"),
+           "scene": dict(spec.get("scene") or ()),
+           "params": {f"{node}.{name}": value for node, name, value in spec.get("params") or ()},
+           "frames_expected": r.get("expected"),
            "frames_answered": r.get("commanded"), "latency_max_ms": num(lat.get("max")),
            "monitor_cpu_percent": num(monitor), "loadavg_end": (r.get("cpu") or {}).get("loadavg_end")}
     if not ok:

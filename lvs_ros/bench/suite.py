@@ -85,12 +85,12 @@ class PipelineRuns:
     """Graph runs of the bench (bench.pipeline.run_pipeline) with their files under `work`,
     each printed in one line as it ends, counting the failed ones."""
 
-    def __init__(self, work: pathlib.Path, repeat: int, scene: tuple = ()):
-        self.work, self.repeat, self.failures, self.scene = work, repeat, 0, scene
+    def __init__(self, work: pathlib.Path, repeat: int, scene: tuple = (), params: tuple = ()):
+        self.work, self.repeat, self.failures, self.scene, self.params = work, repeat, 0, scene, params
 
     def run(self, spec, lever=None, repeat=0) -> dict:
         from .pipeline import one_line, run_pipeline
-        r = run_pipeline(dataclasses.replace(spec, scene=self.scene), self.work)
+        r = run_pipeline(dataclasses.replace(spec, scene=self.scene, params=self.params), self.work)
         if lever:
             r["lever"] = lever
         r["repeat"] = repeat
@@ -155,7 +155,7 @@ def run_bench(args, sections: list[str], command: str) -> int:
                     "seconds": args.seconds, "quick": args.quick, "repeat": args.repeat}}
     log.info(f"lvs bench: ROS_DOMAIN_ID={doc['meta']['machine']['ros_domain_id']}, load "
              f"{doc['meta']['machine']['loadavg_start']}, sections {', '.join(sections)}")
-    runs = PipelineRuns(out / "runs", args.repeat, args.scene)
+    runs = PipelineRuns(out / "runs", args.repeat, args.scene, args.params)
     offline_sections(doc, sections, args.quick)
     graph_sections(doc, sections, args, runs)
 
@@ -186,7 +186,8 @@ def quick_json(args) -> int:
         raise SystemExit(f"lvs bench: width, height, rate and seconds must be > 0 ({spec.label}, {spec.seconds} s)")
     log.info(f"lvs bench --quick --json: ROS_DOMAIN_ID={procstat.machine_info()['ros_domain_id']}, load "
              f"{procstat.loadavg()}, {spec.label} for {spec.seconds:g} s")
-    result = run_pipeline(dataclasses.replace(spec, scene=args.scene), pathlib.Path(args.out) / "runs")
+    result = run_pipeline(dataclasses.replace(spec, scene=args.scene, params=args.params),
+                          pathlib.Path(args.out) / "runs")
     print("  " + one_line(result), flush=True)
     summary = quick_summary(result)
     path = pathlib.Path(args.json)

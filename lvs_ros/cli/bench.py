@@ -31,10 +31,16 @@ tracks each camera's first image only and answers every later frame with those p
 
 --background, --distractors, --camera-effects (cli.scene_args, docs/scenes.md): the scene every
 pipeline run's stereo_camera renders (a synthetic camera renders it once, effects included).
+-p NODE.PARAM:=VALUE (as lvs demo and lvs launch take it): a node parameter of every pipeline
+run, set after the bench's own (e.g. -p blob_tracker.robust:=true, the same as --tracker robust).
 
 `lvs bench tracking --background B --poses N --json F [--images DIR]`: the tracker on rendered
 poses in front of a photograph against the true image points (bench.tracking_scenes; its own
---help)."""
+--help).
+
+`lvs bench tracker-cost --background B [--reference DIR]`: what the window and the robust
+tracker (and another checkout's robust tracker) cost per stereo pair, side by side on the same
+rendered frames (bench.tracker_cost; its own --help)."""
 from __future__ import annotations
 
 import argparse
@@ -43,6 +49,7 @@ import sys
 
 from ..bench.suite import SECTIONS, quick_json, rerender, run_bench
 from . import scene_args
+from .launch import parse_overrides
 from .main import standalone
 
 
@@ -53,6 +60,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     tracking = commands.add_parser("tracking", add_help=False,
                                    help="the tracker on rendered poses in front of a photograph (its own --help)")
     tracking.set_defaults(run=run_tracking, passthrough=True)
+    cost = commands.add_parser("tracker-cost", add_help=False,
+                               help="the trackers' cost per stereo pair, side by side (its own --help)")
+    cost.set_defaults(run=run_tracker_cost, passthrough=True)
     ap.add_argument("--out", default="out/bench", help="directory for bench.json and report.md")
     ap.add_argument("--seconds", type=float, default=None,
                     help="measuring window of every pipeline run [s] (default 30; --quick: 3)")
@@ -76,6 +86,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--tracker", choices=("track", "robust", "frozen"), default="track",
                     help="--quick --json: blob_tracker (track), blob_tracker with robust: true (robust) or "
                          "blob_tracker without the tracking (frozen)")
+    ap.add_argument("-p", "--param", action="append", metavar="NODE.PARAM:=VALUE",
+                    help="a node parameter of every pipeline run, e.g. blob_tracker.robust:=true")
     ap.add_argument("--rerender", action="store_true",
                     help="measure nothing: write report.md (and --figures) again from --out's bench.json")
     scene_args.add_arguments(ap)
@@ -86,9 +98,16 @@ def run_tracking(args) -> int:
     return tracking_scenes.main(args.extra)
 
 
+def run_tracker_cost(args) -> int:
+    from ..bench import tracker_cost
+    return tracker_cost.main(args.extra)
+
+
 def run(args) -> int:
     ap = args.parser
     args.scene = tuple(scene_args.stereo_parameters(args, ap).items())
+    args.params = tuple((node, name, value) for node, values in parse_overrides(args.param).items()
+                        for name, value in values.items())
     if args.rerender:
         return rerender(args)
     if args.json and not args.quick:

@@ -171,9 +171,10 @@ def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> l
     to neighbours of about their size within four of their sizes: a ring whose beads touch
     other red things only through gaps the dilation closes."""
     n, labels, stats, centroids = tracking.components(mask)
-    beads = [k for k in range(1, n) if stats[k, 4] >= 3 and max(stats[k, 2], stats[k, 3]) <=
-             config.ring_radius[1] * width and min(stats[k, 2], stats[k, 3]) >= 0.5 * max(stats[k, 2], stats[k, 3])
-             and stats[k, 4] >= 0.5 * stats[k, 2] * stats[k, 3]]
+    w, h, area = stats[1:, 2], stats[1:, 3], stats[1:, 4]
+    longer, shorter = np.maximum(w, h), np.minimum(w, h)
+    beads = (np.nonzero((area >= 3) & (longer <= config.ring_radius[1] * width) & (shorter >= 0.5 * longer)
+                        & (area >= 0.5 * w * h))[0] + 1).tolist()
     if len(beads) < tracking.RING_MIN_BEADS:
         return []
     c = centroids[beads]

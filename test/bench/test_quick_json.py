@@ -73,3 +73,18 @@ def test_scene_options_reach_the_benchmarks_camera(tmp_path):
     logs = list((tmp_path / "out").rglob("stereo_camera.log"))
     assert logs and "background 'skimage:coffee', distractors 'default', camera effects 'realistic'" \
         in logs[0].read_text()
+
+
+def test_node_parameters_reach_the_benchmarks_graph(tmp_path):
+    """-p NODE.PARAM:=VALUE, as lvs demo takes it: the node runs with it (blob_tracker's log
+    names its min_area) and the summary records it."""
+    path = tmp_path / "params.json"
+    argv = ["--quick", "--json", str(path), "--out", str(tmp_path / "out"), "-p", "blob_tracker.robust:=true",
+            "-p", "blob_tracker.min_area:=9.5",
+            "--width", "160", "--height", "120", "--rate", "15", "--seconds", "2", "--warmup", "1"]
+    bench.main(argv)      # the outcome of the run is the tracker's: not asserted
+    doc = json.loads(path.read_text())
+    assert doc["run"]["params"] == {"blob_tracker.robust": True, "blob_tracker.min_area": 9.5}
+    assert "blob_tracker.min_area=9.5" in doc["run"]["label"]
+    logs = list((tmp_path / "out").rglob("blob_tracker.log"))
+    assert logs and "min_area 9.5" in logs[0].read_text()
