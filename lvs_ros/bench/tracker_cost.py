@@ -37,7 +37,7 @@ from ..sim.camera_effects import CameraEffects
 from ..sim.dressing import SceneDressing
 from ..sim.scene import StereoScene
 from . import procstat
-from .tracking_scenes import TIGHT_TARGET_HSV, TIGHT_TIP_HSV, pairs_for
+from .tracking_scenes import TIGHT_TARGET_HSV, TIGHT_TIP_HSV, add_scene_arguments, pairs_for
 
 
 def render_paths(args) -> list[list[tuple[np.ndarray, np.ndarray]]]:
@@ -141,9 +141,7 @@ def run(args) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="lvs bench tracker-cost", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--background", default="white", help="white, an image file or skimage:NAME")
-    ap.add_argument("--distractors", default="none", help="none, default or a YAML file (docs/scenes.md)")
-    ap.add_argument("--camera-effects", default="none", help="none, realistic or a YAML file (docs/scenes.md)")
+    add_scene_arguments(ap)
     ap.add_argument("--poses", type=int, default=6, help="as lvs bench tracking: poses / 2 paths")
     ap.add_argument("--steps", type=int, default=8, help="frames from each start to its converged pose")
     ap.add_argument("--repeat", type=int, default=3, help="track every path this many times")

@@ -177,12 +177,17 @@ def run(args) -> dict:
             "rows": rows}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="lvs bench tracking", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_scene_arguments(ap: argparse.ArgumentParser) -> None:
+    """--background, --distractors and --camera-effects of the rendered frames."""
     ap.add_argument("--background", default="white", help="white, an image file or skimage:NAME")
     ap.add_argument("--distractors", default="none", help="none, default or a YAML file (docs/scenes.md)")
     ap.add_argument("--camera-effects", default="none", help="none, realistic or a YAML file (docs/scenes.md)")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="lvs bench tracking", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_scene_arguments(ap)
     ap.add_argument("--poses", type=int, default=36, help="poses scored (start and converged of poses / 2 pairs)")
     ap.add_argument("--steps", type=int, default=8, help="frames tracked from each start to its converged pose")
     ap.add_argument("--tracker", choices=("robust", "window"), default="robust")
