@@ -11,7 +11,9 @@ holds the leg for another reason (lvs/bridge_hold: HALTED_COMMAND_CONFLICT; WAIT
 ros2_control bridge is disarmed), while another node writes the commands or the status, or a
 second node publishes joint_states (a second hoap1_bridge: HALTED_COMMAND_CONFLICT, graph
 introspection, ros/writers.py), and when the run makes no progress (HALTED_NO_PROGRESS,
-core.control.ProgressMonitor).
+core.control.ProgressMonitor). It reports CONVERGED only on features the tracker is sure of
+(BinocularState's tip_confidence and target_confidence at least min_converge_confidence): under
+it the servo keeps servoing, RUNNING with the reason in the status's detail.
 
 Each step takes j3 (R(j3)) from the newest joint state stamped at or before the binocular
 state it answers (core.history), as binocular_space pairs the camera angles with the image:
@@ -124,6 +126,7 @@ class LvsController(Node):
         i.V, i.V_d = np.array(msg.tip), np.array(msg.target)
         i.tip_valid, i.target_valid = msg.tip_valid, msg.target_valid
         i.tip_detail, i.target_detail = msg.tip_detail, msg.target_detail
+        i.tip_confidence, i.target_confidence = msg.tip_confidence, msg.target_confidence
         i.visual_stamp = common.stamp_to_sec(msg.header.stamp)
         # j3 of the newest joint state at or before the image, as binocular_space pairs the
         # camera angles: the newest can already be a frame newer (in lockstep, depending on the
