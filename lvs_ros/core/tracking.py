@@ -114,19 +114,23 @@ def components(mask: np.ndarray):
     (int32, the mask's shape), stats, centroids) with the same labels and, for every
     component (label >= 1), the same stats (x, y, w, h, area) and centroids (to rounding:
     OpenCV sums them over the box below); the background's row 0 is not computed (zeros).
-    Two things make it cheaper: the labelling runs on the mask's bounding box only, its
-    corner rounded down to even coordinates, so that OpenCV's 2 x 2 block scan numbers the
-    components in the same order as on the whole mask; and it is the block-based algorithm
-    (CCL_BBDT) with statistics, which gives the default algorithm's labels at a fraction of
-    its statistics pass (4-5 ms per 640x480 mask against ~1 ms, docs/bench.md)."""
+    Two things make it cheaper: it is the block-based algorithm (CCL_BBDT) with statistics,
+    which gives the default algorithm's labels without the default's costly statistics pass
+    (docs/bench.md section 13); and when the mask's bounding box is small, the labelling runs
+    on that box only, its corner rounded down to even coordinates so that OpenCV's 2 x 2
+    block scan numbers the components in the same order as on the whole mask."""
     H, W = mask.shape[:2]
-    labels = np.zeros((H, W), np.int32)
     x, y, w, h = cv2.boundingRect(mask)
     if w == 0:
-        return 1, labels, np.zeros((1, 5), np.int32), np.zeros((1, 2))
+        return 1, np.zeros((H, W), np.int32), np.zeros((1, 5), np.int32), np.zeros((1, 2))
+    if 4 * w * h > H * W:   # a box over a quarter of the mask: copying its labels back costs more
+        n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_BBDT)
+        stats[0], centroids[0] = 0, 0.0
+        return n, labels, stats, centroids
     x0, y0 = x & ~1, y & ~1
     n, sub, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(
         mask[y0:y + h, x0:x + w], 8, cv2.CV_32S, cv2.CCL_BBDT)
+    labels = np.zeros((H, W), np.int32)
     labels[y0:y + h, x0:x + w] = sub
     stats[0] = 0
     stats[1:, 0] += x0

@@ -399,8 +399,8 @@ def test_components_are_opencvs_connected_components_with_stats(threads):
     for u, v, r in ((31, 17, 5), (33, 29, 3), (90, 61, 12), (141, 103, 7), (7, 111, 2)):
         cv2.circle(blobs, (u, v), r, 255, -1)
     masks += [blobs, blobs[1:, 3:].copy(), blobs[5:99, 1:150]]
-    for _ in range(200):   # small discs, the mask's box often at odd rows (OpenCV numbers by 2 x 2 blocks)
-        mask = np.zeros((40, 50), np.uint8)
+    for _ in range(200):   # small discs, the mask's box small (labelled alone) and often at odd rows
+        mask = np.zeros((80, 100), np.uint8)   # (OpenCV numbers by 2 x 2 blocks)
         for u, v, r in zip(rng.integers(3, 47, 4), rng.integers(3, 37, 4), rng.integers(1, 4, 4)):
             cv2.circle(mask, (int(u), int(v)), int(r), 255, -1)
         masks.append(mask)
