@@ -56,6 +56,7 @@ too coarse for the servo to end converged on.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import Sequence
 
@@ -345,6 +346,100 @@ def steady_ring(centres: np.ndarray, max_influence: float, beads: int = 0):
     return None
 
 
+# Rings in one group of beads (split_rings): two rings that touch (their beads join), or a
+# ring with beads hidden by something in front of it or joined to another red thing
+SPLIT_MIN_BEADS = 12       # whole beads of the known count a ring found in a group must keep
+SPLIT_CIRCLE = 0.15        # a centre this far (x the circle's radius) off a triple's circle is on it
+SPLIT_ELLIPSE = 0.25       # a centre this far (x the bead spacing) off the refined ellipse is on it
+SPLIT_SPACING = 0.25       # the circle's bead spacing (2 R sin(pi / N)) within this of its beads'
+SPLIT_MAX_RINGS = 3
+SPLIT_MAX_REST = 3         # bead centres of a group on no ring found in it: more may be another
+                           # ring hidden in part (the target behind the leg, beside a decoy ring)
+
+
+def _circumcircles(p: np.ndarray):
+    """(centres (T x 2), radii (T,)) of the circles through every triple of the points p
+    (N x 2), the collinear ones left out."""
+    i, j, k = np.array(list(itertools.combinations(range(len(p)), 3)), dtype=int).reshape(-1, 3).T
+    a, b, c = p[i], p[j], p[k]
+    d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
+    ok = np.abs(d) > 1e-9
+    a, b, c, d = a[ok], b[ok], c[ok], d[ok]
+    sa, sb, sc = (a ** 2).sum(1), (b ** 2).sum(1), (c ** 2).sum(1)
+    u = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
+    v = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
+    return np.column_stack([u, v]), np.hypot(a[:, 0] - u, a[:, 1] - v)
+
+
+def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
+    """A ring of `beads` beads among bead centres (N x 2 [px]) of more than one ring (two
+    rings whose beads join) or of a ring and other things: ((u, v), the centres kept, the
+    indices of the centres on its ellipse), a steady_ring fit of at least SPLIT_MIN_BEADS of
+    the centres; None when there is none.
+
+    The circle through every triple of centres whose bead spacing (2 R sin(pi / beads)) is
+    that of its centres within SPLIT_SPACING, with the most centres within SPLIT_CIRCLE x R of
+    it, is a ring's first guess; the ellipse (cv2.fitEllipse) of those centres, refitted on
+    the centres within SPLIT_ELLIPSE x the spacing of it, its beads; their labels and centre
+    are the bead homography's (steady_ring with the known count: the rms, the bead influence).
+    A ring of another count (a 17-bead labelling) fails the bead homography of `beads` as it
+    does on its own."""
+    p = np.asarray(centres, dtype=np.float64)
+    if beads <= 0 or len(p) < SPLIT_MIN_BEADS:
+        return None
+    centre, radius = _circumcircles(p)
+    gap = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+    np.fill_diagonal(gap, np.inf)
+    nearest = gap.min(axis=1)
+    # circles whose bead spacing is far from the centres' typical one hold no ring
+    spacing = 2.0 * radius * math.sin(math.pi / beads)
+    typical = float(np.median(nearest))
+    sane = (spacing >= 0.7 * typical) & (spacing <= 1.5 * typical)
+    centre, radius = centre[sane], radius[sane]
+    if len(radius) == 0:
+        return None
+    off = np.abs(np.hypot(p[None, :, 0] - centre[:, :1], p[None, :, 1] - centre[:, 1:]) - radius[:, None])
+    on = off <= SPLIT_CIRCLE * radius[:, None]
+    count = on.sum(axis=1)
+    many = np.nonzero(count >= SPLIT_MIN_BEADS)[0]
+    if len(many) == 0:
+        return None
+    # each circle's median nearest-neighbour distance of its centres (np.nanmedian's, at a
+    # tenth of its cost): the off-circle ones sorted last as inf
+    ranked = np.sort(np.where(on[many], nearest[None, :], np.inf), axis=1)
+    n = count[many]
+    rows = np.arange(len(many))
+    median = 0.5 * (ranked[rows, (n - 1) // 2] + ranked[rows, n // 2])
+    spacing = 2.0 * radius[many] * math.sin(math.pi / beads)
+    good = np.abs(spacing - median) <= SPLIT_SPACING * median
+    if not good.any():
+        return None
+    order = many[good][np.argsort(-count[many[good]], kind="stable")]
+    median = dict(zip(many[good].tolist(), median[good].tolist()))
+    tried = set()
+    for t in order[:8]:
+        members = np.nonzero(on[t])[0]
+        key = tuple(members)
+        if key in tried:
+            continue
+        tried.add(key)
+        for _ in range(4):
+            if len(members) < SPLIT_MIN_BEADS:
+                break
+            ellipse = cv2.fitEllipse(p[members].astype(np.float32))
+            d = np.abs(tracking.conic_distance(tracking.ellipse_conic(ellipse), p))
+            again = np.nonzero(d <= SPLIT_ELLIPSE * median[t])[0]
+            if np.array_equal(again, members):
+                break
+            members = again
+        if len(members) < SPLIT_MIN_BEADS:
+            continue
+        steady = steady_ring(p[members], max_influence, beads)
+        if steady is not None and len(steady[1]) >= SPLIT_MIN_BEADS:
+            return steady[0], steady[1], members
+    return None
+
+
 RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
 
 
@@ -398,6 +493,46 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
     if again is None or math.dist(again[0], steady[0]) > config.max_ring_shift:
         return None
     return Blob(True, again[0][0], again[0][1], float(np.count_nonzero(inner))), inner
+
+
+def _split_ring(sub: np.ndarray, config: StereoTrackerConfig) -> list:
+    """[(Blob, the mask's pixels it holds), ...] of the rings in a group that _clean_ring
+    refused (rings touching rings, beads hidden or joined to other red things): the ring of
+    its bead centres (ring_of_beads), then the next among the centres left, or among the bead
+    centres of the pixels left off its ring_band (a smaller ring's beads, whose cores a
+    larger ring's set the threshold of), at most SPLIT_MAX_RINGS. Each is checked as
+    _band_ring checks a ring: its pixels within ring_band of its beads alone (another
+    ring's, a ball's left out) fitted again must agree within max_ring_shift px. None at all
+    ([]) when a ring fails that check or when more than SPLIT_MAX_REST bead centres are left
+    on no ring: the rest may be the target's ring, hidden in part, beside a decoy's whole one."""
+    def centres_of(mask):
+        points = cv2.findNonZero(mask)
+        if points is None:
+            return np.zeros((0, 2))
+        x, y, w, h = cv2.boundingRect(points)
+        return tracking.bead_centres(mask[y:y + h, x:x + w]) + (x, y)
+
+    out, mask = [], sub
+    pools = [centres_of(sub)]
+    while True:
+        found = None
+        if len(out) < SPLIT_MAX_RINGS:
+            for pool in pools:
+                found = ring_of_beads(pool, config.ring_beads, config.max_bead_influence)
+                if found is not None:
+                    break
+        if found is None:
+            return out if max(len(pool) for pool in pools) <= SPLIT_MAX_REST else []
+        uv, kept, members = found
+        band = ring_band(mask, kept)
+        inner = mask & band
+        again = tracking.ring_bead_fit(inner, config.min_area, config.ring_beads)
+        again = None if again is None else steady_ring(again[1], config.max_bead_influence, config.ring_beads)
+        if again is None or math.dist(again[0], uv) > config.max_ring_shift:
+            return []
+        out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner))
+        mask = mask & ~band
+        pools = [np.delete(pool, members, axis=0), centres_of(mask)]
 
 
 OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
@@ -528,26 +663,51 @@ def ring_conic_centre(rgb: np.ndarray, mask: np.ndarray, centre, radius: float,
     return point, ""
 
 
+def _peeled(sub: np.ndarray, width: int):
+    """sub without what is thicker than a bead (beads touching a ball, a patch of the ring's
+    colour): its pixels farther than 3, 5, 8 px (at 320 px width) from the background, grown
+    back by as much, taken away; one mask per thickness, while there is such a core."""
+    dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
+    for thick in (3.0, 5.0, 8.0):
+        thick *= width / 320.0
+        core = (dist > thick).view(np.uint8)
+        if not core.any():
+            return
+        size = 2 * int(math.ceil(thick)) + 3
+        yield sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+
+
+def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
+                     image: np.ndarray, local=(0, 0)) -> list[Candidate]:
+    """The ring candidates of a mask holding one group's pixels (origin: its top-left in the
+    full image; local: in image, the colour crop searched): the group as one ring
+    (_ring_candidate) or, when it is none, the rings split from it (_split_ring)."""
+    one = _ring_candidate(sub, origin, config, width, image, local)
+    if one is not None and not one.outline:
+        return [one]
+    x, y = origin
+    out = []
+    split = []
+    for mask in ([sub, *_peeled(sub, width)] if config.ring_beads > 0 else []):
+        split = _split_ring(mask, config)
+        if split:
+            break
+    for blob, mask in split:
+        bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
+        if sized((bx, by, bw, bh), width, config.ring_radius):
+            out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh)))
+    return out or ([one] if one is not None else [])
+
+
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
                     image: np.ndarray, local=(0, 0)) -> Candidate | None:
-    """The ring candidate of a mask holding one group's pixels (origin: its top-left in the
-    full image; local: in image, the colour crop searched)."""
+    """The ring candidate of a mask holding one group's pixels as one ring (origin: its
+    top-left in the full image; local: in image, the colour crop searched)."""
     found = _clean_ring(sub, config)
-    if found is None:
-        # beads touching a thicker red thing (a ball, a patch): take away what is thicker
-        # than a bead (its pixels farther than `thick` from the background, grown back by as
-        # much) and fit again
-        dist = cv2.distanceTransform((sub > 0).astype(np.uint8), cv2.DIST_L2, 5)
-        for thick in (3.0, 5.0, 8.0):
-            thick *= width / 320.0
-            core = (dist > thick).view(np.uint8)
-            if not core.any():
-                break
-            size = 2 * int(math.ceil(thick)) + 3
-            peeled = sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
-            found = _clean_ring(peeled, config)
-            if found is not None:
-                break
+    for peeled in ([] if found is not None else _peeled(sub, width)):
+        found = _clean_ring(peeled, config)
+        if found is not None:
+            break
     x, y = origin
     if found is None:
         outline = ring_outline(sub, width, config) if config.ring_outline else None
@@ -597,14 +757,10 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
                                                    width, config.ring_radius):
                 continue
             sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-            found = _ring_candidate(sub, (x + ox, y + oy), config, width, image, (x, y))
-            if found is not None:
-                out.append(found)
+            out += _ring_candidates(sub, (x + ox, y + oy), config, width, image, (x, y))
         for sub in _bead_groups(mask, config, width):
-            found = _ring_candidate(sub, (ox, oy), config, width, image)
-            if found is not None and all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0
-                                         for c in out):
-                out.append(found)
+            out += [found for found in _ring_candidates(sub, (ox, oy), config, width, image)
+                    if all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0 for c in out)]
         return out
     n, labels, stats, _ = tracking.components(mask)
     for k in range(1, n):

@@ -448,3 +448,81 @@ def test_an_outline_leaves_out_a_patch_of_its_colour_joined_to_the_ring():
     assert math.dist(outline[:2], truth) < 2.5
     point, why = stereo_tracking.ring_conic_centre(image, outline[3], outline[:2], outline[2])
     assert why == "" and math.dist(point, truth) < 0.5
+
+
+def bead_ring(image, centre, radius, bead, count=16, squash=(1.0, 0.9), skip=(), phase=0.3):
+    """Draws `count` red beads (radius `bead` px, anti-aliased, sub-pixel) evenly round an
+    ellipse (the circle of `radius` squashed by an affine map, whose image of the centre is the
+    ellipse's centre) of centre `centre` into image; skip: bead indices left out."""
+    import cv2
+    for k in range(count):
+        if k in skip:
+            continue
+        a = phase + 2 * np.pi * k / count
+        u, v = centre[0] + squash[0] * radius * np.cos(a), centre[1] + squash[1] * radius * np.sin(a)
+        cv2.circle(image, (int(round(u * 16)), int(round(v * 16))), int(round(bead * 16)), RED, -1, cv2.LINE_AA, 4)
+    return image
+
+
+RING_FINDERS = {"target": (tracking.TARGET_HSV, "ring")}
+
+
+def ring_candidates(image, config=None):
+    return stereo_tracking.candidates("ring", tracking.to_hsv(image), image, tracking.TARGET_HSV,
+                                      config or stereo_tracking.StereoTrackerConfig())
+
+
+def test_two_rings_whose_beads_touch_are_both_found_from_the_beads_of_their_group():
+    image = np.full((240, 320, 3), 255, np.uint8)
+    target, decoy = (120.3, 120.6), (180.3, 105.6)     # a decoy farther off: smaller beads
+    bead_ring(image, target, 30.0, 5.0)
+    bead_ring(image, decoy, 24.0, 4.0, phase=0.1)
+    mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
+    assert tracking.components(mask)[0] == 2          # one group of both rings' beads
+    found = ring_candidates(image)
+    assert len(found) == 2
+    errors = sorted(min(math.dist((c.blob.u, c.blob.v), p) for c in found) for p in (target, decoy))
+    assert errors[1] < 0.3
+    # the same rings apart (in the other eye) are found one by one, at the same points
+    apart = np.full((240, 320, 3), 255, np.uint8)
+    bead_ring(apart, target, 30.0, 5.0)
+    bead_ring(apart, (decoy[0] + 12, decoy[1]), 24.0, 4.0, phase=0.1)
+    assert min(math.dist((c.blob.u, c.blob.v), target) for c in ring_candidates(apart)) < 0.3
+
+
+def test_a_ring_with_beads_under_a_yellow_disc_is_found_from_the_others():
+    import cv2
+    image = bead_ring(np.full((240, 320, 3), 255, np.uint8), (150.4, 119.7), 30.0, 5.0)
+    # the marker in front of three beads (and of part of two more), touching a decoy ring too
+    cv2.circle(image, (150 + 30, 120), 14, YELLOW, -1)
+    bead_ring(image, (150.4 + 30 + 24 + 6, 119.7 + 8), 24.0, 4.0, phase=0.1)
+    tip = tracking.threshold(tracking.to_hsv(image), tracking.TIP_HSV)
+    hidden = sum(tip[int(round(119.7 + 27 * np.sin(0.3 + 2 * np.pi * k / 16))),
+                     int(round(150.4 + 30 * np.cos(0.3 + 2 * np.pi * k / 16)))] > 0 for k in range(16))
+    assert hidden == 3
+    found = ring_candidates(image)
+    assert min(math.dist((c.blob.u, c.blob.v), (150.4, 119.7)) for c in found) < 0.3
+
+
+def test_a_ring_of_another_bead_count_beside_a_ring_or_clutter_is_refused():
+    import cv2
+    # 17 beads (of the target's 16) with a red patch joined to them: no ring, split or whole
+    image = bead_ring(np.full((240, 320, 3), 255, np.uint8), (150.4, 119.7), 30.0, 5.6, count=17)
+    cv2.rectangle(image, (178, 100), (200, 112), RED, -1)
+    assert ring_candidates(image) == []
+    # the split takes a ring of the known count only
+    assert ring_candidates(image, stereo_tracking.StereoTrackerConfig(ring_beads=17)) != []
+
+
+def test_a_split_leaves_no_ring_when_part_of_another_is_left_beside_it():
+    # the beads of a ring and 8 beads of another (the rest of it hidden, as the target behind
+    # the leg beside a decoy ring) in one group: the split takes neither, either could be the
+    # target; both rings whole: both
+    def split(skip):
+        image = bead_ring(np.full((240, 320, 3), 255, np.uint8), (120.3, 120.6), 30.0, 5.0)
+        bead_ring(image, (180.3, 105.6), 24.0, 4.0, phase=0.1, skip=skip)
+        mask = tracking.threshold(tracking.to_hsv(image), tracking.TARGET_HSV)
+        assert tracking.components(mask)[0] == 2
+        return stereo_tracking._split_ring(mask, stereo_tracking.StereoTrackerConfig())
+    assert split((12, 13, 14, 15, 0, 1, 2, 3)) == []
+    assert [round(b.u, 1) for b, _ in split(())] == [120.3, 180.3]
