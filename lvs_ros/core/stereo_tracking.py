@@ -26,7 +26,12 @@ How a feature is decided, per stereo frame:
    touch the beads (ring_clutter: its pixels off the band about the beads' ellipse are at most
    RING_MAX_CLUTTER of them, and the fit redone without them moves by <= `max_ring_shift`
    px: fur joined to the beads pulls their centres; pixels spread beyond the beads' box:
-   the fit on their band alone, when it agrees, _band_ring). A ring whose beads merged (blur, JPEG)
+   the fit on their band alone, when it agrees, _band_ring). A group that is no ring as a
+   whole may hold several (two rings whose beads join, a ring with beads hidden by the
+   marker or joined to a ball): the rings of the known bead count among its bead centres,
+   each of >= SPLIT_MIN_BEADS beads under the same bead-homography rules (_split_ring), one
+   candidate each; none when bead centres of a possible other ring are left over (the
+   target hidden in part beside a decoy). A ring whose beads merged (blur, JPEG)
    may instead be found by its outline when `ring_outline` is on (off by default: a band of
    pixels round a circle with an empty hole): its point is the image of the ring's centre
    from the ellipses of the band's outer and inner edges (ring_conic_centre: concentric
