@@ -48,6 +48,22 @@ realtime:
   blob_tracker: {use_sim_time: false}
   binocular_space: {use_sim_time: false}
   lvs_controller: {use_sim_time: false}
+# A dressed scene (stereo_camera's pybullet.background, .distractors or .camera_effects set:
+# `lvs launch sim --background ...`, any of lvs demo's, sweep's or bench's scene options;
+# ros2 launch lvs_ros sim.launch.py background:=...): blob_tracker's robust stereo tracker
+# (docs/tracking.md, "Real scenes"), which reports a feature it is not sure of lost with the
+# reason, with the tip prior, a target that does not jump, and colour ranges about the
+# simulation's own marker colours (yellow h 27, red h 0, both fully saturated; a photo holds
+# many colours near blob_tracker's default ranges). `-p` overrides still win.
+real_scene:
+  blob_tracker:
+    robust: true
+    tip_hsv_low: [21, 190, 100]
+    tip_hsv_high: [33, 255, 255]
+    target_hsv_low: [176, 200, 80]
+    target_hsv_high: [4, 255, 255]
+    tip_prior_radius: 25.0
+    target_max_jump: 30.0
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

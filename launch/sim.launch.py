@@ -8,7 +8,8 @@ nodes and parameters (active gaze). Any node that dies shuts
 the whole launch down, unless its entry says `respawn: true`: then it is started again after
 `respawn_delay` seconds (launch_ros's own respawn), as `lvs launch` does. background,
 distractors and camera_effects set stereo_camera's pybullet.background, .distractors and
-.camera_effects (docs/scenes.md), as lvs launch's --background, --distractors, --camera-effects."""
+.camera_effects (docs/scenes.md), as lvs launch's --background, --distractors, --camera-effects;
+such a dressed scene brings the graph's `real_scene` overrides too (blob_tracker's robust tracker)."""
 import os
 
 import yaml
@@ -20,7 +21,7 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from lvs_ros.process import merge_params
+from lvs_ros.process import dressed_scene, merge_params
 
 
 # stereo_camera's scene parameters as launch arguments (empty: the config file's value)
@@ -38,6 +39,8 @@ def nodes(context):
     entries = graph["nodes"] + (graph.get("gaze", {}).get("nodes", []) if gaze else [])
     scene = {f"pybullet.{name}": LaunchConfiguration(name).perform(context) for name in SCENE}
     scene = {k: v for k, v in scene.items() if v}
+    dressed = dressed_scene(merge_params(next((e.get("parameters") for e in entries
+                                               if e["executable"] == "stereo_camera"), None), scene))
     actions = []
     for entry in entries:
         exe = entry["executable"]
@@ -47,6 +50,8 @@ def nodes(context):
         overrides = merge_params(entry.get("parameters"),
                                  graph.get("gaze", {}).get("parameters", {}).get(exe) if gaze else None)
         overrides = merge_params(overrides, graph.get("realtime", {}).get(exe) if realtime else None)
+        # a dressed scene: the graph's real_scene overrides (blob_tracker's robust tracker)
+        overrides = merge_params(overrides, graph.get("real_scene", {}).get(exe) if dressed else None)
         if exe == "stereo_camera" and scene:
             overrides = merge_params(overrides, scene)
         if overrides:

@@ -14,7 +14,7 @@ import time
 import yaml
 
 from .core.urdf_model import share_dir
-from .process import EXECUTOR_ENV, Process, executable, merge_params, node_command, param_value, stop_all  # noqa: F401
+from .process import EXECUTOR_ENV, Process, dressed_scene, executable, merge_params, node_command, param_value, stop_all  # noqa: F401
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +27,8 @@ def load_graph(name: str) -> dict:
     """config/<name>_graph.yaml (or `name` itself if it is a path ending in .yaml): {"nodes":
     [{"executable", "params", "parameters", "remappings", "respawn", "respawn_delay"}, ...],
     "realtime": {executable: {param: value}}, "gaze": {"nodes": [...], "parameters":
-    {executable: {param: value}}}} (gaze: what active gaze adds; empty when the file has none)."""
+    {executable: {param: value}}}, "real_scene": {executable: {param: value}}} (gaze: what
+    active gaze adds; real_scene: what a dressed scene changes; empty when the file has none)."""
     path = pathlib.Path(name) if name.endswith(".yaml") else share_dir() / "config" / f"{name}_graph.yaml"
     try:
         doc = yaml.safe_load(path.read_text())
@@ -54,7 +55,10 @@ def load_graph(name: str) -> dict:
                 not isinstance(delay, (int, float)) or not 0 <= delay < float("inf"):
             raise LaunchError(f"{path}: {n['executable']}: respawn must be true or false and "
                               f"respawn_delay a number of seconds >= 0")
-    return {"nodes": nodes, "realtime": realtime, "gaze": gaze}
+    real_scene = doc.get("real_scene", {})
+    if not isinstance(real_scene, dict) or not all(isinstance(v, dict) for v in real_scene.values()):
+        raise LaunchError(f"{path}: `real_scene` must map executables to parameter overrides")
+    return {"nodes": nodes, "realtime": realtime, "gaze": gaze, "real_scene": real_scene}
 
 
 NodeProcess = Process     # a node of a graph: name, proc (the Popen), log_path
@@ -67,7 +71,8 @@ class Graph:
     {"hoap1_bridge": {"pybullet": {"clock": "realtime"}}}. executor: the rclpy executor of
     every node (ros.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
     environment or the events executor). gaze: with the graph file's `gaze` nodes and parameters (active
-    gaze)."""
+    gaze). A scene dressed by stereo_camera's parameters (process.dressed_scene: a photo,
+    decoys or camera effects) brings the graph file's `real_scene` overrides, under the caller's."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
                  echo: bool = False, realtime: bool = False, executor: str | None = None,
@@ -78,8 +83,11 @@ class Graph:
         self.nodes = graph["nodes"] + (graph["gaze"]["nodes"] if gaze else [])
         self.log_dir = pathlib.Path(log_dir)
         self.overrides: dict[str, dict] = {}
+        dressed = dressed_scene(merge_params(next((n.get("parameters") for n in self.nodes
+                                                   if n["executable"] == "stereo_camera"), None),
+                                              (overrides or {}).get("stereo_camera")))
         for layer in ((graph["gaze"]["parameters"] if gaze else {}), (graph["realtime"] if realtime else {}),
-                      overrides or {}):
+                      (graph["real_scene"] if dressed else {}), overrides or {}):
             for exe, params in layer.items():
                 self.overrides[exe] = merge_params(self.overrides.get(exe), params)
         self.echo = echo

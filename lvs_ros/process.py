@@ -106,6 +106,18 @@ def merge_params(*layers: dict | None) -> dict:
     return out
 
 
+SCENE_PARAMETERS = ("pybullet.background", "pybullet.distractors", "pybullet.camera_effects")
+
+
+def dressed_scene(stereo_camera: dict | None) -> bool:
+    """Whether stereo_camera's parameters (dotted or nested) put anything besides the robot and
+    the target in view: a photo wall, decoys or camera effects (docs/scenes.md). A graph's
+    `real_scene` overrides apply then (config/sim_graph.yaml)."""
+    params = flat_params(stereo_camera)
+    return any(str(params.get(name, "")).strip().lower() not in ("", "none", "white")
+               for name in SCENE_PARAMETERS)
+
+
 def ros_args(params_file=None, params: dict | None = None, remaps: dict | None = None) -> list[str]:
     """`--ros-args [--params-file F] [-p name:=value ...] [-r from:=to ...]` (the -p overrides
     after the file, so that they win); params by dotted names or nested (flat_params)."""

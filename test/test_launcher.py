@@ -108,3 +108,25 @@ def test_one_node_dying_stops_all_with_a_non_zero_exit(tmp_path, ros_node):
     while any(alive(p) for p in pids.values()) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not any(alive(p) for p in pids.values())
+
+
+def test_a_dressed_scene_brings_the_real_scene_overrides_under_the_callers(tmp_path):
+    """A photo, decoys or camera effects on stereo_camera switch blob_tracker to the graph's
+    real_scene settings (the robust tracker); the white scene keeps the node's own file; -p wins."""
+    from lvs_ros.launcher import Graph
+    from lvs_ros.process import dressed_scene
+    assert not dressed_scene({}) and not dressed_scene({"pybullet.distractors": "none"})
+    assert not dressed_scene({"pybullet": {"background": "white", "camera_effects": ""}})
+    assert dressed_scene({"pybullet": {"background": "skimage:astronaut"}})
+    assert dressed_scene({"pybullet.camera_effects": "realistic"})
+
+    def blob_tracker(overrides):
+        graph = Graph("sim", tmp_path, overrides)
+        return graph.command(next(n for n in graph.nodes if n["executable"] == "blob_tracker"))
+
+    assert not any("robust" in a for a in blob_tracker({}))
+    dressed = blob_tracker({"stereo_camera": {"pybullet.background": "skimage:astronaut"}})
+    assert "robust:=true" in dressed and "tip_prior_radius:=25.0" in dressed
+    mine = blob_tracker({"stereo_camera": {"pybullet.distractors": "default"},
+                         "blob_tracker": {"tip_prior_radius": 40.0}})
+    assert "tip_prior_radius:=40.0" in mine and "tip_prior_radius:=25.0" not in mine

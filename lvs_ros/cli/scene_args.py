@@ -5,7 +5,8 @@ what stereo_camera's pybullet backend shows besides the robot and the target (do
     --distractors PRESET|FILE        decoys: none, default, or a YAML file
     --camera-effects PRESET|FILE     none, realistic, or a YAML file
 
-Each becomes a stereo_camera parameter (pybullet.background, .distractors, .camera_effects);
+Each becomes a stereo_camera parameter (pybullet.background, .distractors, .camera_effects),
+and a scene so dressed brings the graph's `real_scene` overrides (launcher.Graph);
 files are passed as absolute paths (the nodes run in other directories). The values are checked
 here, before any node starts, with the messages the node would give.
 """
@@ -19,7 +20,10 @@ OPTIONS = (("background", "pybullet.background"), ("distractors", "pybullet.dist
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    group = ap.add_argument_group("scene (stereo_camera's pybullet backend; docs/scenes.md)")
+    group = ap.add_argument_group(
+        "scene (stereo_camera's pybullet backend; docs/scenes.md)",
+        "a dressed scene also runs blob_tracker with the graph's real_scene settings (the robust "
+        "tracker, config/sim_graph.yaml); -p blob_tracker.NAME:=VALUE overrides them")
     group.add_argument("--background", metavar="PATH|skimage:NAME",
                        help="a photo on a wall behind the workspace: an image file or a photo "
                             "scikit-image ships (skimage:astronaut); default: the white world")

@@ -166,11 +166,17 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
 def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_target(tmp_path):
     """blob_tracker's default (wider) colour ranges take some of the cat's fur with the ring's
     beads: the demo's j3 = 30 deg run once converged 20.8 mm from the target. Each run must
-    converge on the target (< 3 mm) or halt with a reason."""
+    converge on the target (< 3 mm) or halt with a reason. (A photo brings the graph's
+    real_scene settings: their ranges, prior and jump rule are set back to the node's defaults.)"""
+    from lvs_ros.ros.schemas import SCHEMAS
+    defaults = [arg for name in ("tip_hsv_low", "tip_hsv_high", "target_hsv_low", "target_hsv_high",
+                                 "tip_prior_radius", "target_max_jump")
+                for arg in ("-p", f"blob_tracker.{name}:={json.dumps(_list(SCHEMAS['blob_tracker'][name].default))}")]
     summary = tmp_path / "summary.json"
     out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--background", "skimage:chelsea",
                           "--summary", str(summary), "--log-dir", str(tmp_path / "logs"),
-                          "--plot", str(tmp_path / "t.png"), "--seconds", "10", "-p", "blob_tracker.robust:=true"],
+                          "--plot", str(tmp_path / "t.png"), "--seconds", "10", "-p", "blob_tracker.robust:=true",
+                          *defaults],
                          capture_output=True, text=True, timeout=900)
     runs = json.loads(summary.read_text())["runs"]
     assert len(runs) == 3, out.stdout + out.stderr
@@ -178,6 +184,10 @@ def test_the_robust_tracker_with_the_default_ranges_never_converges_off_the_targ
         assert r["final_state"] == "CONVERGED" or r["final_state"].startswith("HALTED"), r
         if r["final_state"] == "CONVERGED":
             assert r["final_error_mm"] < 3.0, r
+
+
+def _list(value):
+    return list(value) if isinstance(value, tuple) else value
 
 
 def tip_truth(model, joint_state):

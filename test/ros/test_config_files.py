@@ -53,13 +53,14 @@ def test_config_file_states_the_schemas_unit_and_range_for_every_key(path):
 
 
 def test_sim_graph_node_parameters_are_declared_and_valid():
-    """The graph file's per-node `parameters:`, its `realtime:` overrides and its `gaze:` nodes
+    """The graph file's per-node `parameters:`, its `realtime:` and `real_scene:` overrides and its `gaze:` nodes
     and parameters reach the nodes
     as -p overrides (nested mappings flattened to dotted names, as the launchers do): the same
     rules as the nodes' own files."""
     graph = yaml.safe_load(GRAPH.read_text())
     given = [(n["executable"], n.get("parameters") or {}) for n in graph["nodes"]]
     given += list((graph.get("realtime") or {}).items())
+    given += list((graph.get("real_scene") or {}).items())
     given += [(n["executable"], n.get("parameters") or {}) for n in graph["gaze"]["nodes"]]
     given += list(graph["gaze"]["parameters"].items())
     assert given
