@@ -61,6 +61,7 @@ too coarse for the servo to end converged on.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 from typing import Sequence
@@ -448,14 +449,16 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
 RING_BOX_SLACK = 1.4   # a ring's pixels span at most this times its bead centres' extent
 
 
-def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig):
+def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarray | None = None):
     """(Blob, the mask's pixels it holds) of ring_bead_fit, kept only when its pixels lie about its beads: the box of the
     pixels at most RING_BOX_SLACK x the bead centres' (a ring's beads are a fifth of its
     diameter). Pixels beyond are another red thing joined to the ring: the fit is redone on
     the pixels within that box of the beads, and refused when they still spread beyond it
-    (other red things among the beads move the fitted centre)."""
-    for _ in range(2):
-        found = tracking.ring_bead_fit(sub, config.min_area, config.ring_beads)
+    (other red things among the beads move the fitted centre). centres: sub's
+    core.tracking.mask_bead_centres when the caller has them."""
+    for k in range(2):
+        # the caller's centres are the first mask's only
+        found = tracking.ring_bead_fit(sub, config.min_area, config.ring_beads, centres if k == 0 else None)
         if found is None:
             return None
         blob, centres = found
@@ -500,7 +503,7 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
     return Blob(True, again[0][0], again[0][1], float(np.count_nonzero(inner))), inner
 
 
-def _split_ring(sub: np.ndarray, config: StereoTrackerConfig) -> list:
+def _split_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarray | None = None) -> list:
     """[(Blob, the mask's pixels it holds), ...] of the rings in a group that _clean_ring
     refused (rings touching rings, beads hidden or joined to other red things): the ring of
     its bead centres (ring_of_beads), then the next among the centres left, or among the bead
@@ -509,16 +512,10 @@ def _split_ring(sub: np.ndarray, config: StereoTrackerConfig) -> list:
     _band_ring checks a ring: its pixels within ring_band of its beads alone (another
     ring's, a ball's left out) fitted again must agree within max_ring_shift px. None at all
     ([]) when a ring fails that check or when more than SPLIT_MAX_REST bead centres are left
-    on no ring: the rest may be the target's ring, hidden in part, beside a decoy's whole one."""
-    def centres_of(mask):
-        points = cv2.findNonZero(mask)
-        if points is None:
-            return np.zeros((0, 2))
-        x, y, w, h = cv2.boundingRect(points)
-        return tracking.bead_centres(mask[y:y + h, x:x + w]) + (x, y)
-
+    on no ring: the rest may be the target's ring, hidden in part, beside a decoy's whole one.
+    centres: sub's core.tracking.mask_bead_centres when the caller has them."""
     out, mask = [], sub
-    pools = [centres_of(sub)]
+    pools = [tracking.mask_bead_centres(sub) if centres is None else centres]
     while True:
         found = None
         if len(out) < SPLIT_MAX_RINGS:
@@ -537,7 +534,7 @@ def _split_ring(sub: np.ndarray, config: StereoTrackerConfig) -> list:
             return []
         out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner))
         mask = mask & ~band
-        pools = [np.delete(pool, members, axis=0), centres_of(mask)]
+        pools = [np.delete(pool, members, axis=0), tracking.mask_bead_centres(mask)]
 
 
 OUTLINE_MAX_GAP = 0.6 * math.pi    # [rad] the largest arc of the ring an outline may miss
@@ -687,14 +684,16 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
     """The ring candidates of a mask holding one group's pixels (origin: its top-left in the
     full image; local: in image, the colour crop searched): the group as one ring
     (_ring_candidate) or, when it is none, the rings split from it (_split_ring)."""
-    one = _ring_candidate(sub, origin, config, width, image, local)
+    centres = tracking.mask_bead_centres(sub)
+    peels = functools.cache(lambda: list(_peeled(sub, width)))   # computed once, when needed
+    one = _ring_candidate(sub, origin, config, width, image, local, centres, peels)
     if one is not None and not one.outline:
         return [one]
     x, y = origin
     out = []
     split = []
-    for mask in ([sub, *_peeled(sub, width)] if config.ring_beads > 0 else []):
-        split = _split_ring(mask, config)
+    for k, mask in enumerate([sub, *peels()] if config.ring_beads > 0 else []):
+        split = _split_ring(mask, config, centres if k == 0 else None)
         if split:
             break
     for blob, mask in split:
@@ -705,11 +704,14 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
 
 
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
-                    image: np.ndarray, local=(0, 0)) -> Candidate | None:
+                    image: np.ndarray, local=(0, 0), centres: np.ndarray | None = None,
+                    peels=None) -> Candidate | None:
     """The ring candidate of a mask holding one group's pixels as one ring (origin: its
-    top-left in the full image; local: in image, the colour crop searched)."""
-    found = _clean_ring(sub, config)
-    for peeled in ([] if found is not None else _peeled(sub, width)):
+    top-left in the full image; local: in image, the colour crop searched; centres: sub's
+    core.tracking.mask_bead_centres, peels: a callable giving its _peeled masks, when the
+    caller has them)."""
+    found = _clean_ring(sub, config, centres)
+    for peeled in ([] if found is not None else peels() if peels is not None else _peeled(sub, width)):
         found = _clean_ring(peeled, config)
         if found is not None:
             break

@@ -687,17 +687,26 @@ def ring_bead_blob(mask: np.ndarray, min_area: float = MIN_AREA) -> Blob | None:
     return None if found is None else found[0]
 
 
-def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA, beads: int = 0):
+def mask_bead_centres(mask: np.ndarray) -> np.ndarray:
+    """bead_centres of a mask's pixels, cut to their box, in mask coordinates (N x 2)."""
+    points = cv2.findNonZero(mask)
+    if points is None:
+        return np.zeros((0, 2))
+    x, y, w, h = cv2.boundingRect(points)
+    return bead_centres(mask[y:y + h, x:x + w]) + (x, y)
+
+
+def ring_bead_fit(mask: np.ndarray, min_area: float = MIN_AREA, beads: int = 0, centres: np.ndarray | None = None):
     """ring_bead_blob's Blob and the bead centres (N x 2, mask coordinates) it was fitted
-    to, or None; beads: the ring's known bead count (0: any, bead_ring_centre)."""
+    to, or None; beads: the ring's known bead count (0: any, bead_ring_centre); centres: the
+    mask's mask_bead_centres when the caller has them."""
     points = cv2.findNonZero(mask)
     if points is None or len(points) < max(min_area, 5):
         return None
-    x, y, w, h = cv2.boundingRect(points)
-    centres = bead_centres(mask[y:y + h, x:x + w])
+    if centres is None:
+        centres = mask_bead_centres(mask)
     if len(centres) < RING_MIN_BEADS or len(centres) * 4 >= len(points):
         return None
-    centres = centres + (x, y)
     ellipse = cv2.fitEllipse(centres.astype(np.float32))
     if not math.isfinite(sum(ellipse[0]) + sum(ellipse[1])):
         return None
