@@ -363,11 +363,20 @@ SPLIT_MAX_REST = 3         # bead centres of a group on no ring found in it: mor
                            # ring hidden in part (the target behind the leg, beside a decoy ring)
 
 
-def _circumcircles(p: np.ndarray):
+@functools.lru_cache(maxsize=64)
+def _triples(n: int) -> np.ndarray:
+    """The (3, T) indices of every triple i < j < k of n points."""
+    out = np.array(list(itertools.combinations(range(n), 3)), dtype=np.intp).reshape(-1, 3).T
+    out.flags.writeable = False
+    return out
+
+
+def _circumcircles(p: np.ndarray, apart: np.ndarray):
     """(centres (T x 2), radii (T,)) of the circles through every triple of the points p
-    (N x 2), the collinear ones left out."""
-    i, j, k = np.array(list(itertools.combinations(range(len(p)), 3)), dtype=int).reshape(-1, 3).T
-    a, b, c = p[i], p[j], p[k]
+    (N x 2) whose three pairs are `apart` (N x N bool), the collinear ones left out."""
+    i, j, k = _triples(len(p))
+    keep = apart[i, j] & apart[j, k] & apart[i, k]
+    a, b, c = p[i[keep]], p[j[keep]], p[k[keep]]
     d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
     ok = np.abs(d) > 1e-9
     a, b, c, d = a[ok], b[ok], c[ok], d[ok]
@@ -393,13 +402,15 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
     p = np.asarray(centres, dtype=np.float64)
     if beads <= 0 or len(p) < SPLIT_MIN_BEADS:
         return None
-    centre, radius = _circumcircles(p)
     gap = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
     np.fill_diagonal(gap, np.inf)
     nearest = gap.min(axis=1)
-    # circles whose bead spacing is far from the centres' typical one hold no ring
-    spacing = 2.0 * radius * math.sin(math.pi / beads)
     typical = float(np.median(nearest))
+    # the circles through triples of beads that are no neighbours (a circle through three
+    # neighbours is poorly determined) and within a ring's diameter (spacing / sin(pi / N))
+    # of each other; those whose bead spacing is far from the centres' typical one hold no ring
+    centre, radius = _circumcircles(p, (gap >= 1.5 * typical) & (gap <= 1.5 * typical / math.sin(math.pi / beads)))
+    spacing = 2.0 * radius * math.sin(math.pi / beads)
     sane = (spacing >= 0.7 * typical) & (spacing <= 1.5 * typical)
     centre, radius = centre[sane], radius[sane]
     if len(radius) == 0:
