@@ -696,15 +696,16 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
     full image; local: in image, the colour crop searched): the group as one ring
     (_ring_candidate) or, when it is none, the rings split from it (_split_ring)."""
     centres = tracking.mask_bead_centres(sub)
-    peels = functools.cache(lambda: list(_peeled(sub, width)))   # computed once, when needed
+    # the peeled masks and their bead centres, computed once, when needed
+    peels = functools.cache(lambda: [(m, tracking.mask_bead_centres(m)) for m in _peeled(sub, width)])
     one = _ring_candidate(sub, origin, config, width, image, local, centres, peels)
     if one is not None and not one.outline:
         return [one]
     x, y = origin
     out = []
     split = []
-    for k, mask in enumerate([sub, *peels()] if config.ring_beads > 0 else []):
-        split = _split_ring(mask, config, centres if k == 0 else None)
+    for mask, mask_centres in ([(sub, centres), *peels()] if config.ring_beads > 0 else []):
+        split = _split_ring(mask, config, mask_centres)
         if split:
             break
     for blob, mask in split:
@@ -719,13 +720,14 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
                     peels=None) -> Candidate | None:
     """The ring candidate of a mask holding one group's pixels as one ring (origin: its
     top-left in the full image; local: in image, the colour crop searched; centres: sub's
-    core.tracking.mask_bead_centres, peels: a callable giving its _peeled masks, when the
-    caller has them)."""
+    core.tracking.mask_bead_centres, peels: a callable giving its _peeled masks, (mask, its
+    centres) each, when the caller has them)."""
     found = _clean_ring(sub, config, centres)
-    for peeled in ([] if found is not None else peels() if peels is not None else _peeled(sub, width)):
-        found = _clean_ring(peeled, config)
-        if found is not None:
-            break
+    if found is None:
+        for peeled, peeled_centres in (peels() if peels is not None else ((m, None) for m in _peeled(sub, width))):
+            found = _clean_ring(peeled, config, peeled_centres)
+            if found is not None:
+                break
     x, y = origin
     if found is None:
         outline = ring_outline(sub, width, config) if config.ring_outline else None
