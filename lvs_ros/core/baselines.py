@@ -93,8 +93,13 @@ def triangulate(model: LegEyeModel, camera_angles, I, K: Intrinsics, neck=(0.0, 
     returned as it is: a calibrated PBVS has no better estimate."""
     poses = camera_poses(model, camera_angles, neck)
     XL, XR, YL, YR = (float(v) for v in I)
-    o1, d1 = pixel_ray(poses["left"], K, XL, YL)
-    o2, d2 = pixel_ray(poses["right"], K, XR, YR)
+    return ray_midpoint(pixel_ray(poses["left"], K, XL, YL), pixel_ray(poses["right"], K, XR, YR))
+
+
+def ray_midpoint(left: tuple[np.ndarray, np.ndarray], right: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The midpoint [m] of the closest points of two rays, each (origin, unit direction);
+    TriangulationError when they are (nearly) parallel."""
+    (o1, d1), (o2, d2) = left, right
     w = o1 - o2
     b, d, e = d1 @ d2, d1 @ w, d2 @ w
     den = 1.0 - b * b
