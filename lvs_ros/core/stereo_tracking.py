@@ -39,7 +39,9 @@ How a feature is decided, per stereo frame:
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
    perspective of the two pans only) and their areas within `max_area_ratio` (x or /).
    A prior (the tip's image point from the joint angles and the URDF, track's priors) drops
-   the candidates farther than its radius from it.
+   the candidates farther than its radius from it; a reach check (track's reach,
+   core.reach: a target must be a point the leg can reach) drops the consistent pairs whose
+   point, triangulated with the frame's cameras, is beyond the leg's reach.
 4. Decision. One consistent pair: found, confidence 1. None: lost ("no <shape> in view" or
    "not in both images"). Several: while the feature was tracked, the pair nearest to the
    last image points is taken when every other one is farther than `min_separation` px from
@@ -696,7 +698,7 @@ class StereoTracker:
         return out
 
     def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8",
-              priors: dict | None = None, view=None) -> dict[str, StereoFeature]:
+              priors: dict | None = None, view=None, reach: dict | None = None) -> dict[str, StereoFeature]:
         """name -> StereoFeature of one stereo frame (HxWx3 uint8 images). priors: name ->
         (((u_L, v_L), (u_R, v_R)), radius [px][, (r_L, r_R) [px]]): where a model puts the
         feature (the tip from the joint angles and the URDF); candidates farther than radius
@@ -709,8 +711,14 @@ class StereoTracker:
         target's last confident position (target_max_jump) is kept with the view it was seen
         from; a frame from another view moves it by reproject(points, view_then, view_now)
         (None, or no reproject: the position is forgotten and the next confident find is
-        the new one), so that a rule for still cameras does not stop cameras that move."""
+        the new one), so that a rule for still cameras does not stop cameras that move.
+
+        reach: name -> check(((u_L, v_L), (u_R, v_R))) -> '' or why the stereo pair of image
+        points is not the feature (core.reach.reach_check: its point beyond the leg's reach).
+        A pair that fails is no candidate: dropped before the uniqueness decision, so a
+        feature is never taken (nor target_max_jump anchored) on it; none left: lost, why."""
         images = (np.asarray(left), np.asarray(right))
+        reach = reach or {}
         full_hsv: list[np.ndarray | None] = [None, None]
         priors = priors or {}
         self._follow_view(view)
@@ -759,7 +767,7 @@ class StereoTracker:
             windows = self.windows(name)
             result = None
             if windows is not None:
-                result = self._decide(name, candidates_in(name, windows), True)
+                result = self._decide(name, candidates_in(name, windows), True, reach.get(name))
                 if not result.found and not result.detail.startswith("ambiguous"):
                     result = None   # gone from its window: look where it is searched from scratch
             if result is None:
@@ -767,7 +775,7 @@ class StereoTracker:
                 roi = self.rois.get(name)
                 region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
                 jumped.clear()
-                result = self._decide(name, candidates_in(name, (region, region)), False)
+                result = self._decide(name, candidates_in(name, (region, region)), False, reach.get(name))
                 if not result.found and name in priors and "in view" in result.detail:
                     result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
                                                 f"{priors[name][1]:g} px of where the joint angles put it")
@@ -779,7 +787,7 @@ class StereoTracker:
             out[name] = result
         return out
 
-    def _decide(self, name: str, found: list[list[Candidate]], windowed: bool) -> StereoFeature:
+    def _decide(self, name: str, found: list[list[Candidate]], windowed: bool, check=None) -> StereoFeature:
         cfg = self.config
         kind = self.finders[name][1]
         left, right = found
@@ -793,6 +801,12 @@ class StereoTracker:
         if not pairs:
             self.last[name] = None
             return StereoFeature.lost(f"the {kind}s of the two images disagree (rows or sizes)")
+        if check is not None:
+            why = [check(((a.blob.u, a.blob.v), (b.blob.u, b.blob.v))) for a, b in pairs]
+            if all(why):
+                self.last[name] = None
+                return StereoFeature.lost(why[0])
+            pairs = [p for p, w in zip(pairs, why) if not w]
         last = self.last[name]
         if len(pairs) == 1 and last is None:
             return self._take(name, pairs[0], 1.0)

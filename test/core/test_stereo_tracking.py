@@ -448,3 +448,28 @@ def test_an_outline_leaves_out_a_patch_of_its_colour_joined_to_the_ring():
     assert math.dist(outline[:2], truth) < 2.5
     point, why = stereo_tracking.ring_conic_centre(image, outline[3], outline[:2], outline[2])
     assert why == "" and math.dist(point, truth) < 0.5
+
+
+def beyond_reach_right_of(u_max):
+    """A stand-in for core.reach.reach_check: the pairs whose left point is right of u_max are
+    "beyond the leg's reach"."""
+    return lambda uv: f"a blob at u = {uv[0][0]:.0f} px, beyond the leg's reach" if uv[0][0] > u_max else ""
+
+
+def test_a_target_beyond_reach_is_no_candidate_before_the_start_up_or_the_jump_rule():
+    check = {"target": beyond_reach_right_of(100)}
+    decoy_only = scene([(60, 50, 8)], [(140, 90, 9)])      # the one consistent pair: beyond reach
+    t = stereo_tracking.StereoTracker(FINDERS, JUMP)
+    out = t.track(decoy_only, decoy_only, reach=check)["target"]
+    assert not out.found and out.detail == "a blob at u = 140 px, beyond the leg's reach"
+    assert t.anchor is None and t.last["target"] is None   # nothing anchored on it
+    # the true target appears beside the decoy: taken as the one candidate left, at once
+    both = scene([(60, 50, 8)], [(140, 90, 9), (60, 110, 9)])
+    out = t.track(both, both, reach=check)["target"]
+    assert out.found and out.confidence == (1.0, 1.0) and out.left.u == pytest.approx(60.0, abs=0.5)
+    assert t.anchor is not None and t.anchor[0][0][0] == pytest.approx(60.0, abs=0.5)
+    # tracked, then only the decoy in view: lost (here the jump rule says so first), not taken
+    assert not t.track(decoy_only, decoy_only, reach=check)["target"].found
+    # without the check (the default) the same decoy is taken at start-up, sure
+    out = stereo_tracking.StereoTracker(FINDERS).track(decoy_only, decoy_only)["target"]
+    assert out.found and out.confidence == (1.0, 1.0)
