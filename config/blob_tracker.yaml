@@ -74,7 +74,8 @@ blob_tracker:
     # each eye's CameraInfo K and D (core.tip_prior): a decoy ball farther away is not the
     # marker. Without a usable joint state or CameraInfo: no prior, tip_detail says why. 0: off
     tip_prior_radius: 0.0  #: double, >= 0 [px], finite; read at start
-    # a joint state taken longer than this [s] before the image gives no prior
+    # a joint state taken longer than this [s] before the image gives no prior (nor a reach
+    # check: target_reach_margin)
     tip_prior_max_age: 0.1  #: double, > 0 [s], finite; read at start
     # robust: the target does not jump. Once found with confidence 1, a find farther than
     # this [px] from its last confident position in either image (a decoy ring found from
@@ -83,6 +84,15 @@ blob_tracker:
     # cameras move (active gaze) that position moves with them (joint_states and the URDF).
     # 0: off
     target_max_jump: 0.0  #: double, >= 0 [px], finite; read at start
-    # URDF preset or .urdf path of the prior's leg and cameras and of target_max_jump's camera
-    # moves (read only when one of them is > 0)
+    # robust: a target must be a point the leg can reach. A stereo pair of target candidates
+    # whose point, triangulated with the cameras of the joint state at each image (the same
+    # as the prior's, at most tip_prior_max_age old) and their CameraInfo K and D, lies
+    # farther than this [m] from every tip position within the URDF's joint limits
+    # (core.reach: a 5 deg joint grid, some 8 mm of error on hoap1) is not the target: lost,
+    # "a ring at (x, y, z) m, d m beyond the leg's reach". Without a usable joint state or
+    # CameraInfo the target is lost, target_detail says why. 0.02-0.03 keeps the sweep's
+    # targets near the reach's edge (docs/sweep.md). 0: off
+    target_reach_margin: 0.0  #: double, >= 0 [m], finite; read at start
+    # URDF preset or .urdf path of the prior's leg and cameras, of target_max_jump's camera
+    # moves and of target_reach_margin's reach (read only when one of them is > 0)
     robot: hoap1  #: string, not empty; read at start

@@ -79,14 +79,13 @@ class LegReach:
         return float(self.tree.query(p)[0])
 
 
-def reach_check(reach: LegReach, q: dict[str, float], intrinsics: tuple[Intrinsics, Intrinsics],
-                margin: float, kind: str = "ring"):
+def reach_check(reach: LegReach, poses, intrinsics: tuple[Intrinsics, Intrinsics], margin: float,
+                kind: str = "ring"):
     """One stereo frame's test of a feature (StereoTracker.track's `reach`): a callable taking
     a candidate pair's raw image points ((u_L, v_L), (u_R, v_R)) [px] that returns '' when
-    their point, triangulated with the cameras at the joint angles q, is within `margin` [m]
-    of the leg's reach, else why not ("a ring at (x, y, z) m, d m beyond the leg's reach")."""
-    poses = camera_poses(reach.model, q)
-
+    their point, triangulated with the cameras at poses = (T_L, T_R) (camera_poses of the
+    frame's joint angles), is within `margin` [m] of the leg's reach, else why not ("a ring at
+    (x, y, z) m, d m beyond the leg's reach")."""
     def check(uv) -> str:
         try:
             p = triangulate(poses, intrinsics, uv)

@@ -33,6 +33,15 @@ confident position is not taken (lost, with the distance); the camera joints of 
 move that position as the eyes move (core.tip_prior.reproject). ~/reset_tracking
 (std_srvs/Trigger) forgets it and every window: call it after moving the target on purpose.
 
+With `target_reach_margin` > 0 a target must be a point the leg can reach: each stereo pair of
+target candidates is triangulated with the cameras of the joint state at each image (as the
+tip prior takes it) and their CameraInfo K and D, and a pair farther than the margin from the
+tip positions the URDF's joint limits allow (core.reach) is no candidate, before the tracker
+decides (so a decoy ring out of reach is neither taken nor anchored by target_max_jump): lost,
+"a ring at (x, y, z) m, d m beyond the leg's reach". No usable joint state or CameraInfo for
+the frame: every target candidate is refused ("no reach check: ..."), the servo never starts
+on an unchecked target, and /diagnostics counts the frame (frames_without_reach_check).
+
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
@@ -50,7 +59,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from ..core import debug_view, stereo_tracking, tip_prior, tracking
+from ..core import debug_view, reach, stereo_tracking, tip_prior, tracking
 from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, NECK_JOINTS
 from ..ros import common, cdr, parameters, schemas, validation
@@ -133,6 +142,7 @@ class BlobTracker(Node):
         self.pairing = StereoPairing(round(v.max_pair_skew * 1e9), v.max_unmatched)
         self.frames = 0
         self.no_prior = 0   # frames tracked with tip_prior_radius > 0 but no usable prior
+        self.no_reach = 0   # frames tracked with target_reach_margin > 0 but no reach check
         self.rejected = 0   # images refused by image_error or their CameraInfo
         self.sizes: dict[str, tuple[int, int]] = {}    # (width, height) of each side's CameraInfo
         self.intrinsics: dict = {}      # side -> core.camera.Intrinsics of a good CameraInfo
@@ -146,7 +156,8 @@ class BlobTracker(Node):
         common.publish_counts(self, lambda: {
             "frames_tracked": self.frames, "images_rejected": self.rejected,
             "unpaired_images": self.pairing.dropped, "largest_pair_skew_us": self.pairing.largest_skew_ns // 1000,
-            "full_image_searches": self.full_searches(), "frames_without_tip_prior": self.no_prior},
+            "full_image_searches": self.full_searches(), "frames_without_tip_prior": self.no_prior,
+            "frames_without_reach_check": self.no_reach},
             details=lambda: {**{f"{n}_confidence": f"{c:.3f}" for n, c in self.last_confidence.items()},
                              **{f"{n}_detail": d for n, d in self.last_detail.items()}})
         for side, topic, info in (("left", common.LEFT_IMAGE, common.LEFT_INFO),
@@ -160,19 +171,21 @@ class BlobTracker(Node):
         self.joint_model = self.make_joint_model(v)
         self.prior = None if self.joint_model is None or v.tip_prior_radius <= 0 else \
             {**self.joint_model, "radius": float(v.tip_prior_radius)}
+        self.leg_reach = None if self.joint_model is None or v.target_reach_margin <= 0 else \
+            (reach.LegReach(self.joint_model["model"]), float(v.target_reach_margin))
         if v.robust:
             self.create_service(Trigger, "~/reset_tracking", self.on_reset_tracking)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
     def make_joint_model(self, v) -> dict | None:
         """The model, joint names, marker radius, age limit and joint_states history that the
-        tip prior and target_max_jump's camera moves read, with its joint_states subscription;
-        None when neither is on (or the tracker is not robust)."""
-        if v.tip_prior_radius <= 0 and v.target_max_jump <= 0:
+        tip prior, target_max_jump's camera moves and the reach check read, with its
+        joint_states subscription; None when none is on (or the tracker is not robust)."""
+        if v.tip_prior_radius <= 0 and v.target_max_jump <= 0 and v.target_reach_margin <= 0:
             return None
         if not v.robust:
-            self.get_logger().warn("tip_prior_radius and target_max_jump are only used by the robust "
-                                   "tracker (robust: false)")
+            self.get_logger().warn("tip_prior_radius, target_max_jump and target_reach_margin are only "
+                                   "used by the robust tracker (robust: false)")
             return None
         from ..core.kinematics import LegEyeModel
         from ..core.urdf_model import load_robot
@@ -281,6 +294,29 @@ class BlobTracker(Node):
                                                    p["marker"])[i])
         return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
 
+    # ---------- the reach check (target_reach_margin) ----------
+    def reach_checks(self, stamps: tuple[float, float]) -> tuple[dict | None, str]:
+        """(StereoTracker.track's reach, '') for the left and right images stamped `stamps` [s]
+        (each eye's pose from the joint angles at its own stamp), or (a check that refuses
+        every target candidate, why there is none); (None, '') when the check is off."""
+        if self.leg_reach is None:
+            return None, ""
+        leg_reach, margin = self.leg_reach
+        why = next((self.info_fault.get(side, f"no {side} CameraInfo yet") for side in ("left", "right")
+                    if side not in self.intrinsics), "")
+        poses = []
+        for side, stamp in zip(("left", "right"), stamps):
+            if why:
+                break
+            q, why = self.joints_at(stamp)
+            if q is not None:
+                poses.append(self.joint_model["model"].camera_pose(side, q))
+        if why:
+            return {"target": lambda uv, w=f"no reach check: {why}": w}, why
+        kind = self.finders["target"][1]
+        return {"target": reach.reach_check(leg_reach, tuple(poses), (self.intrinsics["left"], self.intrinsics["right"]),
+                                            margin, kind)}, ""
+
     # ---------- the cameras' moves (target_max_jump) ----------
     def view_at(self, stamp: float):
         """The camera and neck angles (CAMERA_VIEW_JOINTS' order) of the joint state at `stamp`
@@ -386,10 +422,16 @@ class BlobTracker(Node):
             tracker = self.windows["stereo"]
             if not self.use_window:
                 tracker.reset(windows_only=True)
-            priors, why = self.tip_priors(tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right)))
+            stamps = tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right))
+            priors, why = self.tip_priors(stamps)
+            checks, unchecked = self.reach_checks(stamps)
+            self.no_reach += bool(unchecked)
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                left.encoding, priors, self.view_at(left.stamp_sec + left.stamp_nanosec * 1e-9))
+                                left.encoding, priors, self.view_at(stamps[0]), checks)
+            if unchecked and not out["target"].detail.startswith("no reach check"):
+                target = out["target"]    # lost for another reason first: this one too
+                out["target"] = dataclasses.replace(target, detail=f"{target.detail}; no reach check: {unchecked}")
             if why:
                 self.no_prior += 1
                 tip = out["tip"]

@@ -229,16 +229,24 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "joint state or CameraInfo there is no prior and tip_detail says why. 0: no prior",
               unit="px", range=NON_NEGATIVE),
     ParamSpec("tip_prior_max_age", "double", 0.1,
-              "robust, tip_prior_radius > 0: a joint state taken longer than this before the image "
-              "gives no prior", unit="s", range=POSITIVE),
+              "robust, tip_prior_radius or target_reach_margin > 0: a joint state taken longer than "
+              "this before the image gives no prior (nor a reach check)", unit="s", range=POSITIVE),
     ParamSpec("target_max_jump", "double", stereo_tracking.StereoTrackerConfig.target_max_jump,
               "robust: once the target was found with confidence 1, a find farther than this from its "
               "last confident position in either image is not taken (lost, with the distance) until "
               "~/reset_tracking is called; the cameras' moves (joint_states and the URDF) move that "
               "position with them. 0: off", unit="px", range=NON_NEGATIVE),
+    ParamSpec("target_reach_margin", "double", 0.0,
+              "robust: a target must be a point the leg can reach: a stereo pair of target candidates "
+              "whose point, triangulated with the cameras of the joint state at each image and their "
+              "CameraInfo K and D, is farther than this from the tip positions the URDF's joint limits "
+              "allow (core.reach, some 8 mm of grid error on hoap1) is not the target; without a "
+              "usable joint state or CameraInfo the target is lost, target_detail says why. 0: off",
+              unit="m", range=NON_NEGATIVE),
     ParamSpec("robot", "string", DEFAULT_ROBOT,
-              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior and of "
-              "target_max_jump's camera moves (read only when one is > 0)", not_empty=True),
+              "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior, of "
+              "target_max_jump's camera moves and of target_reach_margin's reach (read only when one "
+              "is > 0)", not_empty=True),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 

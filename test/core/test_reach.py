@@ -91,7 +91,7 @@ def test_the_check_keeps_a_reachable_ring_and_says_why_it_drops_another(model, l
     centre = fit.region_centre(model)
     q = looking_at(model, centre)
     poses = reach.camera_poses(model, q)
-    check = reach.reach_check(leg_reach, q, (LENS, LENS), 0.03)
+    check = reach.reach_check(leg_reach, poses, (LENS, LENS), 0.03)
     assert check(raw_points(poses, LENS, centre)) == ""
     out = centre - model.hip_center
     far = model.hip_center + (fit.reach(model) + 0.1) * out / np.linalg.norm(out)   # 0.1 m beyond
