@@ -29,7 +29,8 @@ def demo(tmp_path, *args) -> dict:
     out = subprocess.run([str(executable("lvs")), "demo", "--no-progress", "--summary", str(summary),
                           "--log-dir", str(tmp_path / "logs"), "--plot", str(tmp_path / "t.png"), *args],
                          capture_output=True, text=True, timeout=900)
-    assert out.returncode == 0, out.stdout + out.stderr
+    # (exit 1 when a run does not converge: the summary says how each ended)
+    assert summary.exists(), out.stdout + out.stderr
     return json.loads(summary.read_text())
 
 

@@ -401,6 +401,50 @@ def test_a_burst_of_huge_frames_is_refused_and_the_memory_returns(ros_node, laun
 
 # ---------- the tip prior: joint_states + URDF + CameraInfo ----------
 
+class JointFrames:
+    """Stereo frames to blob_tracker, each after a joint state of the angles q (every joint the
+    tip prior reads) and the CameraInfo of publish_info."""
+
+    def __init__(self, ros_node, proc, model, q):
+        from sensor_msgs.msg import JointState
+        from lvs_ros.core import tip_prior
+        from lvs_ros.ros import common
+        self.node, self.proc, self.q = ros_node, proc, q
+        self.rig = Rig(ros_node)
+        self.joints = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
+        self.info = publish_info(ros_node)
+        self.names = list(tip_prior.prior_joints(model))
+
+    def frame(self, left, right, joint_age=0.0, nan=False, with_info=True):
+        """One joint state joint_age [s] before the next stamp, then the images at that stamp:
+        the features answering them."""
+        from builtin_interfaces.msg import Time
+        from sensor_msgs.msg import JointState
+        rig, node = self.rig, self.node
+        sec = rig.sec + 1
+        js = JointState(name=self.names, position=[float("nan") if nan and n == "j1_hip_pitch" else float(self.q[n])
+                                                   for n in self.names])
+        ns = sec * 1_000_000_000 + 123456789 - round(joint_age * 1e9)
+        js.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        if with_info:
+            self.info()
+        self.joints.publish(js)
+        spin_until(node, lambda: False, 0.1)    # the joint state is in before the images
+        stamp = rig.pair(left, right)
+        key = (stamp.sec, stamp.nanosec)
+        match = [f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key]
+        spin_until(node, lambda: match or match.extend(
+            f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key), 2.0)
+        return match[0] if match else None
+
+    def answer(self, left, right, **kw):
+        for _ in range(30):     # the tracker may join the graph after the first frames
+            f = self.frame(left, right, **kw)
+            if f is not None:
+                return f
+        raise AssertionError(f"no features from blob_tracker: {self.proc.log()}")
+
+
 def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_none(ros_node, launch_node):
     """Two yellow discs of the marker's size at the same rows in both eyes (ambiguous without
     a prior); one of them where the joint angles and the URDF put the tip marker (core.tip_prior
@@ -408,14 +452,11 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     found there; without one (no CameraInfo yet, stale, NaN) there is no prior, the tip is
     ambiguous, and tip_detail says why; a marker farther than the radius from the prior is
     not the marker."""
-    from builtin_interfaces.msg import Time
-    from sensor_msgs.msg import JointState
     from lvs_ros.core import tip_prior
     from lvs_ros.core.camera import Intrinsics
     from lvs_ros.core.kinematics import LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
     from lvs_ros.experiments.scenarios import default_runs
-    from lvs_ros.ros import common
     model = LegEyeModel(load_robot("hoap1"))
     run = default_runs(model)[1]
     tip = model.tip_position(run.start, run.j3)
@@ -424,38 +465,8 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     (ul, vl), (ur, vr) = tip_prior.tip_image_points(model, q, K, K)[0]
     proc = launch_node("blob_tracker", params={"robust": True, "window": False, "target_model": "blob",
                                                "tip_prior_radius": 15.0})
-    rig = Rig(ros_node)
-    joints = ros_node.create_publisher(JointState, common.JOINT_STATES, common.STREAM_QOS)
-    info = publish_info(ros_node)
-    names = list(tip_prior.prior_joints(model))
-    counts = Counts(ros_node)
-
-    def frame(left, right, joint_age=0.0, nan=False, with_info=True):
-        """One joint state joint_age [s] before the next stamp, then the images at that stamp:
-        the features answering them."""
-        sec = rig.sec + 1
-        js = JointState(name=names, position=[float("nan") if nan and n == "j1_hip_pitch" else float(q[n])
-                                              for n in names])
-        ns = sec * 1_000_000_000 + 123456789 - round(joint_age * 1e9)
-        js.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        if with_info:
-            info()
-        joints.publish(js)
-        spin_until(ros_node, lambda: False, 0.1)    # the joint state is in before the images
-        stamp = rig.pair(left, right)
-        key = (stamp.sec, stamp.nanosec)
-        match = [f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key]
-        spin_until(ros_node, lambda: match or match.extend(
-            f for f in rig.features if (f.header.stamp.sec, f.header.stamp.nanosec) == key), 2.0)
-        return match[0] if match else None
-
-    def answer(left, right, **kw):
-        for _ in range(30):     # the tracker may join the graph after the first frames
-            f = frame(left, right, **kw)
-            if f is not None:
-                return f
-        raise AssertionError(f"no features from blob_tracker: {proc.log()}")
-
+    frames, counts = JointFrames(ros_node, proc, model, q), Counts(ros_node)
+    answer = frames.answer
     target = [(80.0, 100.0, 7.0, RED)]
     left = disc_image([(ul, vl, 6.0, YELLOW), (ul + 40.0, vl, 6.0, YELLOW), *target])
     right = disc_image([(ur, vr, 6.0, YELLOW), (ur + 40.0, vr, 6.0, YELLOW), *target])
@@ -488,6 +499,52 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     # /diagnostics counts the frames without a prior: no CameraInfo (one or more), stale, NaN
     assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_tip_prior", 0) >= 3,
                       10.0), counts.latest
+    assert proc.proc.poll() is None, proc.log()
+
+
+def test_a_target_out_of_the_legs_reach_is_lost_and_so_is_one_that_cannot_be_checked(ros_node, launch_node):
+    """target_reach_margin: a red disc where the cameras (the joint state at the image, the
+    published K) see the middle of Table 2's region is the target; one where they see a point
+    0.1 m beyond the leg's length is not ("beyond the leg's reach"); without CameraInfo or
+    with a stale joint state the target is lost with the reason, and /diagnostics counts
+    those frames."""
+    from lvs_ros.core import fit, tip_prior
+    from lvs_ros.core.camera import Intrinsics
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+    centre = fit.region_centre(model)
+    out = centre - model.hip_center
+    far = model.hip_center + (fit.reach(model) + 0.1) * out / np.linalg.norm(out)
+    j = model.inverse_kinematics(centre + [0.0, 0.0, 0.04], 0.0)
+    q = {**model.leg_angles(j, 0.0), **model.camera_angles(*model.fixation_angles(0.5 * (centre + far)))}
+    K = Intrinsics.from_k(W, H, [100.0, 0, (W - 1) / 2, 0, 100.0, (H - 1) / 2, 0, 0, 1])   # publish_info's
+    proc = launch_node("blob_tracker", params={"robust": True, "window": False, "target_model": "blob",
+                                               "target_reach_margin": 0.03})
+    frames, counts = JointFrames(ros_node, proc, model, q), Counts(ros_node)
+
+    def disc_at(point):
+        uv = [tip_prior.project_distorted(model.camera_pose(side, q), K, point) for side in ("left", "right")]
+        assert all(0 < u < W and 0 < v < H for u, v in uv), uv
+        return [disc_image([(u, v, 6.0, RED)]) for u, v in uv], uv
+
+    (near_l, near_r), near_uv = disc_at(centre)
+    (far_l, far_r), _ = disc_at(far)
+    f = frames.answer(near_l, near_r, with_info=False)
+    assert not any(f.target_found) and f.target_detail == "no reach check: no left CameraInfo yet", f.target_detail
+    f = frames.answer(near_l, near_r)
+    assert list(f.target_found) == [True, True] and f.target_detail == "", f.target_detail
+    assert list(f.target) == pytest.approx([near_uv[0][0], near_uv[1][0], near_uv[0][1], near_uv[1][1]], abs=0.3)
+    f = frames.answer(far_l, far_r)
+    assert not any(f.target_found)
+    assert f.target_detail.startswith("a blob at (") and "m beyond the leg's reach (target_reach_margin 0.03 m)" \
+        in f.target_detail, f.target_detail
+    f = frames.answer(near_l, near_r, joint_age=0.5)
+    assert not any(f.target_found)
+    assert f.target_detail.startswith("no reach check: the joint state before the image is 0.500 s older"), \
+        f.target_detail
+    assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_reach_check", 0)
+                      >= 2, 10.0), counts.latest
     assert proc.proc.poll() is None, proc.log()
 
 
