@@ -52,7 +52,8 @@ realtime:
 # `lvs launch sim --background ...`, any of lvs demo's, sweep's or bench's scene options;
 # ros2 launch lvs_ros sim.launch.py background:=...): blob_tracker's robust stereo tracker
 # (docs/tracking.md, "Real scenes"), which reports a feature it is not sure of lost with the
-# reason, with the tip prior, a target that does not jump, and colour ranges about the
+# reason, with the tip prior, a target that does not jump and that the leg can reach
+# (within 3 cm: the reach grid's 7.5 mm and the decoys 41-82 mm beyond it), and colour ranges about the
 # simulation's own marker colours (yellow h 27, red h 0, both fully saturated; a photo holds
 # many colours near blob_tracker's default ranges). `-p` overrides still win.
 real_scene:
@@ -64,6 +65,7 @@ real_scene:
     target_hsv_high: [4, 255, 255]
     tip_prior_radius: 25.0
     target_max_jump: 30.0
+    target_reach_margin: 0.03
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

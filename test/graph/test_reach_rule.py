@@ -56,9 +56,9 @@ def test_a_run_that_followed_the_decoy_ring_halts_with_the_reach_reason(tmp_path
     # never a step toward the decoy ring (within the sim's settling), nor away from the target
     assert min(math.dist(p, decoy) for p in tips) >= math.dist(tips[0], decoy) - 2e-3, r["final_detail"]
     assert r["final_error_mm"] <= r["initial_error_mm"] + 2.0, r["final_detail"]
-    # halted on the decoy ring, with the reason
+    # halted on the decoy ring, with the reason (the tip's may be beside it)
     assert r["final_state"] == "HALTED_FEATURE_LOST", r["final_detail"]
-    assert r["final_detail"].startswith("target lost: a ring at ("), r["final_detail"]
+    assert "target lost: a ring at (" in r["final_detail"], r["final_detail"]
     assert f"m beyond the leg's reach (target_reach_margin {MARGIN:g} m)" in r["final_detail"]
 
 
