@@ -354,13 +354,14 @@ def steady_ring(centres: np.ndarray, max_influence: float, beads: int = 0):
     return None
 
 
-# Rings in one group of beads (split_rings): two rings that touch (their beads join), or a
+# Rings in one group of beads (_split_ring, ring_of_beads): two rings that touch (their beads join), or a
 # ring with beads hidden by something in front of it or joined to another red thing
 SPLIT_MIN_BEADS = 12       # whole beads of the known count a ring found in a group must keep
 SPLIT_CIRCLE = 0.15        # a centre this far (x the circle's radius) off a triple's circle is on it
 SPLIT_ELLIPSE = 0.25       # a centre this far (x the bead spacing) off the refined ellipse is on it
 SPLIT_SPACING = 0.25       # the circle's bead spacing (2 R sin(pi / N)) within this of its beads'
 SPLIT_MAX_RINGS = 3
+SPLIT_GUESSES = 8          # circles of the most centres whose ellipse ring_of_beads tries
 SPLIT_MAX_REST = 3         # bead centres of a group on no ring found in it: more may be another
                            # ring hidden in part (the target behind the leg, beside a decoy ring)
 
@@ -436,7 +437,7 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
     order = many[good][np.argsort(-count[many[good]], kind="stable")]
     median = dict(zip(many[good].tolist(), median[good].tolist()))
     tried = set()
-    for t in order[:8]:
+    for t in order[:SPLIT_GUESSES]:
         members = np.nonzero(on[t])[0]
         key = tuple(members)
         if key in tried:
