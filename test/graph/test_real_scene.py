@@ -276,7 +276,10 @@ def test_a_target_that_vanishes_beside_a_decoy_ring_halts_the_servo_which_never_
     overrides = {"hoap1_bridge": {"pybullet.start_positions": [*map(float, start), j3],
                                   "pybullet.fixate_point": fixate.tolist()},
                  "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea"},
-                 "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX, "target_max_jump": 30.0}}
+                 # the jump rule alone: the decoy lies 3.8 cm beyond the leg's reach, which the
+                 # photo's real_scene layer would refuse too, even after the reset
+                 "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX, "target_max_jump": 30.0,
+                                  "target_reach_margin": 0.0}}
     status, tips, marks = [], [], []     # marks: how many true tips had come with each status
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", lambda m: (status.append(m), marks.append(len(tips))), 50)
     ros_node.create_subscription(PointStamped, "lvs/sim/tip_position", tips.append, 50)
