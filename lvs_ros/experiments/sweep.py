@@ -418,8 +418,8 @@ def _run_all(args, tasks: list, conds: list[Condition], settings: dict, model: L
     session = pool = None
     if args.graph:
         from ..experiments.graph_session import GraphSession
-        args.graph_parameters = graph_overrides(args, table_path)
-        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=args.graph_parameters)
+        session = GraphSession(args.log_dir or out / "logs", args.robot, overrides=graph_overrides(args, table_path))
+        args.graph_parameters = session.graph.overrides    # with the graph file's layers (real_scene)
         results = ([row] for t in tasks for row in _graph_rows(session, model, t, conds, args.time_limit))
     elif args.jobs == 1:
         _init_worker(settings)
