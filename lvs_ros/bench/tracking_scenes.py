@@ -32,7 +32,7 @@ import time
 import cv2
 import numpy as np
 
-from ..core import debug_view, stereo_tracking, tip_prior, tracking
+from ..core import debug_view, reach, stereo_tracking, tip_prior, tracking
 from ..core.baselines import pixel_ray
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
@@ -122,6 +122,7 @@ def run(args) -> dict:
     frame = 0
     with StereoScene(urdf_path(args.robot), K, dressing=dressing) as scene:
         m = scene.model
+        leg_reach = reach.LegReach(m) if args.target_reach_margin > 0 else None
         for index, (j3, pair) in enumerate(pairs_for(m, K, args.poses, args.seed)):
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
             scene.set_target(pair.target_xyz)
@@ -141,7 +142,11 @@ def run(args) -> dict:
                     # as blob_tracker's: with the marker's expected image radii (a cut marker's test)
                     priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0,
                                                                   tip_prior.tip_image_radii(m, q, K, K, scene.marker_radius))}
-                result = track.track(left, right, priors=priors) if hasattr(track, "track") else track(left, right)
+                # as blob_tracker's target_reach_margin: a target the leg cannot reach is no candidate
+                checks = None if leg_reach is None else {"target": reach.reach_check(
+                    leg_reach, reach.camera_poses(m, q), (K, K), args.target_reach_margin)}
+                result = track.track(left, right, priors=priors, reach=checks) if hasattr(track, "track") \
+                    else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
                     continue
@@ -174,7 +179,8 @@ def run(args) -> dict:
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
                     "height": args.height, "hsv": args.hsv,
-                    "ring_outline": args.ring_outline, "tip_prior_px": args.tip_prior, "steps": args.steps, "seed": args.seed,
+                    "ring_outline": args.ring_outline, "tip_prior_px": args.tip_prior,
+                    "target_reach_margin_m": args.target_reach_margin, "steps": args.steps, "seed": args.seed,
                     "distractors": args.distractors, "camera_effects": args.camera_effects},
             "rows": rows}
 
@@ -198,6 +204,9 @@ def main(argv=None) -> int:
     ap.add_argument("--tip-prior", type=float, default=0.0, metavar="PX",
                     help="robust: the tip searched within PX (at 320 px width) of its projection from the "
                          "joint angles and the URDF (0: no prior)")
+    ap.add_argument("--target-reach-margin", type=float, default=0.0, metavar="M",
+                    help="robust: a target pair triangulating more than M [m] from the leg's reach is no "
+                         "candidate (blob_tracker's target_reach_margin; 0: off)")
     ap.add_argument("--ring-outline", action="store_true",
                     help="robust: a ring whose beads merged may be found by its outlines (coarse, "
                          "core.stereo_tracking ring_outline)")

@@ -28,3 +28,13 @@ def test_on_a_photo_todays_tracker_is_wrong_and_the_robust_one_is_not(tmp_path):
     robust = run(tmp_path, "robust", "--background", "skimage:astronaut", "--tip-prior", "25")
     assert today["wrong"] == 2 and today["worst_px"] > 20.0, today
     assert robust["wrong"] == 0 and robust["worst_px"] <= 5.0, robust
+
+
+def test_the_reach_rule_keeps_every_reachable_target(tmp_path):
+    """--target-reach-margin as blob_tracker's: the sweep's targets are within the leg's reach,
+    so the verdicts are those without the rule (a wrong camera pose or K would refuse them)."""
+    plain = run(tmp_path, "plain")
+    ruled = run(tmp_path, "ruled", "--target-reach-margin", "0.03")
+    assert ruled["run"]["target_reach_margin_m"] == 0.03
+    assert [r["verdict"] for r in ruled["rows"]] == [r["verdict"] for r in plain["rows"]], ruled["rows"]
+    assert not any("beyond the leg's reach" in r["target_detail"] for r in ruled["rows"]), ruled["rows"]
