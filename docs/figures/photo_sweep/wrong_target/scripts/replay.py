@@ -1,5 +1,5 @@
 """Scratch: replay a bag's stereo frames through StereoTracker (target only) offline, against the
-truth; MAXJUMP > 0 turns on tipfit's target_max_jump (if the module has it). Also counts, per
+truth; MAXJUMP > 0 turns on target_max_jump (if the module has it). Also counts, per
 frame, the red groups of a ring's size that failed the ring's shape test (near misses)."""
 import sys, math, importlib, numpy as np, cv2, dataclasses
 from rclpy.serialization import deserialize_message
