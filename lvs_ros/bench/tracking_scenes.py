@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 
 from ..core import debug_view, reach, stereo_tracking, tip_prior, tracking
-from ..core.baselines import pixel_ray
+from ..core.baselines import pixel_ray, ray_midpoint
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
 from ..core.simulate import sample_pairs
@@ -95,12 +95,8 @@ def score(result: dict, truth: dict) -> tuple[str, float]:
 def triangulation_error(poses, K: Intrinsics, feature, xyz) -> float:
     """[mm] from xyz of the midpoint of the viewing rays through a found feature's left and
     right points, cameras at their true poses (base_link -> optical)."""
-    (o1, d1), (o2, d2) = (pixel_ray(T, K, b.u - K.cx, b.v - K.cy)
-                          for T, b in zip(poses, (feature.left, feature.right)))
-    w, b = o1 - o2, float(d1 @ d2)
-    s = (b * (d2 @ w) - d1 @ w) / (1.0 - b * b)
-    t = ((d2 @ w) - b * (d1 @ w)) / (1.0 - b * b)
-    return 1e3 * float(np.linalg.norm(0.5 * (o1 + s * d1 + o2 + t * d2) - xyz))
+    rays = (pixel_ray(T, K, b.u - K.cx, b.v - K.cy) for T, b in zip(poses, (feature.left, feature.right)))
+    return 1e3 * float(np.linalg.norm(ray_midpoint(*rays) - xyz))
 
 
 def run(args) -> dict:
