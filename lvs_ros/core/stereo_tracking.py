@@ -117,17 +117,24 @@ class StereoTrackerConfig:
     # an outline's point is the image of the ring's centre from the ellipses of its band's two
     # edges (ring_conic_centre), taken when their eigen-gap is at most this (0: concentric)
     max_conic_gap: float = 0.2
+    # a ring group that gives no ring is searched again on its pixels whose chroma (smoothed)
+    # is at least this fraction of the largest within a bead's reach (bead_contrast_mask):
+    # the camera's blur and chroma subsampling fill the gaps between beads with their colour,
+    # not with their strength (0: off)
+    bead_contrast: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
     """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
     outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise; cut:
-    a marker that passed cut_sphere's test only (the prior's looser one)."""
+    a marker that passed cut_sphere's test only (the prior's looser one); beads: the bead
+    centres a ring's bead fit kept (0: not found by its beads)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
     cut: bool = False
+    beads: int = 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -488,7 +495,7 @@ def _clean_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarra
             if ring_clutter(sub, steady[1], blob, config.min_area, config.max_ring_shift, config.ring_beads,
                             config.max_bead_influence):
                 return None
-            return blob, sub
+            return blob, sub, steady[1]
         x0, y0 = (np.floor(lo - grow)).astype(int).clip(0)
         x1, y1 = np.ceil(hi + grow).astype(int) + 1
         inner = np.zeros_like(sub)
@@ -514,7 +521,7 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
     again = steady_ring(again[1], config.max_bead_influence, config.ring_beads)
     if again is None or math.dist(again[0], steady[0]) > config.max_ring_shift:
         return None
-    return Blob(True, again[0][0], again[0][1], float(np.count_nonzero(inner))), inner
+    return Blob(True, again[0][0], again[0][1], float(np.count_nonzero(inner))), inner, again[1]
 
 
 def _split_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarray | None = None) -> list:
@@ -546,7 +553,7 @@ def _split_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarra
         again = None if again is None else steady_ring(again[1], config.max_bead_influence, config.ring_beads)
         if again is None or math.dist(again[0], uv) > config.max_ring_shift:
             return []
-        out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner))
+        out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner, kept))
         mask = mask & ~band
         pools = [np.delete(pool, members, axis=0), tracking.mask_bead_centres(mask)]
 
@@ -693,6 +700,46 @@ def _peeled(sub: np.ndarray, width: int):
         yield sub & ~cv2.dilate(core * 255, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
 
 
+BEAD_CONTRAST_REACH = 3.0   # [px at 320 px width] the neighbourhood of bead_contrast_mask
+BEAD_CONTRAST_SMOOTH = 1.0  # [px at 320 px width] its chroma's Gaussian sigma
+CONTRAST_MIN_BEADS = 12     # beads a ring found on the contrast mask must be fitted to
+
+
+def bead_contrast_mask(sub: np.ndarray, chroma: np.ndarray, fraction: float, width: int) -> np.ndarray:
+    """sub (uint8) less its pixels whose chroma (max - min of the channels, sub's shape),
+    smoothed, is under `fraction` of the largest within BEAD_CONTRAST_REACH: a bead's colour
+    is strongest at its middle and the background shows between beads, so beads that the
+    mask joined part again (their gaps hold the ring's hue, smeared in by the lens's blur and
+    the compression's halved chroma, but not its strength)."""
+    scale = width / 320.0
+    smooth = cv2.GaussianBlur(chroma, (0, 0), BEAD_CONTRAST_SMOOTH * scale)
+    reach = max(1, int(round(BEAD_CONTRAST_REACH * scale)))
+    peak = cv2.dilate(smooth, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1,) * 2))
+    return sub & (smooth >= fraction * peak).view(np.uint8) * 255
+
+
+def _contrast_candidates(sub: np.ndarray, hsv: np.ndarray, origin, config: StereoTrackerConfig, width: int,
+                         image: np.ndarray, local=(0, 0)) -> list[Candidate]:
+    """The rings of a group's mask (sub, at local in hsv and image, origin in the full image)
+    searched again on its bead_contrast_mask, each fitted to at least CONTRAST_MIN_BEADS
+    beads (a part of a ring, the rest hidden or merged with a decoy ring across it, fits
+    within the rms and pixels off), its area the pixels of sub within its box (as the other
+    eye's plain mask counts them)."""
+    lx, ly = local
+    h, w = sub.shape
+    s = hsv[ly:ly + h, lx:lx + w].astype(np.float32)
+    sharp = bead_contrast_mask(sub, s[..., 1] * s[..., 2] / 255.0, config.bead_contrast, width)
+    out = []
+    for found in _ring_search(sharp, hsv, image, config, origin, width, local, contrast=False):
+        if found.beads < CONTRAST_MIN_BEADS:
+            continue
+        bx, by, bw, bh = found.box
+        x0, y0 = bx - origin[0], by - origin[1]
+        area = float(np.count_nonzero(sub[max(y0, 0):y0 + bh, max(x0, 0):x0 + bw]))
+        out.append(dataclasses.replace(found, blob=Blob(True, found.blob.u, found.blob.v, area)))
+    return out
+
+
 def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
                      image: np.ndarray, local=(0, 0)) -> list[Candidate]:
     """The ring candidates of a mask holding one group's pixels (origin: its top-left in the
@@ -711,10 +758,11 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
         split = _split_ring(mask, config, mask_centres)
         if split:
             break
-    for blob, mask in split:
+    for blob, mask, kept in split:
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
         if sized((bx, by, bw, bh), width, config.ring_radius):
-            out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh)))
+            out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh),
+                                 beads=len(kept)))
     return out or ([one] if one is not None else [])
 
 
@@ -750,11 +798,11 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
         return Candidate(Blob(True, point[0] - dx + x, point[1] - dy + y, float(np.count_nonzero(sub))),
                          (bx + x, by + y, bw, bh), outline[2])
-    blob, sub = found
+    blob, sub, kept = found
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None
-    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh))
+    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh), beads=len(kept))
 
 
 def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
@@ -770,21 +818,7 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
     width = width or hsv.shape[1]
     out = []
     if kind == "ring":
-        grown = mask if config.ring_join <= 0 else \
-            cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
-        n, labels, stats, _ = tracking.components(grown)
-        for k in range(1, n):
-            x, y, w, h, area = stats[k]
-            # too small or too large for a ring (its box grown by ring_join on every side)
-            if area < config.min_area or not sized((x, y, w - 2 * config.ring_join, h - 2 * config.ring_join),
-                                                   width, config.ring_radius):
-                continue
-            sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-            out += _ring_candidates(sub, (x + ox, y + oy), config, width, image, (x, y))
-        for sub in _bead_groups(mask, config, width):
-            out += [found for found in _ring_candidates(sub, (ox, oy), config, width, image)
-                    if all(math.hypot(found.blob.u - c.blob.u, found.blob.v - c.blob.v) > 1.0 for c in out)]
-        return out
+        return _ring_search(mask, hsv, image, config, origin, width, contrast=config.bead_contrast > 0)
     n, labels, stats, _ = tracking.components(mask)
     for k in range(1, n):
         x, y, w, h, area = stats[k]
@@ -811,6 +845,38 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         if blob.found:
             out.append(Candidate(Blob(True, blob.u + x0 + ox, blob.v + y0 + oy, blob.area),
                                  (int(x) + ox, int(y) + oy, int(w), int(h)), cut=is_cut))
+    return out
+
+
+def _ring_search(mask: np.ndarray, hsv: np.ndarray, image: np.ndarray, config: StereoTrackerConfig, origin,
+                 width: int, local=(0, 0), contrast: bool = False) -> list[Candidate]:
+    """candidates' rings of a threshold mask (at local in hsv and image, whose top-left is at
+    origin in the full image): its ring-sized components (grown by ring_join) and its bead
+    groups; contrast: a component that gives none is searched again on its
+    bead_contrast_mask (_contrast_candidates)."""
+    ox, oy = origin
+    lx, ly = local
+    out = []
+
+    def add(found):
+        out.extend(f for f in found if all(math.hypot(f.blob.u - c.blob.u, f.blob.v - c.blob.v) > 1.0 for c in out))
+
+    grown = mask if config.ring_join <= 0 else \
+        cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
+    n, labels, stats, _ = tracking.components(grown)
+    for k in range(1, n):
+        x, y, w, h, area = stats[k]
+        # too small or too large for a ring (its box grown by ring_join on every side)
+        if area < config.min_area or not sized((x, y, w - 2 * config.ring_join, h - 2 * config.ring_join),
+                                               width, config.ring_radius):
+            continue
+        sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
+        found = _ring_candidates(sub, (x + ox, y + oy), config, width, image, (x + lx, y + ly))
+        if not found and contrast:
+            found = _contrast_candidates(sub, hsv, (x + ox, y + oy), config, width, image, (x + lx, y + ly))
+        add(found)
+    for sub in _bead_groups(mask, config, width):
+        add(_ring_candidates(sub, (ox, oy), config, width, image, local))
     return out
 
 

@@ -116,6 +116,7 @@ def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
                                                min_separation=float(v.min_separation),
                                                ring_beads=int(v.ring_beads), ring_outline=bool(v.ring_outline),
                                                max_conic_gap=float(v.max_conic_gap),
+                                               bead_contrast=float(v.bead_contrast),
                                                target_max_jump=float(v.target_max_jump))
 
 

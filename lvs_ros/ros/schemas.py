@@ -215,6 +215,12 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "robust, ring_outline: an outline's two edge ellipses are taken as concentric "
               "circles when the eigen-gap of inv(C_outer) C_inner is at most this (0: exactly "
               "concentric; two unrelated ellipses give ~0.3 and more)", range=POSITIVE),
+    ParamSpec("bead_contrast", "double", stereo_tracking.StereoTrackerConfig.bead_contrast,
+              "robust: a group of the target's colour that gives no ring is searched again on its "
+              "pixels whose smoothed chroma is at least this fraction of the largest about them "
+              "(blur and MJPEG's halved chroma fill the gaps between beads with their hue, not "
+              f"with their strength); a ring found so must keep {stereo_tracking.CONTRAST_MIN_BEADS} "
+              "beads in its fit; 0: off", range=Range.closed(0.0, 1.0)),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

@@ -550,4 +550,4 @@ def test_a_split_leaves_no_ring_when_part_of_another_is_left_beside_it():
         assert tracking.components(mask)[0] == 2
         return stereo_tracking._split_ring(mask, stereo_tracking.StereoTrackerConfig())
     assert split((12, 13, 14, 15, 0, 1, 2, 3)) == []
-    assert [round(b.u, 1) for b, _ in split(())] == [120.3, 180.3]
+    assert [round(b.u, 1) for b, *_ in split(())] == [120.3, 180.3]
