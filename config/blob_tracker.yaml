@@ -64,7 +64,7 @@ blob_tracker:
     max_conic_gap: 0.2  #: double, > 0, finite; read at start
     # robust: a group of the target's colour that gives no ring is searched again on its
     # pixels of at least this fraction of the largest smoothed chroma about them (beads that
-    # blur and MJPEG joined part again); such a ring keeps 12 beads in its fit. 0: off
+    # blur and MJPEG joined part again); such a ring keeps 10 of its 16 beads in its fit. 0: off
     bead_contrast: 0.0  #: double, in [0, 1], finite; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image

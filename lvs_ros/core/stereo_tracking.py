@@ -702,7 +702,7 @@ def _peeled(sub: np.ndarray, width: int):
 
 BEAD_CONTRAST_REACH = 3.0   # [px at 320 px width] the neighbourhood of bead_contrast_mask
 BEAD_CONTRAST_SMOOTH = 1.0  # [px at 320 px width] its chroma's Gaussian sigma
-CONTRAST_MIN_BEADS = 12     # beads a ring found on the contrast mask must be fitted to
+CONTRAST_MIN_SHARE = 0.625  # of a ring's beads (ring_beads, else TARGET_RING_BEADS) its fit on the contrast mask keeps
 
 
 def bead_contrast_mask(sub: np.ndarray, chroma: np.ndarray, fraction: float, width: int) -> np.ndarray:
@@ -721,17 +721,18 @@ def bead_contrast_mask(sub: np.ndarray, chroma: np.ndarray, fraction: float, wid
 def _contrast_candidates(sub: np.ndarray, hsv: np.ndarray, origin, config: StereoTrackerConfig, width: int,
                          image: np.ndarray, local=(0, 0)) -> list[Candidate]:
     """The rings of a group's mask (sub, at local in hsv and image, origin in the full image)
-    searched again on its bead_contrast_mask, each fitted to at least CONTRAST_MIN_BEADS
-    beads (a part of a ring, the rest hidden or merged with a decoy ring across it, fits
+    searched again on its bead_contrast_mask, each fitted to at least CONTRAST_MIN_SHARE of
+    its beads (a part of a ring, the rest hidden or merged with a decoy ring across it, fits
     within the rms and pixels off), its area the pixels of sub within its box (as the other
     eye's plain mask counts them)."""
     lx, ly = local
     h, w = sub.shape
     s = hsv[ly:ly + h, lx:lx + w].astype(np.float32)
     sharp = bead_contrast_mask(sub, s[..., 1] * s[..., 2] / 255.0, config.bead_contrast, width)
+    least = math.ceil(CONTRAST_MIN_SHARE * (config.ring_beads or TARGET_RING_BEADS))
     out = []
     for found in _ring_search(sharp, hsv, image, config, origin, width, local, contrast=False):
-        if found.beads < CONTRAST_MIN_BEADS:
+        if found.beads < least:
             continue
         bx, by, bw, bh = found.box
         x0, y0 = bx - origin[0], by - origin[1]

@@ -219,8 +219,8 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "robust: a group of the target's colour that gives no ring is searched again on its "
               "pixels whose smoothed chroma is at least this fraction of the largest about them "
               "(blur and MJPEG's halved chroma fill the gaps between beads with their hue, not "
-              f"with their strength); a ring found so must keep {stereo_tracking.CONTRAST_MIN_BEADS} "
-              "beads in its fit; 0: off", range=Range.closed(0.0, 1.0)),
+              "with their strength); a ring found so must keep "
+              f"{stereo_tracking.CONTRAST_MIN_SHARE:g} of ring_beads in its fit; 0: off", range=Range.closed(0.0, 1.0)),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

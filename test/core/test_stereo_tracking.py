@@ -551,3 +551,36 @@ def test_a_split_leaves_no_ring_when_part_of_another_is_left_beside_it():
         return stereo_tracking._split_ring(mask, stereo_tracking.StereoTrackerConfig())
     assert split((12, 13, 14, 15, 0, 1, 2, 3)) == []
     assert [round(b.u, 1) for b, *_ in split(())] == [120.3, 180.3]
+
+
+def merged_ring(cu, cv, skip=(), sigma=1.0, quality=80):
+    """The target's ring of 16 beads on a dark blue 320 x 240 frame, blurred and JPEG-compressed
+    (chroma halved) as the `realistic` camera effects do, so that its beads merge in the colour
+    mask; skip: bead indices left out."""
+    import cv2
+    image = bead_ring(np.full((240, 320, 3), (40, 50, 110), np.uint8), (cu, cv), 30.0, 5.0, squash=(1.0, 1.0),
+                      skip=skip)
+    image = cv2.GaussianBlur(image, (0, 0), sigma)
+    _, buf = cv2.imencode(".jpg", image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+
+
+def test_beads_merged_by_blur_and_jpeg_part_again_on_their_chroma_and_give_the_ring():
+    left, right = merged_ring(150.3, 120.6), merged_ring(156.8, 120.4)
+    assert ring_candidates(left) == [] and ring_candidates(right) == []
+    config = stereo_tracking.StereoTrackerConfig(bead_contrast=0.85)
+    out = stereo_tracking.StereoTracker(RING_FINDERS, config).track(left, right)["target"]
+    assert out.found and out.confidence == (1.0, 1.0) and out.detail == ""
+    assert (out.left.u, out.left.v, out.right.u, out.right.v) == pytest.approx((150.3, 120.6, 156.8, 120.4), abs=0.3)
+    # its area is the colour mask's, as a ring found by the plain mask in the other eye counts it
+    mask = tracking.threshold(tracking.to_hsv(left), tracking.TARGET_HSV)
+    assert out.left.area == pytest.approx(np.count_nonzero(mask), rel=0.05)
+
+
+def test_a_ring_parted_on_its_chroma_must_keep_ten_beads():
+    config = stereo_tracking.StereoTrackerConfig(bead_contrast=0.85)
+    assert ring_candidates(merged_ring(150.3, 120.6, skip=(0, 1, 2)), config) != []
+    # half of it (the rest hidden, or merged with a decoy ring across it) fits within the rms
+    # but is poorly determined: not taken
+    half = merged_ring(150.3, 120.6, skip=tuple(range(8)))
+    assert ring_candidates(half, config) == []
