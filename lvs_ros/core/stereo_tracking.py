@@ -234,15 +234,19 @@ def cut_sphere(found, prior) -> bool:
     return np.count_nonzero(filled) - np.count_nonzero(box) <= CUT_MAX_HOLE * area
 
 
+def _bead_like(stats: np.ndarray, config: StereoTrackerConfig, width: int) -> np.ndarray:
+    """Which components (rows of OpenCV's stats) may be one bead: small and compact."""
+    w, h, area = stats[:, 2], stats[:, 3], stats[:, 4]
+    longer, shorter = np.maximum(w, h), np.minimum(w, h)
+    return (area >= 3) & (longer <= config.ring_radius[1] * width) & (shorter >= 0.5 * longer) & (area >= 0.5 * w * h)
+
+
 def _bead_groups(mask: np.ndarray, config: StereoTrackerConfig, width: int) -> list[np.ndarray]:
     """Masks (the mask's shape) of groups of separate bead-like blobs (small, compact) linked
     to neighbours of about their size within four of their sizes: a ring whose beads touch
     other red things only through gaps the dilation closes."""
     n, labels, stats, centroids = tracking.components(mask)
-    w, h, area = stats[1:, 2], stats[1:, 3], stats[1:, 4]
-    longer, shorter = np.maximum(w, h), np.minimum(w, h)
-    beads = (np.nonzero((area >= 3) & (longer <= config.ring_radius[1] * width) & (shorter >= 0.5 * longer)
-                        & (area >= 0.5 * w * h))[0] + 1).tolist()
+    beads = (np.nonzero(_bead_like(stats[1:], config, width))[0] + 1).tolist()
     if len(beads) < tracking.RING_MIN_BEADS:
         return []
     c = centroids[beads]
@@ -730,14 +734,26 @@ def _contrast_candidates(sub: np.ndarray, hsv: np.ndarray, origin, config: Stere
     s = hsv[ly:ly + h, lx:lx + w].astype(np.float32)
     sharp = bead_contrast_mask(sub, s[..., 1] * s[..., 2] / 255.0, config.bead_contrast, width)
     least = math.ceil(CONTRAST_MIN_SHARE * (config.ring_beads or TARGET_RING_BEADS))
+    found = [f for f in _ring_search(sharp, hsv, image, config, origin, width, local, contrast=False)
+             if f.beads >= least]
+    if not found and config.ring_beads > 0:
+        # beads the contrast mask parted are its components: their centroids, one ring of them
+        n, _, stats, centroids = tracking.components(sharp)
+        ring = ring_of_beads(centroids[1:][_bead_like(stats[1:], config, width)], config.ring_beads,
+                             config.max_bead_influence)
+        if ring is not None and len(ring[1]) >= least:
+            (u, v), kept, _ = ring
+            lo, hi = np.floor(kept.min(axis=0)).astype(int), np.ceil(kept.max(axis=0)).astype(int)
+            pad = int(math.ceil(0.5 * np.median(stats[1:, 2])))
+            (x0, y0), (x1, y1) = (lo - pad).clip(0), hi + pad + 1
+            found = [Candidate(Blob(True, u + origin[0], v + origin[1], 0.0),
+                               (x0 + origin[0], y0 + origin[1], x1 - x0, y1 - y0), beads=len(kept))]
     out = []
-    for found in _ring_search(sharp, hsv, image, config, origin, width, local, contrast=False):
-        if found.beads < least:
-            continue
-        bx, by, bw, bh = found.box
+    for f in found:
+        bx, by, bw, bh = f.box
         x0, y0 = bx - origin[0], by - origin[1]
         area = float(np.count_nonzero(sub[max(y0, 0):y0 + bh, max(x0, 0):x0 + bw]))
-        out.append(dataclasses.replace(found, blob=Blob(True, found.blob.u, found.blob.v, area)))
+        out.append(dataclasses.replace(f, blob=Blob(True, f.blob.u, f.blob.v, area)))
     return out
 
 
