@@ -10,11 +10,13 @@ approximate (encoder offsets, an uncalibrated head): only a prior with a search 
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 from .camera import Intrinsics, project
+from .history import StampedHistory
 from .kinematics import TIP_LINK, LegEyeModel
 
 SIDES = ("left", "right")
@@ -50,26 +52,70 @@ def project_distorted(T_base_optical: np.ndarray, K: Intrinsics, point) -> tuple
     return u, v
 
 
+def angles_error(model: LegEyeModel, q: dict[str, float]) -> str:
+    """Why the joint angles q (names -> rad) give no prior ('' when they do): a joint of
+    prior_joints missing or not finite."""
+    missing = [n for n in prior_joints(model) if n not in q]
+    if missing:
+        return f"no angle of {', '.join(missing)}"
+    bad = [n for n in prior_joints(model) if not math.isfinite(float(q[n]))]
+    if bad:
+        return f"the angle of {', '.join(bad)} is not finite"
+    return ""
+
+
+class EyesAt:
+    """The two cameras and the tip marker at one joint state q (names -> rad, every joint of
+    prior_joints): each eye's camera pose (base_link -> its optical frame) and the tip's centre
+    in base_link, each computed once, when first read, for everything that reads them in a
+    stereo frame (the tip prior, the reach check; q itself: the target's camera moves)."""
+
+    def __init__(self, model: LegEyeModel, q: dict[str, float]):
+        self.model, self.q = model, q
+
+    @functools.cached_property
+    def poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T_L, T_R): base_link -> each eye's optical frame (reach.camera_poses)."""
+        return tuple(self.model.camera_pose(side, self.q) for side in SIDES)
+
+    @functools.cached_property
+    def tip(self) -> np.ndarray:
+        """The tip marker's centre in base_link [m] (forward kinematics of the leg chain)."""
+        return self.model.leg.forward(self.q)[:3, 3]
+
+    def image_points(self, left: Intrinsics,
+                     right: Intrinsics) -> tuple[tuple[tuple[float, float], tuple[float, float]] | None, str]:
+        """tip_image_points for these angles."""
+        why = angles_error(self.model, self.q)
+        if why:
+            return None, why
+        points = []
+        for side, T, K in zip(SIDES, self.poses, (left, right)):
+            uv = project_distorted(T, K, self.tip)
+            if uv is None or not all(math.isfinite(x) for x in uv):
+                return None, f"the tip is not in front of the {side} camera"
+            points.append(uv)
+        return (points[0], points[1]), ""
+
+    def image_radii(self, left: Intrinsics, right: Intrinsics, radius: float) -> tuple[float, float] | None:
+        """tip_image_radii for these angles."""
+        out = []
+        for T, K in zip(self.poses, (left, right)):
+            pc = np.linalg.solve(T, np.append(self.tip, 1.0))[:3]
+            d2 = float(pc @ pc) - radius * radius
+            if not (pc[2] > 0 and d2 > 0):
+                return None
+            out.append(0.5 * (K.fx + K.fy) * radius / math.sqrt(d2))
+        return out[0], out[1]
+
+
 def tip_image_points(model: LegEyeModel, q: dict[str, float], left: Intrinsics,
                      right: Intrinsics) -> tuple[tuple[tuple[float, float], tuple[float, float]] | None, str]:
     """((u_L, v_L), (u_R, v_R)) [px] of the tip marker's centre for the joint angles q (names ->
     rad, every joint of prior_joints), and '' ; or (None, why) when there is no prior: a joint
     missing or not finite, or the tip not in front of an eye. A point outside the image is a
     prior still (the marker is out of view there)."""
-    missing = [n for n in prior_joints(model) if n not in q]
-    if missing:
-        return None, f"no angle of {', '.join(missing)}"
-    bad = [n for n in prior_joints(model) if not math.isfinite(float(q[n]))]
-    if bad:
-        return None, f"the angle of {', '.join(bad)} is not finite"
-    tip = model.leg.forward(q)[:3, 3]
-    points = []
-    for side, K in zip(SIDES, (left, right)):
-        uv = project_distorted(model.camera_pose(side, q), K, tip)
-        if uv is None or not all(math.isfinite(x) for x in uv):
-            return None, f"the tip is not in front of the {side} camera"
-        points.append(uv)
-    return (points[0], points[1]), ""
+    return EyesAt(model, q).image_points(left, right)
 
 
 def marker_radius(model: LegEyeModel) -> float:
@@ -88,15 +134,7 @@ def tip_image_radii(model: LegEyeModel, q: dict[str, float], left: Intrinsics, r
     angles q (every joint of prior_joints, finite): f r / sqrt(d^2 - r^2), d its distance from
     each eye's optical centre (exact on the optical axis, within a few per cent across the
     image). None when the tip is not in front of an eye."""
-    tip = model.leg.forward(q)[:3, 3]
-    out = []
-    for side, K in zip(SIDES, (left, right)):
-        pc = np.linalg.solve(model.camera_pose(side, q), np.append(tip, 1.0))[:3]
-        d2 = float(pc @ pc) - radius * radius
-        if not (pc[2] > 0 and d2 > 0):
-            return None
-        out.append(0.5 * (K.fx + K.fy) * radius / math.sqrt(d2))
-    return out[0], out[1]
+    return EyesAt(model, q).image_radii(left, right, radius)
 
 
 def reproject(model: LegEyeModel, left: Intrinsics, right: Intrinsics, points, q_then: dict[str, float],
@@ -119,3 +157,33 @@ def reproject(model: LegEyeModel, left: Intrinsics, right: Intrinsics, points, q
     point = 0.5 * (o1 + s * d1 + o2 + t * d2)
     out = [project_distorted(model.camera_pose(side, q_now), K, point) for side, K in zip(SIDES, (left, right))]
     return None if None in out else (out[0], out[1])
+
+
+def joint_state_at(history: StampedHistory, stamp: float, max_age: float) -> tuple[dict | None, str]:
+    """(the joint angles in effect at `stamp` [s], '') or (None, why there are none): the newest
+    joint state of `history` (stamp -> angles, or the reason a message was refused) at or before
+    it, at most max_age [s] older."""
+    found = history.at(stamp)
+    if found is None:
+        return None, "no joint_states yet"
+    taken, q = found
+    if taken > stamp:
+        return None, f"every joint state kept is newer than the image (by {taken - stamp:.3f} s or more)"
+    if stamp - taken > max_age:
+        return None, (f"the joint state before the image is {stamp - taken:.3f} s older than it "
+                      f"(tip_prior_max_age {max_age:g} s)")
+    return (None, q) if isinstance(q, str) else (q, "")
+
+
+def frame_eyes(model: LegEyeModel, history: StampedHistory, stamps: tuple[float, float],
+               max_age: float) -> tuple[tuple[EyesAt | None, str], tuple[EyesAt | None, str]]:
+    """For the left and the right image of a stereo frame, stamped `stamps` [s]: (the cameras and
+    the tip at the joint state at its own stamp (joint_state_at), '') or (None, why there is
+    none). One look-up per image; both images of one joint state share one EyesAt, so its poses
+    are computed once for the frame."""
+    out: list[tuple[EyesAt | None, str]] = []
+    for stamp in stamps:
+        q, why = joint_state_at(history, stamp, max_age)
+        shared = next((e for e, _ in out if e is not None and e.q is q), None)
+        out.append((None, why) if q is None else (shared or EyesAt(model, q), ""))
+    return out[0], out[1]

@@ -256,77 +256,63 @@ class BlobTracker(Node):
             return
         history.add(stamp, value, restart=True)
 
-    def joints_at(self, stamp: float) -> tuple[dict | None, str]:
-        """(the prior's joint angles at `stamp` [s], '') or (None, why there are none): the
-        newest joint state at or before it, at most tip_prior_max_age older."""
+    def frame_eyes(self, stamps: tuple[float, float]):
+        """The joint state at each image's own stamp `stamps` [s] (the newest at or before it, at
+        most tip_prior_max_age older: core.tip_prior.frame_eyes), looked up once per image for
+        the tip prior, the reach check and the target's camera moves; None when none is on."""
         p = self.joint_model
-        found = p["history"].at(stamp)
-        if found is None:
-            return None, "no joint_states yet"
-        taken, q = found
-        if taken > stamp:
-            return None, f"every joint state kept is newer than the image (by {taken - stamp:.3f} s or more)"
-        if stamp - taken > p["max_age"]:
-            return None, (f"the joint state before the image is {stamp - taken:.3f} s older than it "
-                          f"(tip_prior_max_age {p['max_age']:g} s)")
-        return (None, q) if isinstance(q, str) else (q, "")
+        return None if p is None else tip_prior.frame_eyes(p["model"], p["history"], stamps, p["max_age"])
 
-    def tip_priors(self, stamps: tuple[float, float]) -> tuple[dict | None, str]:
-        """(StereoTracker.track's priors, '') for the left and right images stamped `stamps`
-        [s] (each eye's point from the joint angles at its own stamp: two cameras paired within
-        max_pair_skew), or (None, why there is none); (None, '') when the prior is off."""
+    def missing_info(self) -> str:
+        """Why a CameraInfo is missing ('' when both eyes have a good one)."""
+        return next((self.info_fault.get(side, f"no {side} CameraInfo yet") for side in ("left", "right")
+                     if side not in self.intrinsics), "")
+
+    def tip_priors(self, eyes) -> tuple[dict | None, str]:
+        """(StereoTracker.track's priors, '') for the frame's eyes (frame_eyes: each eye's point
+        from the joint angles at its own stamp: two cameras paired within max_pair_skew), or
+        (None, why there is none); (None, '') when the prior is off."""
         p = self.prior
         if p is None:
             return None, ""
-        for side in ("left", "right"):
-            if side not in self.intrinsics:
-                return None, self.info_fault.get(side, f"no {side} CameraInfo yet")
+        why = self.missing_info()
+        if why:
+            return None, why
         points, sizes = [], []
-        for i, stamp in enumerate(stamps):
-            q, why = self.joints_at(stamp)
-            if q is None:
+        for i, (at, why) in enumerate(eyes):
+            if at is None:
                 return None, why
-            both, why = tip_prior.tip_image_points(p["model"], q, self.intrinsics["left"], self.intrinsics["right"])
+            both, why = at.image_points(self.intrinsics["left"], self.intrinsics["right"])
             if both is None:
                 return None, why
             points.append(both[i])
-            sizes.append(tip_prior.tip_image_radii(p["model"], q, self.intrinsics["left"], self.intrinsics["right"],
-                                                   p["marker"])[i])
+            sizes.append(at.image_radii(self.intrinsics["left"], self.intrinsics["right"], p["marker"])[i])
         return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
 
     # ---------- the reach check (target_reach_margin) ----------
-    def reach_checks(self, stamps: tuple[float, float]) -> tuple[dict | None, str]:
-        """(StereoTracker.track's reach, '') for the left and right images stamped `stamps` [s]
-        (each eye's pose from the joint angles at its own stamp), or (a check that refuses
-        every target candidate, why there is none); (None, '') when the check is off."""
+    def reach_checks(self, eyes) -> tuple[dict | None, str]:
+        """(StereoTracker.track's reach, '') for the frame's eyes (frame_eyes: each eye's pose
+        from the joint angles at its own stamp), or (a check that refuses every target
+        candidate, why there is none); (None, '') when the check is off."""
         if self.leg_reach is None:
             return None, ""
         leg_reach, margin = self.leg_reach
-        why = next((self.info_fault.get(side, f"no {side} CameraInfo yet") for side in ("left", "right")
-                    if side not in self.intrinsics), "")
-        poses = []
-        for side, stamp in zip(("left", "right"), stamps):
-            if why:
-                break
-            q, why = self.joints_at(stamp)
-            if q is not None:
-                poses.append(self.joint_model["model"].camera_pose(side, q))
+        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
         if why:
             return {"target": lambda uv, w=f"no reach check: {why}": w}, why
+        poses = tuple(at.poses[i] for i, (at, _) in enumerate(eyes))
         kind = self.finders["target"][1]
-        return {"target": reach.reach_check(leg_reach, tuple(poses), (self.intrinsics["left"], self.intrinsics["right"]),
+        return {"target": reach.reach_check(leg_reach, poses, (self.intrinsics["left"], self.intrinsics["right"]),
                                             margin, kind)}, ""
 
     # ---------- the cameras' moves (target_max_jump) ----------
-    def view_at(self, stamp: float):
-        """The camera and neck angles (CAMERA_VIEW_JOINTS' order) of the joint state at `stamp`
-        [s] (joints_at) as StereoTracker's view, None without a usable one (or with
+    def view(self, eyes):
+        """The camera and neck angles (CAMERA_VIEW_JOINTS' order) of the left image's joint
+        state (frame_eyes) as StereoTracker's view, None without a usable one (or with
         target_max_jump off)."""
-        if self.joint_model is None or self.stereo_config.target_max_jump <= 0:
+        if eyes is None or self.stereo_config.target_max_jump <= 0 or eyes[0][0] is None:
             return None
-        q, _ = self.joints_at(stamp)
-        if q is None:
-            return None
+        q = eyes[0][0].q
         return tuple(float(q[name]) for name in CAMERA_VIEW_JOINTS)
 
     def reproject(self, points, then, now):
@@ -423,12 +409,13 @@ class BlobTracker(Node):
             if not self.use_window:
                 tracker.reset(windows_only=True)
             stamps = tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right))
-            priors, why = self.tip_priors(stamps)
-            checks, unchecked = self.reach_checks(stamps)
+            eyes = self.frame_eyes(stamps)
+            priors, why = self.tip_priors(eyes)
+            checks, unchecked = self.reach_checks(eyes)
             self.no_reach += bool(unchecked)
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                left.encoding, priors, self.view_at(stamps[0]), checks)
+                                left.encoding, priors, self.view(eyes), checks)
             if unchecked and not out["target"].detail.startswith("no reach check"):
                 target = out["target"]    # lost for another reason first: this one too
                 out["target"] = dataclasses.replace(target, detail=f"{target.detail}; no reach check: {unchecked}")

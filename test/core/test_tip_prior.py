@@ -89,3 +89,26 @@ def test_a_still_point_is_reprojected_where_the_moved_cameras_see_it(model):
     truth = [project(model.camera_pose(s, moved), K, point)[:2] for s in ("left", "right")]
     assert np.ravel(now) == pytest.approx(np.ravel(truth), abs=1e-6)
     assert max(abs(a - b) for p, t in zip(seen, truth) for a, b in zip(p, t)) > 5.0   # the image did move
+
+
+def test_a_frame_looks_up_each_eyes_joint_state_once_and_shares_one_of_both(model):
+    """frame_eyes: per image the joint state at its own stamp (at most max_age older), one
+    EyesAt for both images of one joint state (its poses computed once), the reason otherwise."""
+    from lvs_ros.core.history import StampedHistory
+    history = StampedHistory()
+    assert tip_prior.frame_eyes(model, history, (1.0, 1.0), 0.1) == ((None, "no joint_states yet"),) * 2
+    q, q2 = pose(model), pose(model, away=(0.0, 0.03, 0.0))
+    history.add(1.0, q)
+    (left, why_l), (right, why_r) = tip_prior.frame_eyes(model, history, (1.0, 1.05), 0.1)
+    assert left is right and left.q is q and why_l == why_r == ""
+    assert left.poses is right.poses and left.poses[1] == pytest.approx(model.camera_pose("right", q))
+    history.add(1.02, q2)
+    (left, _), (right, _) = tip_prior.frame_eyes(model, history, (1.0, 1.03), 0.1)
+    assert (left.q, right.q) == (q, q2)
+    (left, _), (right, why) = tip_prior.frame_eyes(model, history, (1.0, 1.5), 0.1)
+    assert left.q is q and right is None
+    assert why == "the joint state before the image is 0.480 s older than it (tip_prior_max_age 0.1 s)"
+    history.add(2.0, "joint_states rejected: position of j1_hip_pitch is not finite")
+    assert tip_prior.frame_eyes(model, history, (2.0, 0.5), 0.1) == (
+        (None, "joint_states rejected: position of j1_hip_pitch is not finite"),
+        (None, "every joint state kept is newer than the image (by 0.500 s or more)"))

@@ -502,13 +502,22 @@ def test_the_tip_prior_picks_the_marker_beside_a_decoy_and_says_when_there_is_no
     assert proc.proc.poll() is None, proc.log()
 
 
+def red_discs_at(model, q, K, point):
+    """([left image, right image], their (u, v)): a red disc where the cameras at the joint
+    angles q (intrinsics K) see the base_link point, inside both images."""
+    from lvs_ros.core import tip_prior
+    uv = [tip_prior.project_distorted(model.camera_pose(side, q), K, point) for side in ("left", "right")]
+    assert all(0 < u < W and 0 < v < H for u, v in uv), uv
+    return [disc_image([(u, v, 6.0, RED)]) for u, v in uv], uv
+
+
 def test_a_target_out_of_the_legs_reach_is_lost_and_so_is_one_that_cannot_be_checked(ros_node, launch_node):
     """target_reach_margin: a red disc where the cameras (the joint state at the image, the
     published K) see the middle of Table 2's region is the target; one where they see a point
     0.1 m beyond the leg's length is not ("beyond the leg's reach"); without CameraInfo or
     with a stale joint state the target is lost with the reason, and /diagnostics counts
     those frames."""
-    from lvs_ros.core import fit, tip_prior
+    from lvs_ros.core import fit
     from lvs_ros.core.camera import Intrinsics
     from lvs_ros.core.kinematics import LegEyeModel
     from lvs_ros.core.urdf_model import load_robot
@@ -523,13 +532,8 @@ def test_a_target_out_of_the_legs_reach_is_lost_and_so_is_one_that_cannot_be_che
                                                "target_reach_margin": 0.03})
     frames, counts = JointFrames(ros_node, proc, model, q), Counts(ros_node)
 
-    def disc_at(point):
-        uv = [tip_prior.project_distorted(model.camera_pose(side, q), K, point) for side in ("left", "right")]
-        assert all(0 < u < W and 0 < v < H for u, v in uv), uv
-        return [disc_image([(u, v, 6.0, RED)]) for u, v in uv], uv
-
-    (near_l, near_r), near_uv = disc_at(centre)
-    (far_l, far_r), _ = disc_at(far)
+    (near_l, near_r), near_uv = red_discs_at(model, q, K, centre)
+    (far_l, far_r), _ = red_discs_at(model, q, K, far)
     f = frames.answer(near_l, near_r, with_info=False)
     assert not any(f.target_found) and f.target_detail == "no reach check: no left CameraInfo yet", f.target_detail
     f = frames.answer(near_l, near_r)
@@ -545,6 +549,44 @@ def test_a_target_out_of_the_legs_reach_is_lost_and_so_is_one_that_cannot_be_che
         f.target_detail
     assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_reach_check", 0)
                       >= 2, 10.0), counts.latest
+    assert proc.proc.poll() is None, proc.log()
+
+
+def test_the_target_follows_the_cameras_of_the_joint_state_and_does_not_jump_without_them(ros_node, launch_node):
+    """target_max_jump: a red disc where the cameras of the joint state at the image see a
+    still point is the target; after the cameras pan (a new joint state, the disc where the
+    panned cameras see the same point, some 20 px away) it is still the target, its last
+    position moved by the joint state's camera angles; the same image with the old joint state
+    again is a jump ("N px from the target's last position") and the target is lost."""
+    from lvs_ros.core import fit
+    from lvs_ros.core.camera import Intrinsics
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+    point = fit.region_centre(model)
+    j = model.inverse_kinematics(point + [0.0, 0.0, 0.04], 0.0)
+    leg = model.leg_angles(j, 0.0)
+    before = {**leg, **model.camera_angles(*model.fixation_angles(point))}
+    after = {**leg, **model.camera_angles(*model.fixation_angles(point + [0.0, 0.06, 0.0]))}
+    K = Intrinsics.from_k(W, H, [100.0, 0, (W - 1) / 2, 0, 100.0, (H - 1) / 2, 0, 0, 1])   # publish_info's
+    proc = launch_node("blob_tracker", params={"robust": True, "window": False, "target_model": "blob",
+                                               "target_max_jump": 10.0})
+    frames = JointFrames(ros_node, proc, model, before)
+
+    (left, right), uv_before = red_discs_at(model, before, K, point)
+    (moved_l, moved_r), uv_after = red_discs_at(model, after, K, point)
+    assert min(math.dist(a, b) for a, b in zip(uv_before, uv_after)) > 15.0, (uv_before, uv_after)
+    f = frames.answer(left, right)
+    assert list(f.target_found) == [True, True] and f.target_detail == "", f.target_detail
+    frames.q = after
+    f = frames.answer(moved_l, moved_r)
+    assert list(f.target_found) == [True, True] and f.target_detail == "", f.target_detail
+    assert list(f.target) == pytest.approx([uv_after[0][0], uv_after[1][0], uv_after[0][1], uv_after[1][1]], abs=0.3)
+    frames.q = before
+    f = frames.answer(moved_l, moved_r)
+    assert not any(f.target_found)
+    assert re.fullmatch(r"a blob \d+ px from the target's last position \(target_max_jump 10 px\)", f.target_detail), \
+        f.target_detail
     assert proc.proc.poll() is None, proc.log()
 
 
