@@ -21,7 +21,7 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from lvs_ros.process import dressed_scene, merge_params
+from lvs_ros.process import graph_layers, merge_params
 
 
 # stereo_camera's scene parameters as launch arguments (empty: the config file's value)
@@ -36,24 +36,17 @@ def nodes(context):
         graph = yaml.safe_load(f)
     realtime = LaunchConfiguration("realtime").perform(context).lower() in ("true", "1", "yes")
     gaze = LaunchConfiguration("gaze").perform(context).lower() in ("true", "1", "yes")
-    entries = graph["nodes"] + (graph.get("gaze", {}).get("nodes", []) if gaze else [])
     scene = {f"pybullet.{name}": LaunchConfiguration(name).perform(context) for name in SCENE}
     scene = {k: v for k, v in scene.items() if v}
-    dressed = dressed_scene(merge_params(next((e.get("parameters") for e in entries
-                                               if e["executable"] == "stereo_camera"), None), scene))
+    # the graph's nodes and its parameter layers in lvs launch's order (entry, gaze, realtime,
+    # real_scene for a dressed scene, the scene arguments last): the same function
+    entries, layers = graph_layers(graph, {"stereo_camera": scene} if scene else None, realtime=realtime, gaze=gaze)
     actions = []
     for entry in entries:
         exe = entry["executable"]
         params = [os.path.join(config, entry["params"])] if entry.get("params") else []
-        # dotted ROS names (pybullet.clock) or nested mappings, flattened as lvs launch does;
-        # the layers in lvs launch's order: the entry's, gaze's, realtime's
-        overrides = merge_params(entry.get("parameters"),
-                                 graph.get("gaze", {}).get("parameters", {}).get(exe) if gaze else None)
-        overrides = merge_params(overrides, graph.get("realtime", {}).get(exe) if realtime else None)
-        # a dressed scene: the graph's real_scene overrides (blob_tracker's robust tracker)
-        overrides = merge_params(overrides, graph.get("real_scene", {}).get(exe) if dressed else None)
-        if exe == "stereo_camera" and scene:
-            overrides = merge_params(overrides, scene)
+        # dotted ROS names (pybullet.clock) or nested mappings, flattened as lvs launch does
+        overrides = merge_params(entry.get("parameters"), layers.get(exe))
         if overrides:
             params.append(overrides)
         respawn = bool(entry.get("respawn", False))

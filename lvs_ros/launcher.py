@@ -14,7 +14,8 @@ import time
 import yaml
 
 from .core.urdf_model import share_dir
-from .process import EXECUTOR_ENV, Process, dressed_scene, executable, merge_params, node_command, param_value, stop_all  # noqa: F401
+from .process import (EXECUTOR_ENV, Process, dressed_scene, executable, graph_layers, merge_params,  # noqa: F401
+                      node_command, param_value, stop_all)
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +73,8 @@ class Graph:
     every node (ros.common.EXECUTORS; None: the nodes' own choice, the LVS_EXECUTOR of this
     environment or the events executor). gaze: with the graph file's `gaze` nodes and parameters (active
     gaze). A scene dressed by stereo_camera's parameters (process.dressed_scene: a photo,
-    decoys or camera effects) brings the graph file's `real_scene` overrides, under the caller's."""
+    decoys or camera effects) brings the graph file's `real_scene` overrides, under the caller's
+    (process.graph_layers: the layers and their order, as launch/sim.launch.py takes them)."""
 
     def __init__(self, name: str, log_dir, overrides: dict[str, dict] | None = None,
                  echo: bool = False, realtime: bool = False, executor: str | None = None,
@@ -80,16 +82,9 @@ class Graph:
         graph = load_graph(name)
         if gaze and not graph["gaze"]["nodes"]:
             raise LaunchError(f"graph {name!r} has no `gaze` section: no active gaze for it")
-        self.nodes = graph["nodes"] + (graph["gaze"]["nodes"] if gaze else [])
+        # the nodes and, per executable, the layers over each entry's own parameters
+        self.nodes, self.overrides = graph_layers(graph, overrides, realtime=realtime, gaze=gaze)
         self.log_dir = pathlib.Path(log_dir)
-        self.overrides: dict[str, dict] = {}
-        dressed = dressed_scene(merge_params(next((n.get("parameters") for n in self.nodes
-                                                   if n["executable"] == "stereo_camera"), None),
-                                              (overrides or {}).get("stereo_camera")))
-        for layer in ((graph["gaze"]["parameters"] if gaze else {}), (graph["realtime"] if realtime else {}),
-                      (graph["real_scene"] if dressed else {}), overrides or {}):
-            for exe, params in layer.items():
-                self.overrides[exe] = merge_params(self.overrides.get(exe), params)
         self.echo = echo
         self.env = {EXECUTOR_ENV: executor} if executor is not None else {}
         self.procs: list[NodeProcess] = []

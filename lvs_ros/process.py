@@ -118,6 +118,30 @@ def dressed_scene(stereo_camera: dict | None) -> bool:
                for name in SCENE_PARAMETERS)
 
 
+def graph_layers(graph: dict, overrides: dict[str, dict] | None = None, realtime: bool = False,
+                 gaze: bool = False) -> tuple[list[dict], dict[str, dict]]:
+    """The nodes of a graph description (config/<name>_graph.yaml: launcher.load_graph's, or the
+    file as YAML reads it, a section it lacks empty) and, per executable, the parameters over
+    its entry's own `parameters`: the layers in this order, each over the ones before, the
+    graph's `gaze` parameters (with gaze; its `gaze` nodes join the nodes), its `realtime`
+    overrides (with realtime), its `real_scene` overrides when the scene is dressed
+    (dressed_scene of stereo_camera's entry parameters under the caller's), and the caller's
+    `overrides` last. A node's parameters: merge_params(entry's, layers.get(executable)). The
+    one place of this rule: `lvs launch` (launcher.Graph) and launch/sim.launch.py both use it."""
+    sections = graph.get("gaze") or {}
+    nodes = list(graph["nodes"]) + (list(sections.get("nodes") or []) if gaze else [])
+    overrides = overrides or {}
+    dressed = dressed_scene(merge_params(next((n.get("parameters") for n in nodes
+                                               if n["executable"] == "stereo_camera"), None),
+                                         overrides.get("stereo_camera")))
+    layers: dict[str, dict] = {}
+    for layer in (sections.get("parameters") if gaze else None, graph.get("realtime") if realtime else None,
+                  graph.get("real_scene") if dressed else None, overrides):
+        for exe, params in (layer or {}).items():
+            layers[exe] = merge_params(layers.get(exe), params)
+    return nodes, layers
+
+
 def ros_args(params_file=None, params: dict | None = None, remaps: dict | None = None) -> list[str]:
     """`--ros-args [--params-file F] [-p name:=value ...] [-r from:=to ...]` (the -p overrides
     after the file, so that they win); params by dotted names or nested (flat_params)."""

@@ -1,5 +1,6 @@
 """`lvs launch sim`: every node its own process; Ctrl-C stops all cleanly; one dying stops all."""
 import os
+import pathlib
 import re
 import signal
 import subprocess
@@ -130,3 +131,61 @@ def test_a_dressed_scene_brings_the_real_scene_overrides_under_the_callers(tmp_p
     mine = blob_tracker({"stereo_camera": {"pybullet.distractors": "default"},
                          "blob_tracker": {"tip_prior_radius": 40.0}})
     assert "tip_prior_radius:=40.0" in mine and "tip_prior_radius:=25.0" not in mine
+
+
+def load_sim_launch(monkeypatch):
+    """launch/sim.launch.py with stand-ins for launch and launch_ros (not installable here):
+    each action keeps what it was given; LaunchConfiguration(name).perform(context) is
+    context[name]."""
+    import importlib.util
+    import sys
+    import types
+
+    class Action:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+
+    class LaunchConfiguration(Action):
+        def perform(self, context):
+            return context[self.args[0]]
+    modules = {"launch": {"LaunchDescription": Action},
+               "launch.actions": {n: Action for n in ("DeclareLaunchArgument", "EmitEvent", "OpaqueFunction",
+                                                      "RegisterEventHandler", "SetEnvironmentVariable")},
+               "launch.event_handlers": {"OnProcessExit": Action}, "launch.events": {"Shutdown": Action},
+               "launch.substitutions": {"LaunchConfiguration": LaunchConfiguration},
+               "launch_ros": {}, "launch_ros.actions": {"Node": Action}}
+    for name, attrs in modules.items():
+        monkeypatch.setitem(sys.modules, name, types.SimpleNamespace(**attrs))
+    path = pathlib.Path(__file__).resolve().parents[1] / "launch" / "sim.launch.py"
+    spec = importlib.util.spec_from_file_location("sim_launch", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module, Action
+
+
+@pytest.mark.parametrize("realtime,gaze,background", [(False, False, ""), (True, False, ""),
+                                                      (False, True, "skimage:astronaut"),
+                                                      (True, True, "skimage:coffee")])
+def test_sim_launch_py_gives_every_node_the_parameters_lvs_launch_gives_it(tmp_path, monkeypatch, realtime, gaze,
+                                                                          background):
+    """ros2 launch lvs_ros sim.launch.py and lvs launch sim: the same nodes with the same
+    parameter files and the same parameters (the graph's layers in one order, a dressed scene's
+    real_scene layer), with and without realtime, gaze and a photo background."""
+    from lvs_ros.launcher import Graph
+    from lvs_ros.process import merge_params
+    module, Action = load_sim_launch(monkeypatch)
+    assert isinstance(module.generate_launch_description(), Action)
+    context = {"realtime": str(realtime).lower(), "gaze": str(gaze).lower(), "background": background,
+               "distractors": "", "camera_effects": ""}
+    launched = {a.kwargs["executable"]: a.kwargs for a in module.nodes(context) if "executable" in a.kwargs}
+    graph = Graph("sim", tmp_path, {"stereo_camera": {"pybullet.background": background}} if background else None,
+                  realtime=realtime, gaze=gaze)
+    assert list(launched) == [n["executable"] for n in graph.nodes]
+    for node in graph.nodes:
+        exe = node["executable"]
+        files = [p for p in launched[exe]["parameters"] if isinstance(p, str)]
+        given = [p for p in launched[exe]["parameters"] if isinstance(p, dict)]
+        assert [pathlib.Path(f).name for f in files] == ([node["params"]] if node.get("params") else []), exe
+        assert (given[0] if given else {}) == merge_params(node.get("parameters"), graph.overrides.get(exe)), exe
+    blob_tracker = launched["blob_tracker"]["parameters"][-1]
+    assert (isinstance(blob_tracker, dict) and blob_tracker.get("robust") is True) == bool(background)

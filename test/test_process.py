@@ -57,6 +57,29 @@ def test_nested_parameters_become_dotted_ros_names():
                           {"pybullet.clock": "realtime"}) == {"pybullet.clock": "realtime", "pybullet.gravity": 1.0}
 
 
+def test_the_graph_layers_in_their_order_and_real_scene_only_for_a_dressed_scene():
+    """gaze's parameters, then realtime's, then real_scene's (a dressed scene only), then the
+    caller's, each over the ones before; gaze's nodes only with gaze; a section the file lacks
+    is empty."""
+    graph = {"nodes": [{"executable": "stereo_camera", "parameters": {"pybullet": {"background": "white"}}},
+                       {"executable": "blob_tracker"}],
+             "gaze": {"nodes": [{"executable": "active_gaze"}], "parameters": {"blob_tracker": {"a": 1, "b": 1, "c": 1}}},
+             "realtime": {"blob_tracker": {"b": 2, "c": 2}},
+             "real_scene": {"blob_tracker": {"c": 3, "d": 3}}}
+    nodes, layers = P.graph_layers(graph)
+    assert [n["executable"] for n in nodes] == ["stereo_camera", "blob_tracker"] and layers == {}
+    nodes, layers = P.graph_layers(graph, {"blob_tracker": {"e": 4}}, realtime=True, gaze=True)
+    assert [n["executable"] for n in nodes][-1] == "active_gaze"
+    assert layers == {"blob_tracker": {"a": 1, "b": 2, "c": 2, "e": 4}}
+    _, layers = P.graph_layers(graph, {"stereo_camera": {"pybullet": {"background": "skimage:coffee"}},
+                                       "blob_tracker": {"d": 4}}, realtime=True)
+    assert layers["blob_tracker"] == {"b": 2, "c": 3, "d": 4}
+    # the entry's own stereo_camera parameters dress a scene too; no gaze section, no gaze
+    _, layers = P.graph_layers({"nodes": [{"executable": "stereo_camera", "parameters": {
+        "pybullet.distractors": "default"}}], "real_scene": {"blob_tracker": {"c": 3}}}, gaze=True)
+    assert layers == {"blob_tracker": {"c": 3}}
+
+
 def test_first_sigint_stops_a_well_behaved_child_and_its_log_is_kept(tmp_path):
     p = child(tmp_path, 1)
     assert os.getpgid(p.pid) == p.pid          # a process group of its own
