@@ -17,5 +17,7 @@ float64[3] camera_angles # (alpha_L, alpha_R, alpha_D) used, after any injected 
 float64 tip_confidence   # how sure blob_tracker is of the tip: the smaller of StereoFeatures'
                          # tip_confidence (left, right), 0..1; 0 when tip_valid is false
 float64 target_confidence  # the same for the target
-string tip_detail        # why tip_valid is false or the tip unsure (blob_tracker's reason); empty when fine
+string tip_detail        # why tip_valid is false or the tip unsure: blob_tracker's reason, after
+                         # binocular_space's ("binocular_space: ...") when it could not compute V
+                         # (a rejected input, old camera angles); empty when fine
 string target_detail     # the same for the target

@@ -242,7 +242,7 @@ class ServoInputs:
     V_d: np.ndarray | None = None       # target [rad]
     tip_valid: bool = False
     target_valid: bool = False
-    tip_detail: str = ""                # why the tip is not valid or unsure (the tracker's reason)
+    tip_detail: str = ""                # why the tip is not valid or unsure (the tracker's or binocular_space's reason)
     target_detail: str = ""
     tip_confidence: float = 1.0         # how sure the tracker is of the tip, in both images, 0..1
     target_confidence: float = 1.0      # the same for the target
@@ -461,6 +461,8 @@ class LinearVisualServo:
                                                 ("target", inp.target_valid, inp.target_detail)) if not ok]
             if not any(why for _, why in lost):
                 return halt(ServoState.HALTED_FEATURE_LOST, " and ".join(n for n, _ in lost) + " not seen in both images")
+            if len(lost) == 2 and lost[0][1] == lost[1][1]:     # one reason for both (binocular_space's)
+                return halt(ServoState.HALTED_FEATURE_LOST, f"tip and target lost: {lost[0][1]}")
             return halt(ServoState.HALTED_FEATURE_LOST, "; ".join(
                 f"{n} lost: {why}" if why else f"{n} not seen in both images" for n, why in lost))
         limit = self.stale_limit()

@@ -5,7 +5,9 @@ and warned about (rate-limited), never an exception that ends the node. Once the
 camera angles and both CameraInfo, a feature message it cannot turn into V (bad features,
 bad or stale camera angles, a rejected CameraInfo) is answered with a BinocularState whose
 points are flagged invalid (NaN), so that the controller halts at once rather than acting on
-garbage; a feature message with a bad stamp is dropped (its stamp cannot head a state).
+garbage, with the reason in tip_detail and target_detail ("binocular_space: ...", before the
+tracker's own), which the controller's halt carries; a feature message with a bad stamp is
+dropped (its stamp cannot head a state).
 
 The camera angles paired with a feature message are those of the newest joint state stamped at
 or before the image (core.history): with the eyes moving (active gaze) the newest joint state
@@ -150,7 +152,11 @@ class BinocularSpace(Node):
             # the tracker's confidence in both images: the smaller of the two (0 when not valid)
             out.tip_confidence = float(min(msg.tip_confidence)) if out.tip_valid else 0.0
             out.target_confidence = float(min(msg.target_confidence)) if out.target_valid else 0.0
-        out.tip_detail, out.target_detail = msg.tip_detail, msg.target_detail
+        # why a point is invalid or unsure: this node's reason when it could not compute V, then
+        # the tracker's; lvs_controller's halt says it
+        out.tip_detail, out.target_detail = (
+            "; ".join(filter(None, (f"binocular_space: {fault}" if fault else "", detail)))
+            for detail in (msg.tip_detail, msg.target_detail))
         self.pub.publish(out)
         self.published += 1
 

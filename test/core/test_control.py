@@ -372,6 +372,10 @@ def test_feature_lost_halt_carries_the_trackers_reason():
     out = servo().step(10.0, inputs(10.0, tip_valid=False, target_valid=False, tip_detail="no sphere"))
     assert out.detail == "tip lost: no sphere; target not seen in both images"
     assert servo().step(10.0, inputs(10.0, tip_valid=False)).detail == "tip not seen in both images"
+    # one reason for both (binocular_space could not compute V): said once
+    why = "binocular_space: right CameraInfo rejected: fx = 0"
+    out = servo().step(10.0, inputs(10.0, tip_valid=False, target_valid=False, tip_detail=why, target_detail=why))
+    assert out.state == ServoState.HALTED_FEATURE_LOST and out.detail == f"tip and target lost: {why}"
 
 
 # ---------- convergence only on features the tracker is sure of ----------
