@@ -55,7 +55,9 @@ realtime:
 # reason, with the tip prior, a target that does not jump and that the leg can reach
 # (within 3 cm: the reach grid's 7.5 mm and the decoys 41-82 mm beyond it), and colour ranges about the
 # simulation's own marker colours (yellow h 27, red h 0, both fully saturated; a photo holds
-# many colours near blob_tracker's default ranges). `-p` overrides still win.
+# many colours near blob_tracker's default ranges), and a ring group that gives no ring
+# searched again on its beads' chroma (the camera effects' blur and JPEG merge the beads in
+# the colour mask). `-p` overrides still win.
 real_scene:
   blob_tracker:
     robust: true
@@ -66,6 +68,7 @@ real_scene:
     tip_prior_radius: 25.0
     target_max_jump: 30.0
     target_reach_margin: 0.03
+    bead_contrast: 0.85
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

@@ -18,7 +18,10 @@ SWEEP = ["--j3", "0", "--seconds", "3.3", "--rate", "30", "--adaptive-gain",
          "-p", "blob_tracker.robust:=true", "-p", "blob_tracker.tip_hsv_low:=[21,190,100]",
          "-p", "blob_tracker.tip_hsv_high:=[33,255,255]", "-p", "blob_tracker.target_hsv_low:=[176,200,80]",
          "-p", "blob_tracker.target_hsv_high:=[4,255,255]", "-p", "blob_tracker.tip_prior_radius:=25",
-         "-p", "lvs_controller.gain:=4.0"]
+         "-p", "lvs_controller.gain:=4.0",
+         # the runs as they were: the true ring not parted on its chroma (the real_scene layer's
+         # bead_contrast finds it in both and the decoy is then no candidate to refuse)
+         "-p", "blob_tracker.bead_contrast:=0"]
 # j3 = 0, pairs 1 and 4 of `lvs sweep --pairs 100`: start joints [deg], target [m]
 DECOY_RUNS = {"pair 1": ("6.8574,55.633,87.3956", "0.173501,0.030205,-0.068517"),
               "pair 4": ("12.2032,22.4622,57.5417", "0.149503,-0.016145,-0.032617")}
