@@ -96,7 +96,8 @@ def run(args) -> dict:
     tip, target = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else (tracking.TIP_HSV, tracking.TARGET_HSV)
     finders = {"tip": (tip, "sphere"), "target": (target, "ring")}
     makers = {"window": lambda: window_tracker(finders),
-              "robust": lambda: stereo_tracking.StereoTracker(finders).track}
+              "robust": lambda: stereo_tracking.StereoTracker(
+                  finders, stereo_tracking.StereoTrackerConfig(bead_contrast=args.bead_contrast)).track}
     if args.reference:
         reference = load_core(args.reference)
         makers["reference"] = lambda: reference.StereoTracker(finders).track
@@ -133,7 +134,8 @@ def run(args) -> dict:
             doc["ms_per_pair"]["reference"]["median"]
         doc["features_differing_from_reference"] = differ
     doc["run"] = {k: getattr(args, k) for k in ("background", "distractors", "camera_effects", "hsv", "width", "height",
-                                                "poses", "steps", "repeat", "seed", "opencv_threads", "reference")}
+                                                "poses", "steps", "repeat", "seed", "opencv_threads", "reference",
+                                                "bead_contrast")}
     doc["run"]["loadavg"] = {"start": load_start, "end": procstat.loadavg()}
     return doc
 
@@ -154,6 +156,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=21)
     ap.add_argument("--opencv-threads", type=int, default=1, help="as blob_tracker's opencv_threads (its default 1)")
     ap.add_argument("--reference", metavar="DIR", help="a checkout whose lvs_ros/core StereoTracker is timed beside")
+    ap.add_argument("--bead-contrast", type=float, default=0.0, metavar="F",
+                    help="this checkout's robust tracker with blob_tracker's bead_contrast F (the reference keeps its "
+                         "defaults: --reference . times the same code with and without it)")
     ap.add_argument("--json", help="write the result here")
     args = ap.parse_args(argv)
     if min(args.poses, args.steps, args.repeat, args.width, args.height, args.opencv_threads) < 1:
