@@ -66,6 +66,9 @@ blob_tracker:
     # pixels of at least this fraction of the largest smoothed chroma about them (beads that
     # blur and MJPEG joined part again); such a ring keeps 10 of its 16 beads in its fit. 0: off
     bead_contrast: 0.0  #: double, in [0, 1], finite; read at start
+    # robust, target_max_jump > 0: a target hidden in one image keeps its last confident point
+    # there while the other image finds it where it was and the cameras have not moved
+    target_hold: false  #: bool; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image
     tip_roi: [0, 0, 0, 0]  #: int_array, 4 elements, each >= 0 [px]; read at start

@@ -57,7 +57,8 @@ realtime:
 # simulation's own marker colours (yellow h 27, red h 0, both fully saturated; a photo holds
 # many colours near blob_tracker's default ranges), and a ring group that gives no ring
 # searched again on its beads' chroma (the camera effects' blur and JPEG merge the beads in
-# the colour mask). `-p` overrides still win.
+# the colour mask), and a still target hidden in one eye by the leg held where it was while
+# the other eye finds it there. `-p` overrides still win.
 real_scene:
   blob_tracker:
     robust: true
@@ -69,6 +70,7 @@ real_scene:
     target_max_jump: 30.0
     target_reach_margin: 0.03
     bead_contrast: 0.85
+    target_hold: true
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

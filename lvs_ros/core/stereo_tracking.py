@@ -122,6 +122,11 @@ class StereoTrackerConfig:
     # the camera's blur and chroma subsampling fill the gaps between beads with their colour,
     # not with their strength (0: off)
     bead_contrast: float = 0.0
+    # a still target hidden in one eye (the leg in front of its beads there) is held: with
+    # target_max_jump's anchor seen from this very view, when the other eye finds it within
+    # TARGET_HOLD_RADIUS of its anchored point, the hidden eye's point is its anchored one
+    # (detail HOLD_DETAIL); the target does not move, the cameras have not (False: lost)
+    target_hold: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -933,6 +938,7 @@ class StereoTracker:
         # the target's last confident image points and the view (track's `view`) they were
         # seen from; reproject(points, view_then, view_now) -> the points now, or None (see track)
         self.anchor: tuple | None = None
+        self.anchor_seen = False   # the anchor as seen from its view, not reprojected to it
         self.reproject = reproject
         self._view = None
 
@@ -1035,7 +1041,10 @@ class StereoTracker:
                 roi = self.rois.get(name)
                 region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
                 jumped.clear()
-                result = self._decide(name, candidates_in(name, (region, region)), False, reach.get(name))
+                found = candidates_in(name, (region, region))
+                result = self._decide(name, found, False, reach.get(name))
+                if not result.found and name == "target" and not result.detail.startswith("ambiguous"):
+                    result = self._hold(found, images[0].shape[1]) or result
                 if not result.found and name in priors and "in view" in result.detail:
                     result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
                                                 f"{priors[name][1]:g} px of where the joint angles put it")
@@ -1092,6 +1101,25 @@ class StereoTracker:
         detail = "a rival nearby" if near else ""
         return self._take(name, best, confidence, detail)
 
+    def _hold(self, found: list[list[Candidate]], width: int) -> StereoFeature | None:
+        """The target held (config.target_hold) from found, its candidates near the anchor in
+        each eye, or None: one eye finds it within TARGET_HOLD_RADIUS of its anchored point,
+        the other nowhere near it, and the anchor was seen from the view of this frame."""
+        if not self.config.target_hold or self.anchor is None or not self.anchor_seen or self._view is None:
+            return None
+        radius = TARGET_HOLD_RADIUS * width / 320.0
+        near = [[c for c in cs if math.hypot(c.blob.u - p[0], c.blob.v - p[1]) <= radius]
+                for cs, p in zip(found, self.anchor[0])]
+        seen = [i for i in (0, 1) if near[i]]
+        if len(seen) != 1 or found[1 - seen[0]] or len(near[seen[0]]) != 1:
+            return None
+        i = seen[0]
+        (u, v), found_blob = self.anchor[0][1 - i], near[i][0].blob
+        held = Blob(True, float(u), float(v), found_blob.area)
+        blobs = (found_blob, held) if i == 0 else (held, found_blob)
+        self.last["target"] = None
+        return StereoFeature(blobs[0], blobs[1], (1.0, 1.0), f"{HOLD_DETAIL} in the {SIDES[1 - i]} image")
+
     def _take(self, name, pair, confidence, detail="") -> StereoFeature:
         if pair[0].outline > 0:
             confidence = min(confidence, OUTLINE_CONFIDENCE)
@@ -1100,6 +1128,7 @@ class StereoTracker:
             detail = f"{CUT_DETAIL}, {detail}" if detail else CUT_DETAIL
         if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
             self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)
+            self.anchor_seen = True
         self.last[name] = pair
         self.confidence[name] = confidence
         return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)
@@ -1115,9 +1144,12 @@ class StereoTracker:
             return
         points = self.reproject(self.anchor[0], then, view) if self.reproject is not None else None
         self.anchor = None if points is None else (tuple(tuple(p) for p in points), view)
+        self.anchor_seen = False
 
 
 VIEW_TOLERANCE = 1e-4   # [rad] camera angles this close are one view (0.03 px at f = 300 px)
+TARGET_HOLD_RADIUS = 1.0   # [px at 320 px width] target_hold: the seeing eye's find about its anchor
+HOLD_DETAIL = "held: its last confident position, hidden"
 
 
 def _distinct(pairs, distance, separation):

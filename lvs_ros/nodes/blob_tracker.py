@@ -117,6 +117,7 @@ def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
                                                ring_beads=int(v.ring_beads), ring_outline=bool(v.ring_outline),
                                                max_conic_gap=float(v.max_conic_gap),
                                                bead_contrast=float(v.bead_contrast),
+                                               target_hold=bool(v.target_hold),
                                                target_max_jump=float(v.target_max_jump))
 
 

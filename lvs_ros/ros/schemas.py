@@ -221,6 +221,12 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "(blur and MJPEG's halved chroma fill the gaps between beads with their hue, not "
               "with their strength); a ring found so must keep "
               f"{stereo_tracking.CONTRAST_MIN_SHARE:g} of ring_beads in its fit; 0: off", range=Range.closed(0.0, 1.0)),
+    ParamSpec("target_hold", "bool", stereo_tracking.StereoTrackerConfig.target_hold,
+              "robust, target_max_jump > 0: a target hidden in one image (the leg in front of it "
+              "there) keeps its last confident point in that image while the other image finds it "
+              f"within {stereo_tracking.TARGET_HOLD_RADIUS:g} px (at 320 px width) of its own and the "
+              "camera angles have not changed since it was seen (the target does not move); detail "
+              f"'{stereo_tracking.HOLD_DETAIL} in the ... image'; false: lost"),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

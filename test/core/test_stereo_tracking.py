@@ -366,6 +366,42 @@ def test_when_the_cameras_move_the_targets_last_position_moves_with_them():
     t = stereo_tracking.StereoTracker(FINDERS, JUMP)
     t.track(*[scene([(60, 50, 8)], [(140, 90, 9)])] * 2, view=(0.0,))
     assert t.track(panned, panned, view=(0.4,))["target"].found
+HOLD = dataclasses.replace(JUMP, target_hold=True)
+
+
+def test_a_still_target_hidden_in_one_eye_is_held_while_the_other_eye_sees_it_there():
+    t = stereo_tracking.StereoTracker(FINDERS, HOLD)
+    both = scene([(60, 50, 8)], [(140, 90, 9)])
+    hidden = scene([(60, 50, 8)])                      # the leg in front of it in the right eye
+    first = t.track(both, both, view=(0.0,))["target"]
+    assert first.found and first.detail == ""
+    out = t.track(both, hidden, view=(0.0,))["target"]
+    assert out.found and out.confidence == (1.0, 1.0)
+    assert out.detail == "held: its last confident position, hidden in the right image"
+    assert (out.right.u, out.right.v) == (first.right.u, first.right.v)
+    assert out.left.u == pytest.approx(first.left.u, abs=0.1)
+    assert t.track(both, hidden, view=(0.0,))["target"].found      # as long as it stays so
+    # not held: the cameras moved since it was seen, the seeing eye finds it elsewhere, a ring
+    # near the anchor in the hidden eye too (another thing, or the target moved), or the
+    # rule off
+    assert not t.track(both, hidden, view=(0.1,))["target"].found
+    t = stereo_tracking.StereoTracker(FINDERS, HOLD)
+    t.track(both, both, view=(0.0,))
+    moved = scene([(60, 50, 8)], [(143, 90, 9)])
+    assert not t.track(moved, hidden, view=(0.0,))["target"].found
+    t = stereo_tracking.StereoTracker(FINDERS, HOLD)
+    t.track(both, both, view=(0.0,))
+    elsewhere = scene([(60, 50, 8)], [(150, 100, 9)])     # no stereo pair with the left one
+    assert not t.track(both, elsewhere, view=(0.0,))["target"].found
+    t = stereo_tracking.StereoTracker(FINDERS, JUMP)
+    t.track(both, both, view=(0.0,))
+    assert not t.track(both, hidden, view=(0.0,))["target"].found
+    # without the cameras' angles (no view) nothing says they did not move: not held
+    t = stereo_tracking.StereoTracker(FINDERS, HOLD)
+    t.track(both, both)
+    assert not t.track(both, hidden)["target"].found
+
+
 def perspective_ring(H, ring=30.0, bead=5.0, sigma=1.5, quality=30, bg=(40, 50, 110), S=4):
     """A 16-bead ring about (160, 120) of a plane, imaged by the homography H (plane pixels to
     image pixels), supersampled S x, blurred and JPEG-compressed; and the true image of its centre."""
