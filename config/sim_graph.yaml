@@ -50,9 +50,11 @@ realtime:
   lvs_controller: {use_sim_time: false}
 # A dressed scene (stereo_camera's pybullet.background, .distractors or .camera_effects set:
 # `lvs launch sim --background ...`, any of lvs demo's, sweep's or bench's scene options;
-# ros2 launch lvs_ros sim.launch.py background:=...): blob_tracker's robust stereo tracker
+# ros2 launch lvs_ros sim.launch.py background:=...): the cameras at 640 x 480, as a USB
+# webcam's (at 320 x 240 the effects' noise and JPEG leave the points' disparity some 0.5 px
+# off, millimetres in depth: docs/sweep.md), blob_tracker's robust stereo tracker
 # (docs/tracking.md, "Real scenes"), which reports a feature it is not sure of lost with the
-# reason, with the tip prior, a target that does not jump and that the leg can reach
+# reason, with the tip prior (its pixel sizes those of 640 px), a target that does not jump and that the leg can reach
 # (within 3 cm: the reach grid's 7.5 mm and the decoys 41-82 mm beyond it), and colour ranges about the
 # simulation's own marker colours (yellow h 27, red h 0, both fully saturated; a photo holds
 # many colours near blob_tracker's default ranges), and a ring group that gives no ring
@@ -60,14 +62,19 @@ realtime:
 # the colour mask), and a still target hidden in one eye by the leg held where it was while
 # the other eye finds it there. `-p` overrides still win.
 real_scene:
+  stereo_camera:
+    width: 640
+    height: 480
   blob_tracker:
     robust: true
     tip_hsv_low: [21, 190, 100]
     tip_hsv_high: [33, 255, 255]
     target_hsv_low: [176, 200, 80]
     target_hsv_high: [4, 255, 255]
-    tip_prior_radius: 25.0
-    target_max_jump: 30.0
+    tip_prior_radius: 50.0
+    target_max_jump: 60.0
+    row_tolerance: 8.0
+    min_separation: 40.0
     target_reach_margin: 0.03
     bead_contrast: 0.85
     target_hold: true

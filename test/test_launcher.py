@@ -127,10 +127,10 @@ def test_a_dressed_scene_brings_the_real_scene_overrides_under_the_callers(tmp_p
 
     assert not any("robust" in a for a in blob_tracker({}))
     dressed = blob_tracker({"stereo_camera": {"pybullet.background": "skimage:astronaut"}})
-    assert "robust:=true" in dressed and "tip_prior_radius:=25.0" in dressed
+    assert "robust:=true" in dressed and "tip_prior_radius:=50.0" in dressed
     mine = blob_tracker({"stereo_camera": {"pybullet.distractors": "default"},
                          "blob_tracker": {"tip_prior_radius": 40.0}})
-    assert "tip_prior_radius:=40.0" in mine and "tip_prior_radius:=25.0" not in mine
+    assert "tip_prior_radius:=40.0" in mine and "tip_prior_radius:=50.0" not in mine
 
 
 def load_sim_launch(monkeypatch):

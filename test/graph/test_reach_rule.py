@@ -21,7 +21,10 @@ SWEEP = ["--j3", "0", "--seconds", "3.3", "--rate", "30", "--adaptive-gain",
          "-p", "lvs_controller.gain:=4.0",
          # the runs as they were: the true ring not parted on its chroma (the real_scene layer's
          # bead_contrast finds it in both and the decoy is then no candidate to refuse)
-         "-p", "blob_tracker.bead_contrast:=0"]
+         "-p", "blob_tracker.bead_contrast:=0",
+         # at 320 x 240, as the sweep ran them, with the layer's pixel sizes at that width
+         "-p", "stereo_camera.width:=320", "-p", "stereo_camera.height:=240", "-p", "blob_tracker.row_tolerance:=4.0",
+         "-p", "blob_tracker.min_separation:=20.0", "-p", "blob_tracker.target_max_jump:=30.0"]
 # j3 = 0, pairs 1 and 4 of `lvs sweep --pairs 100`: start joints [deg], target [m]
 DECOY_RUNS = {"pair 1": ("6.8574,55.633,87.3956", "0.173501,0.030205,-0.068517"),
               "pair 4": ("12.2032,22.4622,57.5417", "0.149503,-0.016145,-0.032617")}

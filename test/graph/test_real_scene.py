@@ -22,6 +22,18 @@ ROBUST = {"robust": True, **TIGHT}
 PRIOR_PX = 25.0     # tip_prior_radius: the decoy ball below lies some 30 px from the marker
 
 
+# The tests whose scenes were laid out in pixels at 320 x 240 run there, with the real_scene
+# layer's pixel sizes as they are at that width (the layer renders a dressed scene at 640 x 480)
+AT_320 = {"stereo_camera": {"width": 320, "height": 240},
+          "blob_tracker": {"row_tolerance": 4.0, "min_separation": 20.0, "tip_prior_radius": 25.0,
+                           "target_max_jump": 30.0}}
+
+
+def at_320(overrides: dict) -> dict:
+    """overrides over AT_320, node by node."""
+    return {node: {**AT_320.get(node, {}), **overrides.get(node, {})} for node in {*AT_320, *overrides}}
+
+
 def tip_error(model, joints, target) -> float:
     """|tip - target| [m] at the leg angles of the last joint state (the encoders: no offsets here)."""
     from lvs_ros.core.kinematics import LEG_JOINTS, REDUNDANT_JOINT
@@ -78,6 +90,7 @@ def test_a_decoy_beside_the_marker_halts_the_servo_with_the_reason(tmp_path, ros
     radius takes in both balls. The servo never starts toward either."""
     from lvs_interfaces.msg import ServoStatus
     _, _, overrides = decoy_ball_graph(tmp_path, {**ROBUST, "tip_prior_radius": prior_px})
+    overrides = at_320(overrides)
     status = []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
     with Graph("sim", tmp_path / "logs", overrides) as graph:
@@ -102,6 +115,7 @@ def test_the_tip_prior_tells_the_decoy_ball_from_the_marker_and_the_servo_conver
     from lvs_interfaces.msg import ServoStatus, StereoFeatures
     from sensor_msgs.msg import JointState
     model, target, overrides = decoy_ball_graph(tmp_path, {**ROBUST, "tip_prior_radius": PRIOR_PX})
+    overrides = at_320(overrides)
     status, joints, features = [], [], []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
@@ -139,6 +153,7 @@ def test_a_decoy_ring_put_beside_the_target_mid_run_is_never_followed(tmp_path, 
                                   "pybullet.fixate_point": fixate.tolist()},
                  "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea"},
                  "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX}}
+    overrides = at_320(overrides)
     status, joints = [], []
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", status.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
@@ -231,6 +246,7 @@ def test_a_marker_cut_by_a_red_ring_behind_it_is_tracked_with_the_prior_at_its_c
                  "stereo_camera": {"pybullet.target_xyz": target.tolist(), "pybullet.background": "skimage:chelsea",
                                    "pybullet.camera_effects": "realistic", "pybullet.distractors": str(distractors)},
                  "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX}}
+    overrides = at_320(overrides)
     features, joints = [], []
     ros_node.create_subscription(StereoFeatures, "lvs/features", features.append, 50)
     ros_node.create_subscription(JointState, "joint_states", joints.append, 50)
@@ -280,6 +296,7 @@ def test_a_target_that_vanishes_beside_a_decoy_ring_halts_the_servo_which_never_
                  # photo's real_scene layer would refuse too, even after the reset
                  "blob_tracker": {**ROBUST, "tip_prior_radius": PRIOR_PX, "target_max_jump": 30.0,
                                   "target_reach_margin": 0.0}}
+    overrides = at_320(overrides)
     status, tips, marks = [], [], []     # marks: how many true tips had come with each status
     ros_node.create_subscription(ServoStatus, "lvs/servo_status", lambda m: (status.append(m), marks.append(len(tips))), 50)
     ros_node.create_subscription(PointStamped, "lvs/sim/tip_position", tips.append, 50)
