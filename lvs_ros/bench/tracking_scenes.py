@@ -133,21 +133,22 @@ def run(args) -> dict:
                 frame += 1
                 left, right = (effects.apply(im, side, t) for im, side in zip(scene.render(q, t=t), ("left", "right")))
                 t0 = time.process_time()
+                eyes = tip_prior.EyesAt(m, q)     # the cameras and the tip, once for the frame
                 priors = None
                 if args.tip_prior > 0:
-                    points, _ = tip_prior.tip_image_points(m, q, K, K)
+                    points, _ = eyes.image_points(K, K)
                     # as blob_tracker's: with the marker's expected image radii (a cut marker's test)
                     priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0,
-                                                                  tip_prior.tip_image_radii(m, q, K, K, scene.marker_radius))}
+                                                                  eyes.image_radii(K, K, scene.marker_radius))}
                 # as blob_tracker's target_reach_margin: a target the leg cannot reach is no candidate
                 checks = None if leg_reach is None else {"target": reach.reach_check(
-                    leg_reach, reach.camera_poses(m, q), (K, K), args.target_reach_margin)}
+                    leg_reach, eyes.poses, (K, K), args.target_reach_margin)}
                 result = track.track(left, right, priors=priors, reach=checks) if hasattr(track, "track") \
                     else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
                     continue
-                poses = [m.camera_pose(s, q) for s in ("left", "right")]
+                poses = eyes.poses
                 tip = scene.link_pose(TIP_LINK)[:3, 3]
                 truth = {"tip": [sphere_image_centre(T, K, tip, scene.marker_radius) for T in poses],
                          "target": [project(T, K, pair.target_xyz)[:2] for T in poses]}

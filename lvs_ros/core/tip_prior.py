@@ -18,6 +18,7 @@ import numpy as np
 from .camera import Intrinsics, project
 from .history import StampedHistory
 from .kinematics import TIP_LINK, LegEyeModel
+from .reach import camera_poses
 
 SIDES = ("left", "right")
 
@@ -76,7 +77,7 @@ class EyesAt:
     @functools.cached_property
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         """(T_L, T_R): base_link -> each eye's optical frame (reach.camera_poses)."""
-        return tuple(self.model.camera_pose(side, self.q) for side in SIDES)
+        return camera_poses(self.model, self.q)
 
     @functools.cached_property
     def tip(self) -> np.ndarray:

@@ -280,15 +280,19 @@ class BlobTracker(Node):
         why = self.missing_info()
         if why:
             return None, why
-        points, sizes = [], []
+        points, sizes, done = [], [], {}
+        K = (self.intrinsics["left"], self.intrinsics["right"])
         for i, (at, why) in enumerate(eyes):
             if at is None:
                 return None, why
-            both, why = at.image_points(self.intrinsics["left"], self.intrinsics["right"])
+            if id(at) not in done:     # both images of one joint state: projected once
+                both, why = at.image_points(*K)
+                done[id(at)] = (both, why, None if both is None else at.image_radii(*K, p["marker"]))
+            both, why, radii = done[id(at)]
             if both is None:
                 return None, why
             points.append(both[i])
-            sizes.append(at.image_radii(self.intrinsics["left"], self.intrinsics["right"], p["marker"])[i])
+            sizes.append(radii[i])
         return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
 
     # ---------- the reach check (target_reach_margin) ----------
