@@ -63,10 +63,11 @@ def pairs_for(model, K: Intrinsics, poses: int, seed: int):
     return out
 
 
-def make_tracker(kind: str, finders: dict, ring_outline: bool = False, bead_contrast: float = 0.0):
+def make_tracker(kind: str, finders: dict, ring_outline: bool = False, bead_contrast: float = 0.0,
+                 coarse_tip: bool = False):
     if kind == "robust":
         return stereo_tracking.StereoTracker(finders, stereo_tracking.StereoTrackerConfig(
-            ring_outline=ring_outline, bead_contrast=bead_contrast))
+            ring_outline=ring_outline, bead_contrast=bead_contrast, coarse_tip=coarse_tip))
     windows = [tracking.WindowTracker(finders) for _ in range(2)]
 
     def track(left, right):
@@ -124,7 +125,7 @@ def run(args) -> dict:
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
             scene.set_target(pair.target_xyz)
             goal = m.inverse_kinematics(pair.target_xyz, j3)
-            track = make_tracker(args.tracker, finders, args.ring_outline, args.bead_contrast)
+            track = make_tracker(args.tracker, finders, args.ring_outline, args.bead_contrast, args.coarse_tip)
             steps = max(1, args.steps)
             for k in range(steps + 1):
                 j = pair.start_joints + (goal - pair.start_joints) * k / steps
@@ -178,6 +179,7 @@ def run(args) -> dict:
             "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
                     "height": args.height, "hsv": args.hsv,
                     "ring_outline": args.ring_outline, "bead_contrast": args.bead_contrast,
+                    "coarse_tip": args.coarse_tip,
                     "tip_prior_px": args.tip_prior,
                     "target_reach_margin_m": args.target_reach_margin, "steps": args.steps, "seed": args.seed,
                     "distractors": args.distractors, "camera_effects": args.camera_effects},
@@ -212,6 +214,9 @@ def main(argv=None) -> int:
     ap.add_argument("--bead-contrast", type=float, default=0.0, metavar="F",
                     help="robust: a ring group that gives no ring is searched again on its pixels of at "
                          "least F of the largest chroma about them (blob_tracker's bead_contrast; 0: off)")
+    ap.add_argument("--coarse-tip", action="store_true",
+                    help="robust, --tip-prior: a marker mostly hidden may be found coarse (blob_tracker's "
+                         "coarse_tip; scored as any find)")
     ap.add_argument("--robot", default="hoap1")
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)

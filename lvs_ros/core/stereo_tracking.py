@@ -127,19 +127,25 @@ class StereoTrackerConfig:
     # TARGET_HOLD_RADIUS of its anchored point, the hidden eye's point is its anchored one
     # (detail HOLD_DETAIL); the target does not move, the cameras have not (False: lost)
     target_hold: bool = False
+    # a marker too hidden for cut_sphere's test (most of it behind the shank) may still be found
+    # coarse (coarse_sphere: a shorter free arc of the prior's size), reported with confidence
+    # COARSE_CONFIDENCE: the servo moves on it but never ends a run converged (False: lost)
+    coarse_tip: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
 class Candidate:
     """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
     outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise; cut:
-    a marker that passed cut_sphere's test only (the prior's looser one); beads: the bead
-    centres a ring's bead fit kept (0: not found by its beads)."""
+    a marker that passed cut_sphere's test only (the prior's looser one); coarse: one that
+    passed coarse_sphere's only (its area the fitted disc's); beads: the bead centres a ring's
+    bead fit kept (0: not found by its beads)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
     cut: bool = False
     beads: int = 0
+    coarse: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -233,10 +239,46 @@ def cut_sphere(found, prior) -> bool:
             fit.points - fit.free >= tracking.SPHERE_MIN_OCCLUDED and
             CUT_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
         return False
+    return _no_hole(found, area)
+
+
+def _no_hole(found, area: float) -> bool:
+    """At most CUT_MAX_HOLE x area pixels enclosed by the component but not of it."""
+    component, (x, y, w, h) = found
     box = component[y:y + h, x:x + w].view(np.uint8)
     contours, _ = cv2.findContours(box, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     filled = cv2.drawContours(np.zeros_like(box), contours, -1, 1, thickness=cv2.FILLED)
     return np.count_nonzero(filled) - np.count_nonzero(box) <= CUT_MAX_HOLE * area
+
+
+COARSE_MIN_ARC = math.radians(90.0)   # coarse_sphere: the free contour's span (cut_sphere: 150 deg)
+COARSE_MIN_FREE = 0.3       # of its boundary points on the circle (fewer: the fit took a cut edge)
+COARSE_MIN_VISIBLE = 0.05   # its visible pixels over the expected disc's area
+COARSE_CONFIDENCE = 0.5     # the confidence of a marker found so
+COARSE_DETAIL = "coarse: the marker mostly hidden, the circle of a short free contour"
+
+
+def coarse_sphere(found, prior) -> tracking.CircleFit | None:
+    """The circle of a marker too hidden for cut_sphere's test (the shank in front of most of
+    it), or None: its free contour (core.tracking.free_circle) spans at least COARSE_MIN_ARC
+    and holds COARSE_MIN_FREE of the boundary, its radius within CUT_SIZE_TOLERANCE of the
+    prior's expected one and its centre within the search radius, the visible pixels (at
+    least COARSE_MIN_VISIBLE of the expected disc) inside the circle, without a hole. The
+    centre of so short an arc is coarse (pixels off): a point to move on, not to converge on."""
+    (pu, pv), search, expected = prior
+    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+    if fit is None or not math.isfinite(fit.radius) or not expected > 0:
+        return None
+    component, (x, y, w, h) = found
+    area = float(np.count_nonzero(component))
+    disc = math.pi * (fit.radius + tracking.SPHERE_INNER_TOL) ** 2
+    if not (math.hypot(fit.u - pu, fit.v - pv) <= search and
+            abs(fit.radius / expected - 1.0) <= CUT_SIZE_TOLERANCE and
+            fit.free >= COARSE_MIN_FREE * fit.points and fit.free_arc >= COARSE_MIN_ARC and
+            fit.points - fit.free >= tracking.SPHERE_MIN_OCCLUDED and
+            COARSE_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
+        return None
+    return fit if _no_hole(found, area) else None
 
 
 def _bead_like(stats: np.ndarray, config: StereoTrackerConfig, width: int) -> np.ndarray:
@@ -834,7 +876,8 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
     shape test of kind ('sphere', 'blob', 'ring'), in full-image coordinates; width: the
     full image's width [px] (the size tests' scale; default the crop's). cut: a sphere's
     prior ((u, v), search radius, expected image radius) [px, full image]: a blob that fails
-    the shape tests may still pass cut_sphere's (Candidate.cut)."""
+    the shape tests may still pass cut_sphere's (Candidate.cut) or, with config.coarse_tip,
+    coarse_sphere's (Candidate.coarse)."""
     mask = tracking.threshold(hsv, ranges)
     ox, oy = origin
     width = width or hsv.shape[1]
@@ -857,8 +900,15 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         is_cut = False
         if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
                 not (kind == "sphere" and hidden_sphere(found, width, config)):
-            if not (kind == "sphere" and cut is not None and
-                    cut_sphere(found, ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2]))):
+            prior = None if kind != "sphere" or cut is None else \
+                ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
+            if prior is None:
+                continue
+            if not cut_sphere(found, prior):
+                fit = coarse_sphere(found, prior) if config.coarse_tip else None
+                if fit is not None:     # its point the circle's, its area the disc's (the stereo test)
+                    out.append(Candidate(Blob(True, fit.u + x0 + ox, fit.v + y0 + oy, math.pi * fit.radius ** 2),
+                                         (int(x) + ox, int(y) + oy, int(w), int(h)), coarse=True))
                 continue
             is_cut = True
         crop = image[y0:y1, x0:x1]
@@ -1126,6 +1176,9 @@ class StereoTracker:
             detail = f"{OUTLINE_DETAIL}, {detail}" if detail else OUTLINE_DETAIL
         if pair[0].cut or pair[1].cut:
             detail = f"{CUT_DETAIL}, {detail}" if detail else CUT_DETAIL
+        if pair[0].coarse or pair[1].coarse:
+            confidence = min(confidence, COARSE_CONFIDENCE)
+            detail = f"{COARSE_DETAIL}, {detail}" if detail else COARSE_DETAIL
         if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
             self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)
             self.anchor_seen = True

@@ -118,6 +118,7 @@ def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
                                                max_conic_gap=float(v.max_conic_gap),
                                                bead_contrast=float(v.bead_contrast),
                                                target_hold=bool(v.target_hold),
+                                               coarse_tip=bool(v.coarse_tip),
                                                target_max_jump=float(v.target_max_jump))
 
 

@@ -234,14 +234,14 @@ def test_the_known_bead_count_is_the_simulated_targets():
 DEMO60_TRUTH = {"left": (129.597, 139.456), "right": (129.026, 139.616)}
 
 
-def framed(name: str, x: int, y: int) -> list[np.ndarray]:
-    """The left and right crops test/data/<name>_<side>.png back at (x, y) in white 320 x 240
-    frames (the size tests are fractions of the width)."""
+def framed(name: str, x: int, y: int, size=(320, 240)) -> list[np.ndarray]:
+    """The left and right crops test/data/<name>_<side>.png back at (x, y) in white frames of
+    size (width, height) (the size tests are fractions of the width)."""
     import cv2
     images = []
     for side in SIDES:
         crop = cv2.imread(str(pathlib.Path(__file__).parent.parent / "data" / f"{name}_{side}.png"))[..., ::-1]
-        frame = np.full((240, 320, 3), 255, np.uint8)
+        frame = np.full((size[1], size[0], 3), 255, np.uint8)
         frame[y:y + crop.shape[0], x:x + crop.shape[1]] = crop
         images.append(frame)
     return images
@@ -313,6 +313,59 @@ def test_the_looser_test_is_for_a_disc_cut_not_for_any_blob_of_the_colour():
         image = np.full((240, 320, 3), 255, np.uint8)
         draw(image)
         out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}).track(
+            image, image, priors={"tip": (((100.0, 100.0), (100.0, 100.0)), 25.0, (14.0, 14.0))})["tip"]
+        assert not out.found and out.detail.startswith("no sphere")
+
+
+# Crops (112 x 96 px at (292, 253)) of a rendered 640 x 480 start frame of the photo sweep (j3 =
+# 0, pair 13: the astronaut wall, the default decoys, the realistic effects): the right eye sees
+# a sliver of the marker beside the thigh (227 px of the 1700 of its disc), its free contour
+# 116 deg. The sphere's true image centres, the prior and the URDF marker's image radii:
+SHANK_TRUTH = {"left": (340.107, 302.062), "right": (353.823, 301.586)}
+SHANK_PRIOR = ((340.047, 301.878), (353.723, 301.406))
+SHANK_RADII = (23.594, 23.374)
+COARSE = stereo_tracking.StereoTrackerConfig(row_tolerance=8.0, min_separation=40.0, coarse_tip=True)
+
+
+def shank_frames():
+    return framed("tip_shank_astronaut", 292, 253, (640, 480))
+
+
+def test_a_marker_mostly_behind_the_shank_is_found_coarse_and_only_with_coarse_tip():
+    images, prior = shank_frames(), {"tip": (SHANK_PRIOR, 50.0, SHANK_RADII)}
+    off = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, dataclasses.replace(COARSE, coarse_tip=False))
+    out = off.track(*images, priors=prior)["tip"]
+    assert not out.found and out.detail == "a sphere in the left image only"
+    out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, COARSE).track(*images, priors=prior)["tip"]
+    assert out.found and out.detail == stereo_tracking.COARSE_DETAIL
+    # coarse: the servo moves on it, never converges on it (lvs_controller's min_converge_confidence 1)
+    assert out.confidence == (stereo_tracking.COARSE_CONFIDENCE,) * 2
+    error = [math.hypot(b.u - SHANK_TRUTH[s][0], b.v - SHANK_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)]
+    assert error[0] < 0.3 and error[1] < 2.0     # measured 0.08 and 1.48 px
+
+
+@pytest.mark.parametrize("prior", [
+    (SHANK_PRIOR, 50.0),                                                      # no expected size
+    (SHANK_PRIOR, 50.0, (1.5 * SHANK_RADII[0], 1.5 * SHANK_RADII[1])),       # too large
+    (SHANK_PRIOR, 50.0, (0.6 * SHANK_RADII[0], 0.6 * SHANK_RADII[1])),       # too small
+    (((280.0, 302.0), (294.0, 301.0)), 50.0, SHANK_RADII),                   # the prior 60 px aside
+], ids=["no size", "too large", "too small", "beyond the radius"])
+def test_a_sliver_is_no_coarse_marker_unless_of_its_size_within_the_prior(prior):
+    out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, COARSE).track(
+        *shank_frames(), priors={"tip": prior})["tip"]
+    assert not out.found
+
+
+def test_coarse_tip_takes_no_star_or_ring_of_the_marker_colour():
+    import cv2
+    # a star's contour is on no circle over 90 deg; a ring of the colour has a hole
+    for draw in (lambda im: cv2.fillPoly(im, [np.array([(100 + r * math.cos(a), 100 + r * math.sin(a)) for a, r in
+                                                        zip(np.linspace(0, 2 * math.pi, 16, endpoint=False),
+                                                            [14, 6] * 8)], np.int32)], YELLOW),
+                 lambda im: (cv2.circle(im, (100, 100), 14, YELLOW, -1), cv2.circle(im, (100, 100), 10, (255,) * 3, -1))):
+        image = np.full((240, 320, 3), 255, np.uint8)
+        draw(image)
+        out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, dataclasses.replace(COARSE, row_tolerance=4.0)).track(
             image, image, priors={"tip": (((100.0, 100.0), (100.0, 100.0)), 25.0, (14.0, 14.0))})["tip"]
         assert not out.found and out.detail.startswith("no sphere")
 
