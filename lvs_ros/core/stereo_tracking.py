@@ -128,8 +128,9 @@ class StereoTrackerConfig:
     # (detail HOLD_DETAIL); the target does not move, the cameras have not (False: lost)
     target_hold: bool = False
     # a marker too hidden for cut_sphere's test (most of it behind the shank) may still be found
-    # coarse (coarse_sphere: a shorter free arc of the prior's size), reported with confidence
-    # COARSE_CONFIDENCE: the servo moves on it but never ends a run converged (False: lost)
+    # coarse (coarse_sphere: a shorter free arc of the prior's size), and so may one touching
+    # another blob of its colour (merged_sphere), reported with confidence COARSE_CONFIDENCE:
+    # the servo moves on it but never ends a run converged on it (False: lost)
     coarse_tip: bool = False
 
 
@@ -138,14 +139,16 @@ class Candidate:
     """One blob that passed the shape test: its image point (Blob) and its box (x, y, w, h);
     outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise; cut:
     a marker that passed cut_sphere's test only (the prior's looser one); coarse: one that
-    passed coarse_sphere's only (its area the fitted disc's); beads: the bead centres a ring's
-    bead fit kept (0: not found by its beads)."""
+    passed coarse_sphere's only (its area the fitted disc's), or a marker's circle in a blob
+    it shares with another of its colour (merged: merged_sphere's, coarse too); beads: the bead
+    centres a ring's bead fit kept (0: not found by its beads)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
     cut: bool = False
     beads: int = 0
     coarse: bool = False
+    merged: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -279,6 +282,60 @@ def coarse_sphere(found, prior) -> tracking.CircleFit | None:
             COARSE_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
         return None
     return fit if _no_hole(found, area) else None
+
+
+MERGED_SLACK = 1.5      # [px] beyond CUT_SIZE_TOLERANCE x the expected radius: a blob reaching farther spills
+MERGED_BAND = 0.1       # merged_sphere: boundary points within this fraction of the radius of its circle
+MERGED_DETAIL = "coarse: touching another blob of its colour, the circle of its own contour"
+
+
+def spills(found, centre, expected: float) -> bool:
+    """A blob of the marker's colour reaching farther from its centre (u, v) [px, found's
+    coordinates] than a marker of the expected image radius [px] can (CUT_SIZE_TOLERANCE,
+    MERGED_SLACK): something of its colour touches it (a decoy ball behind it), and its point
+    is pulled toward that."""
+    component, (x, y, w, h) = found
+    points = tracking.boundary_points(component[y:y + h, x:x + w])
+    reach = np.hypot(points[:, 0] + x - centre[0], points[:, 1] + y - centre[1]).max()
+    return bool(reach > (1.0 + CUT_SIZE_TOLERANCE) * expected + MERGED_SLACK)
+
+
+def merged_sphere(found, prior) -> tracking.CircleFit | None:
+    """The marker's circle in a blob where it touches another of its colour (spills), or None:
+    started at the blob's deepest point within the search radius of the prior (the distance
+    transform's maximum: a disc's centre, the other blob only widens it elsewhere) with the
+    expected radius, the circle fitted to the boundary points within MERGED_BAND of it,
+    refitted on those of the new circle until they stop changing; its radius within
+    CUT_SIZE_TOLERANCE of the expected one, its centre within the search radius, its points
+    spanning SPHERE_MIN_FREE_ARC. Coarse: where the two meet, the points are not the marker's."""
+    (pu, pv), search, expected = prior
+    component, (x, y, w, h) = found
+    box = component[y:y + h, x:x + w].view(np.uint8)
+    depth = cv2.distanceTransform(box, cv2.DIST_L2, 5)
+    vv, uu = np.mgrid[0:h, 0:w]
+    depth[np.hypot(uu + x - pu, vv + y - pv) > search] = 0.0
+    v0, u0 = np.unravel_index(int(np.argmax(depth)), depth.shape)
+    if not abs(float(depth[v0, u0]) / expected - 1.0) <= CUT_SIZE_TOLERANCE:
+        return None
+    points = tracking.boundary_points(box) + (x, y)
+    u, v, radius = float(u0 + x), float(v0 + y), float(expected)
+    keep = None
+    for _ in range(8):
+        near = np.abs(np.hypot(points[:, 0] - u, points[:, 1] - v) - radius) <= MERGED_BAND * radius
+        if near.sum() < 5 or (keep is not None and np.array_equal(near, keep)):
+            break
+        keep = near
+        u, v, radius = tracking.fit_circle(points[keep])
+        if not math.isfinite(radius):
+            return None
+    if keep is None or keep.sum() < 5:
+        return None
+    gaps = tracking._circular_gaps(np.sort(np.arctan2(points[keep, 1] - v, points[keep, 0] - u)))
+    arc = 2.0 * math.pi - float(gaps.max())
+    if not (abs(radius / expected - 1.0) <= CUT_SIZE_TOLERANCE and math.hypot(u - pu, v - pv) <= search and
+            arc >= tracking.SPHERE_MIN_FREE_ARC):
+        return None
+    return tracking.CircleFit(u, v, radius, len(points), int(keep.sum()), arc)
 
 
 def _bead_like(stats: np.ndarray, config: StereoTrackerConfig, width: int) -> np.ndarray:
@@ -914,6 +971,15 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         crop = image[y0:y1, x0:x1]
         blob = tracking._sphere_blob(found, config.min_area, crop) if kind == "sphere" else \
             tracking._component_blob(found, config.min_area, crop)
+        if blob.found and kind == "sphere" and cut is not None and not is_cut:
+            # with the marker's expected size: a blob larger than it is the marker and more
+            prior = ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
+            if spills(found, (blob.u, blob.v), cut[2]):
+                fit = merged_sphere(found, prior) if config.coarse_tip else None
+                if fit is not None:
+                    out.append(Candidate(Blob(True, fit.u + x0 + ox, fit.v + y0 + oy, math.pi * fit.radius ** 2),
+                                         (int(x) + ox, int(y) + oy, int(w), int(h)), coarse=True, merged=True))
+                continue
         if blob.found:
             out.append(Candidate(Blob(True, blob.u + x0 + ox, blob.v + y0 + oy, blob.area),
                                  (int(x) + ox, int(y) + oy, int(w), int(h)), cut=is_cut))
@@ -1178,7 +1244,8 @@ class StereoTracker:
             detail = f"{CUT_DETAIL}, {detail}" if detail else CUT_DETAIL
         if pair[0].coarse or pair[1].coarse:
             confidence = min(confidence, COARSE_CONFIDENCE)
-            detail = f"{COARSE_DETAIL}, {detail}" if detail else COARSE_DETAIL
+            why = MERGED_DETAIL if pair[0].merged or pair[1].merged else COARSE_DETAIL
+            detail = f"{why}, {detail}" if detail else why
         if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
             self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)
             self.anchor_seen = True

@@ -340,7 +340,7 @@ def test_a_marker_mostly_behind_the_shank_is_found_coarse_and_only_with_coarse_t
     assert out.found and out.detail == stereo_tracking.COARSE_DETAIL
     # coarse: the servo moves on it, never converges on it (lvs_controller's min_converge_confidence 1)
     assert out.confidence == (stereo_tracking.COARSE_CONFIDENCE,) * 2
-    error = [math.hypot(b.u - SHANK_TRUTH[s][0], b.v - SHANK_TRUTH[s][1]) for b, s in zip((out.left, out.right), SIDES)]
+    error = errors(out, SHANK_TRUTH)
     assert error[0] < 0.3 and error[1] < 2.0     # measured 0.08 and 1.48 px
 
 
@@ -368,6 +368,37 @@ def test_coarse_tip_takes_no_star_or_ring_of_the_marker_colour():
         out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, dataclasses.replace(COARSE, row_tolerance=4.0)).track(
             image, image, priors={"tip": (((100.0, 100.0), (100.0, 100.0)), 25.0, (14.0, 14.0))})["tip"]
         assert not out.found and out.detail.startswith("no sphere")
+
+
+# Crops (112 x 112 px at (215, 92)) of a rendered 640 x 480 frame of the same sweep (j3 = 0,
+# pair 13, the tip at its target): a decoy ball behind the marker touches it in both eyes, one
+# blob of the marker's colour. The sphere's true image centres, the prior and the radii:
+DECOY_TRUTH = {"left": (289.392, 148.095), "right": (271.388, 152.471)}
+DECOY_PRIOR = ((289.58, 148.665), (271.66, 152.963))
+DECOY_RADII = (33.996, 32.328)
+
+
+def decoy_frames():
+    return framed("tip_decoy_astronaut", 215, 92, (640, 480))
+
+
+def errors(out, truth):
+    return [math.hypot(b.u - truth[s][0], b.v - truth[s][1]) for b, s in zip((out.left, out.right), SIDES)]
+
+
+def test_a_marker_touching_a_decoy_ball_is_never_taken_with_the_decoy_and_is_found_coarse():
+    images, tracker = decoy_frames(), lambda cfg: stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, cfg)
+    # without the marker's expected size: the blob of both is taken, its point pulled to the decoy
+    out = tracker(COARSE).track(*images, priors={"tip": (DECOY_PRIOR, 50.0)})["tip"]
+    assert out.found and min(errors(out, DECOY_TRUTH)) > 10.0
+    # with it: a blob larger than the marker is not the marker (lost), or, coarse_tip, its own circle
+    prior = {"tip": (DECOY_PRIOR, 50.0, DECOY_RADII)}
+    out = tracker(dataclasses.replace(COARSE, coarse_tip=False)).track(*images, priors=prior)["tip"]
+    assert not out.found and out.detail.startswith("no sphere")
+    out = tracker(COARSE).track(*images, priors=prior)["tip"]
+    assert out.found and out.detail == stereo_tracking.MERGED_DETAIL
+    assert out.confidence == (stereo_tracking.COARSE_CONFIDENCE,) * 2
+    assert max(errors(out, DECOY_TRUTH)) < 0.3     # measured 0.02 and 0.15 px
 
 
 JUMP = dataclasses.replace(stereo_tracking.StereoTrackerConfig(), target_max_jump=30.0)
