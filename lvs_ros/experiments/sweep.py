@@ -147,7 +147,10 @@ def _graph_rows(session, model, task: tuple, conds: list[Condition], time_limit:
                     "halts": r.halts, "frames": r.frames, "wall_s": round(r.wall_s, 2),
                     "max_velocity_ratio": round(r.max_velocity_ratio, 5),
                     "max_command_ratio": round(r.max_command_ratio, 5),
-                    "limit_violations": r.limit_violations})
+                    "limit_violations": r.limit_violations,
+                    # the tracked image error of every frame, [t [s], px] (None: a feature lost),
+                    # so that another convergence criterion can be read off the run afterwards
+                    "image_errors_px": [[round(t, 4), _clean(round(e, 3))] for t, e in r.image_errors]})
         yield row
 
 
@@ -214,12 +217,14 @@ def write_report(path: pathlib.Path, doc: dict) -> None:
              + (", rounded to whole pixels" if meta["round"] else ""))
     sim = meta["sim"]
     L.append(f"- loop: T = {sim['frame_period']:.4f} s, {sim['delay_frames']} frame of delay, "
-             f"{sim['substeps']} substep(s); converged = true image error < {sim['converge_px']:g} px in "
+             f"{sim['substeps']} substep(s); converged = {'tracked' if meta.get('loop', '').startswith('node graph') else 'true'} "
+             f"image error < {sim['converge_px']:g} px in "
              f"both images for {sim['converge_hold']:g} s; time limit {sim['time_limit']:g} s; diverged = "
              f"3-D error > {sim['diverge_factor']:g} x initial")
     L.append("- conditions: " + "; ".join(f"`{k}` {t}" for k, t in KIND_TITLES.items()))
     L.append("- statistics: success = converged; final errors and times are median [q1, q3] over "
-             "the converged runs only; final errors are the true (noise-free) ones at the stop.\n")
+             "the converged runs only; final errors [mm] are the true ones at the stop, final errors [px] "
+             "the model's true ones or the graph's tracked ones.\n")
 
     L.append("## Success rate [%], all j3 pooled\n")
     L.append("| condition | " + " | ".join(f"{m.upper()} success" for m in methods) + " | "
@@ -461,6 +466,17 @@ def _print_totals(doc: dict, args, conds: list[Condition], out: pathlib.Path, wa
              + ("" if args.no_plots else f" and {len(doc['meta']['plots'])} plots") + f" in {wall:.1f} s")
 
 
+def _camera_line(K, graph_parameters: dict | None) -> str:
+    """The cameras the runs saw: the model's (K: the pairs are drawn with it), or the graph's
+    stereo_camera where its parameters (a layer such as real_scene, -p) set another size."""
+    line = f"{K.width}x{K.height}, f = {K.fx:.2f} px (vertical field of view 1 rad)"
+    cam = (graph_parameters or {}).get("stereo_camera") or {}
+    w, h = int(cam.get("width", K.width)), int(cam.get("height", K.height))
+    if (w, h) == (K.width, K.height):
+        return line
+    return f"{w}x{h} in the graph (its stereo_camera parameters); the pairs drawn with the model's {line}"
+
+
 def run_sweep(args, command: str) -> int:
     """The sweep that the parsed `lvs sweep` arguments describe; writes its files into args.out."""
     t_start = time.monotonic()
@@ -491,7 +507,7 @@ def run_sweep(args, command: str) -> int:
         "command": command.strip(), "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "machine": _machine(), "jobs": args.jobs, "wall_time_s": round(wall, 1), "runs": len(runs),
         "robot": args.robot, "table": _display_path(table_path), "urdf_sha256": model.robot.sha256,
-        "camera": f"{K.width}x{K.height}, f = {K.fx:.2f} px (vertical field of view 1 rad)",
+        "camera": _camera_line(K, getattr(args, "graph_parameters", None)),
         "pairs": args.pairs, "pair_slice": args.pair_slice, "j3_deg": [float(j) for j in args.j3],
         "rejected_draws": rejected,
         "rejected_by_reason": reasons, "min_visible": args.min_visible,

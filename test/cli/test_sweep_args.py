@@ -45,3 +45,14 @@ def test_node_parameters_need_the_graph_and_a_node(monkeypatch, capsys, argv, me
         sweep.main(argv)
     assert exc.value.code != 0
     assert message in capsys.readouterr().err + str(exc.value.code)
+
+
+def test_the_report_names_the_graph_cameras_when_a_layer_sets_their_size():
+    from lvs_ros.core import simulate
+    from lvs_ros.experiments.sweep import _camera_line
+    K = simulate.default_intrinsics()
+    model = _camera_line(K, None)
+    assert model.startswith(f"{K.width}x{K.height}, f = ")
+    assert _camera_line(K, {"stereo_camera": {"width": K.width, "height": K.height}}) == model
+    assert _camera_line(K, {"stereo_camera": {"width": 640, "height": 480}}) == \
+        f"640x480 in the graph (its stereo_camera parameters); the pairs drawn with the model's {model}"
