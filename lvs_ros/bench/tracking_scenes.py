@@ -20,10 +20,17 @@ with true parallax, decoys; sim.camera_effects, applied per eye at the frame's t
 --tracker window is today's per-image WindowTracker, robust the StereoTracker
 (core.stereo_tracking). --images DIR writes each scored frame,
 annotated as blob_tracker's ~/debug_image draws it.
+
+--as-graph: the cameras and the tracker as `lvs launch sim` with these scene options runs them
+(graph_settings: stereo_camera's size and field of view, every blob_tracker parameter, from
+their files under config/sim_graph.yaml's layers, real_scene for a dressed scene); the tracker
+options below are then not read. The cameras do not move within a pair, so target_max_jump
+and target_hold act as in a run.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -42,6 +49,8 @@ from ..core.kinematics import TIP_LINK
 from ..sim.camera_effects import CameraEffects
 from ..sim.dressing import SceneDressing
 from ..sim.scene import StereoScene, sphere_image_centre
+from ..cli.scene_args import OPTIONS as SCENE_OPTIONS
+from ..ros.schemas import stereo_tracker_config as stereo_tracking_config
 
 J3_DEG = (0.0, 30.0, 60.0)
 CORRECT_PX, WRONG_PX = 2.0, 5.0
@@ -63,12 +72,30 @@ def pairs_for(model, K: Intrinsics, poses: int, seed: int):
     return out
 
 
-def make_tracker(kind: str, finders: dict, ring_outline: bool = False, bead_contrast: float = 0.0,
-                 coarse_tip: bool = False):
+def graph_settings(scene: dict) -> tuple:
+    """(blob_tracker's parameter values (ros.schemas.BLOB_TRACKER), stereo_camera's (width,
+    height, vertical_fov)) as the simulated graph runs them with stereo_camera's scene
+    parameters `scene` (cli.scene_args.stereo_parameters): each node's file in config/ under
+    the layers of config/sim_graph.yaml (process.graph_layers: real_scene when dressed)."""
+    import yaml
+    from ..core.urdf_model import share_dir
+    from ..launcher import load_graph
+    from ..process import graph_layers, merge_params
+    from ..ros.schemas import BLOB_TRACKER, STEREO_CAMERA
+    _, layers = graph_layers(load_graph("sim"), {"stereo_camera": scene})
+
+    def params(schema):
+        doc = yaml.safe_load((share_dir() / "config" / f"{schema.node}.yaml").read_text())
+        given = merge_params(doc[schema.node]["ros__parameters"], layers.get(schema.node))
+        return schema.validate({k: v for k, v in given.items() if k in schema})
+    cam = params(STEREO_CAMERA)
+    return params(BLOB_TRACKER), (int(cam.width), int(cam.height), float(cam.vertical_fov))
+
+
+def make_tracker(kind: str, finders: dict, config: stereo_tracking.StereoTrackerConfig, min_area: float):
     if kind == "robust":
-        return stereo_tracking.StereoTracker(finders, stereo_tracking.StereoTrackerConfig(
-            ring_outline=ring_outline, bead_contrast=bead_contrast, coarse_tip=coarse_tip))
-    windows = [tracking.WindowTracker(finders) for _ in range(2)]
+        return stereo_tracking.StereoTracker(finders, config)
+    windows = [tracking.WindowTracker(finders, min_area) for _ in range(2)]
 
     def track(left, right):
         blobs = [w.track(im) for w, im in zip(windows, (left, right))]
@@ -101,15 +128,36 @@ def triangulation_error(poses, K: Intrinsics, feature, xyz) -> float:
     return 1e3 * float(np.linalg.norm(ray_midpoint(*rays) - xyz))
 
 
+def tracker_settings(args) -> dict:
+    """The cameras and the tracker of a bench run: from its options, or (--as-graph) as the
+    simulated graph runs them in its scene (graph_settings)."""
+    if args.as_graph:
+        v, (width, height, fov) = graph_settings(
+            {name: value for (_, name), value in zip(SCENE_OPTIONS, (args.background, args.distractors,
+                                                                     args.camera_effects))})
+        return {"K": Intrinsics.from_vertical_fov(width, height, fov), "kind": "robust" if v.robust else "window",
+                "finders": tracking.feature_finders(lambda name: getattr(v, name)),
+                "config": stereo_tracking_config(v), "min_area": float(v.min_area),
+                "prior_px": float(v.tip_prior_radius) if v.robust else 0.0,
+                "reach_margin": float(v.target_reach_margin) if v.robust else 0.0}
+    tip_hsv, target_hsv = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else \
+        (tracking.TIP_HSV, tracking.TARGET_HSV)
+    return {"K": Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov), "kind": args.tracker,
+            "finders": {"tip": (tip_hsv, "sphere"), "target": (target_hsv, "ring")},
+            "config": stereo_tracking.StereoTrackerConfig(ring_outline=args.ring_outline,
+                                                          bead_contrast=args.bead_contrast,
+                                                          coarse_tip=args.coarse_tip),
+            "min_area": tracking.MIN_AREA, "prior_px": args.tip_prior * args.width / 320.0,
+            "reach_margin": args.target_reach_margin}
+
+
 def run(args) -> dict:
-    K = Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov)
+    setting = tracker_settings(args)
+    K, finders = setting["K"], setting["finders"]
     dressing = SceneDressing(background="" if args.background in ("", "white") else args.background,
                              distractors=args.distractors)
     effects = CameraEffects(args.camera_effects, seed=args.seed)
     period = 1.0 / 30.0   # the frames' sim times (decoy motion, gain drift, noise seeds)
-    tip_hsv, target_hsv = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else \
-        (tracking.TIP_HSV, tracking.TARGET_HSV)
-    finders = {"tip": (tip_hsv, "sphere"), "target": (target_hsv, "ring")}
     counts = {"correct": 0, "lost": 0, "wrong": 0, "off": 0}
     rows, worst, reasons = [], 0.0, {}
     target_mm, outline_frames = [], 0
@@ -120,12 +168,13 @@ def run(args) -> dict:
     frame = 0
     with StereoScene(urdf_path(args.robot), K, dressing=dressing) as scene:
         m = scene.model
-        leg_reach = reach.LegReach(m) if args.target_reach_margin > 0 else None
+        leg_reach = reach.LegReach(m) if setting["reach_margin"] > 0 else None
         for index, (j3, pair) in enumerate(pairs_for(m, K, args.poses, args.seed)):
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
             scene.set_target(pair.target_xyz)
             goal = m.inverse_kinematics(pair.target_xyz, j3)
-            track = make_tracker(args.tracker, finders, args.ring_outline, args.bead_contrast, args.coarse_tip)
+            track = make_tracker(setting["kind"], finders, setting["config"], setting["min_area"])
+            view = tuple(float(q_cam[name]) for name in sorted(q_cam))    # still within the pair
             steps = max(1, args.steps)
             for k in range(steps + 1):
                 j = pair.start_joints + (goal - pair.start_joints) * k / steps
@@ -136,16 +185,16 @@ def run(args) -> dict:
                 t0 = time.process_time()
                 eyes = tip_prior.EyesAt(m, q)     # the cameras and the tip, once for the frame
                 priors = None
-                if args.tip_prior > 0:
+                if setting["prior_px"] > 0:
                     points, _ = eyes.image_points(K, K)
                     # as blob_tracker's: with the marker's expected image radii (a cut marker's test)
-                    priors = None if points is None else {"tip": (points, args.tip_prior * args.width / 320.0,
+                    priors = None if points is None else {"tip": (points, setting["prior_px"],
                                                                   eyes.image_radii(K, K, scene.marker_radius))}
                 # as blob_tracker's target_reach_margin: a target the leg cannot reach is no candidate
                 checks = None if leg_reach is None else {"target": reach.reach_check(
-                    leg_reach, eyes.poses, (K, K), args.target_reach_margin)}
-                result = track.track(left, right, priors=priors, reach=checks) if hasattr(track, "track") \
-                    else track(left, right)
+                    leg_reach, eyes.poses, (K, K), setting["reach_margin"])}
+                result = track.track(left, right, priors=priors, view=view, reach=checks) \
+                    if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
                     continue
@@ -176,13 +225,11 @@ def run(args) -> dict:
             "target_over_3_mm": sum(m > 3.0 for m in target_mm), "target_found_by_outline": outline_frames,
             "reasons": reasons,
             "tracker_ms_per_pair": {"median": 1e3 * float(np.median(cost)), "p99": 1e3 * float(np.percentile(cost, 99))},
-            "run": {"background": args.background, "tracker": args.tracker, "width": args.width,
-                    "height": args.height, "hsv": args.hsv,
-                    "ring_outline": args.ring_outline, "bead_contrast": args.bead_contrast,
-                    "coarse_tip": args.coarse_tip,
-                    "tip_prior_px": args.tip_prior,
-                    "target_reach_margin_m": args.target_reach_margin, "steps": args.steps, "seed": args.seed,
-                    "distractors": args.distractors, "camera_effects": args.camera_effects},
+            "run": {"background": args.background, "distractors": args.distractors,
+                    "camera_effects": args.camera_effects, "as_graph": args.as_graph, "tracker": setting["kind"],
+                    "width": K.width, "height": K.height, "hsv": None if args.as_graph else args.hsv,
+                    "config": dataclasses.asdict(setting["config"]), "tip_prior_px": setting["prior_px"],
+                    "target_reach_margin_m": setting["reach_margin"], "steps": args.steps, "seed": args.seed},
             "rows": rows}
 
 
@@ -199,6 +246,9 @@ def main(argv=None) -> int:
     add_scene_arguments(ap)
     ap.add_argument("--poses", type=int, default=36, help="poses scored (start and converged of poses / 2 pairs)")
     ap.add_argument("--steps", type=int, default=8, help="frames tracked from each start to its converged pose")
+    ap.add_argument("--as-graph", action="store_true",
+                    help="the cameras and the tracker as the simulated graph runs them in this scene "
+                         "(config/sim_graph.yaml's layers over the nodes' files); the options below are not read")
     ap.add_argument("--tracker", choices=("robust", "window"), default="robust")
     ap.add_argument("--hsv", choices=("tight", "default"), default="tight",
                     help="colour ranges: tight about the simulation's pure colours, or blob_tracker's defaults")

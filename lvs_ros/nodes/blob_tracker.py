@@ -110,18 +110,6 @@ def _roi(values) -> tuple[int, int, int, int] | None:
     return None if w == 0 or h == 0 else (x, y, w, h)
 
 
-def stereo_config(v) -> stereo_tracking.StereoTrackerConfig:
-    """The robust tracker's thresholds from the node's parameter values."""
-    return stereo_tracking.StereoTrackerConfig(min_area=float(v.min_area), row_tolerance=float(v.row_tolerance),
-                                               min_separation=float(v.min_separation),
-                                               ring_beads=int(v.ring_beads), ring_outline=bool(v.ring_outline),
-                                               max_conic_gap=float(v.max_conic_gap),
-                                               bead_contrast=float(v.bead_contrast),
-                                               target_hold=bool(v.target_hold),
-                                               coarse_tip=bool(v.coarse_tip),
-                                               target_max_jump=float(v.target_max_jump))
-
-
 def finders(v) -> dict:
     """The tip's and the target's finders (HSV ranges and model, core.tracking.feature_finders)
     from the node's parameter values."""
@@ -139,7 +127,7 @@ class BlobTracker(Node):
         self.finders, self.min_area = finders(v), float(v.min_area)
         self.searches_before = 0   # full-image searches of the window trackers replaced
         self.use_robust = v.robust
-        self.stereo_config = stereo_config(v)
+        self.stereo_config = schemas.stereo_tracker_config(v)
         self.rois = {n: _roi(getattr(v, f"{n}_roi")) for n in ("tip", "target")}
         self.windows = self.make_windows()
         self.pairing = StereoPairing(round(v.max_pair_skew * 1e9), v.max_unmatched)
@@ -211,7 +199,7 @@ class BlobTracker(Node):
     def apply_parameters(self, values, changed) -> None:
         """New thresholds or min_area (validated by the schema): new window trackers."""
         self.finders, self.min_area = finders(values), float(values.min_area)
-        self.stereo_config = stereo_config(values)
+        self.stereo_config = schemas.stereo_tracker_config(values)
         self.searches_before = self.full_searches()
         self.windows = self.make_windows()
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")

@@ -269,6 +269,13 @@ BLOB_TRACKER = Schema("blob_tracker", [
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 
+
+def stereo_tracker_config(values) -> stereo_tracking.StereoTrackerConfig:
+    """The robust tracker's thresholds from blob_tracker's parameter values: the
+    StereoTrackerConfig fields that the schema names (min_area, row_tolerance, ...)."""
+    return BLOB_TRACKER.build(stereo_tracking.StereoTrackerConfig, values)
+
+
 def _input_age_specs(then: str) -> list[ParamSpec]:
     """max_input_age and future_tolerance of a node that takes features and joint_states;
     `then`: what happens to an input older than max_input_age."""

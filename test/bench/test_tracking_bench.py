@@ -38,3 +38,25 @@ def test_the_reach_rule_keeps_every_reachable_target(tmp_path):
     assert ruled["run"]["target_reach_margin_m"] == 0.03
     assert [r["verdict"] for r in ruled["rows"]] == [r["verdict"] for r in plain["rows"]], ruled["rows"]
     assert not any("beyond the leg's reach" in r["target_detail"] for r in ruled["rows"]), ruled["rows"]
+
+
+def test_as_graph_tracks_with_the_cameras_and_the_tracker_the_graph_runs_in_the_scene():
+    """--as-graph reads the nodes' files under config/sim_graph.yaml's layers: a dressed scene
+    brings real_scene's 640 x 480 cameras and robust tracker, the white world blob_tracker's
+    defaults; these are the values the nodes would start with."""
+    from lvs_ros.bench.tracking_scenes import graph_settings
+    from lvs_ros.core import stereo_tracking
+    from lvs_ros.ros.schemas import stereo_tracker_config
+    dressed, camera = graph_settings({"pybullet.background": "skimage:astronaut"})
+    assert camera == (640, 480, 1.0) and dressed.robust and dressed.tip_prior_radius == 50.0
+    config = stereo_tracker_config(dressed)
+    assert (config.coarse_tip, config.target_hold, config.row_tolerance, config.bead_contrast) == (True, True, 8.0, 0.85)
+    white, camera = graph_settings({"pybullet.background": "white"})
+    assert camera == (320, 240, 1.0) and not white.robust
+    assert stereo_tracker_config(white) == stereo_tracking.StereoTrackerConfig()
+
+
+def test_as_graph_on_a_photo_scores_at_the_graph_size(tmp_path):
+    doc = run(tmp_path, "as_graph", "--as-graph", "--background", "skimage:astronaut", "--distractors", "default")
+    assert (doc["run"]["width"], doc["run"]["height"], doc["run"]["tip_prior_px"]) == (640, 480, 50.0)
+    assert doc["run"]["config"]["coarse_tip"] and doc["wrong"] == 0, doc["rows"]

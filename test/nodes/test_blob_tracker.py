@@ -590,14 +590,12 @@ def test_the_target_follows_the_cameras_of_the_joint_state_and_does_not_jump_wit
     assert proc.proc.poll() is None, proc.log()
 
 
-def test_the_ring_parameters_reach_the_robust_tracker():
-    import types
+def test_the_tracker_parameters_reach_the_robust_tracker():
     from lvs_ros.core import stereo_tracking
-    from lvs_ros.nodes import blob_tracker
-    from lvs_ros.ros.schemas import BLOB_TRACKER
-    values = {spec.name: spec.default for spec in BLOB_TRACKER}
+    from lvs_ros.ros.schemas import BLOB_TRACKER, stereo_tracker_config
     # the schema's defaults are the tracker's
-    assert blob_tracker.stereo_config(types.SimpleNamespace(**values)) == stereo_tracking.StereoTrackerConfig()
-    values.update(ring_beads=18, ring_outline=True, max_conic_gap=0.05)
-    config = blob_tracker.stereo_config(types.SimpleNamespace(**values))
+    assert stereo_tracker_config(BLOB_TRACKER.validate({})) == stereo_tracking.StereoTrackerConfig()
+    config = stereo_tracker_config(BLOB_TRACKER.validate({"ring_beads": 18, "ring_outline": True, "max_conic_gap": 0.05,
+                                                          "coarse_tip": True, "row_tolerance": 8.0}))
     assert (config.ring_beads, config.ring_outline, config.max_conic_gap) == (18, True, 0.05)
+    assert (config.coarse_tip, config.row_tolerance) == (True, 8.0)
