@@ -126,6 +126,12 @@ def test_the_tip_prior_tells_the_decoy_ball_from_the_marker_and_the_servo_conver
         spin_until(ros_node, lambda: False, 1.0)
         # halted only while blob_tracker had no prior yet (no CameraInfo or joint state at start-up)
         seen = sorted({(s.state_name, s.detail) for s in status})
+        first_run = next(i for i, s in enumerate(status) if s.state_name == "RUNNING")
+        # before it first ran, a writer of the previous test's graph may linger in DDS (a node
+        # stopped by SIGKILL leaves when its lease ends: docs/reliability.md): a held leg, named
+        early = [s for s in status[:first_run] if s.state_name == "HALTED_COMMAND_CONFLICT"]
+        assert all("second writer" in s.detail for s in early), seen
+        status = [s for s in status[:first_run] if s.state_name != "HALTED_COMMAND_CONFLICT"] + status[first_run:]
         assert {s.state_name for s in status} <= {"WAITING", "HALTED_FEATURE_LOST", "RUNNING", "CONVERGED"}, seen
         assert all("ambiguous" in s.detail and "no tip prior" in s.detail
                    for s in status if s.state_name == "HALTED_FEATURE_LOST"), seen
