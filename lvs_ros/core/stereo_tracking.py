@@ -217,7 +217,7 @@ CUT_MAX_HOLE = 0.02         # pixels enclosed by the blob but not of it, over it
 CUT_DETAIL = "partly hidden: the circle of its free contour"
 
 
-def cut_sphere(found, prior) -> bool:
+def cut_sphere(found, prior, fit=None) -> bool:
     """A blob of the marker's colour that fails the sphere's shape tests (compact,
     hidden_sphere) but is the marker cut by something in front of it (a ring's beads and the
     shank together), given the tip prior of its image, (u, v) [px], the search radius [px] and
@@ -229,20 +229,28 @@ def cut_sphere(found, prior) -> bool:
     core.tracking's sphere finder takes it, not the centroid of what is left), and its
     pixels a part of that disc: within it, at least CUT_MIN_VISIBLE of its area, with no hole
     (what hides a disc cuts it from its rim: a ring of the marker's colour is no cut marker)."""
+    return _partial_disc(found, prior, (CUT_MIN_FREE, tracking.SPHERE_MIN_FREE_ARC, CUT_MIN_VISIBLE), fit) is not None
+
+
+def _partial_disc(found, prior, limits, fit=None) -> tracking.CircleFit | None:
+    """The free contour's circle (fit: the component's, computed when None) of a blob that is
+    the marker partly hidden, by cut_sphere's or coarse_sphere's limits (least share of the
+    boundary free, least free arc [rad], least visible share of the expected disc), or None."""
     (pu, pv), search, expected = prior
-    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+    min_free, min_arc, min_visible = limits
+    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL) if fit is None else fit
     if fit is None or not math.isfinite(fit.radius) or not expected > 0:
-        return False
+        return None
     component, (x, y, w, h) = found
     area = float(np.count_nonzero(component))
     disc = math.pi * (fit.radius + tracking.SPHERE_INNER_TOL) ** 2
     if not (math.hypot(fit.u - pu, fit.v - pv) <= search and
             abs(fit.radius / expected - 1.0) <= CUT_SIZE_TOLERANCE and
-            fit.free >= CUT_MIN_FREE * fit.points and fit.free_arc >= tracking.SPHERE_MIN_FREE_ARC and
+            fit.free >= min_free * fit.points and fit.free_arc >= min_arc and
             fit.points - fit.free >= tracking.SPHERE_MIN_OCCLUDED and
-            CUT_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
-        return False
-    return _no_hole(found, area)
+            min_visible * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
+        return None
+    return fit if _no_hole(found, area) else None
 
 
 def _no_hole(found, area: float) -> bool:
@@ -261,27 +269,14 @@ COARSE_CONFIDENCE = 0.5     # the confidence of a marker found so
 COARSE_DETAIL = "coarse: the marker mostly hidden, the circle of a short free contour"
 
 
-def coarse_sphere(found, prior) -> tracking.CircleFit | None:
+def coarse_sphere(found, prior, fit=None) -> tracking.CircleFit | None:
     """The circle of a marker too hidden for cut_sphere's test (the shank in front of most of
     it), or None: its free contour (core.tracking.free_circle) spans at least COARSE_MIN_ARC
     and holds COARSE_MIN_FREE of the boundary, its radius within CUT_SIZE_TOLERANCE of the
     prior's expected one and its centre within the search radius, the visible pixels (at
     least COARSE_MIN_VISIBLE of the expected disc) inside the circle, without a hole. The
     centre of so short an arc is coarse (pixels off): a point to move on, not to converge on."""
-    (pu, pv), search, expected = prior
-    fit = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
-    if fit is None or not math.isfinite(fit.radius) or not expected > 0:
-        return None
-    component, (x, y, w, h) = found
-    area = float(np.count_nonzero(component))
-    disc = math.pi * (fit.radius + tracking.SPHERE_INNER_TOL) ** 2
-    if not (math.hypot(fit.u - pu, fit.v - pv) <= search and
-            abs(fit.radius / expected - 1.0) <= CUT_SIZE_TOLERANCE and
-            fit.free >= COARSE_MIN_FREE * fit.points and fit.free_arc >= COARSE_MIN_ARC and
-            fit.points - fit.free >= tracking.SPHERE_MIN_OCCLUDED and
-            COARSE_MIN_VISIBLE * math.pi * expected ** 2 <= area <= disc and 0.5 * max(w, h) <= fit.radius + 1.5):
-        return None
-    return fit if _no_hole(found, area) else None
+    return _partial_disc(found, prior, (COARSE_MIN_FREE, COARSE_MIN_ARC, COARSE_MIN_VISIBLE), fit)
 
 
 MERGED_SLACK = 1.5      # [px] beyond CUT_SIZE_TOLERANCE x the expected radius: a blob reaching farther spills
@@ -961,8 +956,9 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
                 ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
             if prior is None:
                 continue
-            if not cut_sphere(found, prior):
-                fit = coarse_sphere(found, prior) if config.coarse_tip else None
+            circle = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
+            if not cut_sphere(found, prior, circle):
+                fit = coarse_sphere(found, prior, circle) if config.coarse_tip else None
                 if fit is not None:     # its point the circle's, its area the disc's (the stereo test)
                     out.append(Candidate(Blob(True, fit.u + x0 + ox, fit.v + y0 + oy, math.pi * fit.radius ** 2),
                                          (int(x) + ox, int(y) + oy, int(w), int(h)), coarse=True))
