@@ -49,7 +49,7 @@ from ..core.kinematics import TIP_LINK
 from ..sim.camera_effects import CameraEffects
 from ..sim.dressing import SceneDressing
 from ..sim.scene import StereoScene, sphere_image_centre
-from ..cli.scene_args import OPTIONS as SCENE_OPTIONS
+from ..process import SCENE_PARAMETERS
 from ..ros.schemas import stereo_tracker_config as stereo_tracking_config
 
 J3_DEG = (0.0, 30.0, 60.0)
@@ -133,8 +133,7 @@ def tracker_settings(args) -> dict:
     simulated graph runs them in its scene (graph_settings)."""
     if args.as_graph:
         v, (width, height, fov) = graph_settings(
-            {name: value for (_, name), value in zip(SCENE_OPTIONS, (args.background, args.distractors,
-                                                                     args.camera_effects))})
+            dict(zip(SCENE_PARAMETERS, (args.background, args.distractors, args.camera_effects))))
         return {"K": Intrinsics.from_vertical_fov(width, height, fov), "kind": "robust" if v.robust else "window",
                 "finders": tracking.feature_finders(lambda name: getattr(v, name)),
                 "config": stereo_tracking_config(v), "min_area": float(v.min_area),
