@@ -504,6 +504,8 @@ def bead_ring_centre(centres: np.ndarray, ellipse, max_rms: float = 0.5, max_out
         # An ellipse fitted to less than 3/4 of the ring is poorly determined and so are the
         # angles round it; a ring that faces the cameras, as the simulation's, is near a circle.
         cu, cv, _ = fit_circle(c)
+        if not (math.isfinite(cu) and math.isfinite(cv)):
+            return None     # the centres on a line: no circle through them, no ring
         local = c - (cu, cv)
     order = np.argsort(np.arctan2(local[:, 1], local[:, 0]))
     theta = np.arctan2(local[order, 1], local[order, 0])

@@ -455,3 +455,14 @@ def test_a_conic_fit_drops_an_occluders_edge():
     fit = tracking.fit_conic(np.vstack([circle, chord]))
     assert fit.kept <= 300 + 5 and fit.rms < 0.1
     assert tracking.conic_distance(fit.conic, np.array([[70.0, 60.0]]))[0] == pytest.approx(0.0, abs=0.05)
+
+
+def test_bead_centres_on_a_line_are_no_ring_and_no_crash():
+    """Eight centres on a line: their ellipse is a sliver, the circle through them has no
+    finite centre, and bead_ring_centre says no ring instead of raising. On the coffee photo
+    through the realistic effects at 640 x 480 that NaN centre stopped lvs bench tracking
+    (blob_tracker drops such a frame as "stereo frame rejected: cannot convert float NaN to
+    integer"); centres on a line are one way to it."""
+    centres = np.array([[10.0 + 5 * k, 20.0 + 2.5 * k] for k in range(8)])
+    assert not np.isfinite(tracking.fit_circle(centres)[0])
+    assert tracking.bead_ring_centre(centres, ((27.5, 28.75), (40.0, 3.0), 26.565), beads=16) is None
