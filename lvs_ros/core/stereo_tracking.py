@@ -306,7 +306,7 @@ def merged_sphere(found, prior) -> tracking.CircleFit | None:
     (pu, pv), search, expected = prior
     component, (x, y, w, h) = found
     box = component[y:y + h, x:x + w].view(np.uint8)
-    depth = cv2.distanceTransform(box, cv2.DIST_L2, 5)
+    depth = cv2.distanceTransform(np.pad(box, 1), cv2.DIST_L2, 5)[1:-1, 1:-1]   # outside the box is background
     vv, uu = np.mgrid[0:h, 0:w]
     depth[np.hypot(uu + x - pu, vv + y - pv) > search] = 0.0
     v0, u0 = np.unravel_index(int(np.argmax(depth)), depth.shape)
