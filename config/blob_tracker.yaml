@@ -70,8 +70,9 @@ blob_tracker:
     # there while the other image finds it where it was and the cameras have not moved
     target_hold: false  #: bool; read at start
     # robust, tip_prior_radius > 0: a tip marker mostly hidden by the shank, its visible contour
-    # still 90 deg of a circle of the prior's size, is found coarse (confidence 0.5): the servo
-    # moves on it and never ends a run converged on it. false: such a marker is lost
+    # still 90 deg of a circle of the prior's size, or one touching another blob of its colour,
+    # is found coarse (confidence 0.5): the servo moves on it and never ends a run converged on
+    # it. false: such a marker is lost
     coarse_tip: false  #: bool; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image

@@ -230,10 +230,11 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("coarse_tip", "bool", stereo_tracking.StereoTrackerConfig.coarse_tip,
               "robust, tip_prior_radius > 0: a tip marker mostly hidden (the shank in front of it) "
               "whose visible contour still spans "
-              f"{math.degrees(stereo_tracking.COARSE_MIN_ARC):.0f} deg of a circle of the prior's size is "
-              f"found coarse, with confidence {stereo_tracking.COARSE_CONFIDENCE:g} and the detail "
-              f"'{stereo_tracking.COARSE_DETAIL}': the servo moves on it and never ends a run "
-              "converged on it; false: such a marker is lost"),
+              f"{math.degrees(stereo_tracking.COARSE_MIN_ARC):.0f} deg of a circle of the prior's size, "
+              "or one touching another blob of its colour (a decoy ball behind it), is found coarse, "
+              f"with confidence {stereo_tracking.COARSE_CONFIDENCE:g} and the detail "
+              f"'{stereo_tracking.COARSE_DETAIL}' or '{stereo_tracking.MERGED_DETAIL}': the servo "
+              "moves on it and never ends a run converged on it; false: such a marker is lost"),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",
