@@ -75,18 +75,22 @@ def pairs_for(model, K: Intrinsics, poses: int, seed: int):
 def graph_settings(scene: dict) -> tuple:
     """(blob_tracker's parameter values (ros.schemas.BLOB_TRACKER), stereo_camera's (width,
     height, vertical_fov)) as the simulated graph runs them with stereo_camera's scene
-    parameters `scene` (cli.scene_args.stereo_parameters): each node's file in config/ under
-    the layers of config/sim_graph.yaml (process.graph_layers: real_scene when dressed)."""
+    parameters `scene` (cli.scene_args.stereo_parameters): each node's file in config/, its
+    entry's parameters and the layers of config/sim_graph.yaml (process.graph_layers:
+    real_scene when dressed)."""
     import yaml
     from ..core.urdf_model import share_dir
     from ..launcher import load_graph
     from ..process import graph_layers, merge_params
     from ..ros.schemas import BLOB_TRACKER, STEREO_CAMERA
-    _, layers = graph_layers(load_graph("sim"), {"stereo_camera": scene})
+    nodes, layers = graph_layers(load_graph("sim"), {"stereo_camera": scene})
+    entries = {n["executable"]: n for n in nodes}
 
     def params(schema):
-        doc = yaml.safe_load((share_dir() / "config" / f"{schema.node}.yaml").read_text())
-        given = merge_params(doc[schema.node]["ros__parameters"], layers.get(schema.node))
+        """The node's file, its graph entry's `parameters`, then the layers (launcher.Graph's order)."""
+        entry = entries[schema.node]
+        doc = yaml.safe_load((share_dir() / "config" / entry["params"]).read_text())
+        given = merge_params(doc[schema.node]["ros__parameters"], entry.get("parameters"), layers.get(schema.node))
         return schema.validate({k: v for k, v in given.items() if k in schema})
     cam = params(STEREO_CAMERA)
     return params(BLOB_TRACKER), (int(cam.width), int(cam.height), float(cam.vertical_fov))
