@@ -61,7 +61,8 @@ realtime:
 # searched again on its beads' chroma (the camera effects' blur and JPEG merge the beads in
 # the colour mask), and a still target hidden in one eye by the leg held where it was while
 # the other eye finds it there, and a tip mostly hidden by the shank found coarse (the servo moves
-# on it, never converges on it). `-p` overrides still win.
+# on it, never converges on it), and a target ring the shank cuts in parts found from its
+# parts' beads. `-p` overrides still win.
 real_scene:
   stereo_camera:
     width: 640
@@ -80,6 +81,7 @@ real_scene:
     bead_contrast: 0.85
     target_hold: true
     coarse_tip: true
+    pieced_rings: true
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

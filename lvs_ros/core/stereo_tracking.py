@@ -132,6 +132,10 @@ class StereoTrackerConfig:
     # another blob of its colour (merged_sphere), reported with confidence COARSE_CONFIDENCE:
     # the servo moves on it but never ends a run converged on it (False: lost)
     coarse_tip: bool = False
+    # a ring cut in parts by something in front of it (the shank across its beads), each part
+    # no ring on its own, is found from its parts' beads together (_pieced_ring: the known
+    # bead count's homography on at least PIECED_MIN_BEADS of them; detail PIECED_DETAIL)
+    pieced_rings: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,8 +144,10 @@ class Candidate:
     outline: the radius [px] of a ring found by its outline (ring_outline), 0 otherwise; cut:
     a marker that passed cut_sphere's test only (the prior's looser one); coarse: one that
     passed coarse_sphere's only (its area the fitted disc's), or a marker's circle in a blob
-    it shares with another of its colour (merged: merged_sphere's, coarse too); beads: the bead
-    centres a ring's bead fit kept (0: not found by its beads)."""
+    it shares with another of its colour (merged: merged_sphere's, coarse too), or a ring
+    hidden in part beside another in one group (_split_ring's rest); beads: the bead
+    centres a ring's bead fit kept (0: not found by its beads); pieced: a ring found from the
+    beads of several groups (_pieced_ring)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
@@ -149,6 +155,7 @@ class Candidate:
     beads: int = 0
     coarse: bool = False
     merged: bool = False
+    pieced: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -499,11 +506,11 @@ def _circumcircles(p: np.ndarray, apart: np.ndarray):
     return np.column_stack([u, v]), np.hypot(a[:, 0] - u, a[:, 1] - v)
 
 
-def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
+def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float, min_beads: int = SPLIT_MIN_BEADS):
     """A ring of `beads` beads among bead centres (N x 2 [px]) of more than one ring (two
     rings whose beads join) or of a ring and other things: ((u, v), the centres kept, the
-    indices of the centres on its ellipse), a steady_ring fit of at least SPLIT_MIN_BEADS of
-    the centres; None when there is none.
+    indices of the centres on its ellipse), a steady_ring fit of at least min_beads of the
+    centres; None when there is none.
 
     The circle through every triple of centres whose bead spacing (2 R sin(pi / beads)) is
     that of its centres within SPLIT_SPACING, with the most centres within SPLIT_CIRCLE x R of
@@ -513,7 +520,7 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
     A ring of another count (a 17-bead labelling) fails the bead homography of `beads` as it
     does on its own."""
     p = np.asarray(centres, dtype=np.float64)
-    if beads <= 0 or len(p) < SPLIT_MIN_BEADS:
+    if beads <= 0 or len(p) < min_beads:
         return None
     gap = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
     np.fill_diagonal(gap, np.inf)
@@ -531,7 +538,7 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
     off = np.abs(np.hypot(p[None, :, 0] - centre[:, :1], p[None, :, 1] - centre[:, 1:]) - radius[:, None])
     on = off <= SPLIT_CIRCLE * radius[:, None]
     count = on.sum(axis=1)
-    many = np.nonzero(count >= SPLIT_MIN_BEADS)[0]
+    many = np.nonzero(count >= min_beads)[0]
     if len(many) == 0:
         return None
     # each circle's median nearest-neighbour distance of its centres (np.nanmedian's, at a
@@ -554,7 +561,7 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
             continue
         tried.add(key)
         for _ in range(4):
-            if len(members) < SPLIT_MIN_BEADS:
+            if len(members) < min_beads:
                 break
             ellipse = cv2.fitEllipse(p[members].astype(np.float32))
             d = np.abs(tracking.conic_distance(tracking.ellipse_conic(ellipse), p))
@@ -562,10 +569,10 @@ def ring_of_beads(centres: np.ndarray, beads: int, max_influence: float):
             if np.array_equal(again, members):
                 break
             members = again
-        if len(members) < SPLIT_MIN_BEADS:
+        if len(members) < min_beads:
             continue
         steady = steady_ring(p[members], max_influence, beads)
-        if steady is not None and len(steady[1]) >= SPLIT_MIN_BEADS:
+        if steady is not None and len(steady[1]) >= min_beads:
             return steady[0], steady[1], members
     return None
 
@@ -628,7 +635,7 @@ def _band_ring(sub: np.ndarray, config: StereoTrackerConfig):
 
 
 def _split_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarray | None = None) -> list:
-    """[(Blob, the mask's pixels it holds), ...] of the rings in a group that _clean_ring
+    """[(Blob, the mask's pixels it holds, its bead centres, rest), ...] of the rings in a group that _clean_ring
     refused (rings touching rings, beads hidden or joined to other red things): the ring of
     its bead centres (ring_of_beads), then the next among the centres left, or among the bead
     centres of the pixels left off its ring_band (a smaller ring's beads, whose cores a
@@ -640,23 +647,29 @@ def _split_ring(sub: np.ndarray, config: StereoTrackerConfig, centres: np.ndarra
     centres: sub's core.tracking.mask_bead_centres when the caller has them."""
     out, mask = [], sub
     pools = [tracking.mask_bead_centres(sub) if centres is None else centres]
+    least = SPLIT_MIN_BEADS
     while True:
         found = None
         if len(out) < SPLIT_MAX_RINGS:
             for pool in pools:
-                found = ring_of_beads(pool, config.ring_beads, config.max_bead_influence)
+                found = ring_of_beads(pool, config.ring_beads, config.max_bead_influence, least)
                 if found is not None:
                     break
+        if found is None and out and least > tracking.RING_MIN_BEADS and config.pieced_rings and \
+                max(len(pool) for pool in pools) > SPLIT_MAX_REST:
+            least = tracking.RING_MIN_BEADS     # the rest: another ring, hidden in part, found too
+            continue
         if found is None:
             return out if max(len(pool) for pool in pools) <= SPLIT_MAX_REST else []
         uv, kept, members = found
         band = ring_band(mask, kept)
         inner = mask & band
-        again = tracking.ring_bead_fit(inner, config.min_area, config.ring_beads)
+        rest = least < SPLIT_MIN_BEADS      # the other ring's band holds this one's cut beads: no refit
+        again = None if rest else tracking.ring_bead_fit(inner, config.min_area, config.ring_beads)
         again = None if again is None else steady_ring(again[1], config.max_bead_influence, config.ring_beads)
-        if again is None or math.dist(again[0], uv) > config.max_ring_shift:
+        if not rest and (again is None or math.dist(again[0], uv) > config.max_ring_shift):
             return []
-        out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner, kept))
+        out.append((Blob(True, uv[0], uv[1], float(np.count_nonzero(inner))), inner, kept, rest))
         mask = mask & ~band
         pools = [np.delete(pool, members, axis=0), tracking.mask_bead_centres(mask)]
 
@@ -857,16 +870,18 @@ def _contrast_candidates(sub: np.ndarray, hsv: np.ndarray, origin, config: Stere
 
 
 def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
-                     image: np.ndarray, local=(0, 0)) -> list[Candidate]:
+                     image: np.ndarray, local=(0, 0), centres: np.ndarray | None = None) -> list[Candidate]:
     """The ring candidates of a mask holding one group's pixels (origin: its top-left in the
-    full image; local: in image, the colour crop searched): the group as one ring
+    full image; local: in image, the colour crop searched; centres: sub's
+    core.tracking.mask_bead_centres when the caller has them): the group as one ring
     (_ring_candidate) or, when it is none, the rings split from it (_split_ring)."""
-    centres = tracking.mask_bead_centres(sub)
+    centres = tracking.mask_bead_centres(sub) if centres is None else centres
     # the peeled masks and their bead centres, computed once, when needed
     peels = functools.cache(lambda: [(m, tracking.mask_bead_centres(m)) for m in _peeled(sub, width)])
     one = _ring_candidate(sub, origin, config, width, image, local, centres, peels)
-    if one is not None and not one.outline:
-        return [one]
+    if one is not None and not one.outline and \
+            (not config.pieced_rings or len(centres) - one.beads <= SPLIT_MAX_REST):
+        return [one]    # (pieced_rings: a ring of a peeled mask, many beads left, is split too)
     x, y = origin
     out = []
     split = []
@@ -874,12 +889,15 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
         split = _split_ring(mask, config, mask_centres)
         if split:
             break
-    for blob, mask, kept in split:
+    for blob, mask, kept, rest in split:
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
         if sized((bx, by, bw, bh), width, config.ring_radius):
             out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh),
-                                 beads=len(kept)))
-    return out or ([one] if one is not None else [])
+                                 beads=len(kept), coarse=rest))
+    if one is not None and (not out or config.pieced_rings and
+                            all(math.hypot(one.blob.u - c.blob.u, one.blob.v - c.blob.v) > 1.0 for c in out)):
+        out.append(one)
+    return out
 
 
 def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width: int,
@@ -998,20 +1016,69 @@ def _ring_search(mask: np.ndarray, hsv: np.ndarray, image: np.ndarray, config: S
     grown = mask if config.ring_join <= 0 else \
         cv2.dilate(mask, np.ones((2 * config.ring_join + 1,) * 2, np.uint8))
     n, labels, stats, _ = tracking.components(grown)
+    pieces = []     # (bead centres in mask coordinates, label) of the groups that gave no ring
     for k in range(1, n):
         x, y, w, h, area = stats[k]
-        # too small or too large for a ring (its box grown by ring_join on every side)
-        if area < config.min_area or not sized((x, y, w - 2 * config.ring_join, h - 2 * config.ring_join),
-                                               width, config.ring_radius):
-            continue
+        box = (x, y, w - 2 * config.ring_join, h - 2 * config.ring_join)
+        if area < config.min_area or not sized(box, width, (0.0, config.ring_radius[1])):
+            continue    # too small for a bead or too large for a ring
         sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-        found = _ring_candidates(sub, (x + ox, y + oy), config, width, image, (x + lx, y + ly))
+        if not sized(box, width, config.ring_radius):
+            if config.pieced_rings:     # a part of a ring (a few beads): a piece only
+                pieces.append((tracking.mask_bead_centres(sub) + (x, y), k))
+            continue
+        centres = tracking.mask_bead_centres(sub)
+        found = _ring_candidates(sub, (x + ox, y + oy), config, width, image, (x + lx, y + ly), centres)
         if not found and contrast:
             found = _contrast_candidates(sub, hsv, (x + ox, y + oy), config, width, image, (x + lx, y + ly))
+        if not found and config.pieced_rings:
+            pieces.append((centres + (x, y), k))
         add(found)
     for sub in _bead_groups(mask, config, width):
         add(_ring_candidates(sub, (ox, oy), config, width, image, local))
+    if pieces:
+        add(_pieced_ring(mask, labels, pieces, config, width, origin))
     return out
+
+
+PIECED_MIN_BEADS = 10   # whole beads of the known count a ring pieced from its parts must keep
+PIECED_DETAIL = "partly hidden: pieced from the parts of its ring"
+RING_PART_DETAIL = "coarse: a ring hidden in part, beside another in one group of its colour"
+
+
+def _pieced_ring(mask: np.ndarray, labels: np.ndarray, pieces: list, config: StereoTrackerConfig, width: int,
+                 origin) -> list[Candidate]:
+    """[the Candidate] of a ring cut in parts by something in front of it (the shank across
+    the target's beads), from the bead centres of the groups (mask coordinates, the labels of
+    mask's grown components) that gave no ring on their own: the ring of the known bead count
+    among them (ring_of_beads, at least PIECED_MIN_BEADS beads, from two groups or more),
+    checked as _split_ring checks a ring (its groups' pixels within ring_band fitted again
+    agree within max_ring_shift px); [] when there is none."""
+    if config.ring_beads <= 0 or sum(len(c) for c, _ in pieces) < PIECED_MIN_BEADS:
+        return []
+    centres = np.concatenate([c for c, _ in pieces])
+    owner = np.concatenate([np.full(len(c), k) for c, k in pieces])
+    found = ring_of_beads(centres, config.ring_beads, config.max_bead_influence, PIECED_MIN_BEADS)
+    if found is None:
+        return []
+    uv, kept, members = found
+    parts = np.unique(owner[members])
+    if len(parts) < 2:
+        return []   # one group's ring is that group's own search's to find
+    lut = np.zeros(labels.max() + 1, np.uint8)
+    lut[parts] = 255
+    sub = mask & lut[labels]
+    inner = sub & ring_band(sub, kept)
+    again = tracking.ring_bead_fit(inner, config.min_area, config.ring_beads)
+    again = None if again is None else steady_ring(again[1], config.max_bead_influence, config.ring_beads)
+    if again is None or math.dist(again[0], uv) > config.max_ring_shift:
+        return []
+    bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(inner))
+    if not sized((bx, by, bw, bh), width, config.ring_radius):
+        return []
+    ox, oy = origin
+    return [Candidate(Blob(True, uv[0] + ox, uv[1] + oy, float(np.count_nonzero(inner))),
+                      (bx + ox, by + oy, bw, bh), beads=len(kept), pieced=True)]
 
 
 def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
@@ -1238,9 +1305,12 @@ class StereoTracker:
             detail = f"{OUTLINE_DETAIL}, {detail}" if detail else OUTLINE_DETAIL
         if pair[0].cut or pair[1].cut:
             detail = f"{CUT_DETAIL}, {detail}" if detail else CUT_DETAIL
+        if pair[0].pieced or pair[1].pieced:
+            detail = f"{PIECED_DETAIL}, {detail}" if detail else PIECED_DETAIL
         if pair[0].coarse or pair[1].coarse:
             confidence = min(confidence, COARSE_CONFIDENCE)
-            why = MERGED_DETAIL if pair[0].merged or pair[1].merged else COARSE_DETAIL
+            why = MERGED_DETAIL if pair[0].merged or pair[1].merged else \
+                RING_PART_DETAIL if self.finders[name][1] == "ring" else COARSE_DETAIL
             detail = f"{why}, {detail}" if detail else why
         if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
             self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)

@@ -235,6 +235,15 @@ BLOB_TRACKER = Schema("blob_tracker", [
               f"with confidence {stereo_tracking.COARSE_CONFIDENCE:g} and the detail "
               f"'{stereo_tracking.COARSE_DETAIL}' or '{stereo_tracking.MERGED_DETAIL}': the servo "
               "moves on it and never ends a run converged on it; false: such a marker is lost"),
+    ParamSpec("pieced_rings", "bool", stereo_tracking.StereoTrackerConfig.pieced_rings,
+              "robust, ring_beads > 0: a target ring cut in parts by something in front of it (the "
+              "shank across its beads) is found from its parts' beads together, at least "
+              f"{stereo_tracking.PIECED_MIN_BEADS} on one ring (detail '{stereo_tracking.PIECED_DETAIL}'), "
+              "and two rings in one group of their colour (the target's across a decoy's) are both "
+              "candidates, the one hidden in part (at least "
+              f"{stereo_tracking.tracking.RING_MIN_BEADS} beads) with confidence "
+              f"{stereo_tracking.COARSE_CONFIDENCE:g} and the detail '{stereo_tracking.RING_PART_DETAIL}'; "
+              "false: such rings are lost"),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

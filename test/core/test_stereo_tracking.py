@@ -673,6 +673,53 @@ def test_a_split_leaves_no_ring_when_part_of_another_is_left_beside_it():
     assert [round(b.u, 1) for b, *_ in split(())] == [120.3, 180.3]
 
 
+PIECED = stereo_tracking.StereoTrackerConfig(pieced_rings=True)
+
+
+def test_with_pieced_rings_a_ring_hidden_in_part_beside_another_is_a_coarse_candidate_too():
+    # the group above (a whole ring and 8 beads of another): both, the part coarse, each at
+    # its centre; the stereo test and the reach check then tell which is the target
+    image = bead_ring(np.full((240, 320, 3), 255, np.uint8), (120.3, 120.6), 30.0, 5.0)
+    bead_ring(image, (180.3, 105.6), 24.0, 4.0, phase=0.1, skip=(12, 13, 14, 15, 0, 1, 2, 3))
+    assert ring_candidates(image) == []
+    found = sorted(ring_candidates(image, PIECED), key=lambda c: c.blob.u)
+    assert [c.coarse for c in found] == [False, True] and found[0].beads == 16 and 6 <= found[1].beads <= 8
+    assert math.dist((found[0].blob.u, found[0].blob.v), (120.3, 120.6)) < 0.3
+    assert math.dist((found[1].blob.u, found[1].blob.v), (180.3, 105.6)) < 0.5
+
+
+def shank_across(image, ends, width=12):
+    """A blue bar (the shank) drawn across image from ends[0] to ends[1] [px]."""
+    import cv2
+    cv2.line(image, *[(int(u), int(v)) for u, v in ends], (40, 60, 200), width)
+    return image
+
+
+def test_a_ring_the_shank_cuts_in_two_is_pieced_from_its_parts_only_with_pieced_rings():
+    centre = (150.4, 119.7)
+    frames = [shank_across(bead_ring(np.full((240, 320, 3), 255, np.uint8), (centre[0] + du, centre[1]), 30.0, 5.0),
+                           ((100 + du, 144), (200 + du, 95)), width=24) for du in (0.0, -6.0)]
+    assert ring_candidates(frames[0]) == []           # two parts, neither a ring alone
+    (one,) = ring_candidates(frames[0], PIECED)
+    assert one.pieced and not one.coarse and one.beads >= stereo_tracking.PIECED_MIN_BEADS
+    assert math.dist((one.blob.u, one.blob.v), centre) < 0.3
+    out = stereo_tracking.StereoTracker(RING_FINDERS, PIECED).track(*frames)["target"]
+    assert out.found and out.confidence == (1.0, 1.0) and out.detail == stereo_tracking.PIECED_DETAIL
+    off = stereo_tracking.StereoTracker(RING_FINDERS).track(*frames)["target"]
+    assert not off.found and off.detail.startswith("no ring")
+
+
+def test_beads_of_two_rings_cut_apart_piece_no_ring_of_another_size():
+    # the shank across a ring and a smaller decoy ring: their parts' beads lie on no one ring
+    image = bead_ring(np.full((240, 320, 3), 255, np.uint8), (110.4, 119.7), 30.0, 5.0)
+    bead_ring(image, (196.3, 119.6), 22.0, 3.8, phase=0.1)
+    shank_across(image, ((60, 121), (260, 117)))
+    found = ring_candidates(image, PIECED)
+    assert ring_candidates(image) == [] and any(c.pieced for c in found)
+    assert all(min(math.dist((c.blob.u, c.blob.v), p) for p in ((110.4, 119.7), (196.3, 119.6))) < 0.5
+               for c in found)
+
+
 def merged_ring(cu, cv, skip=(), sigma=1.0, quality=80):
     """The target's ring of 16 beads on a dark blue 320 x 240 frame, blurred and JPEG-compressed
     (chroma halved) as the `realistic` camera effects do, so that its beads merge in the colour
