@@ -76,7 +76,8 @@ blob_tracker:
     coarse_tip: false  #: bool; read at start
     # robust, ring_beads > 0: a target ring the shank cuts in parts is found from its parts'
     # beads together (10 of its 16 on one ring), and two rings in one group of their colour
-    # are both candidates (the one hidden in part coarse, confidence 0.5). false: lost
+    # are both candidates (the one hidden in part coarse, confidence 0.5, below 10 beads).
+    # false: lost
     pieced_rings: false  #: bool; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image

@@ -893,7 +893,7 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
         if sized((bx, by, bw, bh), width, config.ring_radius):
             out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh),
-                                 beads=len(kept), coarse=rest))
+                                 beads=len(kept), coarse=rest and len(kept) < PIECED_MIN_BEADS))
     if one is not None and (not out or config.pieced_rings and
                             all(math.hypot(one.blob.u - c.blob.u, one.blob.v - c.blob.v) > 1.0 for c in out)):
         out.append(one)

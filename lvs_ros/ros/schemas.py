@@ -240,8 +240,8 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "shank across its beads) is found from its parts' beads together, at least "
               f"{stereo_tracking.PIECED_MIN_BEADS} on one ring (detail '{stereo_tracking.PIECED_DETAIL}'), "
               "and two rings in one group of their colour (the target's across a decoy's) are both "
-              "candidates, the one hidden in part (at least "
-              f"{stereo_tracking.tracking.RING_MIN_BEADS} beads) with confidence "
+              f"candidates, the one hidden in part from {stereo_tracking.tracking.RING_MIN_BEADS} beads, "
+              f"with fewer than {stereo_tracking.PIECED_MIN_BEADS} with confidence "
               f"{stereo_tracking.COARSE_CONFIDENCE:g} and the detail '{stereo_tracking.RING_PART_DETAIL}'; "
               "false: such rings are lost"),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
