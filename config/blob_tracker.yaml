@@ -79,6 +79,11 @@ blob_tracker:
     # are both candidates (the one hidden in part coarse, confidence 0.5, below 10 beads).
     # false: lost
     pieced_rings: false  #: bool; read at start
+    # robust: the target's points are the mean of its last N confident finds from the same
+    # camera angles (a still target: its ring fit's flips between frames do not reach the
+    # servo); a find farther than target_average_radius from the mean starts it afresh. 1: off
+    target_average: 1  #: int, >= 1; read at start
+    target_average_radius: 1.0  #: double, > 0 [px], finite; read at start
     # robust: (x, y, width, height) [px] where each feature is searched while it is not
     # tracked, for start-up on a cluttered scene; width or height 0: the whole image
     tip_roi: [0, 0, 0, 0]  #: int_array, 4 elements, each >= 0 [px]; read at start

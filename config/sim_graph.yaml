@@ -62,7 +62,8 @@ realtime:
 # the colour mask), and a still target hidden in one eye by the leg held where it was while
 # the other eye finds it there, and a tip mostly hidden by the shank found coarse (the servo moves
 # on it, never converges on it), and a target ring the shank cuts in parts found from its
-# parts' beads. `-p` overrides still win.
+# parts' beads, and the still target's points averaged over its last 15 confident finds (half
+# a second at 30 Hz; restarted by a find 2 px off). `-p` overrides still win.
 real_scene:
   stereo_camera:
     width: 640
@@ -82,6 +83,8 @@ real_scene:
     target_hold: true
     coarse_tip: true
     pieced_rings: true
+    target_average: 15
+    target_average_radius: 2.0
 # `lvs launch sim --gaze` (ros2 launch lvs_ros sim.launch.py gaze:=true): active gaze.
 # active_gaze answers every feature message with camera joint velocities
 # (lvs/gaze_command) that fixate the midpoint of the tip and the target; hoap1_bridge guards

@@ -62,6 +62,7 @@ too coarse for the servo to end converged on.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import functools
 import itertools
@@ -136,6 +137,11 @@ class StereoTrackerConfig:
     # no ring on its own, is found from its parts' beads together (_pieced_ring: the known
     # bead count's homography on at least PIECED_MIN_BEADS of them; detail PIECED_DETAIL)
     pieced_rings: bool = False
+    # a still target's image points are the mean of its last this many confident finds (1:
+    # each find's own), seen from the frame's view; a find farther than target_average_radius
+    # [px] from that mean in either eye starts the mean afresh (the target moved, or the view)
+    target_average: int = 1
+    target_average_radius: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1120,6 +1126,7 @@ class StereoTracker:
         self.anchor_seen = False   # the anchor as seen from its view, not reprojected to it
         self.reproject = reproject
         self._view = None
+        self._recent: tuple | None = None   # (view, the target's last confident finds [2 x 2 px])
 
     def reset(self, windows_only: bool = False) -> None:
         """Forget where the features were: the windows and (unless windows_only) the target's
@@ -1128,6 +1135,7 @@ class StereoTracker:
             self.last[name] = None
         if not windows_only:
             self.anchor = None
+            self._recent = None
 
     def windows(self, name: str) -> list[tuple[int, int, int, int]] | None:
         """The (x0, y0, x1, y1) windows (left, right) of a tracked feature, None when not tracked."""
@@ -1312,12 +1320,33 @@ class StereoTracker:
             why = MERGED_DETAIL if pair[0].merged or pair[1].merged else \
                 RING_PART_DETAIL if self.finders[name][1] == "ring" else COARSE_DETAIL
             detail = f"{why}, {detail}" if detail else why
-        if name == "target" and self.config.target_max_jump > 0 and confidence >= 1.0:
-            self.anchor = (tuple((c.blob.u, c.blob.v) for c in pair), self._view)
-            self.anchor_seen = True
+        blobs = (pair[0].blob, pair[1].blob)
+        if name == "target" and confidence >= 1.0:
+            blobs = self._averaged(blobs)
+            if self.config.target_max_jump > 0:
+                self.anchor = (tuple((b.u, b.v) for b in blobs), self._view)
+                self.anchor_seen = True
         self.last[name] = pair
         self.confidence[name] = confidence
-        return StereoFeature(pair[0].blob, pair[1].blob, (confidence, confidence), detail)
+        return StereoFeature(blobs[0], blobs[1], (confidence, confidence), detail)
+
+    def _averaged(self, blobs: tuple[Blob, Blob]) -> tuple[Blob, Blob]:
+        """The target's confident find blobs as the mean of its last config.target_average
+        ones from this view (the find itself when that is 1), restarted by a find farther than
+        target_average_radius px from the mean in either eye or from another view."""
+        n = self.config.target_average
+        if n <= 1:
+            return blobs
+        points = np.array([[b.u, b.v] for b in blobs])
+        recent = self._recent
+        if recent is not None and (not _same_view(recent[0], self._view) or np.max(np.hypot(
+                *(np.mean(recent[1], axis=0) - points).T)) > self.config.target_average_radius):
+            recent = None
+        if recent is None:
+            recent = self._recent = (self._view, collections.deque(maxlen=n))
+        recent[1].append(points)
+        mean = np.mean(recent[1], axis=0)
+        return tuple(Blob(True, float(u), float(v), b.area) for (u, v), b in zip(mean, blobs))
 
     def _follow_view(self, view) -> None:
         """The target's anchor seen from `view`: unchanged when the view is the anchor's (or
@@ -1325,9 +1354,9 @@ class StereoTracker:
         self._view = view
         if self.anchor is None or view is None or self.anchor[1] is None:
             return
-        then = self.anchor[1]
-        if len(then) == len(view) and max((abs(a - b) for a, b in zip(then, view)), default=0.0) <= VIEW_TOLERANCE:
+        if _same_view(self.anchor[1], view):
             return
+        then = self.anchor[1]
         points = self.reproject(self.anchor[0], then, view) if self.reproject is not None else None
         self.anchor = None if points is None else (tuple(tuple(p) for p in points), view)
         self.anchor_seen = False
@@ -1336,6 +1365,13 @@ class StereoTracker:
 VIEW_TOLERANCE = 1e-4   # [rad] camera angles this close are one view (0.03 px at f = 300 px)
 TARGET_HOLD_RADIUS = 1.0   # [px at 320 px width] target_hold: the seeing eye's find about its anchor
 HOLD_DETAIL = "held: its last confident position, hidden"
+
+
+def _same_view(a, b) -> bool:
+    """Two views (track's `view`) within VIEW_TOLERANCE of each other, or both not known."""
+    if a is None or b is None:
+        return a is None and b is None
+    return len(a) == len(b) and max((abs(x - y) for x, y in zip(a, b)), default=0.0) <= VIEW_TOLERANCE
 
 
 def _distinct(pairs, distance, separation):

@@ -244,6 +244,15 @@ BLOB_TRACKER = Schema("blob_tracker", [
               f"with fewer than {stereo_tracking.PIECED_MIN_BEADS} with confidence "
               f"{stereo_tracking.COARSE_CONFIDENCE:g} and the detail '{stereo_tracking.RING_PART_DETAIL}'; "
               "false: such rings are lost"),
+    ParamSpec("target_average", "int", stereo_tracking.StereoTrackerConfig.target_average,
+              "robust: the target's image points are the mean of its last this many confident finds "
+              "seen from the frame's camera angles (the target is still: frame-to-frame flips of its "
+              "ring fit do not reach the servo); a find farther than target_average_radius from the "
+              "mean in either image starts it afresh; 1: each find's own points", range=Range.ge(1)),
+    ParamSpec("target_average_radius", "double", stereo_tracking.StereoTrackerConfig.target_average_radius,
+              "robust, target_average > 1: a confident target find this far from the mean of the "
+              "last ones (in either image) starts the mean afresh (the target moved)", unit="px",
+              range=POSITIVE),
     *[ParamSpec(f"{feature}_roi", "int_array", (0, 0, 0, 0),
                 f"robust: (x, y, width, height) where the {feature} is searched while it is not "
                 "tracked (start-up on a cluttered scene); width or height 0: the whole image",

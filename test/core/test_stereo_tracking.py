@@ -751,3 +751,24 @@ def test_a_ring_parted_on_its_chroma_must_keep_ten_beads():
     # but is poorly determined: not taken
     half = merged_ring(150.3, 120.6, skip=tuple(range(8)))
     assert ring_candidates(half, config) == []
+
+
+def test_a_still_targets_points_are_the_mean_of_its_last_finds_restarted_when_it_moves():
+    def frames(du, dv=0.0):
+        return [bead_ring(np.full((240, 320, 3), 255, np.uint8), (150.3 + du + e, 119.6 + dv), 30.0, 5.0)
+                for e in (0.0, -7.0)]
+    config = dataclasses.replace(stereo_tracking.StereoTrackerConfig(), target_average=4, target_average_radius=2.0)
+    tracker, plain = stereo_tracking.StereoTracker(RING_FINDERS, config), stereo_tracking.StereoTracker(RING_FINDERS)
+    seen, raw = [], []
+    for du in (0.4, -0.4, 0.4, -0.4, 0.4, -0.4):     # the fit flipping by 0.8 px from frame to frame
+        seen.append(tracker.track(*frames(du), view=(0.1,))["target"].left.u)
+        raw.append(plain.track(*frames(du), view=(0.1,))["target"].left.u)
+    assert max(raw) - min(raw) > 0.7
+    assert seen[0] == raw[0] and abs(seen[-1] - 0.5 * (max(raw) + min(raw))) < 0.05
+    assert max(seen[3:]) - min(seen[3:]) < 0.05      # the last 4 finds' mean holds still
+    # moved by 5 px (more than the radius): the new find's own point at once, the mean from there
+    moved = tracker.track(*frames(5.0), view=(0.1,))["target"].left.u
+    assert moved == plain.track(*frames(5.0), view=(0.1,))["target"].left.u
+    # another view: no mean across the two
+    other = tracker.track(*frames(5.4), view=(0.2,))["target"].left.u
+    assert other == plain.track(*frames(5.4), view=(0.2,))["target"].left.u
