@@ -31,7 +31,9 @@ How a feature is decided, per stereo frame:
    marker or joined to a ball): the rings of the known bead count among its bead centres,
    each of >= SPLIT_MIN_BEADS beads under the same bead-homography rules (_split_ring), one
    candidate each; none when bead centres of a possible other ring are left over (the
-   target hidden in part beside a decoy). A ring whose beads merged (blur, JPEG)
+   target hidden in part beside a decoy). With `pieced_rings` that rest is searched for a
+   second ring too, and the groups that give no ring are searched together for one ring of
+   their beads (_pieced_ring: a ring the shank cuts in parts). A ring whose beads merged (blur, JPEG)
    may instead be found by its outline when `ring_outline` is on (off by default: a band of
    pixels round a circle with an empty hole): its point is the image of the ring's centre
    from the ellipses of the band's outer and inner edges (ring_conic_centre: concentric
@@ -52,6 +54,9 @@ How a feature is decided, per stereo frame:
    last image points is taken when every other one is farther than `min_separation` px from
    it and from the last points; otherwise lost, "ambiguous: N candidates". A feature found
    in one image only is lost in both (a one-eyed point has no V).
+
+A still target's points may be the mean of its last `target_average` confident finds from
+the same view (a find off that mean by more than `target_average_radius` px restarts it).
 
 Confidence: 1 for a unique consistent pair, 0 when lost; the window's confidence decays
 (x `confidence_decay` per frame) while the chosen pair has a rival within
