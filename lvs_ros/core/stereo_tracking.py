@@ -1357,9 +1357,7 @@ class StereoTracker:
         """The target's anchor seen from `view`: unchanged when the view is the anchor's (or
         either is not known), reprojected when it moved, forgotten when it cannot be."""
         self._view = view
-        if self.anchor is None or view is None or self.anchor[1] is None:
-            return
-        if _same_view(self.anchor[1], view):
+        if self.anchor is None or view is None or self.anchor[1] is None or _same_view(self.anchor[1], view):
             return
         then = self.anchor[1]
         points = self.reproject(self.anchor[0], then, view) if self.reproject is not None else None

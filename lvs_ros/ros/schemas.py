@@ -240,7 +240,7 @@ BLOB_TRACKER = Schema("blob_tracker", [
               "shank across its beads) is found from its parts' beads together, at least "
               f"{stereo_tracking.PIECED_MIN_BEADS} on one ring (detail '{stereo_tracking.PIECED_DETAIL}'), "
               "and two rings in one group of their colour (the target's across a decoy's) are both "
-              f"candidates, the one hidden in part from {stereo_tracking.tracking.RING_MIN_BEADS} beads, "
+              f"candidates, the one hidden in part from {tracking.RING_MIN_BEADS} beads, "
               f"with fewer than {stereo_tracking.PIECED_MIN_BEADS} with confidence "
               f"{stereo_tracking.COARSE_CONFIDENCE:g} and the detail '{stereo_tracking.RING_PART_DETAIL}'; "
               "false: such rings are lost"),
