@@ -63,7 +63,8 @@ realtime:
 # the other eye finds it there, and a tip mostly hidden by the shank found coarse (the servo moves
 # on it, never converges on it), and a target ring the shank cuts in parts found from its
 # parts' beads, and the still target's points averaged over its last 15 confident finds (half
-# a second at 30 Hz; restarted by a find 2 px off). `-p` overrides still win.
+# a second at 30 Hz; restarted by a find 2 px off), and the two eyes' rows compared along the
+# epipolar lines of the cameras at the frame's joint angles. `-p` overrides still win.
 real_scene:
   stereo_camera:
     width: 640
@@ -77,6 +78,7 @@ real_scene:
     tip_prior_radius: 50.0
     target_max_jump: 60.0
     row_tolerance: 8.0
+    epipolar_rows: true
     min_separation: 40.0
     target_reach_margin: 0.03
     bead_contrast: 0.85

@@ -142,7 +142,8 @@ def tracker_settings(args) -> dict:
                 "finders": tracking.feature_finders(lambda name: getattr(v, name)),
                 "config": stereo_tracking_config(v), "min_area": float(v.min_area),
                 "prior_px": float(v.tip_prior_radius) if v.robust else 0.0,
-                "reach_margin": float(v.target_reach_margin) if v.robust else 0.0}
+                "reach_margin": float(v.target_reach_margin) if v.robust else 0.0,
+                "epipolar_rows": bool(v.robust and v.epipolar_rows)}
     tip_hsv, target_hsv = (TIGHT_TIP_HSV, TIGHT_TARGET_HSV) if args.hsv == "tight" else \
         (tracking.TIP_HSV, tracking.TARGET_HSV)
     return {"K": Intrinsics.from_vertical_fov(args.width, args.height, args.vertical_fov), "kind": args.tracker,
@@ -151,7 +152,7 @@ def tracker_settings(args) -> dict:
                                                           bead_contrast=args.bead_contrast,
                                                           coarse_tip=args.coarse_tip),
             "min_area": tracking.MIN_AREA, "prior_px": args.tip_prior * args.width / 320.0,
-            "reach_margin": args.target_reach_margin}
+            "reach_margin": args.target_reach_margin, "epipolar_rows": False}
 
 
 def run(args) -> dict:
@@ -196,7 +197,10 @@ def run(args) -> dict:
                 # as blob_tracker's target_reach_margin: a target the leg cannot reach is no candidate
                 checks = None if leg_reach is None else {"target": reach.reach_check(
                     leg_reach, eyes.poses, (K, K), setting["reach_margin"])}
-                result = track.track(left, right, priors=priors, view=view, reach=checks) \
+                # as blob_tracker's epipolar_rows: the rows' test along the frame's epipolar lines
+                rows = (lambda uv, poses=eyes.poses: reach.epipolar_distance(poses, (K, K), uv)) \
+                    if setting["epipolar_rows"] else None
+                result = track.track(left, right, priors=priors, view=view, reach=checks, rows=rows) \
                     if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
@@ -232,7 +236,8 @@ def run(args) -> dict:
                     "camera_effects": args.camera_effects, "as_graph": args.as_graph, "tracker": setting["kind"],
                     "width": K.width, "height": K.height, "hsv": None if args.as_graph else args.hsv,
                     "config": dataclasses.asdict(setting["config"]), "tip_prior_px": setting["prior_px"],
-                    "target_reach_margin_m": setting["reach_margin"], "steps": args.steps, "seed": args.seed},
+                    "target_reach_margin_m": setting["reach_margin"], "epipolar_rows": setting["epipolar_rows"],
+                    "steps": args.steps, "seed": args.seed},
             "rows": rows}
 
 

@@ -6,6 +6,8 @@ distortion) -> base_link [m]. Each point is undistorted through its camera's K a
 core.tip_prior.project_distorted), its viewing ray taken from that camera's pose at the frame's
 joint angles (LegEyeModel.camera_pose, the neck, the tilt and the pans, as the tip prior does)
 and the point is the midpoint of the closest points of the two rays (core.baselines.ray_midpoint).
+epipolar_distance: how far such a pair is from being one point (each point's distance from
+the image of the other's ray), the tracker's stereo row test with the frame's cameras.
 
 LegReach: the set of tip positions the leg reaches with j0..j2 within their URDF limits and the
 redundant joint j3 anywhere within its own, and a point's distance from it: once, the forward
@@ -47,6 +49,31 @@ def triangulate(poses, intrinsics, uv) -> np.ndarray:
         u, v = undistort_points(point, K)[0]
         rays.append(pixel_ray(T, K, u - K.cx, v - K.cy))
     return ray_midpoint(*rays)
+
+
+def epipolar_distance(poses, intrinsics, uv) -> float:
+    """[px] how far a stereo pair of raw image points uv = ((u_L, v_L), (u_R, v_R)) is from
+    being one point of the cameras intrinsics = (K_L, K_R) at poses = (T_L, T_R): the larger of
+    each undistorted point's distance from the other's epipolar line (the image of the other
+    point's viewing ray). 0 for the images of one point; the cameras' own error adds to it."""
+    rays = []
+    for T, point, K in zip(poses, uv, intrinsics):
+        u, v = undistort_points(point, K)[0]
+        rays.append((pixel_ray(T, K, u - K.cx, v - K.cy), (u, v)))
+    out = 0.0
+    for i in (0, 1):
+        (origin, direction), _ = rays[1 - i]
+        T, K, (u, v) = poses[i], intrinsics[i], rays[i][1]
+        Kp = np.array([[K.fx, 0.0, K.cx], [0.0, K.fy, K.cy], [0.0, 0.0, 1.0]])
+        R, t = T[:3, :3].T, -T[:3, :3].T @ T[:3, 3]
+        epipole = Kp @ (R @ origin + t)         # the other camera's centre, in this image
+        vanishing = Kp @ (R @ direction)        # the other ray's point at infinity
+        line = np.cross(epipole, vanishing)
+        norm = math.hypot(line[0], line[1])
+        if not norm > 0:
+            return math.inf
+        out = max(out, abs(line @ (u, v, 1.0)) / norm)
+    return float(out)
 
 
 class LegReach:

@@ -44,7 +44,10 @@ How a feature is decided, per stereo frame:
    A candidate that fails is not the feature.
 3. Stereo. A left and a right candidate are the same point only when their rows agree within
    `row_tolerance` px (the eyes share the tilt joint: the rows of one point differ by the
-   perspective of the two pans only) and their areas within `max_area_ratio` (x or /).
+   perspective of the two pans only; with the frame's cameras known, track's rows, the right
+   point's distance from the left one's epipolar line instead) and their sizes within
+   `max_area_ratio` (x or /: areas, or for two rings fitted to their beads the squares of
+   their bead radii, which clutter joined to a ring's pixels does not change).
    A prior (the tip's image point from the joint angles and the URDF, track's priors) drops
    the candidates farther than its radius from it; a reach check (track's reach,
    core.reach: a target must be a point the leg can reach) drops the consistent pairs whose
@@ -157,8 +160,9 @@ class Candidate:
     passed coarse_sphere's only (its area the fitted disc's), or a marker's circle in a blob
     it shares with another of its colour (merged: merged_sphere's, coarse too), or a ring
     hidden in part beside another in one group (_split_ring's rest); beads: the bead
-    centres a ring's bead fit kept (0: not found by its beads); pieced: a ring found from the
-    beads of several groups (_pieced_ring)."""
+    centres a ring's bead fit kept (0: not found by its beads) and radius their median distance
+    from its point [px] (the stereo test's size of a ring: its pixel count holds whatever of
+    its colour touches it); pieced: a ring found from the beads of several groups (_pieced_ring)."""
     blob: Blob
     box: tuple[int, int, int, int]
     outline: float = 0.0
@@ -167,6 +171,7 @@ class Candidate:
     coarse: bool = False
     merged: bool = False
     pieced: bool = False
+    radius: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,6 +233,7 @@ def hidden_sphere(found, width: int, config: StereoTrackerConfig) -> bool:
         config.sphere_radius[0] <= r <= config.sphere_radius[1]
 
 
+WHOLE_SHARE = 0.7   # of the prior's expected disc: a blob of the marker's colour with less is a part of it
 CUT_SIZE_TOLERANCE = 0.25   # a cut marker's circle: its radius within this fraction of the prior's
 CUT_MIN_FREE = 0.4          # of its boundary points on that circle (hidden_sphere: 0.6)
 CUT_MIN_VISIBLE = 0.3       # its visible pixels over the expected disc's area
@@ -870,7 +876,8 @@ def _contrast_candidates(sub: np.ndarray, hsv: np.ndarray, origin, config: Stere
             pad = int(math.ceil(0.5 * np.median(stats[1:, 2])))
             (x0, y0), (x1, y1) = (lo - pad).clip(0), hi + pad + 1
             found = [Candidate(Blob(True, u + origin[0], v + origin[1], 0.0),
-                               (x0 + origin[0], y0 + origin[1], x1 - x0, y1 - y0), beads=len(kept))]
+                               (x0 + origin[0], y0 + origin[1], x1 - x0, y1 - y0), beads=len(kept),
+                               radius=bead_radius(kept, (u, v)))]
     out = []
     for f in found:
         bx, by, bw, bh = f.box
@@ -904,7 +911,8 @@ def _ring_candidates(sub: np.ndarray, origin, config: StereoTrackerConfig, width
         bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(mask))
         if sized((bx, by, bw, bh), width, config.ring_radius):
             out.append(Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh),
-                                 beads=len(kept), coarse=rest and len(kept) < PIECED_MIN_BEADS))
+                                 beads=len(kept), coarse=rest and len(kept) < PIECED_MIN_BEADS,
+                                 radius=bead_radius(kept, (blob.u, blob.v))))
     if one is not None and (not out or config.pieced_rings and
                             all(math.hypot(one.blob.u - c.blob.u, one.blob.v - c.blob.v) > 1.0 for c in out)):
         out.append(one)
@@ -947,7 +955,8 @@ def _ring_candidate(sub: np.ndarray, origin, config: StereoTrackerConfig, width:
     bx, by, bw, bh = cv2.boundingRect(cv2.findNonZero(sub))
     if not sized((bx, by, bw, bh), width, config.ring_radius):
         return None
-    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh), beads=len(kept))
+    return Candidate(Blob(True, blob.u + x, blob.v + y, blob.area), (bx + x, by + y, bw, bh), beads=len(kept),
+                     radius=bead_radius(kept, (blob.u, blob.v)))
 
 
 def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[HsvRange],
@@ -958,7 +967,9 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
     full image's width [px] (the size tests' scale; default the crop's). cut: a sphere's
     prior ((u, v), search radius, expected image radius) [px, full image]: a blob that fails
     the shape tests may still pass cut_sphere's (Candidate.cut) or, with config.coarse_tip,
-    coarse_sphere's (Candidate.coarse)."""
+    coarse_sphere's (Candidate.coarse); so must a blob that passes them holding less than
+    WHOLE_SHARE of the expected disc (a part of the marker: its centroid, or its circle of a
+    short contour, pixels off; whole markers hold 0.84-1.04 of it, docs/tracking.md)."""
     mask = tracking.threshold(hsv, ranges)
     ox, oy = origin
     width = width or hsv.shape[1]
@@ -980,7 +991,8 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
         is_cut = False
         if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
-                not (kind == "sphere" and hidden_sphere(found, width, config)):
+                not (kind == "sphere" and hidden_sphere(found, width, config)) or \
+                kind == "sphere" and cut is not None and area < WHOLE_SHARE * math.pi * cut[2] ** 2:
             prior = None if kind != "sphere" or cut is None else \
                 ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
             if prior is None:
@@ -1089,20 +1101,31 @@ def _pieced_ring(mask: np.ndarray, labels: np.ndarray, pieces: list, config: Ste
         return []
     ox, oy = origin
     return [Candidate(Blob(True, uv[0] + ox, uv[1] + oy, float(np.count_nonzero(inner))),
-                      (bx + ox, by + oy, bw, bh), beads=len(kept), pieced=True)]
+                      (bx + ox, by + oy, bw, bh), beads=len(kept), pieced=True, radius=bead_radius(kept, uv))]
 
 
-def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig) -> bool:
-    """The stereo test: rows within row_tolerance, areas within max_area_ratio; a ring found
-    by its outline pairs only with one found so in the other eye, radii within
-    max_outline_ratio."""
-    if abs(a.blob.v - b.blob.v) > config.row_tolerance:
+def bead_radius(kept: np.ndarray, uv) -> float:
+    """[px] the median distance of a ring's bead centres from its point (same coordinates)."""
+    return float(np.median(np.hypot(kept[:, 0] - uv[0], kept[:, 1] - uv[1])))
+
+
+def consistent(a: Candidate, b: Candidate, config: StereoTrackerConfig, rows=None) -> bool:
+    """The stereo test: rows within row_tolerance (rows: a callable giving the pair's row
+    distance [px] from its image points, the epipolar one; None: |v_L - v_R|), sizes within
+    max_area_ratio (areas; two rings fitted to their beads: the squared ratio of their bead
+    radii); a ring found by its outline pairs only with one found so in the other eye, radii
+    within max_outline_ratio."""
+    gap = abs(a.blob.v - b.blob.v) if rows is None else rows(((a.blob.u, a.blob.v), (b.blob.u, b.blob.v)))
+    if not gap <= config.row_tolerance:
         return False
     if (a.outline > 0) != (b.outline > 0):
         return False
     if a.outline > 0 and not 1.0 / config.max_outline_ratio <= a.outline / b.outline <= config.max_outline_ratio:
         return False
-    ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
+    if a.radius > 0 and b.radius > 0:
+        ratio = (a.radius / b.radius) ** 2
+    else:
+        ratio = a.blob.area / b.blob.area if b.blob.area > 0 else math.inf
     return 1.0 / config.max_area_ratio <= ratio <= config.max_area_ratio
 
 
@@ -1156,7 +1179,8 @@ class StereoTracker:
         return out
 
     def track(self, left: np.ndarray, right: np.ndarray, encoding: str = "rgb8",
-              priors: dict | None = None, view=None, reach: dict | None = None) -> dict[str, StereoFeature]:
+              priors: dict | None = None, view=None, reach: dict | None = None,
+              rows=None) -> dict[str, StereoFeature]:
         """name -> StereoFeature of one stereo frame (HxWx3 uint8 images). priors: name ->
         (((u_L, v_L), (u_R, v_R)), radius [px][, (r_L, r_R) [px]]): where a model puts the
         feature (the tip from the joint angles and the URDF); candidates farther than radius
@@ -1174,7 +1198,12 @@ class StereoTracker:
         reach: name -> check(((u_L, v_L), (u_R, v_R))) -> '' or why the stereo pair of image
         points is not the feature (core.reach.reach_check: its point beyond the leg's reach).
         A pair that fails is no candidate: dropped before the uniqueness decision, so a
-        feature is never taken (nor target_max_jump anchored) on it; none left: lost, why."""
+        feature is never taken (nor target_max_jump anchored) on it; none left: lost, why.
+
+        rows: a callable taking a pair's image points ((u_L, v_L), (u_R, v_R)) [px] that gives
+        their row distance [px] for the stereo test (core.reach.epipolar_distance with the
+        frame's cameras: the right point's distance from the left one's epipolar line); None:
+        the difference of their rows."""
         images = (np.asarray(left), np.asarray(right))
         reach = reach or {}
         full_hsv: list[np.ndarray | None] = [None, None]
@@ -1225,7 +1254,7 @@ class StereoTracker:
             windows = self.windows(name)
             result = None
             if windows is not None:
-                result = self._decide(name, candidates_in(name, windows), True, reach.get(name))
+                result = self._decide(name, candidates_in(name, windows), reach.get(name), rows)
                 if not result.found and not result.detail.startswith("ambiguous"):
                     result = None   # gone from its window: look where it is searched from scratch
             if result is None:
@@ -1234,7 +1263,7 @@ class StereoTracker:
                 region = None if roi is None else (roi[0], roi[1], roi[0] + roi[2], roi[1] + roi[3])
                 jumped.clear()
                 found = candidates_in(name, (region, region))
-                result = self._decide(name, found, False, reach.get(name))
+                result = self._decide(name, found, reach.get(name), rows)
                 if not result.found and name == "target" and not result.detail.startswith("ambiguous"):
                     result = self._hold(found, images[0].shape[1]) or result
                 if not result.found and name in priors and "in view" in result.detail:
@@ -1248,7 +1277,7 @@ class StereoTracker:
             out[name] = result
         return out
 
-    def _decide(self, name: str, found: list[list[Candidate]], windowed: bool, check=None) -> StereoFeature:
+    def _decide(self, name: str, found: list[list[Candidate]], check=None, rows=None) -> StereoFeature:
         cfg = self.config
         kind = self.finders[name][1]
         left, right = found
@@ -1258,7 +1287,7 @@ class StereoTracker:
         if not left or not right:
             self.last[name] = None
             return StereoFeature.lost(f"a {kind} in the {'left' if left else 'right'} image only")
-        pairs = [(a, b) for a in left for b in right if consistent(a, b, cfg)]
+        pairs = [(a, b) for a in left for b in right if consistent(a, b, cfg, rows)]
         if not pairs:
             self.last[name] = None
             return StereoFeature.lost(f"the {kind}s of the two images disagree (rows or sizes)")

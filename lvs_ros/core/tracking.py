@@ -345,14 +345,20 @@ def _sphere_blob(found, min_area: float, image: np.ndarray | None, inner_tol: fl
     if area < min_area:
         return Blob.not_found()
     fit = _component_circle(found, inner_tol)
-    # Occluded: enough boundary inside the circle, enough of the circle free, and the visible
-    # part within the circle (an occluder only takes pixels away). A marker too hidden for the
-    # circle falls back to the centroid, which stays biased (docs/tracking.md: a
-    # graph sweep at j3 = 0 converged 53 mm off on such a sliver).
-    if fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
-            and fit.free_arc >= min_free_arc and math.pi * (fit.radius + inner_tol) ** 2 >= area:
+    # A marker too hidden for the circle falls back to the centroid, which stays biased
+    # (docs/tracking.md: a graph sweep at j3 = 0 converged 53 mm off on such a sliver).
+    if occluded_circle(fit, area, inner_tol, min_free_arc):
         return Blob(True, fit.u, fit.v, area)
     return _component_blob(found, min_area, image)
+
+
+def occluded_circle(fit: CircleFit | None, area: float, inner_tol: float = SPHERE_INNER_TOL,
+                    min_free_arc: float = SPHERE_MIN_FREE_ARC) -> bool:
+    """_sphere_blob takes a blob's free contour circle (fit) as its centre: enough boundary
+    inside the circle (occluded), enough of the circle free, and the visible part (area
+    [px]) within the circle (an occluder only takes pixels away)."""
+    return fit is not None and fit.points - fit.free >= SPHERE_MIN_OCCLUDED \
+        and fit.free_arc >= min_free_arc and math.pi * (fit.radius + inner_tol) ** 2 >= area
 
 
 def sphere_fit(hsv: np.ndarray, ranges: Sequence[HsvRange],

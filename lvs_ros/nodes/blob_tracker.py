@@ -42,6 +42,12 @@ decides (so a decoy ring out of reach is neither taken nor anchored by target_ma
 the frame: every target candidate is refused ("no reach check: ..."), the servo never starts
 on an unchecked target, and /diagnostics counts the frame (frames_without_reach_check).
 
+With `epipolar_rows` the stereo test's row_tolerance holds for the right point's distance from
+the left point's epipolar line (the cameras of the joint state at each image, through their
+CameraInfo K and D; core.reach.epipolar_distance) instead of the rows' difference, which the
+two pans make up to 10 px for one point at 640 px. No usable joint state or CameraInfo: the
+rows' difference for that frame, counted on /diagnostics (frames_without_epipolar_rows).
+
 The images are subscribed raw and read in place (ros/cdr.py): rclpy's conversion of a 640x480
 Image to a Python message copied its pixels three times, a third of this node's CPU.
 """
@@ -134,6 +140,7 @@ class BlobTracker(Node):
         self.frames = 0
         self.no_prior = 0   # frames tracked with tip_prior_radius > 0 but no usable prior
         self.no_reach = 0   # frames tracked with target_reach_margin > 0 but no reach check
+        self.no_epipolar = 0    # frames tracked with epipolar_rows on but the rows' difference
         self.rejected = 0   # images refused by image_error or their CameraInfo
         self.sizes: dict[str, tuple[int, int]] = {}    # (width, height) of each side's CameraInfo
         self.intrinsics: dict = {}      # side -> core.camera.Intrinsics of a good CameraInfo
@@ -148,7 +155,7 @@ class BlobTracker(Node):
             "frames_tracked": self.frames, "images_rejected": self.rejected,
             "unpaired_images": self.pairing.dropped, "largest_pair_skew_us": self.pairing.largest_skew_ns // 1000,
             "full_image_searches": self.full_searches(), "frames_without_tip_prior": self.no_prior,
-            "frames_without_reach_check": self.no_reach},
+            "frames_without_reach_check": self.no_reach, "frames_without_epipolar_rows": self.no_epipolar},
             details=lambda: {**{f"{n}_confidence": f"{c:.3f}" for n, c in self.last_confidence.items()},
                              **{f"{n}_detail": d for n, d in self.last_detail.items()}})
         for side, topic, info in (("left", common.LEFT_IMAGE, common.LEFT_INFO),
@@ -164,19 +171,20 @@ class BlobTracker(Node):
             {**self.joint_model, "radius": float(v.tip_prior_radius)}
         self.leg_reach = None if self.joint_model is None or v.target_reach_margin <= 0 else \
             (reach.LegReach(self.joint_model["model"]), float(v.target_reach_margin))
+        self.epipolar = self.joint_model is not None and v.epipolar_rows
         if v.robust:
             self.create_service(Trigger, "~/reset_tracking", self.on_reset_tracking)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
 
     def make_joint_model(self, v) -> dict | None:
         """The model, joint names, marker radius, age limit and joint_states history that the
-        tip prior, target_max_jump's camera moves and the reach check read, with its
-        joint_states subscription; None when none is on (or the tracker is not robust)."""
-        if v.tip_prior_radius <= 0 and v.target_max_jump <= 0 and v.target_reach_margin <= 0:
+        tip prior, target_max_jump's camera moves, the reach check and epipolar_rows read, with
+        its joint_states subscription; None when none is on (or the tracker is not robust)."""
+        if v.tip_prior_radius <= 0 and v.target_max_jump <= 0 and v.target_reach_margin <= 0 and not v.epipolar_rows:
             return None
         if not v.robust:
-            self.get_logger().warn("tip_prior_radius, target_max_jump and target_reach_margin are only "
-                                   "used by the robust tracker (robust: false)")
+            self.get_logger().warn("tip_prior_radius, target_max_jump, target_reach_margin and epipolar_rows "
+                                   "are only used by the robust tracker (robust: false)")
             return None
         from ..core.kinematics import LegEyeModel
         from ..core.urdf_model import load_robot
@@ -300,6 +308,20 @@ class BlobTracker(Node):
         return {"target": reach.reach_check(leg_reach, poses, (self.intrinsics["left"], self.intrinsics["right"]),
                                             margin, kind)}, ""
 
+    # ---------- the stereo row test (epipolar_rows) ----------
+    def stereo_rows(self, eyes) -> tuple:
+        """(StereoTracker.track's rows, '') for the frame's eyes: the epipolar distance of the
+        cameras at each image's joint state (core.reach.epipolar_distance); (None, why) without
+        a usable joint state or CameraInfo (the rows' difference then); (None, '') when off."""
+        if not self.epipolar:
+            return None, ""
+        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
+        if why:
+            return None, why
+        poses = tuple(at.poses[i] for i, (at, _) in enumerate(eyes))
+        K = (self.intrinsics["left"], self.intrinsics["right"])
+        return (lambda uv: reach.epipolar_distance(poses, K, uv)), ""
+
     # ---------- the cameras' moves (target_max_jump) ----------
     def view(self, eyes):
         """The camera and neck angles (CAMERA_VIEW_JOINTS' order) of the left image's joint
@@ -408,9 +430,11 @@ class BlobTracker(Node):
             priors, why = self.tip_priors(eyes)
             checks, unchecked = self.reach_checks(eyes)
             self.no_reach += bool(unchecked)
+            rows, flat = self.stereo_rows(eyes)
+            self.no_epipolar += bool(flat)
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                left.encoding, priors, self.view(eyes), checks)
+                                left.encoding, priors, self.view(eyes), checks, rows)
             if unchecked and not out["target"].detail.startswith("no reach check"):
                 target = out["target"]    # lost for another reason first: this one too
                 out["target"] = dataclasses.replace(target, detail=f"{target.detail}; no reach check: {unchecked}")

@@ -197,6 +197,13 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("row_tolerance", "double", stereo_tracking.StereoTrackerConfig.row_tolerance,
               "robust: largest difference of one point's rows in the two images", unit="px",
               range=POSITIVE),
+    ParamSpec("epipolar_rows", "bool", False,
+              "robust: row_tolerance holds for the right point's distance from the left point's "
+              "epipolar line (the cameras of the joint state at each image and their CameraInfo K "
+              "and D, as target_reach_margin takes them) instead of the rows' difference, which "
+              "the two pans make up to 10 px for one point at 640 px (docs/tracking.md); without a "
+              "usable joint state or CameraInfo the rows' difference, and /diagnostics counts the "
+              "frame (frames_without_epipolar_rows)"),
     ParamSpec("min_separation", "double", stereo_tracking.StereoTrackerConfig.min_separation,
               "robust: candidates closer than this are one; a rival farther than this from the "
               "tracked one and as near its last position makes the feature ambiguous", unit="px",
@@ -283,8 +290,8 @@ BLOB_TRACKER = Schema("blob_tracker", [
               unit="m", range=NON_NEGATIVE),
     ParamSpec("robot", "string", DEFAULT_ROBOT,
               "URDF preset or .urdf path: the leg and the cameras of tip_prior_radius's prior, of "
-              "target_max_jump's camera moves and of target_reach_margin's reach (read only when one "
-              "is > 0)", not_empty=True),
+              "target_max_jump's camera moves, of target_reach_margin's reach and of epipolar_rows "
+              "(read only when one is on)", not_empty=True),
 ], checks=[Check(("tip_hsv_low", "tip_hsv_high"), _hsv_pair),
            Check(("target_hsv_low", "target_hsv_high"), _hsv_pair)])
 

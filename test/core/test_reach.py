@@ -44,6 +44,20 @@ def test_triangulation_recovers_a_point_from_its_raw_projections(model, K, toler
         assert max(moved) > 1.0
 
 
+@pytest.mark.parametrize("K", [PINHOLE, LENS])
+def test_one_points_images_are_on_each_others_epipolar_lines_and_a_shifted_one_is_not(model, K):
+    centre = fit.region_centre(model)
+    poses = reach.camera_poses(model, looking_at(model, centre, neck=(0.1, -0.05)))
+    for offset in ([0, 0, 0], [0.06, 0.05, -0.05], [-0.07, -0.05, 0.06]):
+        uv = raw_points(poses, K, centre + offset)
+        assert reach.epipolar_distance(poses, (K, K), uv) < 1e-4
+    # a point 3 px lower in the right pinhole image than its true image: about 3 px off
+    # (the epipolar lines run close to the rows)
+    uv = raw_points(poses, PINHOLE, centre + [0.06, 0.05, -0.05])
+    shifted = (uv[0], (uv[1][0], uv[1][1] + 3.0))
+    assert reach.epipolar_distance(poses, (PINHOLE, PINHOLE), shifted) == pytest.approx(3.0, abs=0.3)
+
+
 def test_parallel_rays_cannot_be_triangulated(model):
     q = model.camera_angles(0.0, 0.0, 0.3)
     poses = reach.camera_poses(model, q)

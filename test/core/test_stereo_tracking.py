@@ -61,6 +61,31 @@ def test_rows_that_disagree_are_not_one_point():
     assert out["target"].found
 
 
+def test_rows_apart_on_the_epipolar_line_are_one_point_and_off_it_are_not():
+    # rows 10 px apart (the two pans' perspective of an off-centre point at 640 px): the flat
+    # test refuses the pair, the frame's epipolar distance (here 0 and 10 px) decides instead
+    left, right = scene([(60, 40, 8)], [(140, 90, 9)]), scene([(60, 50, 8)], [(140, 90, 9)])
+    assert not stereo_tracking.StereoTracker(FINDERS).track(left, right)["tip"].found
+    on_line = stereo_tracking.StereoTracker(FINDERS).track(left, right, rows=lambda uv: 0.0)
+    assert on_line["tip"].found and on_line["target"].found
+    # the tip's pair 10 px off its epipolar line, the target's on it
+    off_line = stereo_tracking.StereoTracker(FINDERS).track(
+        left, right, rows=lambda uv: 10.0 if uv[0][1] < 60 else 0.0)
+    assert not off_line["tip"].found and "disagree" in off_line["tip"].detail
+    assert off_line["target"].found
+
+
+def test_two_rings_pair_by_their_bead_radii_not_by_their_pixels():
+    # one eye's ring group also holds a red blob joined to it (clutter in its pixel count)
+    ring = stereo_tracking.Candidate(tracking.Blob(True, 100.0, 80.0, 5000.0), (70, 50, 60, 60), beads=16, radius=24.0)
+    cluttered = dataclasses.replace(ring, blob=tracking.Blob(True, 101.0, 80.5, 14000.0), radius=25.0)
+    config = stereo_tracking.StereoTrackerConfig()
+    assert stereo_tracking.consistent(ring, cluttered, config)
+    plain = [dataclasses.replace(c, radius=0.0) for c in (ring, cluttered)]
+    assert not stereo_tracking.consistent(*plain, config)      # by their areas: 2.8 x apart
+    assert not stereo_tracking.consistent(ring, dataclasses.replace(cluttered, radius=40.0), config)
+
+
 def test_a_rival_far_from_the_tracked_marker_is_ignored_one_near_it_makes_it_lost():
     t = stereo_tracking.StereoTracker(FINDERS)
     image = scene([(60, 50, 8)], [(140, 90, 9)])
@@ -342,6 +367,33 @@ def test_a_marker_mostly_behind_the_shank_is_found_coarse_and_only_with_coarse_t
     assert out.confidence == (stereo_tracking.COARSE_CONFIDENCE,) * 2
     error = errors(out, SHANK_TRUTH)
     assert error[0] < 0.3 and error[1] < 2.0     # measured 0.08 and 1.48 px
+
+
+# Crops (112 x 96 px at (222, 250)) of the start frame of the photo sweep's pair 37 at j3 = 0
+# (as above): in the right eye the ring's beads hide most of the marker and leave a solid
+# piece of it (434 px of its 2098 px disc) whose centroid is 16 px off its centre.
+PART_TRUTH = {"left": (271.157, 298.531), "right": (281.394, 299.041)}
+PART_PRIOR = ((271.325, 298.326), (281.529, 298.831))
+PART_RADII = (25.568, 25.841)
+
+
+def test_a_solid_piece_of_a_hidden_marker_is_no_whole_one_and_is_found_coarse():
+    images = framed("tip_part_astronaut", 222, 250, (640, 480))
+    piece = [c for c in stereo_tracking.candidates("sphere", tracking.to_hsv(images[1]), images[1], TIGHT_TIP, COARSE)
+             if math.hypot(c.blob.u - PART_TRUTH["right"][0], c.blob.v - PART_TRUTH["right"][1]) < 30]
+    # without the marker's expected size it passes the sphere's tests, its centroid far off
+    assert len(piece) == 1 and not piece[0].coarse
+    assert math.hypot(piece[0].blob.u - PART_TRUTH["right"][0], piece[0].blob.v - PART_TRUTH["right"][1]) > 10
+    assert piece[0].blob.area < stereo_tracking.WHOLE_SHARE * math.pi * PART_RADII[1] ** 2
+    # with it: a part of the marker, found by the circle of its free contour, coarse
+    out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, COARSE).track(
+        *images, priors={"tip": (PART_PRIOR, 50.0, PART_RADII)})["tip"]
+    assert out.found and out.detail == stereo_tracking.COARSE_DETAIL
+    assert max(errors(out, PART_TRUTH)) < 1.0
+    # without coarse_tip it is lost, never taken at its centroid
+    out = stereo_tracking.StereoTracker({"tip": (TIGHT_TIP, "sphere")}, dataclasses.replace(COARSE, coarse_tip=False)).track(
+        *images, priors={"tip": (PART_PRIOR, 50.0, PART_RADII)})["tip"]
+    assert not out.found and out.detail == "a sphere in the left image only"
 
 
 @pytest.mark.parametrize("prior", [
