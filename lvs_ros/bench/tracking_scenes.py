@@ -198,9 +198,9 @@ def run(args) -> dict:
                 checks = None if leg_reach is None else {"target": reach.reach_check(
                     leg_reach, eyes.poses, (K, K), setting["reach_margin"])}
                 # as blob_tracker's epipolar_rows: the rows' test along the frame's epipolar lines
-                rows = (lambda uv, poses=eyes.poses: reach.epipolar_distance(poses, (K, K), uv)) \
+                epipolar = (lambda uv, poses=eyes.poses: reach.epipolar_distance(poses, (K, K), uv)) \
                     if setting["epipolar_rows"] else None
-                result = track.track(left, right, priors=priors, view=view, reach=checks, rows=rows) \
+                result = track.track(left, right, priors=priors, view=view, reach=checks, rows=epipolar) \
                     if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
