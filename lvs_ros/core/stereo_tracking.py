@@ -1027,8 +1027,9 @@ def _ring_search(mask: np.ndarray, hsv: np.ndarray, image: np.ndarray, config: S
                  width: int, local=(0, 0), contrast: bool = False) -> list[Candidate]:
     """candidates' rings of a threshold mask (at local in hsv and image, whose top-left is at
     origin in the full image): its ring-sized components (grown by ring_join) and its bead
-    groups; contrast: a component that gives none is searched again on its
-    bead_contrast_mask (_contrast_candidates)."""
+    groups; contrast: a component that gives none, or one too large for a ring (the ring's
+    beads joined to a red cup behind it), is searched again on its bead_contrast_mask
+    (_contrast_candidates)."""
     ox, oy = origin
     lx, ly = local
     out = []
@@ -1043,9 +1044,13 @@ def _ring_search(mask: np.ndarray, hsv: np.ndarray, image: np.ndarray, config: S
     for k in range(1, n):
         x, y, w, h, area = stats[k]
         box = (x, y, w - 2 * config.ring_join, h - 2 * config.ring_join)
-        if area < config.min_area or not sized(box, width, (0.0, config.ring_radius[1])):
-            continue    # too small for a bead or too large for a ring
+        if area < config.min_area:
+            continue    # too small for a bead
         sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
+        if not sized(box, width, (0.0, config.ring_radius[1])):
+            if contrast:    # too large for a ring: a ring's beads may touch a large thing of its colour
+                add(_contrast_candidates(sub, hsv, (x + ox, y + oy), config, width, image, (x + lx, y + ly)))
+            continue
         if not sized(box, width, config.ring_radius):
             if config.pieced_rings:     # a part of a ring (a few beads): a piece only
                 pieces.append((tracking.mask_bead_centres(sub) + (x, y), k))

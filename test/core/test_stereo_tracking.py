@@ -796,6 +796,18 @@ def test_beads_merged_by_blur_and_jpeg_part_again_on_their_chroma_and_give_the_r
     assert out.left.area == pytest.approx(np.count_nonzero(mask), rel=0.05)
 
 
+def test_a_ring_touching_a_large_dark_red_thing_is_parted_from_it_on_its_chroma():
+    import cv2
+    # a dark red cup behind the ring (in the target's colour range: saturated, darker), the
+    # ring's lower beads on it: one group of the colour, too large for a ring
+    image = np.full((240, 320, 3), 255, np.uint8)
+    cv2.rectangle(image, (20, 148), (300, 235), (120, 12, 10), -1)
+    bead_ring(image, (150.3, 120.6), 30.0, 4.5)
+    assert ring_candidates(image) == []
+    found = ring_candidates(image, stereo_tracking.StereoTrackerConfig(bead_contrast=0.85))
+    assert len(found) == 1 and math.dist((found[0].blob.u, found[0].blob.v), (150.3, 120.6)) < 0.3
+
+
 def test_a_ring_parted_on_its_chroma_must_keep_ten_beads():
     config = stereo_tracking.StereoTrackerConfig(bead_contrast=0.85)
     assert ring_candidates(merged_ring(150.3, 120.6, skip=(0, 1, 2)), config) != []
