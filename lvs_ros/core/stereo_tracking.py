@@ -1046,10 +1046,12 @@ def _ring_search(mask: np.ndarray, hsv: np.ndarray, image: np.ndarray, config: S
         box = (x, y, w - 2 * config.ring_join, h - 2 * config.ring_join)
         if area < config.min_area:
             continue    # too small for a bead
+        large = not sized(box, width, (0.0, config.ring_radius[1]))
+        if large and not contrast:
+            continue    # too large for a ring
         sub = mask[y:y + h, x:x + w] & (labels[y:y + h, x:x + w] == k).view(np.uint8) * 255
-        if not sized(box, width, (0.0, config.ring_radius[1])):
-            if contrast:    # too large for a ring: a ring's beads may touch a large thing of its colour
-                add(_contrast_candidates(sub, hsv, (x + ox, y + oy), config, width, image, (x + lx, y + ly)))
+        if large:   # a ring's beads may touch a large thing of its colour: parted on their chroma
+            add(_contrast_candidates(sub, hsv, (x + ox, y + oy), config, width, image, (x + lx, y + ly)))
             continue
         if not sized(box, width, config.ring_radius):
             if config.pieced_rings:     # a part of a ring (a few beads): a piece only
