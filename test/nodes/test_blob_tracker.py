@@ -552,6 +552,37 @@ def test_a_target_out_of_the_legs_reach_is_lost_and_so_is_one_that_cannot_be_che
     assert proc.proc.poll() is None, proc.log()
 
 
+def test_rows_apart_on_the_epipolar_lines_pair_and_without_the_cameras_they_do_not(ros_node, launch_node):
+    """epipolar_rows: a red disc where the cameras of the joint state see a point off the
+    fixation, its rows 3.4 px apart in the two images, is the target with row_tolerance 2 px
+    along the epipolar lines; without CameraInfo or with a stale joint state the rows' own
+    difference refuses it, and /diagnostics counts those frames."""
+    from lvs_ros.core import fit
+    from lvs_ros.core.camera import Intrinsics
+    from lvs_ros.core.kinematics import LegEyeModel
+    from lvs_ros.core.urdf_model import load_robot
+    model = LegEyeModel(load_robot("hoap1"))
+    centre = fit.region_centre(model)
+    j = model.inverse_kinematics(centre + [0.0, 0.0, 0.04], 0.0)
+    q = {**model.leg_angles(j, 0.0), **model.camera_angles(*model.fixation_angles(centre))}
+    K = Intrinsics.from_k(W, H, [100.0, 0, (W - 1) / 2, 0, 100.0, (H - 1) / 2, 0, 0, 1])   # publish_info's
+    proc = launch_node("blob_tracker", params={"robust": True, "window": False, "target_model": "blob",
+                                               "epipolar_rows": True, "row_tolerance": 2.0})
+    frames, counts = JointFrames(ros_node, proc, model, q), Counts(ros_node)
+    (left, right), uv = red_discs_at(model, q, K, centre + [0.08, -0.08, 0.08])
+    assert abs(uv[0][1] - uv[1][1]) > 3.0, uv
+    f = frames.answer(left, right, with_info=False)
+    assert not any(f.target_found) and "disagree" in f.target_detail, f.target_detail
+    f = frames.answer(left, right)
+    assert list(f.target_found) == [True, True] and f.target_detail == "", f.target_detail
+    assert list(f.target) == pytest.approx([uv[0][0], uv[1][0], uv[0][1], uv[1][1]], abs=0.3)
+    f = frames.answer(left, right, joint_age=0.5)
+    assert not any(f.target_found) and "disagree" in f.target_detail, f.target_detail
+    assert spin_until(ros_node, lambda: counts.latest.get("blob_tracker", {}).get("frames_without_epipolar_rows", 0)
+                      >= 2, 10.0), counts.latest
+    assert proc.proc.poll() is None, proc.log()
+
+
 def test_the_target_follows_the_cameras_of_the_joint_state_and_does_not_jump_without_them(ros_node, launch_node):
     """target_max_jump: a red disc where the cameras of the joint state at the image see a
     still point is the target; after the cameras pan (a new joint state, the disc where the
