@@ -284,8 +284,13 @@ def test_a_bad_camera_info_makes_the_points_invalid_until_a_good_one(rig, bad_in
     assert "stereo/right/camera_info: message rejected" in rig.proc.log()
 
 
-def test_features_with_bad_stamps_are_dropped(rig):
+def test_features_with_bad_stamps_are_dropped(ros_node, launch_node):
     from builtin_interfaces.msg import Time
+    # max_input_age 3 s, not the fixture's 0.5: a good message must not age out while the node
+    # logs the rejections before it (a stall of the machine is not what this test is about)
+    rig = Rig(ros_node)
+    rig.proc = launch_node("binocular_space", params={"max_input_age": 3.0})
+    assert valid(rig.good()), rig.proc.log()
     future = rig.features(ahead=30.0)                    # 30 s ahead
     old = rig.features(ahead=-5.0)                       # older than max_input_age
     first = rig.features()
