@@ -52,7 +52,8 @@ blob_tracker:
     row_tolerance: 4.0  #: double, > 0 [px], finite; read at start
     # robust: row_tolerance along the epipolar lines of the URDF's cameras at each image's
     # joint state (joint_states and CameraInfo), not the rows' difference, which the two pans
-    # make up to 10 px for one point at 640 px. Without a usable joint state: the rows
+    # make up to 10 px for one point at 640 px. Without a usable joint state the rows'
+    # difference, counted on /diagnostics (frames_without_epipolar_rows)
     epipolar_rows: false  #: bool; read at start
     # robust: candidates closer than this [px] are one; a rival farther than this from the
     # tracked point and about as near its last position makes it ambiguous (a float)
