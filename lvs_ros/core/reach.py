@@ -44,11 +44,17 @@ def triangulate(poses, intrinsics, uv) -> np.ndarray:
     """base_link point [m] of the raw image points uv = ((u_L, v_L), (u_R, v_R)) [px] of the
     cameras intrinsics = (K_L, K_R) (with their lens distortion) at poses = (T_L, T_R)
     (camera_poses). TriangulationError for (nearly) parallel viewing rays."""
-    rays = []
+    return ray_midpoint(*(ray for _, ray in _viewing_rays(poses, intrinsics, uv)))
+
+
+def _viewing_rays(poses, intrinsics, uv) -> list:
+    """[((u, v) undistorted [px], (origin, unit direction) in base_link), ...] of each eye's
+    raw image point."""
+    out = []
     for T, point, K in zip(poses, uv, intrinsics):
         u, v = undistort_points(point, K)[0]
-        rays.append(pixel_ray(T, K, u - K.cx, v - K.cy))
-    return ray_midpoint(*rays)
+        out.append(((u, v), pixel_ray(T, K, u - K.cx, v - K.cy)))
+    return out
 
 
 def epipolar_distance(poses, intrinsics, uv) -> float:
@@ -56,18 +62,12 @@ def epipolar_distance(poses, intrinsics, uv) -> float:
     being one point of the cameras intrinsics = (K_L, K_R) at poses = (T_L, T_R): the larger of
     each undistorted point's distance from the other's epipolar line (the image of the other
     point's viewing ray). 0 for the images of one point; the cameras' own error adds to it."""
-    rays = []
-    for T, point, K in zip(poses, uv, intrinsics):
-        u, v = undistort_points(point, K)[0]
-        rays.append((pixel_ray(T, K, u - K.cx, v - K.cy), (u, v)))
+    rays = _viewing_rays(poses, intrinsics, uv)
     out = 0.0
-    for i in (0, 1):
-        (origin, direction), _ = rays[1 - i]
-        T, K, (u, v) = poses[i], intrinsics[i], rays[i][1]
-        Kp = np.array([[K.fx, 0.0, K.cx], [0.0, K.fy, K.cy], [0.0, 0.0, 1.0]])
-        R, t = T[:3, :3].T, -T[:3, :3].T @ T[:3, 3]
-        epipole = Kp @ (R @ origin + t)         # the other camera's centre, in this image
-        vanishing = Kp @ (R @ direction)        # the other ray's point at infinity
+    for ((u, v), _), (_, (origin, direction)), T, K in zip(rays, rays[::-1], poses, intrinsics):
+        to_camera, K3 = T[:3, :3].T, np.reshape(K.k, (3, 3))
+        epipole = K3 @ (to_camera @ (origin - T[:3, 3]))     # the other camera's centre, in this image
+        vanishing = K3 @ (to_camera @ direction)             # the other ray's point at infinity
         line = np.cross(epipole, vanishing)
         norm = math.hypot(line[0], line[1])
         if not norm > 0:

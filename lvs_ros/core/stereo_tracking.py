@@ -990,11 +990,12 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         component = labels[y0:y1, x0:x1] == k
         found = (component, (int(x) - x0, int(y) - y0, int(w), int(h)))
         is_cut = False
+        # the sphere's prior in the component's coordinates
+        prior = None if kind != "sphere" or cut is None else \
+            ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
         if not compact(component[y - y0:y - y0 + h, x - x0:x - x0 + w], (x, y, w, h), config) and \
                 not (kind == "sphere" and hidden_sphere(found, width, config)) or \
-                kind == "sphere" and cut is not None and area < WHOLE_SHARE * math.pi * cut[2] ** 2:
-            prior = None if kind != "sphere" or cut is None else \
-                ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
+                prior is not None and area < WHOLE_SHARE * math.pi * cut[2] ** 2:
             if prior is None:
                 continue
             circle = tracking._component_circle(found, tracking.SPHERE_INNER_TOL)
@@ -1008,9 +1009,8 @@ def candidates(kind: str, hsv: np.ndarray, image: np.ndarray, ranges: Sequence[H
         crop = image[y0:y1, x0:x1]
         blob = tracking._sphere_blob(found, config.min_area, crop) if kind == "sphere" else \
             tracking._component_blob(found, config.min_area, crop)
-        if blob.found and kind == "sphere" and cut is not None and not is_cut:
+        if blob.found and prior is not None and not is_cut:
             # with the marker's expected size: a blob larger than it is the marker and more
-            prior = ((cut[0][0] - x0 - ox, cut[0][1] - y0 - oy), cut[1], cut[2])
             if spills(found, (blob.u, blob.v), cut[2]):
                 fit = merged_sphere(found, prior) if config.coarse_tip else None
                 if fit is not None:

@@ -292,34 +292,36 @@ class BlobTracker(Node):
             sizes.append(radii[i])
         return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
 
-    # ---------- the reach check (target_reach_margin) ----------
+    # ---------- the frame's cameras (the reach check, epipolar_rows) ----------
+    def frame_cameras(self, eyes) -> tuple:
+        """((T_L, T_R), (K_L, K_R), '') of the frame's eyes (frame_eyes: each eye's pose from
+        the joint angles at its own stamp, its CameraInfo), or (None, None, why there are none)."""
+        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
+        if why:
+            return None, None, why
+        return (tuple(at.poses[i] for i, (at, _) in enumerate(eyes)),
+                (self.intrinsics["left"], self.intrinsics["right"]), "")
+
     def reach_checks(self, eyes) -> tuple[dict | None, str]:
-        """(StereoTracker.track's reach, '') for the frame's eyes (frame_eyes: each eye's pose
-        from the joint angles at its own stamp), or (a check that refuses every target
-        candidate, why there is none); (None, '') when the check is off."""
+        """(StereoTracker.track's reach, '') for the frame's eyes, or (a check that refuses
+        every target candidate, why there is none); (None, '') when the check is off."""
         if self.leg_reach is None:
             return None, ""
         leg_reach, margin = self.leg_reach
-        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
+        poses, K, why = self.frame_cameras(eyes)
         if why:
             return {"target": lambda uv, w=f"no reach check: {why}": w}, why
-        poses = tuple(at.poses[i] for i, (at, _) in enumerate(eyes))
-        kind = self.finders["target"][1]
-        return {"target": reach.reach_check(leg_reach, poses, (self.intrinsics["left"], self.intrinsics["right"]),
-                                            margin, kind)}, ""
+        return {"target": reach.reach_check(leg_reach, poses, K, margin, self.finders["target"][1])}, ""
 
-    # ---------- the stereo row test (epipolar_rows) ----------
     def stereo_rows(self, eyes) -> tuple:
-        """(StereoTracker.track's rows, '') for the frame's eyes: the epipolar distance of the
-        cameras at each image's joint state (core.reach.epipolar_distance); (None, why) without
-        a usable joint state or CameraInfo (the rows' difference then); (None, '') when off."""
+        """(StereoTracker.track's rows, '') for the frame's eyes: the epipolar distance of their
+        cameras (core.reach.epipolar_distance); (None, why) without them (the rows' difference
+        then); (None, '') when epipolar_rows is off."""
         if not self.epipolar:
             return None, ""
-        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
+        poses, K, why = self.frame_cameras(eyes)
         if why:
             return None, why
-        poses = tuple(at.poses[i] for i, (at, _) in enumerate(eyes))
-        K = (self.intrinsics["left"], self.intrinsics["right"])
         return (lambda uv: reach.epipolar_distance(poses, K, uv)), ""
 
     # ---------- the cameras' moves (target_max_jump) ----------
