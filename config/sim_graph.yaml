@@ -64,7 +64,8 @@ realtime:
 # on it, never converges on it), and a target ring the shank cuts in parts found from its
 # parts' beads, and the still target's points averaged over its last 15 confident finds (half
 # a second at 30 Hz; restarted by a find 2 px off), and the two eyes' rows compared along the
-# epipolar lines of the cameras at the frame's joint angles. `-p` overrides still win.
+# epipolar lines of the cameras at the frame's joint angles, and a tip hidden in one eye
+# predicted there from the joint angles and its last offset (coarse). `-p` overrides still win.
 real_scene:
   stereo_camera:
     width: 640
@@ -84,6 +85,7 @@ real_scene:
     bead_contrast: 0.85
     target_hold: true
     coarse_tip: true
+    tip_predict: true
     pieced_rings: true
     target_average: 15
     target_average_radius: 2.0

@@ -56,7 +56,9 @@ How a feature is decided, per stereo frame:
    "not in both images"). Several: while the feature was tracked, the pair nearest to the
    last image points is taken when every other one is farther than `min_separation` px from
    it and from the last points; otherwise lost, "ambiguous: N candidates". A feature found
-   in one image only is lost in both (a one-eyed point has no V).
+   in one image only is lost in both (a one-eyed point has no V), unless it is the tip with
+   `tip_predict`, found in both images within PREDICT_FRAMES frames: its hidden image's point
+   is then its prior plus its offset from the prior then, with confidence COARSE_CONFIDENCE.
 
 A still target's points may be the mean of its last `target_average` confident finds from
 the same view (a find off that mean by more than `target_average_radius` px restarts it).
@@ -141,6 +143,12 @@ class StereoTrackerConfig:
     # another blob of its colour (merged_sphere), reported with confidence COARSE_CONFIDENCE:
     # the servo moves on it but never ends a run converged on it (False: lost)
     coarse_tip: bool = False
+    # with the tip's prior: a marker found in one image only (the shank or the ring's beads in
+    # front of it in the other) is predicted in the hidden one, while both were found within
+    # the last PREDICT_FRAMES frames and the seen image's find is off the prior as it was then
+    # (within PREDICT_TOLERANCE): the hidden image's point is its prior plus its offset then,
+    # with confidence COARSE_CONFIDENCE and detail PREDICTED_DETAIL (False: lost)
+    tip_predict: bool = False
     # a ring cut in parts by something in front of it (the shank across its beads), each part
     # no ring on its own, is found from its parts' beads together (_pieced_ring: the known
     # bead count's homography on at least PIECED_MIN_BEADS of them; detail PIECED_DETAIL)
@@ -1161,6 +1169,8 @@ class StereoTracker:
         self.anchor_seen = False   # the anchor as seen from its view, not reprojected to it
         self.reproject = reproject
         self._view = None
+        # per feature with a prior: (frames since, each image's last find off its prior [px])
+        self._offsets: dict[str, tuple[int, np.ndarray]] = {}
         self._recent: tuple | None = None   # (view, the target's last confident finds [2 x 2 px])
 
     def reset(self, windows_only: bool = False) -> None:
@@ -1168,6 +1178,7 @@ class StereoTracker:
         last confident position (target_max_jump's anchor): a target moved on purpose."""
         for name in self.last:
             self.last[name] = None
+        self._offsets.clear()
         if not windows_only:
             self.anchor = None
             self._recent = None
@@ -1273,6 +1284,8 @@ class StereoTracker:
                 result = self._decide(name, found, reach.get(name), rows)
                 if not result.found and name == "target" and not result.detail.startswith("ambiguous"):
                     result = self._hold(found, images[0].shape[1]) or result
+                if not result.found and name in priors and self.config.tip_predict:
+                    result = self._predicted(name, found, priors[name], images[0].shape[1]) or result
                 if not result.found and name in priors and "in view" in result.detail:
                     result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
                                                 f"{priors[name][1]:g} px of where the joint angles put it")
@@ -1281,8 +1294,40 @@ class StereoTracker:
                            f"(target_max_jump {self.config.target_max_jump:g} px)")
                     # nothing left near it: that is the reason; else one more
                     result = StereoFeature.lost(why if result.detail.startswith("no ") else f"{result.detail}; {why}")
+            if name in priors:
+                self._offset_seen(name, result, priors[name][0])
             out[name] = result
         return out
+
+    def _offset_seen(self, name: str, result: StereoFeature, points) -> None:
+        """Keeps each image's offset from the prior of a feature found in both with confidence 1."""
+        if result.found and min(result.confidence) >= 1.0:
+            self._offsets[name] = (0, np.array([[b.u - p[0], b.v - p[1]] for b, p in zip((result.left, result.right), points)]))
+        elif name in self._offsets:
+            since, offsets = self._offsets[name]
+            self._offsets[name] = (since + 1, offsets)
+
+    def _predicted(self, name: str, found: list[list[Candidate]], prior, width: int) -> StereoFeature | None:
+        """The feature predicted in the image where it is hidden (config.tip_predict), or None:
+        found in both images with confidence 1 within PREDICT_FRAMES frames, now one candidate
+        in one image only, off its prior by the offset of then within PREDICT_TOLERANCE."""
+        if name not in self._offsets or self._offsets[name][0] >= PREDICT_FRAMES:
+            return None
+        seen = [i for i in (0, 1) if found[i]]
+        if len(seen) != 1 or len(found[seen[0]]) != 1:
+            return None
+        i, offsets = seen[0], self._offsets[name][1]
+        c, points = found[i][0], prior[0]
+        drift = math.hypot(c.blob.u - points[i][0] - offsets[i][0], c.blob.v - points[i][1] - offsets[i][1])
+        if drift > PREDICT_TOLERANCE * width / 320.0:
+            return None
+        u, v = np.asarray(points[1 - i], float) + offsets[1 - i]
+        hidden = Blob(True, float(u), float(v), c.blob.area)
+        blobs = (c.blob, hidden) if i == 0 else (hidden, c.blob)
+        self.last[name] = None
+        self.confidence[name] = COARSE_CONFIDENCE
+        return StereoFeature(blobs[0], blobs[1], (COARSE_CONFIDENCE, COARSE_CONFIDENCE),
+                             f"{PREDICTED_DETAIL} {SIDES[1 - i]} image")
 
     def _decide(self, name: str, found: list[list[Candidate]], check=None, rows=None) -> StereoFeature:
         cfg = self.config
@@ -1404,6 +1449,9 @@ class StereoTracker:
 VIEW_TOLERANCE = 1e-4   # [rad] camera angles this close are one view (0.03 px at f = 300 px)
 TARGET_HOLD_RADIUS = 1.0   # [px at 320 px width] target_hold: the seeing eye's find about its anchor
 HOLD_DETAIL = "held: its last confident position, hidden"
+PREDICT_FRAMES = 30        # tip_predict: frames since the feature was last found in both images
+PREDICT_TOLERANCE = 2.0    # [px at 320 px width] tip_predict: the seen image's drift off its offset
+PREDICTED_DETAIL = "coarse: predicted from the joint angles and its last offset, hidden in the"
 
 
 def _same_view(a, b) -> bool:

@@ -242,6 +242,15 @@ BLOB_TRACKER = Schema("blob_tracker", [
               f"with confidence {stereo_tracking.COARSE_CONFIDENCE:g} and the detail "
               f"'{stereo_tracking.COARSE_DETAIL}' or '{stereo_tracking.MERGED_DETAIL}': the servo "
               "moves on it and never ends a run converged on it; false: such a marker is lost"),
+    ParamSpec("tip_predict", "bool", stereo_tracking.StereoTrackerConfig.tip_predict,
+              "robust, tip_prior_radius > 0: a tip marker found in one image only (the shank or the "
+              "ring's beads in front of it in the other) is predicted in the hidden image at its prior "
+              "plus its offset from the prior when both images last found it, within "
+              f"{stereo_tracking.PREDICT_FRAMES} frames of that and while the seen image's find is off "
+              f"its prior as then within {stereo_tracking.PREDICT_TOLERANCE:g} px (at 320 px width); "
+              f"confidence {stereo_tracking.COARSE_CONFIDENCE:g}, detail "
+              f"'{stereo_tracking.PREDICTED_DETAIL} ... image': the servo moves on it and never ends a "
+              "run converged on it; false: such a marker is lost"),
     ParamSpec("pieced_rings", "bool", stereo_tracking.StereoTrackerConfig.pieced_rings,
               "robust, ring_beads > 0: a target ring cut in parts by something in front of it (the "
               "shank across its beads) is found from its parts' beads together, at least "

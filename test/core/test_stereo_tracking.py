@@ -836,3 +836,33 @@ def test_a_still_targets_points_are_the_mean_of_its_last_finds_restarted_when_it
     # another view: no mean across the two
     other = tracker.track(*frames(5.4), view=(0.2,))["target"].left.u
     assert other == plain.track(*frames(5.4), view=(0.2,))["target"].left.u
+
+
+def test_a_tip_hidden_in_one_image_is_predicted_there_from_its_prior_and_last_offset():
+    tips = {"tip": (tracking.TIP_HSV, "sphere")}
+    on = stereo_tracking.StereoTracker(tips, stereo_tracking.StereoTrackerConfig(tip_predict=True))
+    off = stereo_tracking.StereoTracker(tips)
+
+    def frame(du, hidden=False, seen_drift=0.0):
+        left, right = scene(tips=[(100 + du, 120, 12)]), scene(tips=() if hidden else [(90 + du, 120, 12)])
+        # the prior 1.5 px left of and 0.5 px below the marker in each image (a model a little off)
+        prior = {"tip": (((98.5 + du - seen_drift, 120.5), (88.5 + du, 120.5)), 30.0, (12.0, 12.0))}
+        return (left, right), prior
+    for tracker in (on, off):
+        out = tracker.track(*frame(0)[0], priors=frame(0)[1])["tip"]
+        assert out.found and out.confidence == (1.0, 1.0)
+    # the marker 10 px on, hidden in the right image: predicted there at its prior + its offset
+    images, prior = frame(10, hidden=True)
+    assert off.track(*images, priors=prior)["tip"].detail == "a sphere in the left image only"
+    out = on.track(*images, priors=prior)["tip"]
+    assert out.found and out.confidence == (stereo_tracking.COARSE_CONFIDENCE,) * 2
+    assert out.detail == f"{stereo_tracking.PREDICTED_DETAIL} right image"
+    assert math.hypot(out.right.u - 100.0, out.right.v - 120.0) < 0.05
+    assert (out.left.u, out.left.v) == pytest.approx((110.0, 120.0), abs=0.05)
+    # the seen image's find off its prior by 5 px more than it was: the model no longer holds
+    assert not on.track(*frame(20, hidden=True, seen_drift=5.0)[0], priors=frame(20, True, 5.0)[1])["tip"].found
+    # predicted for PREDICT_FRAMES frames after both images last found it, then lost
+    for k in range(stereo_tracking.PREDICT_FRAMES - 2):
+        assert on.track(*frame(10, hidden=True)[0], priors=frame(10, True)[1])["tip"].found
+    out = on.track(*frame(10, hidden=True)[0], priors=frame(10, True)[1])["tip"]
+    assert not out.found and out.detail == "a sphere in the left image only"
