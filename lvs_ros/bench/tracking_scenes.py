@@ -39,7 +39,7 @@ import time
 import cv2
 import numpy as np
 
-from ..core import debug_view, reach, stereo_tracking, tip_prior, tracking
+from ..core import debug_view, frame_inputs, reach, stereo_tracking, tip_prior, tracking
 from ..core.baselines import pixel_ray, ray_midpoint
 from ..core.camera import Intrinsics, project
 from ..core.fit import PAPER_SPHERICAL_REGION
@@ -172,7 +172,10 @@ def run(args) -> dict:
     frame = 0
     with StereoScene(urdf_path(args.robot), K, dressing=dressing) as scene:
         m = scene.model
-        leg_reach = reach.LegReach(m) if setting["reach_margin"] > 0 else None
+        inputs = frame_inputs.FrameInputs(
+            prior_radius=setting["prior_px"], marker_radius=tip_prior.marker_radius(m),
+            leg_reach=reach.LegReach(m) if setting["reach_margin"] > 0 else None,
+            reach_margin=setting["reach_margin"], target_kind=finders["target"][1], epipolar=setting["epipolar_rows"])
         for index, (j3, pair) in enumerate(pairs_for(m, K, args.poses, args.seed)):
             q_cam = m.camera_angles(*m.fixation_angles(0.5 * (pair.start_xyz + pair.target_xyz)))
             scene.set_target(pair.target_xyz)
@@ -188,20 +191,10 @@ def run(args) -> dict:
                 left, right = (effects.apply(im, side, t) for im, side in zip(scene.render(q, t=t), ("left", "right")))
                 t0 = time.process_time()
                 eyes = tip_prior.EyesAt(m, q)     # the cameras and the tip, once for the frame
-                priors = None
-                if setting["prior_px"] > 0:
-                    points, _ = eyes.image_points(K, K)
-                    # as blob_tracker's: with the marker's expected image radii (a cut marker's test)
-                    priors = None if points is None else {"tip": (points, setting["prior_px"],
-                                                                  eyes.image_radii(K, K, scene.marker_radius))}
-                # as blob_tracker's target_reach_margin: a target the leg cannot reach is no candidate
-                checks = None if leg_reach is None else {"target": reach.reach_check(
-                    leg_reach, eyes.poses, (K, K), setting["reach_margin"])}
-                # as blob_tracker's epipolar_rows: the rows' test along the frame's epipolar lines
-                epipolar = (lambda uv, poses=eyes.poses: reach.epipolar_distance(poses, (K, K), uv)) \
-                    if setting["epipolar_rows"] else None
-                result = track.track(left, right, priors=priors, view=view, reach=checks, rows=epipolar) \
-                    if hasattr(track, "track") else track(left, right)
+                # blob_tracker's tip prior, reach check and epipolar rows of the frame
+                given = inputs.of(frame_inputs.one_state(eyes), (K, K))
+                result = track.track(left, right, priors=given.priors, view=view, reach=given.reach,
+                                     rows=given.rows) if hasattr(track, "track") else track(left, right)
                 cost.append(time.process_time() - t0)
                 if k not in (0, steps) or len(rows) >= args.poses:
                     continue

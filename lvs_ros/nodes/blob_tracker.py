@@ -65,7 +65,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from ..core import debug_view, reach, stereo_tracking, tip_prior, tracking
+from ..core import debug_view, frame_inputs, reach, stereo_tracking, tip_prior, tracking
 from ..core.history import StampedHistory
 from ..core.kinematics import CAMERA_JOINTS, NECK_JOINTS
 from ..ros import common, cdr, parameters, schemas, validation
@@ -167,11 +167,13 @@ class BlobTracker(Node):
                 lambda raw, s=side, r=reader: self.on_info(s, *r.read(raw)), self.rejects, info),
                 common.CAMERA_INFO_QOS, raw=True)
         self.joint_model = self.make_joint_model(v)
-        self.prior = None if self.joint_model is None or v.tip_prior_radius <= 0 else \
-            {**self.joint_model, "radius": float(v.tip_prior_radius)}
-        self.leg_reach = None if self.joint_model is None or v.target_reach_margin <= 0 else \
-            (reach.LegReach(self.joint_model["model"]), float(v.target_reach_margin))
-        self.epipolar = self.joint_model is not None and v.epipolar_rows
+        m = self.joint_model
+        # the tip prior, the reach check and epipolar_rows: what they read of the frame's cameras
+        self.frame_inputs = frame_inputs.FrameInputs() if m is None else frame_inputs.FrameInputs(
+            prior_radius=max(float(v.tip_prior_radius), 0.0), marker_radius=m["marker"],
+            leg_reach=reach.LegReach(m["model"]) if v.target_reach_margin > 0 else None,
+            reach_margin=float(v.target_reach_margin), target_kind=self.finders["target"][1],
+            epipolar=bool(v.epipolar_rows))
         if v.robust:
             self.create_service(Trigger, "~/reset_tracking", self.on_reset_tracking)
         self.get_logger().info(f"finders: {self.finders}, min_area {self.min_area}")
@@ -266,63 +268,6 @@ class BlobTracker(Node):
         """Why a CameraInfo is missing ('' when both eyes have a good one)."""
         return next((self.info_fault.get(side, f"no {side} CameraInfo yet") for side in ("left", "right")
                      if side not in self.intrinsics), "")
-
-    def tip_priors(self, eyes) -> tuple[dict | None, str]:
-        """(StereoTracker.track's priors, '') for the frame's eyes (frame_eyes: each eye's point
-        from the joint angles at its own stamp: two cameras paired within max_pair_skew), or
-        (None, why there is none); (None, '') when the prior is off."""
-        p = self.prior
-        if p is None:
-            return None, ""
-        why = self.missing_info()
-        if why:
-            return None, why
-        points, sizes, done = [], [], {}
-        K = (self.intrinsics["left"], self.intrinsics["right"])
-        for i, (at, why) in enumerate(eyes):
-            if at is None:
-                return None, why
-            if id(at) not in done:     # both images of one joint state: projected once
-                both, why = at.image_points(*K)
-                done[id(at)] = (both, why, None if both is None else at.image_radii(*K, p["marker"]))
-            both, why, radii = done[id(at)]
-            if both is None:
-                return None, why
-            points.append(both[i])
-            sizes.append(radii[i])
-        return {"tip": (tuple(points), p["radius"], tuple(sizes))}, ""
-
-    # ---------- the frame's cameras (the reach check, epipolar_rows) ----------
-    def frame_cameras(self, eyes) -> tuple:
-        """((T_L, T_R), (K_L, K_R), '') of the frame's eyes (frame_eyes: each eye's pose from
-        the joint angles at its own stamp, its CameraInfo), or (None, None, why there are none)."""
-        why = self.missing_info() or next((why for at, why in eyes if at is None), "")
-        if why:
-            return None, None, why
-        return (tuple(at.poses[i] for i, (at, _) in enumerate(eyes)),
-                (self.intrinsics["left"], self.intrinsics["right"]), "")
-
-    def reach_checks(self, eyes) -> tuple[dict | None, str]:
-        """(StereoTracker.track's reach, '') for the frame's eyes, or (a check that refuses
-        every target candidate, why there is none); (None, '') when the check is off."""
-        if self.leg_reach is None:
-            return None, ""
-        leg_reach, margin = self.leg_reach
-        poses, K, why = self.frame_cameras(eyes)
-        if why:
-            return {"target": lambda uv, w=f"no reach check: {why}": w}, why
-        return {"target": reach.reach_check(leg_reach, poses, K, margin, self.finders["target"][1])}, ""
-
-    def stereo_rows(self, eyes) -> tuple:
-        """(StereoTracker.track's rows, '') for the frame's eyes: the epipolar distance of their
-        cameras (core.reach.epipolar_distance); (None, why) without them (the rows' difference
-        then); (None, '') when epipolar_rows is off."""
-        if not self.epipolar:
-            return None, ""
-        poses, K, why = self.frame_cameras(eyes)
-        if why:
-            return None, why
-        return (lambda uv: reach.epipolar_distance(poses, K, uv)), ""
 
     # ---------- the cameras' moves (target_max_jump) ----------
     def view(self, eyes):
@@ -429,14 +374,15 @@ class BlobTracker(Node):
                 tracker.reset(windows_only=True)
             stamps = tuple(m.stamp_sec + m.stamp_nanosec * 1e-9 for m in (left, right))
             eyes = self.frame_eyes(stamps)
-            priors, why = self.tip_priors(eyes)
-            checks, unchecked = self.reach_checks(eyes)
+            missing = self.missing_info()
+            inputs = self.frame_inputs.of(eyes, None if missing else (self.intrinsics["left"], self.intrinsics["right"]),
+                                          missing)
+            why, unchecked = inputs.no_prior, inputs.no_reach
             self.no_reach += bool(unchecked)
-            rows, flat = self.stereo_rows(eyes)
-            self.no_epipolar += bool(flat)
+            self.no_epipolar += bool(inputs.no_rows)
             # the right image in the left one's channel order (unchanged when they agree)
             out = tracker.track(image_array(left), _as(image_array(right), right.encoding, left.encoding),
-                                left.encoding, priors, self.view(eyes), checks, rows)
+                                left.encoding, inputs.priors, self.view(eyes), inputs.reach, inputs.rows)
             if unchecked and not out["target"].detail.startswith("no reach check"):
                 target = out["target"]    # lost for another reason first: this one too
                 out["target"] = dataclasses.replace(target, detail=f"{target.detail}; no reach check: {unchecked}")
