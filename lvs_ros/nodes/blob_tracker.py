@@ -26,7 +26,11 @@ prior for that frame, tip_detail says why ("no tip prior: ...") and /diagnostics
 frame (frames_without_tip_prior). With the prior a marker cut by what is in front of it (a
 ring's beads and the shank) that fails the sphere's shape tests may still be taken within the
 radius: a disc of the marker's expected image size there (the URDF's marker radius at the
-prior's distance), its point that circle's centre (core.stereo_tracking.cut_sphere).
+prior's distance), its point that circle's centre (core.stereo_tracking.cut_sphere). With
+`tip_predict` a marker found in one image only, both found within the last 30 frames, is
+predicted in the other from its prior there and its offset from it then, coarse (confidence
+0.5: the servo moves on it, never converges on it). The prior, the reach check and the
+epipolar rows of a frame are core.frame_inputs', as `lvs bench tracking` builds them.
 
 With `target_max_jump` > 0 the target does not jump: a find farther than that from its last
 confident position is not taken (lost, with the distance); the camera joints of joint_states
