@@ -81,7 +81,8 @@ blob_tracker:
     coarse_tip: false  #: bool; read at start
     # robust, tip_prior_radius > 0: a tip marker found in one image only is predicted in the
     # other at its prior plus its offset from the prior when both last found it (within 30
-    # frames, the seen image's offset unchanged within 2 px at 320 px width), confidence 0.5:
+    # frames, the seen image's offset unchanged within 2 px at 320 px width, the point inside
+    # the other image), confidence 0.5:
     # the servo moves on it and never ends a run converged on it. false: such a marker is lost
     tip_predict: false  #: bool; read at start
     # robust, ring_beads > 0: a target ring the shank cuts in parts is found from its parts'

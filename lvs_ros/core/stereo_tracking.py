@@ -58,7 +58,8 @@ How a feature is decided, per stereo frame:
    it and from the last points; otherwise lost, "ambiguous: N candidates". A feature found
    in one image only is lost in both (a one-eyed point has no V), unless it is the tip with
    `tip_predict`, found in both images within PREDICT_FRAMES frames: its hidden image's point
-   is then its prior plus its offset from the prior then, with confidence COARSE_CONFIDENCE.
+   is then its prior plus its offset from the prior then (inside that image: hidden, not out
+   of view), with confidence COARSE_CONFIDENCE.
 
 A still target's points may be the mean of its last `target_average` confident finds from
 the same view (a find off that mean by more than `target_average_radius` px restarts it).
@@ -1285,7 +1286,7 @@ class StereoTracker:
                 if not result.found and name == "target" and not result.detail.startswith("ambiguous"):
                     result = self._hold(found, images[0].shape[1]) or result
                 if not result.found and name in priors and self.config.tip_predict:
-                    result = self._predicted(name, found, priors[name], images[0].shape[1]) or result
+                    result = self._predicted(name, found, priors[name], images[0].shape[:2]) or result
                 if not result.found and name in priors and "in view" in result.detail:
                     result = StereoFeature.lost(f"{result.detail.replace(' in view', '')} within "
                                                 f"{priors[name][1]:g} px of where the joint angles put it")
@@ -1307,10 +1308,12 @@ class StereoTracker:
             since, offsets = self._offsets[name]
             self._offsets[name] = (since + 1, offsets)
 
-    def _predicted(self, name: str, found: list[list[Candidate]], prior, width: int) -> StereoFeature | None:
+    def _predicted(self, name: str, found: list[list[Candidate]], prior, shape) -> StereoFeature | None:
         """The feature predicted in the image where it is hidden (config.tip_predict), or None:
         found in both images with confidence 1 within PREDICT_FRAMES frames, now one candidate
-        in one image only, off its prior by the offset of then within PREDICT_TOLERANCE."""
+        in one image only, off its prior by the offset of then within PREDICT_TOLERANCE, and
+        the predicted point inside the other image (shape: (height, width)): hidden there, not
+        out of its view."""
         if name not in self._offsets or self._offsets[name][0] >= PREDICT_FRAMES:
             return None
         seen = [i for i in (0, 1) if found[i]]
@@ -1319,9 +1322,11 @@ class StereoTracker:
         i, offsets = seen[0], self._offsets[name][1]
         c, points = found[i][0], prior[0]
         drift = math.hypot(c.blob.u - points[i][0] - offsets[i][0], c.blob.v - points[i][1] - offsets[i][1])
-        if drift > PREDICT_TOLERANCE * width / 320.0:
+        if drift > PREDICT_TOLERANCE * shape[1] / 320.0:
             return None
         u, v = np.asarray(points[1 - i], float) + offsets[1 - i]
+        if not (0.0 <= u < shape[1] and 0.0 <= v < shape[0]):
+            return None
         hidden = Blob(True, float(u), float(v), c.blob.area)
         blobs = (c.blob, hidden) if i == 0 else (hidden, c.blob)
         self.last[name] = None

@@ -245,7 +245,8 @@ BLOB_TRACKER = Schema("blob_tracker", [
     ParamSpec("tip_predict", "bool", stereo_tracking.StereoTrackerConfig.tip_predict,
               "robust, tip_prior_radius > 0: a tip marker found in one image only (the shank or the "
               "ring's beads in front of it in the other) is predicted in the hidden image at its prior "
-              "plus its offset from the prior when both images last found it, within "
+              "plus its offset from the prior when both images last found it (a point inside that "
+              "image: hidden there, not out of its view), within "
               f"{stereo_tracking.PREDICT_FRAMES} frames of that and while the seen image's find is off "
               f"its prior as then within {stereo_tracking.PREDICT_TOLERANCE:g} px (at 320 px width); "
               f"confidence {stereo_tracking.COARSE_CONFIDENCE:g}, detail "

@@ -861,8 +861,12 @@ def test_a_tip_hidden_in_one_image_is_predicted_there_from_its_prior_and_last_of
     assert (out.left.u, out.left.v) == pytest.approx((110.0, 120.0), abs=0.05)
     # the seen image's find off its prior by 5 px more than it was: the model no longer holds
     assert not on.track(*frame(20, hidden=True, seen_drift=5.0)[0], priors=frame(20, True, 5.0)[1])["tip"].found
+    # a point predicted outside the right image: out of its view, not hidden there
+    left = scene(tips=[(30, 120, 12)])
+    edge = {"tip": (((28.5, 120.5), (-81.5, 120.5)), 30.0, (12.0, 12.0))}
+    assert not on.track(left, scene(), priors=edge)["tip"].found
     # predicted for PREDICT_FRAMES frames after both images last found it, then lost
-    for k in range(stereo_tracking.PREDICT_FRAMES - 2):
+    for k in range(stereo_tracking.PREDICT_FRAMES - 3):
         assert on.track(*frame(10, hidden=True)[0], priors=frame(10, True)[1])["tip"].found
     out = on.track(*frame(10, hidden=True)[0], priors=frame(10, True)[1])["tip"]
     assert not out.found and out.detail == "a sphere in the left image only"
