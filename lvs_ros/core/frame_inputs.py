@@ -42,8 +42,9 @@ class FrameInputs:
     def of(self, eyes, K, missing: str = "") -> Inputs:
         """The frame's Inputs (module doc: eyes, K, missing)."""
         priors, no_prior = self.priors(eyes, K, missing)
-        checks, no_reach = self.reach_checks(eyes, K, missing)
-        rows, no_rows = self.stereo_rows(eyes, K, missing)
+        cameras = self.cameras(eyes, K, missing) if self.leg_reach is not None or self.epipolar else None
+        checks, no_reach = self.reach_checks(cameras)
+        rows, no_rows = self.stereo_rows(cameras)
         return Inputs(priors, checks, rows, no_prior, no_reach, no_rows)
 
     def priors(self, eyes, K, missing: str = "") -> tuple[dict | None, str]:
@@ -76,23 +77,24 @@ class FrameInputs:
             return None, None, why
         return tuple(at.poses[i] for i, (at, _) in enumerate(eyes)), tuple(K), ""
 
-    def reach_checks(self, eyes, K, missing: str = "") -> tuple[dict | None, str]:
-        """(track's reach, ''), or (a check that refuses every target candidate, why there is
-        none: a target the servo cannot check is none to move to); (None, '') when off."""
+    def reach_checks(self, cameras) -> tuple[dict | None, str]:
+        """(track's reach, '') of the frame's cameras (cameras()), or (a check that refuses
+        every target candidate, why there is none: a target the servo cannot check is none to
+        move to); (None, '') when off."""
         if self.leg_reach is None:
             return None, ""
-        poses, K, why = self.cameras(eyes, K, missing)
+        poses, K, why = cameras
         if why:
             return {"target": lambda uv, w=f"no reach check: {why}": w}, why
         return {"target": reach.reach_check(self.leg_reach, poses, K, self.reach_margin, self.target_kind)}, ""
 
-    def stereo_rows(self, eyes, K, missing: str = "") -> tuple:
-        """(track's rows, ''): the epipolar distance of the frame's cameras
-        (core.reach.epipolar_distance); (None, why) without them (the rows' difference then);
+    def stereo_rows(self, cameras) -> tuple:
+        """(track's rows, ''): the epipolar distance of the frame's cameras (cameras();
+        core.reach.epipolar_distance); (None, why) without them (the rows' difference then);
         (None, '') when off."""
         if not self.epipolar:
             return None, ""
-        poses, K, why = self.cameras(eyes, K, missing)
+        poses, K, why = cameras
         if why:
             return None, why
         return (lambda uv: reach.epipolar_distance(poses, K, uv)), ""

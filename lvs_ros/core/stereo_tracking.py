@@ -1330,7 +1330,6 @@ class StereoTracker:
         hidden = Blob(True, float(u), float(v), c.blob.area)
         blobs = (c.blob, hidden) if i == 0 else (hidden, c.blob)
         self.last[name] = None
-        self.confidence[name] = COARSE_CONFIDENCE
         return StereoFeature(blobs[0], blobs[1], (COARSE_CONFIDENCE, COARSE_CONFIDENCE),
                              f"{PREDICTED_DETAIL} {SIDES[1 - i]} image")
 

@@ -174,7 +174,7 @@ class BlobTracker(Node):
         m = self.joint_model
         # the tip prior, the reach check and epipolar_rows: what they read of the frame's cameras
         self.frame_inputs = frame_inputs.FrameInputs() if m is None else frame_inputs.FrameInputs(
-            prior_radius=max(float(v.tip_prior_radius), 0.0), marker_radius=m["marker"],
+            prior_radius=float(v.tip_prior_radius), marker_radius=m["marker"],
             leg_reach=reach.LegReach(m["model"]) if v.target_reach_margin > 0 else None,
             reach_margin=float(v.target_reach_margin), target_kind=self.finders["target"][1],
             epipolar=bool(v.epipolar_rows))
